@@ -1,0 +1,1 @@
+//! FAP streams: frames, the `.fap` text decoder and encoder, timelines.

@@ -1,0 +1,1 @@
+//! Face Animation Tables.

@@ -1,0 +1,8 @@
+//! faplay: a real-time MPEG-4 talking-head player.
+//!
+//! Data flows one way: MPEG-4 tables ([`mpeg4`]) → FAP streams ([`fap`]) → Face Animation
+//! Tables ([`fat`]) applied to a head ([`head`]).
+pub mod fap;
+pub mod fat;
+pub mod head;
+pub mod mpeg4;

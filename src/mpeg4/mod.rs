@@ -1,0 +1,10 @@
+//! The MPEG-4 face animation tables: FAPs, feature points, FAPU.
+mod fap_table;
+mod feature_point_table;
+mod fapu;
+mod lookup;
+
+pub use fap_table::{FAPS, FapInfo};
+pub use fapu::{AU_RADIANS, Fapu, FapuError, FapuKind};
+pub use feature_point_table::{FEATURE_POINTS, FeaturePointInfo};
+pub use lookup::{NUM_FAPS, fap, fap_by_name, feature_point};
