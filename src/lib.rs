@@ -6,3 +6,4 @@ pub mod fap;
 pub mod fat;
 pub mod head;
 pub mod mpeg4;
+pub mod xface;

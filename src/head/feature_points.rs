@@ -1,0 +1,459 @@
+//! MPEG-4 feature points of a head: from a JSON sidecar or an Xface FDP.
+//!
+//! JSON form (positions in the head frame, vertex indices 0-based into that mesh's positions):
+//! `{"feature_points": {"2.1": [x, y, z], "8.3": {"mesh": "name", "vertex": 123},
+//!   "9.3": {"mesh": "name", "position": [x, y, z]}}}`. A position is snapped to the nearest
+//! surface point of the head, or of `mesh` when given; `mesh` may be left out when the head has
+//! one mesh.
+
+use super::closest_point::closest_point_on_head;
+use super::{Head, SurfacePoint};
+use crate::mpeg4::{self, Fapu, FapuError};
+use crate::xface::{Fdp, FdpError};
+use glam::Vec3;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Feature points on one head. Labels are MPEG-4 `group.index` ("2.10").
+#[derive(Debug, Clone, PartialEq)]
+pub struct FeaturePoints {
+    /// Where the points came from, for messages.
+    pub source: String,
+    /// One location per label: on the skin for an FDP that lists a label on several meshes.
+    pub points: BTreeMap<Label, SurfacePoint>,
+    /// Further placements of a label on other meshes (Song's 2.3 on the lower teeth and the
+    /// throat): they anchor those meshes, they are not the feature point.
+    pub anchors: Vec<(Label, SurfacePoint)>,
+    /// FAPU the file declares (an Xface FDP header does); they win over computed ones.
+    pub declared_fapu: Option<Fapu>,
+}
+
+/// A feature-point label that exists in the MPEG-4 table, ordered by (group, index).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Label {
+    pub group: u8,
+    pub index: u8,
+}
+
+impl Label {
+    /// Parses "2.10"; `None` unless it is one of the 84 MPEG-4 points.
+    pub fn parse(s: &str) -> Option<Label> {
+        let info = mpeg4::feature_point(s.trim())?;
+        Some(Label {
+            group: info.group,
+            index: info.index,
+        })
+    }
+
+    pub fn as_str(&self) -> &'static str {
+        mpeg4::FEATURE_POINTS
+            .iter()
+            .find(|p| p.group == self.group && p.index == self.index)
+            .map_or("?", |p| p.label)
+    }
+}
+
+impl std::fmt::Display for Label {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}.{}", self.group, self.index)
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum FeaturePointError {
+    #[error("{file}: {source}")]
+    Io {
+        file: String,
+        source: std::io::Error,
+    },
+    #[error("{file}: {message}")]
+    Json { file: String, message: String },
+    #[error("{file}: feature point {key:?}: {message}")]
+    Point {
+        file: String,
+        key: String,
+        message: String,
+    },
+    #[error(transparent)]
+    Fdp(#[from] FdpError),
+    #[error("{file}: unsupported feature-point file (expected .json, .fdp or .xml)")]
+    Format { file: String },
+}
+
+/// `head.glb` → `head.glb.fp.json`: the sidecar named after the head's whole file name.
+pub fn sidecar_path(head_path: &Path) -> PathBuf {
+    let mut name = head_path.as_os_str().to_owned();
+    name.push(".fp.json");
+    PathBuf::from(name)
+}
+
+/// Feature points plus what the reader had to say about them (snapping distances).
+#[derive(Debug, Clone)]
+pub struct LoadedFeaturePoints {
+    pub points: FeaturePoints,
+    pub warnings: Vec<String>,
+}
+
+/// Reads `.json` (the sidecar form) or `.fdp` / `.xml` (Xface FDP) for `head`.
+pub fn read_feature_points(
+    path: &Path,
+    head: &Head,
+) -> Result<LoadedFeaturePoints, FeaturePointError> {
+    let file = path.display().to_string();
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    match ext.as_str() {
+        "json" => {
+            let text = std::fs::read_to_string(path).map_err(|source| FeaturePointError::Io {
+                file: file.clone(),
+                source,
+            })?;
+            feature_points_from_json(&text, &file, head)
+        }
+        "fdp" | "xml" => Ok(feature_points_from_fdp(
+            &crate::xface::read_fdp(path)?,
+            head,
+        )),
+        _ => Err(FeaturePointError::Format { file }),
+    }
+}
+
+/// Parses the JSON sidecar form for `head`; `source` names it in messages.
+pub fn feature_points_from_json(
+    text: &str,
+    source: &str,
+    head: &Head,
+) -> Result<LoadedFeaturePoints, FeaturePointError> {
+    let json_err = |message: String| FeaturePointError::Json {
+        file: source.to_string(),
+        message,
+    };
+    let root: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| json_err(e.to_string()))?;
+    let obj = root
+        .as_object()
+        .ok_or_else(|| json_err("expected a JSON object".into()))?;
+    if let Some(k) = obj.keys().find(|k| *k != "feature_points") {
+        return Err(json_err(format!(
+            "unknown key {k:?} (expected only \"feature_points\")"
+        )));
+    }
+    let map = obj
+        .get("feature_points")
+        .and_then(|v| v.as_object())
+        .ok_or_else(|| json_err("expected \"feature_points\": { \"2.1\": ..., ... }".into()))?;
+    let mut fps = FeaturePoints {
+        source: source.to_string(),
+        points: BTreeMap::new(),
+        anchors: Vec::new(),
+        declared_fapu: None,
+    };
+    let mut warnings = Vec::new();
+    let diagonal = head.diagonal();
+    for (key, value) in map {
+        let err = |message: String| FeaturePointError::Point {
+            file: source.to_string(),
+            key: key.clone(),
+            message,
+        };
+        let label = Label::parse(key)
+            .ok_or_else(|| err("not an MPEG-4 feature point (groups 2-11, e.g. \"2.1\")".into()))?;
+        let (sp, snapped) = locate_json_point(value, head).map_err(err)?;
+        if let Some(d) = snapped {
+            // NOTE: 2 % of the head's diagonal is well beyond annotation noise; say so.
+            if d > 0.02 * diagonal {
+                warnings.push(format!(
+                    "{source}: feature point {key} is {d:.3} units off the surface ({:.1} % of the head's size); snapped",
+                    100.0 * d / diagonal
+                ));
+            }
+        }
+        fps.points.insert(label, sp);
+    }
+    Ok(LoadedFeaturePoints {
+        points: fps,
+        warnings,
+    })
+}
+
+/// One JSON point → surface point, and the snapping distance when it was given as a position.
+fn locate_json_point(
+    value: &serde_json::Value,
+    head: &Head,
+) -> Result<(SurfacePoint, Option<f32>), String> {
+    let position = |v: &serde_json::Value| -> Result<Vec3, String> {
+        let a = v
+            .as_array()
+            .filter(|a| a.len() == 3)
+            .ok_or("expected [x, y, z]")?;
+        let c: Vec<f64> = a.iter().filter_map(|x| x.as_f64()).collect();
+        if c.len() != 3 || c.iter().any(|x| !x.is_finite()) {
+            return Err("expected three finite numbers [x, y, z]".into());
+        }
+        Ok(Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32))
+    };
+    let snap = |meshes: &[usize], p: Vec3| {
+        closest_point_on_head(head, meshes, p)
+            .map(|(sp, d)| (sp, Some(d)))
+            .ok_or_else(|| "the head has no triangles to snap to".to_string())
+    };
+    if value.is_array() {
+        return snap(&[], position(value)?);
+    }
+    let obj = value
+        .as_object()
+        .ok_or("expected [x, y, z] or {\"mesh\": ..., \"vertex\": ...}")?;
+    if let Some(k) = obj
+        .keys()
+        .find(|k| !["mesh", "vertex", "position"].contains(&k.as_str()))
+    {
+        return Err(format!(
+            "unknown key {k:?} (expected \"mesh\", \"vertex\" or \"position\")"
+        ));
+    }
+    let mesh = match obj.get("mesh") {
+        Some(m) => {
+            let name = m.as_str().ok_or("\"mesh\" must be a string")?;
+            head.mesh_index(name).ok_or_else(|| {
+                let names: Vec<&str> = head.meshes.iter().map(|m| m.name.as_str()).collect();
+                format!("no mesh named {name:?} (meshes: {})", names.join(", "))
+            })?
+        }
+        None if head.meshes.len() == 1 => 0,
+        None => {
+            if obj.contains_key("vertex") {
+                return Err(format!(
+                    "\"mesh\" is required: the head has {} meshes",
+                    head.meshes.len()
+                ));
+            }
+            usize::MAX
+        }
+    };
+    match (obj.get("vertex"), obj.get("position")) {
+        (Some(v), None) => {
+            let count = head.meshes[mesh].positions.len();
+            let i = v
+                .as_u64()
+                .ok_or("\"vertex\" must be a non-negative integer")?;
+            if i as usize >= count {
+                return Err(format!(
+                    "vertex {i} is out of range: mesh {:?} has {count} vertices (0-based)",
+                    head.meshes[mesh].name
+                ));
+            }
+            let sp =
+                SurfacePoint::at_vertex(mesh, &head.meshes[mesh], i as u32).ok_or_else(|| {
+                    format!(
+                        "vertex {i} of mesh {:?} is used by no triangle",
+                        head.meshes[mesh].name
+                    )
+                })?;
+            Ok((sp, None))
+        }
+        (None, Some(p)) => {
+            let meshes = if mesh == usize::MAX {
+                vec![]
+            } else {
+                vec![mesh]
+            };
+            snap(&meshes, position(p)?)
+        }
+        _ => Err("expected exactly one of \"vertex\" or \"position\"".into()),
+    }
+}
+
+/// Feature points of an Xface FDP. Where the FDP names one point on several meshes, the skin's
+/// placement is the feature point and the others are anchors; the skin is the mesh most FDP
+/// items affect. Items on meshes the head lacks are skipped (Xface would crash on them).
+pub fn feature_points_from_fdp(fdp: &Fdp, head: &Head) -> LoadedFeaturePoints {
+    let mut warnings = Vec::new();
+    let mut count: BTreeMap<&str, usize> = BTreeMap::new();
+    for item in &fdp.items {
+        *count.entry(item.affects.as_str()).or_default() += 1;
+    }
+    let skin = count
+        .iter()
+        .max_by_key(|(_, n)| **n)
+        .map(|(m, _)| *m)
+        .unwrap_or("");
+    let mut fps = FeaturePoints {
+        source: fdp.source.clone(),
+        points: BTreeMap::new(),
+        anchors: Vec::new(),
+        declared_fapu: fdp
+            .fapu
+            .map(|f| Fapu::from_distances(f.irisd0, f.es0, f.ens0, f.mns0, f.mw0)),
+    };
+    let mut placed: Vec<(Label, SurfacePoint, bool)> = Vec::new();
+    for item in &fdp.items {
+        let at = format!("{}:{}: <fdp name={:?}>", fdp.source, item.line, item.name);
+        let Some(label) = Label::parse(&item.name) else {
+            warnings.push(format!("{at}: not an MPEG-4 feature point; skipped"));
+            continue;
+        };
+        let Some(m) = head.mesh_index(&item.affects) else {
+            warnings.push(format!(
+                "{at}: the head has no mesh {:?}; skipped",
+                item.affects
+            ));
+            continue;
+        };
+        let mesh = &head.meshes[m];
+        let Some(sp) = SurfacePoint::at_vertex(m, mesh, item.index) else {
+            warnings.push(format!(
+                "{at}: pivot vertex {} is out of range or on no triangle of {:?} ({} vertices); skipped",
+                item.index,
+                mesh.name,
+                mesh.positions.len()
+            ));
+            continue;
+        };
+        placed.push((label, sp, item.affects == skin));
+    }
+    for (label, sp, on_skin) in &placed {
+        let skin_has_it = placed.iter().any(|(l, _, s)| l == label && *s);
+        if (*on_skin || !skin_has_it) && !fps.points.contains_key(label) {
+            fps.points.insert(*label, *sp);
+        } else if fps.points.get(label) != Some(sp) {
+            fps.anchors.push((*label, *sp));
+        }
+    }
+    LoadedFeaturePoints {
+        points: fps,
+        warnings,
+    }
+}
+
+impl FeaturePoints {
+    /// Position of a point in the head frame on the undeformed head.
+    pub fn position(&self, label: &str, head: &Head) -> Option<Vec3> {
+        Some(self.points.get(&Label::parse(label)?)?.position(head))
+    }
+
+    /// FAPU from the points (`Err` names every missing point).
+    pub fn computed_fapu(&self, head: &Head) -> Result<Fapu, FapuError> {
+        Fapu::from_points(|l| self.position(l, head).map(|p| p.to_array()))
+    }
+
+    /// The FAPU this head animates with: declared ones win, else computed from the points.
+    pub fn fapu(&self, head: &Head) -> Result<Fapu, FapuError> {
+        match self.declared_fapu {
+            Some(f) => Ok(f),
+            None => self.computed_fapu(head),
+        }
+    }
+
+    /// Labels missing among `required`.
+    pub fn missing<'a>(&self, required: &[&'a str]) -> Vec<&'a str> {
+        required
+            .iter()
+            .copied()
+            .filter(|l| Label::parse(l).is_none_or(|l| !self.points.contains_key(&l)))
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::head::Mesh;
+
+    fn two_meshes() -> Head {
+        let quad = |name: &str, z: f32| {
+            Mesh::new(
+                name,
+                vec![
+                    Vec3::new(0.0, 0.0, z),
+                    Vec3::new(1.0, 0.0, z),
+                    Vec3::new(1.0, 1.0, z),
+                    Vec3::new(0.0, 1.0, z),
+                ],
+                vec![[0, 1, 2], [0, 2, 3]],
+            )
+        };
+        Head {
+            source: "t".into(),
+            meshes: vec![quad("skin", 0.0), quad("eye", 5.0)],
+        }
+    }
+
+    #[test]
+    fn json_forms_vertex_position_and_mesh_position() {
+        let head = two_meshes();
+        let text = r#"{"feature_points": {"2.1": [0.5, 0.25, 4.0], "8.3": {"mesh": "skin", "vertex": 2},
+                      "3.5": {"mesh": "skin", "position": [0.5, 0.5, 4.9]}}}"#;
+        let got = feature_points_from_json(text, "fp.json", &head).unwrap();
+        let fp = &got.points;
+        assert_eq!(
+            fp.points[&Label::parse("2.1").unwrap()].mesh,
+            1,
+            "nearest mesh is the eye"
+        );
+        assert_eq!(fp.position("8.3", &head), Some(Vec3::new(1.0, 1.0, 0.0)));
+        let p = fp.position("3.5", &head).unwrap();
+        assert!(p.distance(Vec3::new(0.5, 0.5, 0.0)) < 1e-5);
+        assert!(
+            !got.warnings.is_empty(),
+            "4.9 units off the surface is reported"
+        );
+    }
+
+    #[test]
+    fn json_errors_name_the_point_and_the_problem() {
+        let head = two_meshes();
+        let cases = [
+            (
+                r#"{"feature_points": {"2.99": [0,0,0]}}"#,
+                "\"2.99\": not an MPEG-4 feature point",
+            ),
+            (
+                r#"{"feature_points": {"2.1": {"mesh": "skin", "vertex": 4}}}"#,
+                "vertex 4 is out of range",
+            ),
+            (
+                r#"{"feature_points": {"2.1": {"vertex": 1}}}"#,
+                "\"mesh\" is required",
+            ),
+            (
+                r#"{"feature_points": {"2.1": {"mesh": "nose", "vertex": 1}}}"#,
+                "no mesh named \"nose\"",
+            ),
+            (
+                r#"{"feature_points": {"2.1": [0, "a", 0]}}"#,
+                "three finite numbers",
+            ),
+            (r#"{"points": {}}"#, "unknown key \"points\""),
+            (r#"{"feature_points": "#, "fp.json: EOF"),
+        ];
+        for (text, want) in cases {
+            let e = feature_points_from_json(text, "fp.json", &head)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(want), "{text} -> {e}");
+        }
+    }
+
+    #[test]
+    fn fapu_errors_name_each_missing_point() {
+        let head = two_meshes();
+        let got = feature_points_from_json(r#"{"feature_points": {"3.5": [1,1,0]}}"#, "f", &head)
+            .unwrap();
+        let e = got.points.computed_fapu(&head).unwrap_err().to_string();
+        for l in ["3.1", "3.3", "3.6", "9.15", "2.2", "8.3", "8.4"] {
+            assert!(e.contains(l), "{e}");
+        }
+        assert!(!e.contains("3.5"));
+    }
+
+    #[test]
+    fn sidecar_keeps_the_whole_file_name() {
+        assert_eq!(
+            sidecar_path(Path::new("a/head.glb")),
+            PathBuf::from("a/head.glb.fp.json")
+        );
+    }
+}
