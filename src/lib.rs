@@ -4,6 +4,7 @@
 //! Tables ([`fat`]) applied to a head ([`head`]).
 pub mod fap;
 pub mod fat;
+pub mod geometry;
 pub mod head;
 pub mod mpeg4;
 pub mod xface;

@@ -1,0 +1,166 @@
+//! CPU pose of a head for a vector of 68 FAP values: the reference the GPU path is tested against.
+
+use super::compile_csr::FatCsr;
+use super::table::{Fat, TransformKind, interval_weight};
+use crate::head::Head;
+use crate::mpeg4::NUM_FAPS;
+use glam::{Mat4, Quat, Vec3};
+
+/// 68 FAP values, index = FAP number − 1, each in its FAP's FAPU (FAPs 1 and 2 unused here).
+pub type FapValues = [f32; NUM_FAPS];
+
+/// Per-mesh rigid transforms for `values`, `posed_from_deformed` in the head frame: the FAT's
+/// transforms composed in table order (a later one applies after an earlier one).
+pub fn mesh_transforms(fat: &Fat, mesh_count: usize, values: &FapValues) -> Vec<Mat4> {
+    let mut out = vec![Mat4::IDENTITY; mesh_count];
+    for t in &fat.transforms {
+        let f = values[t.fap as usize - 1];
+        if f == 0.0 {
+            continue;
+        }
+        let a = f * fat.fapu.for_fap(t.fap);
+        let m = match t.kind {
+            TransformKind::Rotation { axis, pivot } => {
+                Mat4::from_translation(pivot)
+                    * Mat4::from_quat(Quat::from_axis_angle(axis.normalize_or_zero(), a))
+                    * Mat4::from_translation(-pivot)
+            }
+            TransformKind::Translation { direction } => Mat4::from_translation(direction * a),
+            TransformKind::Scale { factor, pivot } => {
+                Mat4::from_translation(pivot)
+                    * Mat4::from_scale(Vec3::ONE + factor * a)
+                    * Mat4::from_translation(-pivot)
+            }
+        };
+        for &mesh in &t.meshes {
+            if let Some(slot) = out.get_mut(mesh) {
+                *slot = m * *slot;
+            }
+        }
+    }
+    out
+}
+
+/// Posed positions of every mesh, head frame (#meshes lists of #V positions):
+/// `P' = M_mesh · (head_from_mesh · P + Σ_entries Σ_k w_k(F) · d_k)`.
+pub fn pose(head: &Head, fat: &Fat, csr: &FatCsr, values: &FapValues) -> Vec<Vec<Vec3>> {
+    let transforms = mesh_transforms(fat, head.meshes.len(), values);
+    head.meshes
+        .iter()
+        .enumerate()
+        .map(|(m, mesh)| {
+            let base = csr.mesh_offsets[m] as usize;
+            mesh.positions
+                .iter()
+                .enumerate()
+                .map(|(v, &p)| {
+                    let row = base + v;
+                    let mut q = mesh.head_from_mesh.transform_point3(p);
+                    for e in &csr.entries
+                        [csr.row_offsets[row] as usize..csr.row_offsets[row + 1] as usize]
+                    {
+                        let f = values[e.fap as usize];
+                        if f == 0.0 {
+                            continue;
+                        }
+                        let borders = &csr.borders
+                            [e.border_start as usize..(e.border_start + e.border_count) as usize];
+                        for k in 0..=borders.len() {
+                            let w = interval_weight(borders, k, f);
+                            q += w * Vec3::from(
+                                csr.displacements[e.displacement_start as usize + k],
+                            );
+                        }
+                    }
+                    transforms[m].transform_point3(q)
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Convenience for one pose: builds the CSR and poses.
+pub fn pose_once(head: &Head, fat: &Fat, values: &FapValues) -> Vec<Vec<Vec3>> {
+    pose(head, fat, &FatCsr::build(head, fat), values)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fat::table::{FaceDefMesh, FaceDefTransform};
+    use crate::head::Mesh;
+    use crate::mpeg4::Fapu;
+
+    fn setup() -> (Head, Fat) {
+        let mesh = Mesh::new("m", vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]);
+        let head = Head {
+            source: "t".into(),
+            meshes: vec![
+                mesh.clone(),
+                Mesh {
+                    name: "eye".into(),
+                    ..mesh
+                },
+            ],
+        };
+        let fapu = Fapu::from_distances(1024.0, 1024.0, 1024.0, 2048.0, 1024.0); // MNS = 2 per unit
+        let fat = Fat {
+            fapu,
+            meshes: vec![
+                // open_jaw, piecewise: 0.001 per MNS up to 100, then 0.003.
+                FaceDefMesh {
+                    fap: 3,
+                    mesh: 0,
+                    interval_borders: vec![0.0, 100.0],
+                    vertices: vec![1],
+                    displacements: vec![
+                        Vec3::ZERO,
+                        Vec3::new(0.0, -0.001, 0.0),
+                        Vec3::new(0.0, -0.003, 0.0),
+                    ],
+                },
+            ],
+            transforms: vec![FaceDefTransform {
+                fap: 49,
+                meshes: vec![1],
+                kind: TransformKind::Rotation {
+                    axis: Vec3::Y,
+                    pivot: Vec3::ZERO,
+                },
+            }],
+        };
+        (head, fat)
+    }
+
+    #[test]
+    fn piecewise_linear_displacement_uses_fapu() {
+        let (head, fat) = setup();
+        let mut values = [0.0; NUM_FAPS];
+        values[2] = 150.0;
+        let posed = pose_once(&head, &fat, &values);
+        // 100·2·0.001 + 50·2·0.003 = 0.5 down.
+        assert!(
+            (posed[0][1] - Vec3::new(1.0, -0.5, 0.0)).length() < 1e-6,
+            "{}",
+            posed[0][1]
+        );
+        assert_eq!(posed[0][0], Vec3::ZERO);
+        assert_eq!(
+            posed[1], head.meshes[1].positions,
+            "FAP 3 has no entry on mesh 1"
+        );
+    }
+
+    #[test]
+    fn rotation_in_angle_units_turns_x_towards_minus_z() {
+        let (head, fat) = setup();
+        let mut values = [0.0; NUM_FAPS];
+        values[48] = std::f32::consts::FRAC_PI_2 / 1e-5; // a quarter turn in AU
+        let posed = pose_once(&head, &fat, &values);
+        assert!(
+            (posed[1][1] - Vec3::new(0.0, 0.0, -1.0)).length() < 1e-4,
+            "{}",
+            posed[1][1]
+        );
+    }
+}
