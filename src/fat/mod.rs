@@ -1,8 +1,12 @@
 //! Face Animation Tables: the sparse table, its CSR form, the CPU evaluator, file formats.
+mod add_rigid_parts;
 mod compile_csr;
 mod evaluate;
+mod from_fdp;
 mod table;
 
+pub use add_rigid_parts::{RigidParts, add_rigid_parts};
 pub use compile_csr::{FatCsr, FatEntry};
 pub use evaluate::{FapValues, mesh_transforms, pose, pose_once};
+pub use from_fdp::{XfaceVariant, fat_from_fdp};
 pub use table::{FaceDefMesh, FaceDefTransform, Fat, TransformKind, interval_weight};
