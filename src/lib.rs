@@ -6,5 +6,6 @@ pub mod fap;
 pub mod fat;
 pub mod geometry;
 pub mod head;
+pub mod io_atomic;
 pub mod mpeg4;
 pub mod xface;
