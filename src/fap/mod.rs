@@ -1,1 +1,12 @@
 //! FAP streams: frames, the `.fap` text decoder and encoder, timelines.
+mod decode_text;
+mod encode_text;
+mod error;
+mod frame;
+mod timeline;
+
+pub use decode_text::{FapDecoder, MAX_LINE_LEN, decode_all, read_fap_file};
+pub use encode_text::write_fap;
+pub use error::{FapError, FapErrorKind};
+pub use frame::{Expression, FapFrame, FapHeader, FapMask, FapStream, Viseme};
+pub use timeline::{DEFAULT_FPS, MaskedPolicy, Timeline, mirror_lips, resolve};

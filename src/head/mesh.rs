@@ -18,7 +18,11 @@ pub struct Material {
 
 impl Default for Material {
     fn default() -> Self {
-        Material { name: String::new(), base_color: [0.8, 0.8, 0.8, 1.0], texture: None }
+        Material {
+            name: String::new(),
+            base_color: [0.8, 0.8, 0.8, 1.0],
+            texture: None,
+        }
     }
 }
 
@@ -77,14 +81,21 @@ impl Mesh {
             uvs: Vec::new(),
             triangle_uvs: Vec::new(),
             materials: vec![Material::default()],
-            material_ranges: vec![MaterialRange { start: 0, end: n, material: 0 }],
+            material_ranges: vec![MaterialRange {
+                start: 0,
+                end: n,
+                material: 0,
+            }],
             head_from_mesh: Mat4::IDENTITY,
         }
     }
 
     /// Positions in the head frame (#V).
     pub fn head_positions(&self) -> Vec<Vec3> {
-        self.positions.iter().map(|&p| self.head_from_mesh.transform_point3(p)).collect()
+        self.positions
+            .iter()
+            .map(|&p| self.head_from_mesh.transform_point3(p))
+            .collect()
     }
 
     /// Mean edge length in the head frame: the yardstick for geometric tolerances.

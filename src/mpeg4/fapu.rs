@@ -24,8 +24,13 @@ pub enum FapuKind {
 }
 
 impl FapuKind {
-    pub const DISTANCES: [FapuKind; 5] =
-        [FapuKind::Irisd, FapuKind::Es, FapuKind::Ens, FapuKind::Mns, FapuKind::Mw];
+    pub const DISTANCES: [FapuKind; 5] = [
+        FapuKind::Irisd,
+        FapuKind::Es,
+        FapuKind::Ens,
+        FapuKind::Mns,
+        FapuKind::Mw,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -69,8 +74,15 @@ pub struct Fapu {
 pub enum FapuError {
     #[error("cannot compute FAPU: missing feature point(s) {}", .0.join(", "))]
     MissingPoints(Vec<String>),
-    #[error("FAPU {unit} is {value} (from {a} and {b}); it must be positive: are the feature points or the face's axes swapped?")]
-    NotPositive { unit: &'static str, value: f32, a: &'static str, b: &'static str },
+    #[error(
+        "FAPU {unit} is {value} (from {a} and {b}); it must be positive: are the feature points or the face's axes swapped?"
+    )]
+    NotPositive {
+        unit: &'static str,
+        value: f32,
+        a: &'static str,
+        b: &'static str,
+    },
 }
 
 impl Fapu {
@@ -111,7 +123,12 @@ impl Fapu {
         for (&k, &v) in FapuKind::DISTANCES.iter().zip(&d) {
             if !(v > 0.0) {
                 let (a, b, _) = k.defining_points().expect("distance unit");
-                return Err(FapuError::NotPositive { unit: k.name(), value: v, a, b });
+                return Err(FapuError::NotPositive {
+                    unit: k.name(),
+                    value: v,
+                    a,
+                    b,
+                });
             }
         }
         Ok(Fapu::from_distances(d[0], d[1], d[2], d[3], d[4]))
@@ -131,7 +148,9 @@ impl Fapu {
 
     /// Scale for one FAP: model units per FAP unit (radians for AU FAPs); 0 for FAPs 1 and 2.
     pub fn for_fap(&self, fap: u8) -> f32 {
-        super::fap(fap).and_then(|f| f.fapu).map_or(0.0, |k| self.get(k))
+        super::fap(fap)
+            .and_then(|f| f.fapu)
+            .map_or(0.0, |k| self.get(k))
     }
 }
 
@@ -198,6 +217,9 @@ mod tests {
                 _ => [0.0, 0.0, 0.0],
             })
         };
-        assert!(matches!(Fapu::from_points(pts), Err(FapuError::NotPositive { .. })));
+        assert!(matches!(
+            Fapu::from_points(pts),
+            Err(FapuError::NotPositive { .. })
+        ));
     }
 }

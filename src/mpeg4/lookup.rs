@@ -7,7 +7,9 @@ pub const NUM_FAPS: usize = 68;
 
 /// FAP by number 1..=68.
 pub fn fap(number: u8) -> Option<&'static FapInfo> {
-    (1..=NUM_FAPS as u8).contains(&number).then(|| &FAPS[number as usize - 1])
+    (1..=NUM_FAPS as u8)
+        .contains(&number)
+        .then(|| &FAPS[number as usize - 1])
 }
 
 /// FAP by MPEG-4 name (`open_jaw`), BIFS alias (`stretch_l_corner`), `fapN`, or a bare number,
@@ -51,7 +53,11 @@ mod tests {
     fn every_feature_point_of_a_fap_exists() {
         for f in &FAPS {
             for fp in f.feature_points {
-                assert!(feature_point(fp).is_some(), "FAP {} names unknown point {fp}", f.number);
+                assert!(
+                    feature_point(fp).is_some(),
+                    "FAP {} names unknown point {fp}",
+                    f.number
+                );
             }
         }
     }

@@ -1,7 +1,7 @@
 //! The MPEG-4 face animation tables: FAPs, feature points, FAPU.
 mod fap_table;
-mod feature_point_table;
 mod fapu;
+mod feature_point_table;
 mod lookup;
 
 pub use fap_table::{FAPS, FapInfo};
