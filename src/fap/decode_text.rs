@@ -598,6 +598,23 @@ mod tests {
     }
 
     #[test]
+    fn regression_empty_mask_value_line_is_just_the_frame_number() {
+        // song/interpolation_emot.fap frame 0: all-zero mask, value line `0 ` (trailing
+        // space, no values), which must not be skipped as blank nor read as a short line.
+        let text = format!(
+            "2.1 x 25 2\r\n{}\r\n0 \r\n{}\r\n1 5\r\n",
+            mask_line(&[]),
+            mask_line(&[3])
+        );
+        let s = decode(&text).unwrap();
+        assert_eq!(s.frames.len(), 2);
+        assert_eq!(
+            (s.frames[0].mask.count(), s.frames[1].value(3)),
+            (0, Some(5.0))
+        );
+    }
+
+    #[test]
     fn unknown_version_warns() {
         let s = decode("3.0 x 25 0\n").unwrap();
         assert!(
