@@ -2,10 +2,14 @@
 //!
 //! Data flows one way: MPEG-4 tables ([`mpeg4`]) → FAP streams ([`fap`]) → Face Animation
 //! Tables ([`fat`]) applied to a head ([`head`]).
+pub mod cli;
 pub mod fap;
 pub mod fat;
 pub mod geometry;
+pub mod gpu;
 pub mod head;
 pub mod io_atomic;
 pub mod mpeg4;
+pub mod player;
+pub mod rig;
 pub mod xface;

@@ -8,7 +8,7 @@ use crate::head::Head;
 
 /// One (vertex, FAP) entry. Keep in sync with `shaders/deform.wgsl` (`FatEntry`).
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct FatEntry {
     /// FAP index 0..68 (FAP number − 1).
     pub fap: u32,

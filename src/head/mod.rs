@@ -1,13 +1,23 @@
 //! Heads: meshes loaded from glTF, OBJ and VRML97, and their feature points.
 mod closest_point;
 mod feature_points;
+mod load_gltf;
+mod load_head;
+mod load_obj;
+mod load_vrml;
 mod mesh;
 mod surface_point;
+mod write_obj;
 
 pub use closest_point::{ClosestPoint, closest_point_on_head};
 pub use feature_points::{
     FeaturePointError, FeaturePoints, Label, LoadedFeaturePoints, feature_points_from_fdp,
     feature_points_from_json, read_feature_points, sidecar_path,
 };
+pub use load_gltf::load_gltf_slice;
+pub use load_head::{HeadError, LoadedHead, Resources, load_head, load_head_bytes};
+pub use load_obj::load_obj_str;
+pub use load_vrml::load_vrml_str;
 pub use mesh::{Head, Image, Material, MaterialRange, Mesh, Texture};
 pub use surface_point::{SurfacePoint, barycentric};
+pub use write_obj::write_obj;

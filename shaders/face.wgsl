@@ -1,0 +1,69 @@
+// Face shading: vertices pulled from the deformer's posed positions and normals, a key + fill
+// light rig with a soft specular, base colour × texture. Output is linear; the sRGB target
+// encodes it.
+//
+// Keep in sync with src/gpu/renderer.rs (`FrameUniforms`, `MaterialUniforms`, `RenderVertex`).
+
+struct FrameUniforms {
+    clip_from_head: mat4x4<f32>,
+    eye: vec4<f32>,        // camera position, head frame
+    key_dir: vec4<f32>,    // towards the key light, head frame (unit)
+    fill_dir: vec4<f32>,   // towards the fill light
+    key_color: vec4<f32>,
+    fill_color: vec4<f32>,
+    ambient_sky: vec4<f32>,
+    ambient_ground: vec4<f32>,
+};
+
+struct MaterialUniforms {
+    base_color: vec4<f32>,
+    has_texture: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+};
+
+@group(0) @binding(0) var<uniform> frame: FrameUniforms;
+@group(0) @binding(1) var<storage, read> positions: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read> normals: array<vec4<f32>>;
+@group(1) @binding(0) var<uniform> material: MaterialUniforms;
+@group(1) @binding(1) var base_texture: texture_2d<f32>;
+@group(1) @binding(2) var base_sampler: sampler;
+
+struct VertexOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+};
+
+@vertex
+fn vs_main(@location(0) row: u32, @location(1) uv: vec2<f32>) -> VertexOut {
+    var out: VertexOut;
+    let p = positions[row];
+    out.clip = frame.clip_from_head * vec4<f32>(p.xyz, 1.0);
+    out.position = p.xyz;
+    out.normal = normals[row].xyz;
+    out.uv = uv;
+    return out;
+}
+
+@fragment
+fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    var albedo = material.base_color;
+    if (material.has_texture != 0u) {
+        // Mesh v is bottom-up; texture rows are top-down.
+        albedo = albedo * textureSample(base_texture, base_sampler, vec2<f32>(in.uv.x, 1.0 - in.uv.y));
+    }
+    var n = normalize(in.normal);
+    if (!front) { n = -n; } // open meshes (lashes, mouth) are seen from both sides
+    let v = normalize(frame.eye.xyz - in.position);
+    // Half-Lambert wrap on the key keeps the terminator soft, as skin scatters light.
+    let key = max((dot(n, frame.key_dir.xyz) + 0.3) / 1.3, 0.0);
+    let fill = max(dot(n, frame.fill_dir.xyz), 0.0);
+    let hemi = mix(frame.ambient_ground.rgb, frame.ambient_sky.rgb, 0.5 + 0.5 * n.y);
+    let h = normalize(frame.key_dir.xyz + v);
+    let spec = 0.12 * pow(max(dot(n, h), 0.0), 24.0) * key;
+    let rgb = albedo.rgb * (hemi + key * frame.key_color.rgb + fill * frame.fill_color.rgb) + spec * frame.key_color.rgb;
+    return vec4<f32>(rgb, 1.0);
+}

@@ -1,0 +1,144 @@
+//! Raw command-line arguments (clap). Nothing past `Config` reads these.
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "faplay",
+    version,
+    about = "MPEG-4 face animation: play FAP streams on any head"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Describe a .fap stream or a head (meshes, feature points, FAPU, FATs). No FILE: the bundled head.
+    Info {
+        file: Option<PathBuf>,
+        /// Feature points for a head: .json sidecar form or Xface .fdp/.xml.
+        #[arg(long)]
+        fp: Option<PathBuf>,
+    },
+    /// Write the head posed for one frame (and/or explicit FAP values) as OBJ.
+    Pose {
+        #[command(flatten)]
+        head: HeadArgs,
+        /// FAP stream to take the frame from.
+        #[arg(long, value_name = "S.fap")]
+        fap_file: Option<PathBuf>,
+        /// Frame of --fap-file, 0-based, as it appears in the file.
+        #[arg(long, value_name = "N", requires = "fap_file")]
+        frame: Option<usize>,
+        /// FAP values overriding the frame's: `3=500,19=300` or `open_jaw=500`.
+        #[arg(long, value_name = "LIST")]
+        fap: Option<String>,
+        #[command(flatten)]
+        stream: StreamArgs,
+        /// Output OBJ file.
+        #[arg(short, long, value_name = "OUT.obj")]
+        output: PathBuf,
+        /// Replace OUT.obj if it exists.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Render a stream offscreen to numbered PNG frames (and/or a video). No stream: one neutral frame.
+    Render {
+        /// FAP stream to render.
+        #[arg(value_name = "STREAM.fap")]
+        stream: Option<PathBuf>,
+        #[command(flatten)]
+        head: HeadArgs,
+        /// Folder for 000000.png, 000001.png, ...
+        #[arg(short, long, value_name = "DIR")]
+        output: Option<PathBuf>,
+        /// Also (or only) write a video through ffmpeg.
+        #[arg(long, value_name = "OUT.mp4")]
+        video: Option<PathBuf>,
+        #[command(flatten)]
+        view: ViewArgs,
+        /// Output frame rate; frame k shows stream time k / fps (default: the stream's rate).
+        #[arg(long, value_name = "N")]
+        fps: Option<f32>,
+        /// Stop after N images.
+        #[arg(long, value_name = "N")]
+        frames: Option<usize>,
+        /// Begin at the stream's N-th frame (0-based).
+        #[arg(long, value_name = "N", default_value_t = 0)]
+        start: usize,
+        /// Write into a folder that already holds frames (or replace the video).
+        #[arg(long)]
+        force: bool,
+        #[command(flatten)]
+        stream_args: StreamArgs,
+    },
+}
+
+#[derive(Debug, Args, Clone)]
+pub struct ViewArgs {
+    /// Image size.
+    #[arg(long, value_name = "WxH", default_value = "512x512")]
+    pub size: String,
+    /// Camera view of the face.
+    #[arg(long, value_enum, default_value_t = ViewName::Front)]
+    pub view: ViewName,
+    /// Camera yaw in degrees (positive shows the face's left side); overrides --view.
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub yaw: Option<f32>,
+    /// Camera pitch in degrees (positive looks from above).
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub pitch: Option<f32>,
+    /// Background colour, sRGB hex.
+    #[arg(long, value_name = "RRGGBB", default_value = "30343b")]
+    pub background: String,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum ViewName {
+    Front,
+    ThreeQuarter,
+    Profile,
+}
+
+#[derive(Debug, Args, Clone)]
+pub struct HeadArgs {
+    /// Head file (.wrl, .obj, .gltf, .glb); default: the bundled Song head.
+    #[arg(long, value_name = "H")]
+    pub head: Option<PathBuf>,
+    /// Feature points: .json (sidecar form) or Xface .fdp/.xml; default: H.fp.json.
+    #[arg(long, value_name = "F")]
+    pub fp: Option<PathBuf>,
+    /// Face Animation Tables (faplay FAT JSON).
+    #[arg(long, value_name = "T")]
+    pub fat: Option<PathBuf>,
+    /// Which Xface the FDP tables reproduce (FAP 19/20 differ).
+    #[arg(long, value_enum, default_value_t = Variant::Crystal)]
+    pub xface: Variant,
+}
+
+#[derive(Debug, Args, Clone)]
+pub struct StreamArgs {
+    /// What a FAP masked off in a frame does: keep its previous value, or return to 0.
+    #[arg(long, value_enum, default_value_t = Masked::Hold)]
+    pub masked: Masked,
+    /// Xface's inner/outer lip mirroring (4↔51 … 11↔58, 12→59, 13→60 when one is 0).
+    #[arg(long)]
+    pub mirror_lips: bool,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum Masked {
+    Hold,
+    Zero,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum Variant {
+    /// Crystal.TTVS's Xface, which authored Song.
+    Crystal,
+    /// Xface 1.0 (FBK-irst).
+    Xface10,
+}

@@ -1,0 +1,376 @@
+//! Validated configuration: every file loaded and every value checked before anything runs.
+
+use super::args::{self, Cli, Command, HeadArgs, StreamArgs, ViewArgs};
+use super::error::CliError;
+use crate::fap::{self, FapStream, MaskedPolicy};
+use crate::fat::{FapValues, XfaceVariant};
+use crate::gpu::{Camera, View};
+use crate::mpeg4::{self, NUM_FAPS};
+use crate::player::{self, RenderJob};
+use crate::rig::{self, Rig, RigRequest};
+use std::path::{Path, PathBuf};
+
+pub enum Config {
+    InfoStream {
+        path: PathBuf,
+        stream: FapStream,
+    },
+    InfoHead {
+        path: Option<PathBuf>,
+        rig: Result<Rig, CliError>,
+        head: Option<crate::head::Head>,
+    },
+    Pose {
+        rig: Rig,
+        values: FapValues,
+        label: String,
+        output: PathBuf,
+    },
+    Render(Box<RenderJob>),
+}
+
+impl Config {
+    pub fn from_cli(cli: Cli) -> Result<Config, CliError> {
+        match cli.command {
+            Command::Info { file, fp } => match file {
+                Some(path)
+                    if path
+                        .extension()
+                        .is_some_and(|e| e.eq_ignore_ascii_case("fap")) =>
+                {
+                    let stream = fap::read_fap_file(&path)?;
+                    Ok(Config::InfoStream { path, stream })
+                }
+                Some(path) if rig::is_head_file(&path) => {
+                    let request = RigRequest {
+                        head: Some(path.clone()),
+                        feature_points: fp,
+                        ..Default::default()
+                    };
+                    // A head without feature points or FATs is still worth describing.
+                    let rig = rig::load_rig(&request).map_err(CliError::from);
+                    let head = match &rig {
+                        Ok(_) => None,
+                        Err(_) => Some(crate::head::load_head(&path)?.head),
+                    };
+                    Ok(Config::InfoHead {
+                        path: Some(path),
+                        rig,
+                        head,
+                    })
+                }
+                Some(path) => Err(CliError::Usage(format!(
+                    "{}: expected a .fap stream or a head (.wrl, .obj, .gltf, .glb)",
+                    path.display()
+                ))),
+                None => Ok(Config::InfoHead {
+                    path: None,
+                    rig: rig::load_rig(&RigRequest::default()).map_err(CliError::from),
+                    head: None,
+                }),
+            },
+            Command::Pose {
+                head,
+                fap_file,
+                frame,
+                fap,
+                stream,
+                output,
+                force,
+            } => {
+                check_output(&output, force, &head)?;
+                let rig = rig::load_rig(&rig_request(&head))?;
+                let mut values = [0.0; NUM_FAPS];
+                let mut label = String::from("neutral");
+                if let Some(path) = &fap_file {
+                    let s = fap::read_fap_file(path)?;
+                    let n = frame.unwrap_or(0);
+                    if n >= s.frames.len() {
+                        return Err(CliError::Usage(format!(
+                            "--frame {n}: {} has {} frames (0-based)",
+                            path.display(),
+                            s.frames.len()
+                        )));
+                    }
+                    // Resolve up to N so masked FAPs carry forward; mirroring comes after overrides.
+                    values = fap::resolve(&s.frames[..=n], masked_policy(&stream), false)[n];
+                    label = format!("{} frame {n}", path.display());
+                }
+                if let Some(list) = &fap {
+                    for (f, v) in parse_fap_list(list)? {
+                        values[f as usize - 1] = v;
+                    }
+                    label = format!("{label} + {list}");
+                }
+                if stream.mirror_lips {
+                    fap::mirror_lips(&mut values);
+                }
+                Ok(Config::Pose {
+                    rig,
+                    values,
+                    label,
+                    output,
+                })
+            }
+            Command::Render {
+                stream,
+                head,
+                output,
+                video,
+                view,
+                fps,
+                frames,
+                start,
+                force,
+                stream_args,
+            } => {
+                if output.is_none() && video.is_none() {
+                    return Err(CliError::Usage(
+                        "render needs -o DIR (PNG frames) and/or --video OUT.mp4".into(),
+                    ));
+                }
+                if let Some(f) = fps {
+                    if !(f.is_finite() && f > 0.0) {
+                        return Err(CliError::Usage(format!(
+                            "--fps {f}: must be a positive number"
+                        )));
+                    }
+                }
+                if frames == Some(0) {
+                    return Err(CliError::Usage("--frames 0: nothing to render".into()));
+                }
+                if let Some(dir) = &output {
+                    if dir.exists() && !dir.is_dir() {
+                        return Err(CliError::Usage(format!(
+                            "-o {}: not a folder",
+                            dir.display()
+                        )));
+                    }
+                    let n = player::existing_frames(dir);
+                    if n > 0 && !force {
+                        return Err(CliError::Usage(format!(
+                            "-o {}: the folder already holds {n} frames; pass --force to overwrite them",
+                            dir.display()
+                        )));
+                    }
+                }
+                if let Some(v) = &video {
+                    if v.exists() && !force {
+                        return Err(CliError::Usage(format!(
+                            "--video {}: the file exists; pass --force to replace it",
+                            v.display()
+                        )));
+                    }
+                    if !player::ffmpeg_available() {
+                        return Err(CliError::Usage(format!(
+                            "--video {}: ffmpeg is not on PATH (Debian: sudo apt-get install ffmpeg)",
+                            v.display()
+                        )));
+                    }
+                }
+                let (width, height) = parse_size(&view.size)?;
+                let background = parse_color(&view.background)?;
+                let rig = rig::load_rig(&rig_request(&head))?;
+                let (timeline, schedule, rate, warnings) = match &stream {
+                    Some(path) => {
+                        let s = fap::read_fap_file(path)?;
+                        if start >= s.frames.len().max(1) {
+                            return Err(CliError::Usage(format!(
+                                "--start {start}: {} has {} frames (0-based)",
+                                path.display(),
+                                s.frames.len()
+                            )));
+                        }
+                        let mut warnings = s.warnings.clone();
+                        if s.frames
+                            .iter()
+                            .any(|f| f.mask.is_set(1) || f.mask.is_set(2))
+                        {
+                            warnings.push(format!(
+                                "{}: uses FAP 1 (viseme) or 2 (expression); these are decoded but not animated yet",
+                                path.display()
+                            ));
+                        }
+                        let tl = fap::Timeline::new(
+                            &s,
+                            masked_policy(&stream_args),
+                            stream_args.mirror_lips,
+                            None,
+                        );
+                        let schedule = player::frame_schedule(&tl, fps, start, frames);
+                        let rate = fps.unwrap_or(tl.fps());
+                        (Some(tl), schedule, rate, warnings)
+                    }
+                    None => (None, vec![0.0], fps.unwrap_or(25.0), Vec::new()),
+                };
+                let mut all_warnings = rig.warnings.clone();
+                all_warnings.extend(warnings);
+                let camera = camera_for(&rig, &view);
+                let mut rig = rig;
+                rig.warnings = all_warnings;
+                Ok(Config::Render(Box::new(RenderJob {
+                    rig,
+                    timeline,
+                    schedule,
+                    fps: rate,
+                    width,
+                    height,
+                    camera,
+                    background,
+                    frames_dir: output,
+                    video,
+                })))
+            }
+        }
+    }
+}
+
+/// The camera a view asks for, framed on the rig's face.
+pub fn camera_for(rig: &Rig, view: &ViewArgs) -> Camera {
+    let mut camera = Camera::framing(&rig.head, Some(&rig.feature_points));
+    let named = match view.view {
+        args::ViewName::Front => View::Front,
+        args::ViewName::ThreeQuarter => View::ThreeQuarter,
+        args::ViewName::Profile => View::Profile,
+    };
+    camera.yaw_deg = view.yaw.unwrap_or(named.yaw_deg());
+    camera.pitch_deg = view.pitch.unwrap_or(0.0);
+    camera
+}
+
+/// `640x480` → (640, 480).
+pub fn parse_size(s: &str) -> Result<(u32, u32), CliError> {
+    let bad = || {
+        CliError::Usage(format!(
+            "--size {s:?}: expected WxH, e.g. 512x512 (1..=8192 each)"
+        ))
+    };
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let (w, h): (u32, u32) = (
+        w.trim().parse().map_err(|_| bad())?,
+        h.trim().parse().map_err(|_| bad())?,
+    );
+    if !(1..=8192).contains(&w) || !(1..=8192).contains(&h) {
+        return Err(bad());
+    }
+    Ok((w, h))
+}
+
+/// `30343b` or `#30343B` → sRGB components in 0..1.
+pub fn parse_color(s: &str) -> Result<[f32; 3], CliError> {
+    let hex = s.trim().trim_start_matches('#');
+    let bad = || {
+        CliError::Usage(format!(
+            "--background {s:?}: expected RRGGBB hex, e.g. 30343b"
+        ))
+    };
+    if hex.len() != 6 || !hex.bytes().all(|b| b.is_ascii_hexdigit()) {
+        return Err(bad());
+    }
+    let c = |i: usize| {
+        u8::from_str_radix(&hex[i..i + 2], 16)
+            .map(|v| v as f32 / 255.0)
+            .map_err(|_| bad())
+    };
+    Ok([c(0)?, c(2)?, c(4)?])
+}
+
+pub fn rig_request(h: &HeadArgs) -> RigRequest {
+    RigRequest {
+        head: h.head.clone(),
+        feature_points: h.fp.clone(),
+        fat: h.fat.clone(),
+        variant: match h.xface {
+            args::Variant::Crystal => XfaceVariant::Crystal,
+            args::Variant::Xface10 => XfaceVariant::Xface10,
+        },
+    }
+}
+
+pub fn masked_policy(s: &StreamArgs) -> MaskedPolicy {
+    match s.masked {
+        args::Masked::Hold => MaskedPolicy::Hold,
+        args::Masked::Zero => MaskedPolicy::Zero,
+    }
+}
+
+/// Never overwrite the input head, nor an existing file without `--force`.
+fn check_output(output: &Path, force: bool, head: &HeadArgs) -> Result<(), CliError> {
+    let same = |p: &Option<PathBuf>| {
+        p.as_ref().is_some_and(|p| {
+            p == output
+                || (std::fs::canonicalize(p).ok().is_some()
+                    && std::fs::canonicalize(p).ok() == std::fs::canonicalize(output).ok())
+        })
+    };
+    if same(&head.head) || same(&head.fp) || same(&head.fat) {
+        return Err(CliError::Usage(format!(
+            "-o {}: refusing to overwrite an input file",
+            output.display()
+        )));
+    }
+    if output.exists() && !force {
+        return Err(CliError::Usage(format!(
+            "-o {}: the file exists; pass --force to replace it",
+            output.display()
+        )));
+    }
+    Ok(())
+}
+
+/// `3=500,open_jaw=200, 19 = -30` → (FAP number, value in its FAPU).
+pub fn parse_fap_list(list: &str) -> Result<Vec<(u8, f32)>, CliError> {
+    let mut out = Vec::new();
+    for item in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let bad = |why: String| CliError::Usage(format!("--fap {item:?}: {why}"));
+        let (k, v) = item
+            .split_once('=')
+            .ok_or_else(|| bad("expected FAP=VALUE".into()))?;
+        let info = mpeg4::fap_by_name(k).ok_or_else(|| {
+            bad(format!(
+                "{:?} is no MPEG-4 FAP name or number 1..=68",
+                k.trim()
+            ))
+        })?;
+        if info.number <= 2 {
+            return Err(bad(
+                "FAPs 1 (viseme) and 2 (expression) take several values; use a .fap stream".into(),
+            ));
+        }
+        let value: f32 = v
+            .trim()
+            .parse()
+            .map_err(|_| bad(format!("{:?} is not a number", v.trim())))?;
+        if !value.is_finite() {
+            return Err(bad("the value must be finite".into()));
+        }
+        out.push((info.number, value));
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_and_colours_parse_or_say_what_they_expect() {
+        assert_eq!(parse_size("640x480").unwrap(), (640, 480));
+        assert!(
+            parse_size("0x10").is_err() && parse_size("10").is_err() && parse_size("ax3").is_err()
+        );
+        assert_eq!(parse_color("#ff0080").unwrap(), [1.0, 0.0, 128.0 / 255.0]);
+        assert!(parse_color("fff").is_err() && parse_color("zzzzzz").is_err());
+    }
+
+    #[test]
+    fn fap_lists_take_numbers_and_names() {
+        assert_eq!(
+            parse_fap_list("3=500, open_jaw=200,19=-30").unwrap(),
+            vec![(3, 500.0), (3, 200.0), (19, -30.0)]
+        );
+        for bad in ["3", "99=1", "smile=1", "3=x", "1=4", "3=inf"] {
+            assert!(parse_fap_list(bad).is_err(), "{bad}");
+        }
+    }
+}

@@ -1,0 +1,41 @@
+//! Errors of the command line, each with the exit code `main` maps it to.
+
+use crate::{fap, fat, head, rig, xface};
+
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// Arguments that parse but make no sense together.
+    #[error("{0}")]
+    Usage(String),
+    #[error(transparent)]
+    Rig(#[from] rig::RigError),
+    #[error(transparent)]
+    Head(#[from] head::HeadError),
+    #[error(transparent)]
+    Stream(#[from] fap::FapError),
+    #[error(transparent)]
+    Fdp(#[from] xface::FdpError),
+    #[error(transparent)]
+    Fat(#[from] fat::FatJsonError),
+    #[error(transparent)]
+    Gpu(#[from] crate::gpu::GpuError),
+    #[error(transparent)]
+    Render(#[from] crate::player::RenderError),
+    #[error("{file}: {source}")]
+    Write {
+        file: String,
+        source: std::io::Error,
+    },
+}
+
+impl CliError {
+    /// 2: the command line; 3: an input file; 4: writing output; 5: the GPU.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            CliError::Usage(_) => 2,
+            CliError::Write { .. } | CliError::Render(crate::player::RenderError::Output(_)) => 4,
+            CliError::Gpu(_) | CliError::Render(_) => 5,
+            _ => 3,
+        }
+    }
+}

@@ -1,0 +1,55 @@
+//! The command line: raw clap arguments, a validated configuration, one runner per command.
+mod args;
+mod config;
+mod error;
+mod run_info;
+mod run_pose;
+
+pub use args::Cli;
+pub use config::{Config, parse_fap_list};
+pub use error::CliError;
+pub use run_info::{describe_head, describe_stream};
+pub use run_pose::run_pose;
+
+/// Runs a validated configuration; warnings go to `warn`.
+pub fn run(config: Config, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
+    match config {
+        Config::InfoStream { path, stream } => print!("{}", describe_stream(&path, &stream)),
+        Config::InfoHead { path, rig, head } => {
+            if let Ok(r) = &rig {
+                r.warnings.iter().for_each(|w| warn(w));
+            }
+            print!("{}", describe_head(path.as_deref(), &rig, head.as_ref()))
+        }
+        Config::Pose {
+            rig,
+            values,
+            label,
+            output,
+        } => {
+            rig.warnings.iter().for_each(|w| warn(w));
+            run_pose(&rig, &values, &output)?;
+            eprintln!("wrote {} ({label})", output.display());
+        }
+        Config::Render(job) => {
+            job.rig.warnings.iter().for_each(|w| warn(w));
+            let gpu = crate::gpu::Gpu::headless()?;
+            let n = crate::player::render_offscreen(&gpu, &job)?;
+            let to: Vec<String> = job
+                .frames_dir
+                .iter()
+                .map(|d| format!("{}/", d.display()))
+                .chain(job.video.iter().map(|v| v.display().to_string()))
+                .collect();
+            eprintln!(
+                "rendered {n} frames at {} fps, {}x{}, on {} → {}",
+                job.fps,
+                job.width,
+                job.height,
+                gpu.adapter_name(),
+                to.join(" and ")
+            );
+        }
+    }
+    Ok(())
+}

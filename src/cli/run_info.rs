@@ -1,0 +1,206 @@
+//! `faplay info`: what a stream or a head holds.
+
+use super::error::CliError;
+use crate::fap::FapStream;
+use crate::head::Head;
+use crate::mpeg4::{self, FapuKind, NUM_FAPS};
+use crate::rig::{FatOrigin, Rig};
+use std::fmt::Write;
+use std::path::Path;
+
+pub fn describe_stream(path: &Path, s: &FapStream) -> String {
+    let mut o = String::new();
+    let _ = writeln!(o, "{}: MPEG-4 FAP stream", path.display());
+    match &s.header {
+        Some(h) => {
+            let _ = writeln!(o, "  version     {}", h.version);
+            let _ = writeln!(o, "  name        {}", h.name);
+            let _ = writeln!(o, "  fps         {}", h.fps);
+            let _ = writeln!(
+                o,
+                "  frames      {} (header says {})",
+                s.frames.len(),
+                h.frame_count
+            );
+            let d = if s.frames.is_empty() {
+                0.0
+            } else {
+                (s.frames.len() - 1) as f64 / h.fps as f64
+            };
+            let _ = writeln!(o, "  duration    {d:.3} s");
+        }
+        None => {
+            let _ = writeln!(o, "  no header; frames {}", s.frames.len());
+        }
+    }
+    if let (Some(a), Some(b)) = (s.frames.first(), s.frames.last()) {
+        let _ = writeln!(o, "  numbers     {} .. {}", a.number, b.number);
+    }
+    let mut range = [(f32::INFINITY, f32::NEG_INFINITY, 0usize); NUM_FAPS];
+    for f in &s.frames {
+        for fap in f.mask.iter() {
+            let r = &mut range[fap as usize - 1];
+            let v = f.values[fap as usize - 1];
+            *r = (r.0.min(v), r.1.max(v), r.2 + 1);
+        }
+    }
+    let used: Vec<usize> = (0..NUM_FAPS).filter(|&i| range[i].2 > 0).collect();
+    let _ = writeln!(o, "  FAPs used   {}", used.len());
+    for i in used {
+        let info = &mpeg4::FAPS[i];
+        let (lo, hi, n) = range[i];
+        if i < 2 {
+            let _ = writeln!(
+                o,
+                "    {:>2} {:<22} in {n} frames (high-level; not animated yet)",
+                i + 1,
+                info.name
+            );
+        } else {
+            let unit = info.fapu.map_or("", FapuKind::name);
+            let _ = writeln!(
+                o,
+                "    {:>2} {:<22} {:>10.2} .. {:<10.2} {unit:<5} in {n} frames",
+                i + 1,
+                info.name,
+                lo,
+                hi
+            );
+        }
+    }
+    for w in &s.warnings {
+        let _ = writeln!(o, "  warning: {w}");
+    }
+    o
+}
+
+pub fn describe_head(
+    path: Option<&Path>,
+    rig: &Result<Rig, CliError>,
+    bare: Option<&Head>,
+) -> String {
+    let mut o = String::new();
+    let head = match (rig, bare) {
+        (Ok(r), _) => &r.head,
+        (Err(_), Some(h)) => h,
+        (Err(e), None) => return format!("{e}\n"),
+    };
+    let name = path.map_or_else(
+        || crate::rig::SONG_NAME.to_string(),
+        |p| p.display().to_string(),
+    );
+    let _ = writeln!(
+        o,
+        "{name}: head, {} meshes, {} vertices, {} triangles",
+        head.meshes.len(),
+        head.vertex_count(),
+        head.triangle_count()
+    );
+    if let Some((lo, hi)) = head.bounds() {
+        let _ = writeln!(
+            o,
+            "  bounds      {lo:.3} .. {hi:.3} (diagonal {:.3})",
+            lo.distance(hi)
+        );
+    }
+    for m in &head.meshes {
+        let tex = m
+            .materials
+            .iter()
+            .find_map(|mat| mat.texture.as_ref())
+            .map_or(String::new(), |t| {
+                format!(
+                    ", texture {} {}x{}",
+                    t.source,
+                    t.image.width(),
+                    t.image.height()
+                )
+            });
+        let _ = writeln!(
+            o,
+            "  mesh {:<28} {:>6} v {:>6} t{}",
+            m.name,
+            m.positions.len(),
+            m.triangles.len(),
+            tex
+        );
+    }
+    let rig = match rig {
+        Ok(r) => r,
+        Err(e) => {
+            let _ = writeln!(o, "  not animatable: {e}");
+            return o;
+        }
+    };
+    let fps = &rig.feature_points;
+    let labels: Vec<String> = fps.points.keys().map(|l| l.to_string()).collect();
+    let _ = writeln!(
+        o,
+        "  feature points {} of 84 from {} (skin: {}): {}",
+        labels.len(),
+        fps.source,
+        head.meshes[rig.skin].name,
+        labels.join(" ")
+    );
+    if !fps.anchors.is_empty() {
+        let a: Vec<String> = fps
+            .anchors
+            .iter()
+            .map(|(l, sp)| format!("{l}@{}", head.meshes[sp.mesh].name))
+            .collect();
+        let _ = writeln!(o, "  anchors     {}", a.join(" "));
+    }
+    let _ = writeln!(o, "  FAPU used   {}", rig.fat.fapu);
+    if let Some(d) = fps.declared_fapu {
+        let _ = writeln!(o, "  declared    {d}");
+    }
+    match fps.computed_fapu(head) {
+        Ok(c) => {
+            let _ = writeln!(o, "  computed    {c}");
+        }
+        Err(e) => {
+            let _ = writeln!(o, "  computed    n/a: {e}");
+        }
+    }
+    let origin = match &rig.fat_origin {
+        FatOrigin::Fdp(f) => format!("Xface FDP {f} + faplay rigid parts"),
+        FatOrigin::Json(f) => format!("FAT JSON {f}"),
+    };
+    let faps = rig.fat.faps();
+    let _ = writeln!(
+        o,
+        "  FATs        {} FAPs, {} vertex entries, {} transforms, from {origin}",
+        faps.len(),
+        rig.fat.entry_count(),
+        rig.fat.transforms.len()
+    );
+    let list: Vec<String> = faps
+        .iter()
+        .map(|f| format!("{f} {}", mpeg4::FAPS[*f as usize - 1].name))
+        .collect();
+    for chunk in list.chunks(4) {
+        let _ = writeln!(o, "    {}", chunk.join(", "));
+    }
+    if let Some(p) = &rig.parts {
+        for (m, c, r) in &p.eyes {
+            let _ = writeln!(
+                o,
+                "  eyeball     {} centre {c:.3} radius {r:.3}",
+                head.meshes[*m].name
+            );
+        }
+        if let Some(t) = p.lower_teeth {
+            let _ = writeln!(
+                o,
+                "  jaw         {} follows FAPs 3, 14, 15 rigidly",
+                head.meshes[t].name
+            );
+        }
+        let _ = writeln!(
+            o,
+            "  head pivot  {:.3} (FAPs 48-50, 1e-5 rad per unit, M = Rx(48)·Ry(49)·Rz(50))",
+            p.head_pivot
+        );
+    }
+    o
+}

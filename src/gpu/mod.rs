@@ -1,0 +1,16 @@
+//! GPU: device, sparse-FAT deformer, renderer, offscreen readback.
+mod camera;
+mod context;
+mod deformer;
+mod head_pipeline;
+mod offscreen;
+mod readback;
+mod renderer;
+
+pub use camera::{Camera, View};
+pub use context::{Gpu, GpuError};
+pub use deformer::{Deformer, DeformerOptions};
+pub use head_pipeline::HeadPipeline;
+pub use offscreen::{OFFSCREEN_FORMAT, OffscreenTarget};
+pub use readback::read_buffer;
+pub use renderer::{HeadDraw, Renderer};

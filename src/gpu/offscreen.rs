@@ -1,0 +1,123 @@
+//! An offscreen render target (MSAA colour, resolve, depth) and its padded readback.
+
+use super::context::{Gpu, GpuError};
+use super::readback::read_buffer;
+use super::renderer::{DEPTH_FORMAT, SAMPLE_COUNT};
+
+pub const OFFSCREEN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+
+/// Textures of one image size, reused frame after frame.
+pub struct OffscreenTarget {
+    pub width: u32,
+    pub height: u32,
+    msaa: wgpu::TextureView,
+    resolve: wgpu::Texture,
+    resolve_view: wgpu::TextureView,
+    depth: wgpu::TextureView,
+    readback: wgpu::Buffer,
+    padded_row: u32,
+}
+
+impl OffscreenTarget {
+    pub fn new(gpu: &Gpu, width: u32, height: u32) -> OffscreenTarget {
+        let size = wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        };
+        let texture = |label, format, samples, usage| {
+            gpu.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size,
+                mip_level_count: 1,
+                sample_count: samples,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let attach = wgpu::TextureUsages::RENDER_ATTACHMENT;
+        let msaa = texture(
+            "OffscreenTarget::msaa",
+            OFFSCREEN_FORMAT,
+            SAMPLE_COUNT,
+            attach,
+        )
+        .create_view(&Default::default());
+        let resolve = texture(
+            "OffscreenTarget::resolve",
+            OFFSCREEN_FORMAT,
+            1,
+            attach | wgpu::TextureUsages::COPY_SRC,
+        );
+        let resolve_view = resolve.create_view(&Default::default());
+        let depth = texture("OffscreenTarget::depth", DEPTH_FORMAT, SAMPLE_COUNT, attach)
+            .create_view(&Default::default());
+        // copy_texture_to_buffer needs rows padded to 256 bytes.
+        let padded_row = (4 * width).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let readback = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("OffscreenTarget::readback"),
+            size: padded_row as u64 * height as u64,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        OffscreenTarget {
+            width,
+            height,
+            msaa,
+            resolve,
+            resolve_view,
+            depth,
+            readback,
+            padded_row,
+        }
+    }
+
+    pub fn views(&self) -> (&wgpu::TextureView, &wgpu::TextureView, &wgpu::TextureView) {
+        (&self.msaa, &self.resolve_view, &self.depth)
+    }
+
+    pub fn aspect(&self) -> f32 {
+        self.width as f32 / self.height as f32
+    }
+
+    /// Records the copy of the resolved image into the readback buffer.
+    pub fn encode_copy(&self, encoder: &mut wgpu::CommandEncoder) {
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.resolve,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.padded_row),
+                    rows_per_image: Some(self.height),
+                },
+            },
+            wgpu::Extent3d {
+                width: self.width,
+                height: self.height,
+                depth_or_array_layers: 1,
+            },
+        );
+    }
+
+    /// Waits for the GPU and returns the image (sRGB RGBA8), row padding removed.
+    pub fn read_image(&self, gpu: &Gpu) -> Result<image::RgbaImage, GpuError> {
+        let data = read_buffer(gpu, &self.readback)?;
+        let row = 4 * self.width as usize;
+        let mut pixels = Vec::with_capacity(row * self.height as usize);
+        for y in 0..self.height as usize {
+            let start = y * self.padded_row as usize;
+            pixels.extend_from_slice(&data[start..start + row]);
+        }
+        image::RgbaImage::from_raw(self.width, self.height, pixels)
+            .ok_or_else(|| GpuError::Readback("image size".into()))
+    }
+}

@@ -1,0 +1,439 @@
+//! The long-lived renderer (pipeline, layouts, sampler) and the per-head draw data.
+
+use super::camera::Camera;
+use super::context::Gpu;
+use super::deformer::Deformer;
+use crate::head::{Head, Image};
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat4, Vec3, Vec4};
+use std::collections::HashMap;
+use wgpu::util::DeviceExt;
+
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+pub const SAMPLE_COUNT: u32 = 4;
+
+/// Keep in sync with `shaders/face.wgsl` (`FrameUniforms`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+struct FrameUniforms {
+    clip_from_head: Mat4,
+    eye: Vec4,
+    key_dir: Vec4,
+    fill_dir: Vec4,
+    key_color: Vec4,
+    fill_color: Vec4,
+    ambient_sky: Vec4,
+    ambient_ground: Vec4,
+}
+
+/// Keep in sync with `shaders/face.wgsl` (`MaterialUniforms`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+struct MaterialUniforms {
+    base_color: [f32; 4],
+    has_texture: u32,
+    _pad: [u32; 3],
+}
+
+/// One corner of the drawn mesh: which deformed row it shows and its UV. Rows repeat where
+/// UV seams split a vertex; the file's vertex order is never touched.
+/// Keep in sync with `shaders/face.wgsl` (`vs_main` inputs).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+struct RenderVertex {
+    row: u32,
+    uv: [f32; 2],
+}
+
+/// Pipeline and layouts for one colour format; shared by every head and target.
+pub struct Renderer {
+    pipeline: wgpu::RenderPipeline,
+    frame_layout: wgpu::BindGroupLayout,
+    material_layout: wgpu::BindGroupLayout,
+    sampler: wgpu::Sampler,
+    pub format: wgpu::TextureFormat,
+}
+
+/// A head's GPU draw data: render vertices, indices, materials, frame uniforms.
+pub struct HeadDraw {
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    frame_uniforms: wgpu::Buffer,
+    frame_bind_group: wgpu::BindGroup,
+    materials: Vec<(wgpu::BindGroup, wgpu::Buffer)>,
+    _textures: Vec<wgpu::Texture>,
+    /// (index range, material) per draw call.
+    draws: Vec<(std::ops::Range<u32>, usize)>,
+}
+
+impl Renderer {
+    pub fn new(gpu: &Gpu, format: wgpu::TextureFormat) -> Renderer {
+        let device = &gpu.device;
+        let buffer_entry = |binding, ty, visibility| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility,
+            ty: wgpu::BindingType::Buffer {
+                ty,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let storage = wgpu::BufferBindingType::Storage { read_only: true };
+        let both = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
+        let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("Renderer::frame_layout"),
+            entries: &[
+                buffer_entry(0, wgpu::BufferBindingType::Uniform, both),
+                buffer_entry(1, storage, wgpu::ShaderStages::VERTEX),
+                buffer_entry(2, storage, wgpu::ShaderStages::VERTEX),
+            ],
+        });
+        let material_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("Renderer::material_layout"),
+            entries: &[
+                buffer_entry(
+                    0,
+                    wgpu::BufferBindingType::Uniform,
+                    wgpu::ShaderStages::FRAGMENT,
+                ),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("Renderer::face_shader"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("../../shaders/face.wgsl").into()),
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("Renderer::pipeline_layout"),
+            bind_group_layouts: &[Some(&frame_layout), Some(&material_layout)],
+            immediate_size: 0,
+        });
+        let attributes = wgpu::vertex_attr_array![0 => Uint32, 1 => Float32x2];
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("Renderer::pipeline"),
+            layout: Some(&layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: size_of::<RenderVertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &attributes,
+                })],
+            },
+            // No culling: Song's lashes and mouth are open, single-sided meshes.
+            primitive: wgpu::PrimitiveState {
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: wgpu::MultisampleState {
+                count: SAMPLE_COUNT,
+                ..Default::default()
+            },
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("Renderer::sampler"),
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
+        Renderer {
+            pipeline,
+            frame_layout,
+            material_layout,
+            sampler,
+            format,
+        }
+    }
+
+    /// Uploads `head`'s render vertices, indices and materials; positions and normals come
+    /// from `deformer` every frame.
+    pub fn prepare_head(&self, gpu: &Gpu, head: &Head, deformer: &Deformer) -> HeadDraw {
+        let device = &gpu.device;
+        let mut vertices: Vec<RenderVertex> = Vec::new();
+        let mut indices: Vec<u32> = Vec::new();
+        let mut draws = Vec::new();
+        let mut materials = Vec::new();
+        let mut textures: Vec<wgpu::Texture> = Vec::new();
+        let mut texture_of: HashMap<*const image::RgbaImage, usize> = HashMap::new();
+        let white = std::sync::Arc::new(image::RgbaImage::from_pixel(1, 1, image::Rgba([255; 4])));
+        let mut row_base = 0u32;
+        for mesh in &head.meshes {
+            let mut corner: HashMap<(u32, u32), u32> = HashMap::new();
+            let with_uv = !mesh.uvs.is_empty() && mesh.triangle_uvs.len() == mesh.triangles.len();
+            let mut mesh_material_index = Vec::new();
+            for mat in &mesh.materials {
+                let image: &Image = mat.texture.as_ref().map_or(&white, |t| &t.image);
+                let t = *texture_of
+                    .entry(std::sync::Arc::as_ptr(image))
+                    .or_insert_with(|| {
+                        textures.push(upload_texture(gpu, image));
+                        textures.len() - 1
+                    });
+                let uniforms = MaterialUniforms {
+                    base_color: mat.base_color,
+                    has_texture: mat.texture.is_some() as u32,
+                    _pad: [0; 3],
+                };
+                let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("HeadDraw::material_uniforms"),
+                    contents: bytemuck::bytes_of(&uniforms),
+                    usage: wgpu::BufferUsages::UNIFORM,
+                });
+                let view = textures[t].create_view(&Default::default());
+                let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("HeadDraw::material_bind_group"),
+                    layout: &self.material_layout,
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: buffer.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: wgpu::BindingResource::TextureView(&view),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 2,
+                            resource: wgpu::BindingResource::Sampler(&self.sampler),
+                        },
+                    ],
+                });
+                materials.push((bind_group, buffer));
+                mesh_material_index.push(materials.len() - 1);
+            }
+            let first_index = indices.len() as u32;
+            for (t, tri) in mesh.triangles.iter().enumerate() {
+                for k in 0..3 {
+                    let uv_index = if with_uv {
+                        mesh.triangle_uvs[t][k]
+                    } else {
+                        u32::MAX
+                    };
+                    let id = *corner.entry((tri[k], uv_index)).or_insert_with(|| {
+                        let uv = mesh
+                            .uvs
+                            .get(uv_index as usize)
+                            .map_or([0.0; 2], |u| u.to_array());
+                        vertices.push(RenderVertex {
+                            row: row_base + tri[k],
+                            uv,
+                        });
+                        vertices.len() as u32 - 1
+                    });
+                    indices.push(id);
+                }
+            }
+            for r in &mesh.material_ranges {
+                let range = first_index + 3 * r.start..first_index + 3 * r.end;
+                if let Some(&m) = mesh_material_index.get(r.material as usize) {
+                    if !range.is_empty() {
+                        draws.push((range, m));
+                    }
+                }
+            }
+            row_base += mesh.positions.len() as u32;
+        }
+        if vertices.is_empty() {
+            vertices.push(RenderVertex {
+                row: 0,
+                uv: [0.0; 2],
+            });
+        }
+        let vertices_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("HeadDraw::vertices"),
+            contents: bytemuck::cast_slice(&vertices),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        indices.resize(indices.len().max(3), 0);
+        let indices_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("HeadDraw::indices"),
+            contents: bytemuck::cast_slice(&indices),
+            usage: wgpu::BufferUsages::INDEX,
+        });
+        let frame_uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("HeadDraw::frame_uniforms"),
+            size: size_of::<FrameUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let frame_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("HeadDraw::frame_bind_group"),
+            layout: &self.frame_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: frame_uniforms.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: deformer.positions().as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: deformer.normals().as_entire_binding(),
+                },
+            ],
+        });
+        HeadDraw {
+            vertices: vertices_buf,
+            indices: indices_buf,
+            frame_uniforms,
+            frame_bind_group,
+            materials,
+            _textures: textures,
+            draws,
+        }
+    }
+
+    /// Writes the camera and lights for this frame.
+    pub fn set_camera(&self, gpu: &Gpu, draw: &HeadDraw, camera: &Camera, aspect: f32) {
+        let eye = camera.eye();
+        let forward = (camera.target - eye).normalize();
+        let right = forward.cross(Vec3::Y).normalize_or(Vec3::X);
+        let up = right.cross(forward);
+        // Key high on the camera's left and in front, fill low on the right: a portrait rig.
+        let key = (-0.55 * right + 0.6 * up - 0.6 * forward).normalize();
+        let fill = (0.7 * right - 0.1 * up - 0.7 * forward).normalize();
+        let u = FrameUniforms {
+            clip_from_head: camera.clip_from_head(aspect),
+            eye: eye.extend(1.0),
+            key_dir: key.extend(0.0),
+            fill_dir: fill.extend(0.0),
+            key_color: Vec4::new(1.0, 0.95, 0.88, 0.0) * 0.85,
+            fill_color: Vec4::new(0.75, 0.82, 1.0, 0.0) * 0.3,
+            ambient_sky: Vec4::new(0.24, 0.24, 0.27, 0.0),
+            ambient_ground: Vec4::new(0.13, 0.11, 0.10, 0.0),
+        };
+        gpu.queue
+            .write_buffer(&draw.frame_uniforms, 0, bytemuck::bytes_of(&u));
+    }
+
+    /// Records the draw of `draw` into a render pass on `color` (MSAA) resolving to `resolve`.
+    pub fn encode(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        draw: &HeadDraw,
+        color: &wgpu::TextureView,
+        resolve: &wgpu::TextureView,
+        depth: &wgpu::TextureView,
+        background: [f32; 3],
+    ) {
+        // The clear colour is given in sRGB like `--background`; the target wants linear.
+        let lin = |c: f32| {
+            if c <= 0.04045 {
+                c / 12.92
+            } else {
+                ((c + 0.055) / 1.055).powf(2.4)
+            }
+        };
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("Renderer::pass"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: color,
+                depth_slice: None,
+                resolve_target: Some(resolve),
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: lin(background[0]) as f64,
+                        g: lin(background[1]) as f64,
+                        b: lin(background[2]) as f64,
+                        a: 1.0,
+                    }),
+                    store: wgpu::StoreOp::Discard,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: depth,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &draw.frame_bind_group, &[]);
+        pass.set_vertex_buffer(0, draw.vertices.slice(..));
+        pass.set_index_buffer(draw.indices.slice(..), wgpu::IndexFormat::Uint32);
+        for (range, m) in &draw.draws {
+            pass.set_bind_group(1, &draw.materials[*m].0, &[]);
+            pass.draw_indexed(range.clone(), 0, 0..1);
+        }
+    }
+}
+
+fn upload_texture(gpu: &Gpu, image: &image::RgbaImage) -> wgpu::Texture {
+    let size = wgpu::Extent3d {
+        width: image.width().max(1),
+        height: image.height().max(1),
+        depth_or_array_layers: 1,
+    };
+    let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("HeadDraw::texture"),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba8UnormSrgb,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    gpu.queue.write_texture(
+        wgpu::TexelCopyTextureInfo {
+            texture: &texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        image.as_raw(),
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(4 * size.width),
+            rows_per_image: Some(size.height),
+        },
+        size,
+    );
+    texture
+}

@@ -1,0 +1,382 @@
+//! glTF 2.0 (`.gltf` with data-URI or external buffers, `.glb`) via the gltf crate.
+//!
+//! Every primitive of every mesh instance in the default scene becomes one [`Mesh`], placed
+//! by its node's world transform. Buffers and images are fetched through the caller's
+//! resource closure so embedded heads work without files.
+
+use super::load_head::{HeadError, LoadedHead, Resources, TextureCache};
+use super::mesh::{Head, Material, MaterialRange, Mesh, Texture};
+use glam::{Mat4, Vec2, Vec3};
+use gltf::mesh::Mode;
+use std::collections::HashMap;
+
+/// Node hierarchy depth accepted; the gltf crate does not reject cycles, so this ends them.
+const MAX_DEPTH: usize = 64;
+
+/// Loads a `.gltf` (JSON) or `.glb` (binary) head from memory. `resources` maps external
+/// buffer and image URIs (relative to the file) to bytes; data URIs and the GLB chunk are
+/// decoded directly.
+pub fn load_gltf_slice(
+    bytes: &[u8],
+    source: &str,
+    resources: Resources,
+) -> Result<LoadedHead, HeadError> {
+    // The gltf crate has panicking arithmetic on some malformed inputs (e.g. zero-length
+    // sparse accessors, GLB lengths); a bad file must be an error, not a crash.
+    let run = std::panic::AssertUnwindSafe(|| load(bytes, source, resources));
+    std::panic::catch_unwind(run).unwrap_or_else(|_| {
+        Err(HeadError::invalid(
+            source,
+            "malformed glTF (the gltf reader panicked)",
+        ))
+    })
+}
+
+struct Loader<'a> {
+    file: &'a str,
+    buffers: Vec<Vec<u8>>,
+    textures: TextureCache<'a>,
+    images: HashMap<usize, Option<Texture>>,
+    warnings: Vec<String>,
+    meshes: Vec<Mesh>,
+    /// How often each glTF mesh has been instanced so far.
+    instances: HashMap<usize, usize>,
+}
+
+fn load(bytes: &[u8], source: &str, resources: Resources) -> Result<LoadedHead, HeadError> {
+    let gltf = gltf::Gltf::from_slice(bytes)
+        .map_err(|e| HeadError::invalid(source, format!("not valid glTF: {e}")))?;
+    let doc = &gltf.document;
+    let mut buffers = Vec::new();
+    for b in doc.buffers() {
+        let data = match b.source() {
+            gltf::buffer::Source::Bin => gltf.blob.clone(),
+            gltf::buffer::Source::Uri(uri) => match decode_data_uri(uri) {
+                Some(d) => Some(d),
+                None => resources(uri),
+            },
+        };
+        let Some(data) = data else {
+            return Err(HeadError::invalid(
+                source,
+                format!("buffer {}: data not found", b.index()),
+            ));
+        };
+        if data.len() < b.length() {
+            return Err(HeadError::invalid(
+                source,
+                format!(
+                    "buffer {}: {} bytes, but byteLength says {}",
+                    b.index(),
+                    data.len(),
+                    b.length()
+                ),
+            ));
+        }
+        buffers.push(data);
+    }
+    let mut l = Loader {
+        file: source,
+        buffers,
+        textures: TextureCache::new(source, resources),
+        images: HashMap::new(),
+        warnings: Vec::new(),
+        meshes: Vec::new(),
+        instances: HashMap::new(),
+    };
+    let roots: Vec<gltf::Node> = match doc.default_scene().or_else(|| doc.scenes().next()) {
+        Some(s) => s.nodes().collect(),
+        None => {
+            // No scene: the nodes nobody lists as a child are the roots.
+            let children: Vec<usize> = doc
+                .nodes()
+                .flat_map(|n| n.children().map(|c| c.index()))
+                .collect();
+            doc.nodes()
+                .filter(|n| !children.contains(&n.index()))
+                .collect()
+        }
+    };
+    for n in roots {
+        l.node(&n, Mat4::IDENTITY, 0)?;
+    }
+    Ok(LoadedHead {
+        head: Head {
+            source: source.to_string(),
+            meshes: l.meshes,
+        },
+        warnings: l.warnings,
+    })
+}
+
+impl Loader<'_> {
+    fn err(&self, what: impl Into<String>) -> HeadError {
+        HeadError::invalid(self.file, what)
+    }
+
+    fn node(&mut self, node: &gltf::Node, parent: Mat4, depth: usize) -> Result<(), HeadError> {
+        if depth > MAX_DEPTH {
+            return Err(self.err(format!(
+                "node {}: hierarchy deeper than {MAX_DEPTH} (a cycle?)",
+                node.index()
+            )));
+        }
+        let m = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+        if !m.is_finite() {
+            return Err(self.err(format!("node {}: transform is not finite", node.index())));
+        }
+        if let Some(mesh) = node.mesh() {
+            let seen = self.instances.entry(mesh.index()).or_insert(0);
+            *seen += 1;
+            let suffix = if *seen > 1 {
+                format!(
+                    "@{}",
+                    node.name()
+                        .map_or_else(|| format!("node{}", node.index()), str::to_string)
+                )
+            } else {
+                String::new()
+            };
+            let base = mesh
+                .name()
+                .map_or_else(|| format!("mesh{}", mesh.index()), str::to_string);
+            for (k, prim) in mesh.primitives().enumerate() {
+                let name = if k == 0 {
+                    format!("{base}{suffix}")
+                } else {
+                    format!("{base}#{k}{suffix}")
+                };
+                if let Some(mut out) = self.primitive(&prim, &name)? {
+                    out.head_from_mesh = m;
+                    self.meshes.push(out);
+                }
+            }
+        }
+        for c in node.children() {
+            self.node(&c, m, depth + 1)?;
+        }
+        Ok(())
+    }
+
+    /// Checks an accessor lies inside its buffer, since the gltf crate trusts the file.
+    fn check(&self, acc: &gltf::Accessor, what: &str, name: &str) -> Result<(), HeadError> {
+        let bad = |why: &str| {
+            self.err(format!(
+                "mesh {name}: {what} accessor {}: {why}",
+                acc.index()
+            ))
+        };
+        if acc.sparse().is_some_and(|s| s.count() == 0) {
+            return Err(bad("sparse count is 0"));
+        }
+        let Some(view) = acc.view() else {
+            return Ok(());
+        };
+        let buf = self.buffers.get(view.buffer().index()).map_or(0, Vec::len);
+        let view_end = view.offset().checked_add(view.length());
+        if view_end.is_none_or(|e| e > buf) {
+            return Err(bad("buffer view runs past the end of its buffer"));
+        }
+        let elem = acc.size();
+        let stride = view.stride().unwrap_or(elem);
+        let end = acc
+            .count()
+            .checked_sub(1)
+            .and_then(|n| n.checked_mul(stride))
+            .and_then(|x| x.checked_add(acc.offset()))
+            .and_then(|x| x.checked_add(elem));
+        match end {
+            _ if acc.count() == 0 => Ok(()),
+            Some(e) if e <= view.length() => Ok(()),
+            _ => Err(bad("runs past the end of its buffer view")),
+        }
+    }
+
+    fn primitive(&mut self, prim: &gltf::Primitive, name: &str) -> Result<Option<Mesh>, HeadError> {
+        let mode = prim.mode();
+        if !matches!(
+            mode,
+            Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+        ) {
+            self.warnings.push(format!(
+                "{}: mesh {name}: skipped {mode:?} primitive",
+                self.file
+            ));
+            return Ok(None);
+        }
+        let Some(pos_acc) = prim.get(&gltf::Semantic::Positions) else {
+            self.warnings.push(format!(
+                "{}: mesh {name}: primitive without POSITION skipped",
+                self.file
+            ));
+            return Ok(None);
+        };
+        if pos_acc.data_type() != gltf::accessor::DataType::F32
+            || pos_acc.dimensions() != gltf::accessor::Dimensions::Vec3
+        {
+            return Err(self.err(format!("mesh {name}: POSITION must be float VEC3")));
+        }
+        self.check(&pos_acc, "POSITION", name)?;
+        if let Some(i) = prim.indices() {
+            self.check(&i, "indices", name)?;
+        }
+        let uv_acc = prim.get(&gltf::Semantic::TexCoords(0));
+        if let Some(a) = &uv_acc {
+            self.check(a, "TEXCOORD_0", name)?;
+        }
+        let buffers = &self.buffers;
+        let reader = prim.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
+        let positions: Vec<Vec3> = match reader.read_positions() {
+            Some(it) => it.map(Vec3::from).collect(),
+            None if pos_acc.count() == 0 => Vec::new(),
+            None => return Err(self.err(format!("mesh {name}: POSITION data unreadable"))),
+        };
+        if positions.len() != pos_acc.count() {
+            return Err(self.err(format!("mesh {name}: POSITION data shorter than its count")));
+        }
+        if positions.iter().any(|p| !p.is_finite()) {
+            return Err(self.err(format!("mesh {name}: POSITION has a non-finite coordinate")));
+        }
+        let indices: Vec<u32> = match (prim.indices(), reader.read_indices()) {
+            (None, _) => (0..positions.len() as u32).collect(),
+            (Some(a), _) if a.count() == 0 => Vec::new(),
+            (Some(_), Some(it)) => it.into_u32().collect(),
+            (Some(_), None) => return Err(self.err(format!("mesh {name}: index data unreadable"))),
+        };
+        if let Some(&bad) = indices.iter().find(|&&i| i as usize >= positions.len()) {
+            return Err(self.err(format!(
+                "mesh {name}: index {bad} out of range ({} positions)",
+                positions.len()
+            )));
+        }
+        let mut triangles = Vec::new();
+        match mode {
+            Mode::Triangles => {
+                if !indices.len().is_multiple_of(3) {
+                    self.warnings.push(format!(
+                        "{}: mesh {name}: {} indices, trailing ones ignored",
+                        self.file,
+                        indices.len()
+                    ));
+                }
+                triangles.extend(indices.chunks_exact(3).map(|c| [c[0], c[1], c[2]]));
+            }
+            // Odd strip triangles swap their first two corners to stay counter-clockwise.
+            Mode::TriangleStrip => {
+                for (k, w) in indices.windows(3).enumerate() {
+                    triangles.push(if k % 2 == 0 {
+                        [w[0], w[1], w[2]]
+                    } else {
+                        [w[1], w[0], w[2]]
+                    });
+                }
+            }
+            _ => {
+                for w in indices.get(1..).unwrap_or(&[]).windows(2) {
+                    triangles.push([indices[0], w[0], w[1]]);
+                }
+            }
+        }
+        let mut uvs = Vec::new();
+        if let Some(it) = reader.read_tex_coords(0) {
+            // glTF's v runs top-down; the Mesh convention is bottom-up.
+            uvs = it.into_f32().map(|[u, v]| Vec2::new(u, 1.0 - v)).collect();
+            if uvs.len() != positions.len() || uvs.iter().any(|t| !t.is_finite()) {
+                self.warnings.push(format!(
+                    "{}: mesh {name}: bad TEXCOORD_0 dropped",
+                    self.file
+                ));
+                uvs.clear();
+            }
+        }
+        let material = self.material(&prim.material());
+        let mut mesh = Mesh::new(name, positions, triangles);
+        if !uvs.is_empty() {
+            mesh.triangle_uvs = mesh.triangles.clone();
+            mesh.uvs = uvs;
+        }
+        mesh.materials = vec![material];
+        mesh.material_ranges = vec![MaterialRange {
+            start: 0,
+            end: mesh.triangles.len() as u32,
+            material: 0,
+        }];
+        Ok(Some(mesh))
+    }
+
+    fn material(&mut self, m: &gltf::Material) -> Material {
+        let pbr = m.pbr_metallic_roughness();
+        let name = m
+            .name()
+            .map(str::to_string)
+            .or_else(|| m.index().map(|k| format!("material{k}")))
+            .unwrap_or_else(|| "default".to_string());
+        let texture = pbr
+            .base_color_texture()
+            .and_then(|t| self.image(&t.texture().source()));
+        Material {
+            name,
+            base_color: pbr.base_color_factor(),
+            texture,
+        }
+    }
+
+    fn image(&mut self, img: &gltf::Image) -> Option<Texture> {
+        if let Some(t) = self.images.get(&img.index()) {
+            return t.clone();
+        }
+        let label = format!("embedded image {}", img.index());
+        let t = match img.source() {
+            gltf::image::Source::View { view, .. } => {
+                let data = self
+                    .buffers
+                    .get(view.buffer().index())
+                    .and_then(|b| b.get(view.offset()..view.offset().checked_add(view.length())?));
+                match data.map(<[u8]>::to_vec) {
+                    Some(bytes) => self.textures.decode(&label, &bytes, &mut self.warnings),
+                    None => {
+                        self.warnings
+                            .push(format!("{}: {label}: buffer view out of range", self.file));
+                        None
+                    }
+                }
+            }
+            gltf::image::Source::Uri { uri, .. } => match decode_data_uri(uri) {
+                Some(bytes) => self.textures.decode(&label, &bytes, &mut self.warnings),
+                None => self.textures.get(uri, &mut self.warnings),
+            },
+        };
+        self.images.insert(img.index(), t.clone());
+        t
+    }
+}
+
+/// Payload of a base64 `data:` URI; `None` for any other URI.
+fn decode_data_uri(uri: &str) -> Option<Vec<u8>> {
+    let rest = uri.strip_prefix("data:")?;
+    let (meta, data) = rest.split_once(',')?;
+    if !meta.ends_with(";base64") {
+        return Some(data.as_bytes().to_vec());
+    }
+    let mut out = Vec::with_capacity(data.len() / 4 * 3);
+    let (mut acc, mut bits) = (0u32, 0u32);
+    for c in data.bytes() {
+        let v = match c {
+            b'A'..=b'Z' => c - b'A',
+            b'a'..=b'z' => c - b'a' + 26,
+            b'0'..=b'9' => c - b'0' + 52,
+            b'+' | b'-' => 62,
+            b'/' | b'_' => 63,
+            b'=' | b'\r' | b'\n' | b' ' => continue,
+            _ => return None,
+        };
+        acc = (acc << 6) | v as u32;
+        bits += 6;
+        if bits >= 8 {
+            bits -= 8;
+            out.push((acc >> bits) as u8);
+            acc &= (1 << bits) - 1;
+        }
+    }
+    Some(out)
+}

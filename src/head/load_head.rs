@@ -1,0 +1,179 @@
+//! Format dispatch, the module's error type, and the texture cache shared by the loaders.
+
+use super::mesh::{Head, Texture};
+use std::collections::HashMap;
+use std::path::Path;
+use std::sync::Arc;
+
+/// A loaded head and the problems that did not stop it loading (missing MTL or textures,
+/// skipped geometry), each naming the file concerned.
+#[derive(Debug, Clone)]
+pub struct LoadedHead {
+    pub head: Head,
+    pub warnings: Vec<String>,
+}
+
+/// Why a head could not be loaded. `file` is the name given as `source` (the file name for
+/// [`load_head`]); `line` is 1-based.
+#[derive(Debug, thiserror::Error)]
+pub enum HeadError {
+    #[error("{file}: cannot read: {source}")]
+    Io {
+        file: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{file}: unsupported head format {extension:?} (expected .wrl, .obj, .gltf or .glb)")]
+    UnsupportedFormat { file: String, extension: String },
+    /// A text format (VRML, OBJ, MTL) is malformed at `line`.
+    #[error("{file}:{line}: {what}")]
+    Syntax {
+        file: String,
+        line: usize,
+        what: String,
+    },
+    /// A binary or JSON format (glTF) is malformed; `what` names the element.
+    #[error("{file}: {what}")]
+    Invalid { file: String, what: String },
+}
+
+impl HeadError {
+    pub(crate) fn syntax(file: &str, line: usize, what: impl Into<String>) -> HeadError {
+        HeadError::Syntax {
+            file: file.to_string(),
+            line,
+            what: what.into(),
+        }
+    }
+
+    pub(crate) fn invalid(file: &str, what: impl Into<String>) -> HeadError {
+        HeadError::Invalid {
+            file: file.to_string(),
+            what: what.into(),
+        }
+    }
+}
+
+/// Maps a path or URL named inside a head file (relative to that file) to its bytes.
+pub type Resources<'a> = &'a dyn Fn(&str) -> Option<Vec<u8>>;
+
+/// Loads a head file, choosing the loader by extension (`.wrl`, `.obj`, `.gltf`, `.glb`, any
+/// case). Textures and MTL files are looked up relative to the file's folder.
+pub fn load_head(path: &Path) -> Result<LoadedHead, HeadError> {
+    let file = path.file_name().map_or_else(
+        || path.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    );
+    // Check the extension before reading so an unsupported file fails without I/O.
+    extension_of(&file)?;
+    let bytes = std::fs::read(path).map_err(|source| HeadError::Io {
+        file: file.clone(),
+        source,
+    })?;
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let resources = move |name: &str| -> Option<Vec<u8>> {
+        let name = name.strip_prefix("file://").unwrap_or(name);
+        std::fs::read(dir.join(name)).ok()
+    };
+    load_head_bytes(&bytes, &file, &resources)
+}
+
+/// Loads a head from memory (e.g. `include_bytes!`), choosing the loader by the extension of
+/// `source`; `resources` supplies the textures and MTL files the head names.
+pub fn load_head_bytes(
+    bytes: &[u8],
+    source: &str,
+    resources: Resources,
+) -> Result<LoadedHead, HeadError> {
+    match extension_of(source)?.as_str() {
+        // Lossy: a stray Latin-1 byte in a comment should not reject a whole model.
+        "wrl" => super::load_vrml_str(&String::from_utf8_lossy(bytes), source, resources),
+        "obj" => super::load_obj_str(&String::from_utf8_lossy(bytes), source, resources),
+        _ => super::load_gltf_slice(bytes, source, resources),
+    }
+}
+
+fn extension_of(file: &str) -> Result<String, HeadError> {
+    let ext = Path::new(file)
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    match ext.as_str() {
+        "wrl" | "obj" | "gltf" | "glb" => Ok(ext),
+        _ => Err(HeadError::UnsupportedFormat {
+            file: file.to_string(),
+            extension: ext,
+        }),
+    }
+}
+
+/// The file stem of `source`, used to name anonymous meshes.
+pub(crate) fn file_stem(source: &str) -> String {
+    Path::new(source)
+        .file_stem()
+        .map_or_else(|| source.to_string(), |s| s.to_string_lossy().into_owned())
+}
+
+/// Decodes each image once, so meshes naming the same file share one `Arc`, and turns a
+/// missing or undecodable image into one warning rather than an error.
+pub(crate) struct TextureCache<'a> {
+    source: String,
+    resources: Resources<'a>,
+    done: HashMap<String, Option<Texture>>,
+}
+
+impl<'a> TextureCache<'a> {
+    pub(crate) fn new(source: &str, resources: Resources<'a>) -> Self {
+        TextureCache {
+            source: source.to_string(),
+            resources,
+            done: HashMap::new(),
+        }
+    }
+
+    /// The texture at `name` (a path relative to the head file).
+    pub(crate) fn get(&mut self, name: &str, warnings: &mut Vec<String>) -> Option<Texture> {
+        if let Some(t) = self.done.get(name) {
+            return t.clone();
+        }
+        let t = match (self.resources)(name) {
+            None => {
+                warnings.push(format!("{}: texture {name} not found", self.source));
+                None
+            }
+            Some(bytes) => self.decode(name, &bytes, warnings),
+        };
+        self.done.insert(name.to_string(), t.clone());
+        t
+    }
+
+    /// Decodes image bytes already in hand (glTF buffer views, data URIs); `name` is for
+    /// messages and `Texture::source`.
+    pub(crate) fn decode(
+        &mut self,
+        name: &str,
+        bytes: &[u8],
+        warnings: &mut Vec<String>,
+    ) -> Option<Texture> {
+        // TGA has no magic number, so trust the extension first, then sniff.
+        let by_ext = image::ImageFormat::from_path(name)
+            .ok()
+            .and_then(|f| image::load_from_memory_with_format(bytes, f).ok());
+        match by_ext
+            .map(Ok)
+            .unwrap_or_else(|| image::load_from_memory(bytes))
+        {
+            Ok(img) => Some(Texture {
+                source: name.to_string(),
+                image: Arc::new(img.to_rgba8()),
+            }),
+            Err(e) => {
+                warnings.push(format!(
+                    "{}: texture {name} is not a decodable image: {e}",
+                    self.source
+                ));
+                None
+            }
+        }
+    }
+}

@@ -1,0 +1,31 @@
+//! Which stream time each output image shows.
+
+use crate::fap::Timeline;
+
+/// Stream times of the images to render: frame `k` shows `t_start + k / fps`, for every time
+/// inside the stream, where `t_start` is the time of the stream's `start`-th frame. `fps`
+/// `None` renders at the stream's own rate (exactly its frame times). At most `max` images.
+pub fn frame_schedule(
+    timeline: &Timeline,
+    fps: Option<f32>,
+    start: usize,
+    max: Option<usize>,
+) -> Vec<f64> {
+    let times = timeline.times();
+    if times.is_empty() {
+        return vec![0.0];
+    }
+    let start = start.min(times.len() - 1);
+    let limit = max.unwrap_or(usize::MAX);
+    match fps {
+        None => times[start..].iter().copied().take(limit).collect(),
+        Some(fps) => {
+            let (t0, end) = (times[start], timeline.duration());
+            // NOTE: 1e-9 s absorbs the rounding of k / fps so the last frame time is kept.
+            let n = (((end - t0) * fps as f64) + 1e-9).floor() as usize + 1;
+            (0..n.min(limit))
+                .map(|k| t0 + k as f64 / fps as f64)
+                .collect()
+        }
+    }
+}

@@ -1,0 +1,93 @@
+//! Video through ffmpeg: raw RGBA frames piped to its standard input.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Child, ChildStdin, Command, Stdio};
+
+pub struct VideoSink {
+    child: Child,
+    stdin: Option<ChildStdin>,
+    partial: PathBuf,
+    output: PathBuf,
+}
+
+/// Is ffmpeg on PATH?
+pub fn ffmpeg_available() -> bool {
+    Command::new("ffmpeg")
+        .arg("-version")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
+impl VideoSink {
+    /// Starts ffmpeg writing H.264 to a temporary name beside `output` (renamed on `finish`).
+    pub fn start(output: &Path, width: u32, height: u32, fps: f32) -> Result<VideoSink, String> {
+        if !ffmpeg_available() {
+            return Err("--video needs ffmpeg on PATH (Debian: sudo apt-get install ffmpeg); no frames were rendered".into());
+        }
+        let ext = output
+            .extension()
+            .map_or("mp4".into(), |e| e.to_string_lossy().into_owned());
+        let partial = output.with_extension(format!("partial.{ext}"));
+        let child = Command::new("ffmpeg")
+            .args([
+                "-loglevel",
+                "error",
+                "-y",
+                "-f",
+                "rawvideo",
+                "-pix_fmt",
+                "rgba",
+                "-s",
+            ])
+            .arg(format!("{width}x{height}"))
+            .arg("-r")
+            .arg(format!("{fps}"))
+            .args([
+                "-i",
+                "-",
+                "-c:v",
+                "libx264",
+                "-pix_fmt",
+                "yuv420p",
+                "-vf",
+                "pad=ceil(iw/2)*2:ceil(ih/2)*2",
+            ])
+            .arg(&partial)
+            .stdin(Stdio::piped())
+            .spawn()
+            .map_err(|e| format!("cannot start ffmpeg: {e}"))?;
+        let mut s = VideoSink {
+            child,
+            stdin: None,
+            partial,
+            output: output.to_path_buf(),
+        };
+        s.stdin = s.child.stdin.take();
+        Ok(s)
+    }
+
+    pub fn push(&mut self, image: &image::RgbaImage) -> Result<(), String> {
+        self.stdin
+            .as_mut()
+            .expect("open")
+            .write_all(image.as_raw())
+            .map_err(|e| format!("ffmpeg stopped taking frames: {e}"))
+    }
+
+    pub fn finish(mut self) -> Result<(), String> {
+        drop(self.stdin.take());
+        let status = self.child.wait().map_err(|e| e.to_string())?;
+        if !status.success() {
+            let _ = std::fs::remove_file(&self.partial);
+            return Err(format!(
+                "ffmpeg failed ({status}) writing {}",
+                self.output.display()
+            ));
+        }
+        std::fs::rename(&self.partial, &self.output)
+            .map_err(|e| format!("{}: {e}", self.output.display()))
+    }
+}

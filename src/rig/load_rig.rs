@@ -1,0 +1,198 @@
+//! Load time: head file + feature points (+ FATs) → a rig ready to pose and play.
+
+use crate::fat::{self, Fat, RigidParts, XfaceVariant};
+use crate::head::{self, FeaturePoints, Head, LoadedFeaturePoints};
+use crate::mpeg4::{Fapu, FapuError};
+use crate::xface::{self, Fdp};
+use std::path::{Path, PathBuf};
+
+/// A head with its feature points and animation tables.
+#[derive(Debug, Clone)]
+pub struct Rig {
+    pub head: Head,
+    pub feature_points: FeaturePoints,
+    /// The mesh the face lies on (the one most feature points are on).
+    pub skin: usize,
+    pub fat: Fat,
+    /// Where the FATs came from, for `info`.
+    pub fat_origin: FatOrigin,
+    pub parts: Option<RigidParts>,
+    pub warnings: Vec<String>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum FatOrigin {
+    /// Xface raised-cosine tables from an FDP, plus faplay's rigid parts.
+    Fdp(String),
+    /// A faplay FAT JSON file.
+    Json(String),
+}
+
+/// What to load: a head file, optional feature points, optional FAT JSON.
+#[derive(Debug, Clone, Default)]
+pub struct RigRequest {
+    /// `None` for the bundled Song head.
+    pub head: Option<PathBuf>,
+    /// `--fp FILE`; else the head's `.fp.json` sidecar.
+    pub feature_points: Option<PathBuf>,
+    /// `--fat FILE`.
+    pub fat: Option<PathBuf>,
+    pub variant: XfaceVariant,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum RigError {
+    #[error(transparent)]
+    Head(#[from] head::HeadError),
+    #[error(transparent)]
+    FeaturePoints(#[from] head::FeaturePointError),
+    #[error(transparent)]
+    Fdp(#[from] xface::FdpError),
+    #[error(transparent)]
+    Fat(#[from] fat::FatJsonError),
+    #[error(
+        "{head}: no feature points: give --fp FILE (.json or Xface .fdp) or put them in {sidecar}"
+    )]
+    NoFeaturePoints { head: String, sidecar: String },
+    #[error("{head}: {source}")]
+    Fapu { head: String, source: FapuError },
+    #[error(
+        "{head}: the head has no Face Animation Tables: give --fat FILE, or an Xface FDP with --fp \
+         (cloning FATs from the bundled head arrives with `faplay clone`)"
+    )]
+    NoFat { head: String },
+}
+
+/// Loads the rig `request` describes.
+pub fn load_rig(request: &RigRequest) -> Result<Rig, RigError> {
+    let Some(head_path) = &request.head else {
+        let mut rig = super::bundled_song::song(request.variant)?;
+        if let Some(fat_path) = &request.fat {
+            rig.fat = fat::read_fat_json(fat_path, &rig.head)?;
+            rig.fat_origin = FatOrigin::Json(fat_path.display().to_string());
+            rig.parts = None;
+        }
+        return Ok(rig);
+    };
+    let loaded = head::load_head(head_path)?;
+    let mut warnings = loaded.warnings;
+    let head = loaded.head;
+    let sidecar = head::sidecar_path(head_path);
+    let fp_path = match &request.feature_points {
+        Some(p) => p.clone(),
+        None if sidecar.exists() => sidecar.clone(),
+        None => {
+            return Err(RigError::NoFeaturePoints {
+                head: head_path.display().to_string(),
+                sidecar: sidecar.display().to_string(),
+            });
+        }
+    };
+    let is_fdp = matches!(
+        fp_path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase())
+            .as_deref(),
+        Some("fdp" | "xml")
+    );
+    let fdp = if is_fdp {
+        Some(xface::read_fdp(&fp_path)?)
+    } else {
+        None
+    };
+    let LoadedFeaturePoints {
+        points,
+        warnings: w,
+    } = match &fdp {
+        Some(f) => head::feature_points_from_fdp(f, &head),
+        None => head::read_feature_points(&fp_path, &head)?,
+    };
+    warnings.extend(w);
+    let name = head_path.display().to_string();
+    match (&request.fat, fdp) {
+        (Some(fat_path), _) => {
+            let fat = fat::read_fat_json(fat_path, &head)?;
+            Ok(finish(
+                head,
+                points,
+                fat,
+                FatOrigin::Json(fat_path.display().to_string()),
+                None,
+                warnings,
+            ))
+        }
+        (None, Some(fdp)) => rig_from_fdp(head, points, &fdp, request.variant, warnings),
+        (None, None) => Err(RigError::NoFat { head: name }),
+    }
+}
+
+/// Song-style rig: Xface tables from the FDP in the head's FAPU (declared ones win), plus the
+/// rigid parts.
+pub fn rig_from_fdp(
+    head: Head,
+    points: FeaturePoints,
+    fdp: &Fdp,
+    variant: XfaceVariant,
+    mut warnings: Vec<String>,
+) -> Result<Rig, RigError> {
+    let fapu: Fapu = points.fapu(&head).map_err(|source| RigError::Fapu {
+        head: head.source.clone(),
+        source,
+    })?;
+    let (mut fat, w) = fat::fat_from_fdp(fdp, &head, fapu, variant);
+    warnings.extend(w);
+    let skin = skin_mesh(&points, &head);
+    let (parts, w) = fat::add_rigid_parts(&mut fat, &head, &points, skin);
+    warnings.extend(w);
+    Ok(finish(
+        head,
+        points,
+        fat,
+        FatOrigin::Fdp(fdp.source.clone()),
+        Some(parts),
+        warnings,
+    ))
+}
+
+fn finish(
+    head: Head,
+    feature_points: FeaturePoints,
+    fat: Fat,
+    fat_origin: FatOrigin,
+    parts: Option<RigidParts>,
+    warnings: Vec<String>,
+) -> Rig {
+    let skin = skin_mesh(&feature_points, &head);
+    Rig {
+        head,
+        feature_points,
+        skin,
+        fat,
+        fat_origin,
+        parts,
+        warnings,
+    }
+}
+
+/// The mesh most feature points lie on (ties: the earlier mesh).
+pub fn skin_mesh(points: &FeaturePoints, head: &Head) -> usize {
+    let mut count = vec![0usize; head.meshes.len()];
+    for sp in points.points.values() {
+        count[sp.mesh] += 1;
+    }
+    (0..count.len())
+        .max_by_key(|&m| (count[m], std::cmp::Reverse(m)))
+        .unwrap_or(0)
+}
+
+/// Is `path` a head file faplay can load (by extension)?
+pub fn is_head_file(path: &Path) -> bool {
+    matches!(
+        path.extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase())
+            .as_deref(),
+        Some("wrl" | "obj" | "gltf" | "glb")
+    )
+}
