@@ -154,14 +154,19 @@ pub fn describe_head(
     if let Some(d) = fps.declared_fapu {
         let _ = writeln!(o, "  declared    {d}");
     }
-    match fps.computed_fapu(head) {
-        Ok(c) => {
-            let _ = writeln!(o, "  computed    {c}");
-        }
-        Err(e) => {
-            let _ = writeln!(o, "  computed    n/a: {e}");
-        }
-    }
+    // Each unit its points allow, so a head missing one point still shows the others
+    // (Song lacks 9.15: its ES0 from 3.5/3.6 is 32.72 against the declared 35.31).
+    let units: Vec<String> = FapuKind::DISTANCES
+        .iter()
+        .map(|k| {
+            let (a, b, axis) = k.defining_points().expect("distance unit");
+            match (fps.position(a, head), fps.position(b, head)) {
+                (Some(pa), Some(pb)) => format!("{}0 {:.4}", k.name(), pa[axis] - pb[axis]),
+                _ => format!("{}0 n/a (needs {a}, {b})", k.name()),
+            }
+        })
+        .collect();
+    let _ = writeln!(o, "  computed    {}", units.join("  "));
     let origin = match &rig.fat_origin {
         FatOrigin::Fdp(f) => format!("Xface FDP {f} + faplay rigid parts"),
         FatOrigin::Json(f) => format!("FAT JSON {f}"),

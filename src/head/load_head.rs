@@ -163,10 +163,19 @@ impl<'a> TextureCache<'a> {
             .map(Ok)
             .unwrap_or_else(|| image::load_from_memory(bytes))
         {
-            Ok(img) => Some(Texture {
-                source: name.to_string(),
-                image: Arc::new(img.to_rgba8()),
-            }),
+            Ok(img) => {
+                let mut rgba = img.to_rgba8();
+                if is_bottom_up_tga(bytes) {
+                    // NOTE: Xface and the OpenGL players MPEG-4 heads were made with upload
+                    // TGA rows as stored, ignoring the origin flag; Song's UVs assume that
+                    // (decoded upright, its lips land on the forehead). Keep stored order.
+                    image::imageops::flip_vertical_in_place(&mut rgba);
+                }
+                Some(Texture {
+                    source: name.to_string(),
+                    image: Arc::new(rgba),
+                })
+            }
             Err(e) => {
                 warnings.push(format!(
                     "{}: texture {name} is not a decodable image: {e}",
@@ -176,4 +185,13 @@ impl<'a> TextureCache<'a> {
             }
         }
     }
+}
+
+/// A TGA whose header says its rows run bottom-up (image descriptor bit 5 clear). TGA has no
+/// magic number: checks the header's image type and pixel depth too.
+fn is_bottom_up_tga(bytes: &[u8]) -> bool {
+    bytes.len() >= 18
+        && matches!(bytes[2], 1 | 2 | 3 | 9 | 10 | 11)
+        && matches!(bytes[16], 8 | 15 | 16 | 24 | 32)
+        && bytes[17] & 0x20 == 0
 }
