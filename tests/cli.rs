@@ -1,0 +1,260 @@
+//! The `faplay` binary end to end: info, pose, and clear one-line errors.
+mod common;
+
+use common::{faplay, repo, scratch};
+
+fn run(args: &[&str]) -> (i32, String, String) {
+    let out = faplay()
+        .args(args)
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+/// `v` lines of an OBJ grouped by `o`.
+fn obj_vertices(text: &str) -> Vec<(String, Vec<[f32; 3]>)> {
+    let mut out: Vec<(String, Vec<[f32; 3]>)> = Vec::new();
+    for line in text.lines() {
+        if let Some(name) = line.strip_prefix("o ") {
+            out.push((name.to_string(), Vec::new()));
+        } else if let Some(v) = line.strip_prefix("v ") {
+            let c: Vec<f32> = v.split_whitespace().map(|t| t.parse().unwrap()).collect();
+            out.last_mut().unwrap().1.push([c[0], c[1], c[2]]);
+        }
+    }
+    out
+}
+
+#[test]
+fn info_describes_the_bundled_head() {
+    let (code, out, err) = run(&["info"]);
+    assert_eq!(code, 0, "{err}");
+    for want in [
+        "10 meshes, 6379 vertices",
+        "song_head-FACES",
+        "feature points 45 of 84",
+        "declared    IRISD0 5.6643  ES0 35.3143",
+        "ES0 32.7200",
+        "n/a (needs 3.5, 9.15)",
+        "66 FAPs",
+    ] {
+        assert!(out.contains(want), "missing {want:?} in\n{out}");
+    }
+}
+
+#[test]
+fn info_describes_every_shipped_stream() {
+    for dir in ["fap_streams/song", "fap_streams/xface"] {
+        for e in std::fs::read_dir(repo(dir)).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "fap") {
+                let (code, out, err) = run(&["info", p.to_str().unwrap()]);
+                assert_eq!(code, 0, "{}: {err}", p.display());
+                assert!(
+                    out.contains("fps         25") && out.contains("FAPs used"),
+                    "{out}"
+                );
+            }
+        }
+    }
+    let (_, out, _) = run(&[
+        "info",
+        repo("fap_streams/song/basic_emotion.fap").to_str().unwrap(),
+    ]);
+    assert!(
+        out.contains("frames      13 (header says 13)") && out.contains("duration    0.480 s"),
+        "{out}"
+    );
+    assert!(out.contains(" 4 lower_t_midlip"), "{out}");
+}
+
+#[test]
+fn neutral_pose_writes_every_vertex_of_the_file_in_order() {
+    let dir = scratch("neutral");
+    let out = dir.join("n.obj");
+    let (code, _, err) = run(&["pose", "-o", out.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let got = obj_vertices(&std::fs::read_to_string(&out).unwrap());
+    let head = faplay::rig::song(Default::default()).unwrap().head;
+    assert_eq!(got.len(), head.meshes.len());
+    for ((name, vs), mesh) in got.iter().zip(&head.meshes) {
+        assert_eq!(name, &mesh.name);
+        assert_eq!(vs.len(), mesh.positions.len());
+        for (a, b) in vs.iter().zip(&mesh.positions) {
+            assert_eq!(
+                *a,
+                b.to_array(),
+                "{name}: the neutral pose is the file's own coordinates, exactly"
+            );
+        }
+    }
+}
+
+#[test]
+fn pose_takes_a_stream_frame_with_masked_faps_held_and_overrides() {
+    let dir = scratch("pose-frame");
+    let stream = repo("fap_streams/song/basic_emotion.fap");
+    let pose = |extra: &[&str], name: &str| {
+        let out = dir.join(name);
+        let mut args = vec![
+            "pose",
+            "--fap-file",
+            stream.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let (code, _, err) = run(&args);
+        assert_eq!(code, 0, "{err}");
+        obj_vertices(&std::fs::read_to_string(out).unwrap())
+    };
+    let f2 = pose(&["--frame", "2"], "f2.obj");
+    let f2_jaw = pose(&["--frame", "2", "--fap", "open_jaw=400"], "f2j.obj");
+    let f2_zero = pose(&["--frame", "2", "--masked", "zero"], "f2z.obj");
+    let chin = |o: &Vec<(String, Vec<[f32; 3]>)>| o[0].1[23];
+    assert!(
+        chin(&f2_jaw)[1] < chin(&f2)[1] - 1.0,
+        "--fap overrides drop the chin"
+    );
+    assert_eq!(f2.len(), 10);
+    // basic_emotion frame 2 masks the brow FAPs (31-38) it set in frame 1: hold keeps them.
+    let brow = |o: &Vec<(String, Vec<[f32; 3]>)>| o[0].1[886];
+    assert_ne!(
+        brow(&f2),
+        brow(&f2_zero),
+        "the brow FAPs of frame 1, masked in frame 2: held vs zero"
+    );
+}
+
+#[test]
+fn errors_are_one_line_with_a_nonzero_exit_and_never_a_panic() {
+    let dir = scratch("errors");
+    let bad_fap = dir.join("bad.fap");
+    std::fs::write(&bad_fap, "2.1 x 25 1\n0 0 1\n0 5\n").unwrap();
+    let bad_fp = dir.join("h.obj");
+    std::fs::write(&bad_fp, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let out = dir.join("o.obj");
+    let o = out.to_str().unwrap();
+    let song_stream = repo("fap_streams/song/basic_emotion.fap");
+    let cases: Vec<(Vec<&str>, i32, &str)> = vec![
+        (vec!["info", bad_fap.to_str().unwrap()], 3, "bad.fap:2: "),
+        (
+            vec!["pose", "--fap", "smile=3", "-o", o],
+            2,
+            "\"smile\" is no MPEG-4 FAP",
+        ),
+        (
+            vec!["pose", "--fap-file", bad_fap.to_str().unwrap(), "-o", o],
+            3,
+            "expected 68",
+        ),
+        (
+            vec!["pose", "--head", bad_fp.to_str().unwrap(), "-o", o],
+            3,
+            "no feature points",
+        ),
+        (
+            vec!["pose", "--head", "/nonexistent/x.glb", "-o", o],
+            3,
+            "x.glb",
+        ),
+        (
+            vec![
+                "pose",
+                "--fap-file",
+                song_stream.to_str().unwrap(),
+                "--frame",
+                "99",
+                "-o",
+                o,
+            ],
+            2,
+            "13 frames",
+        ),
+        (
+            vec!["info", "README.md"],
+            2,
+            "expected a .fap stream or a head",
+        ),
+    ];
+    for (args, code, want) in cases {
+        let (c, _, err) = run(&args);
+        assert_eq!(c, code, "{args:?}: {err}");
+        assert!(
+            err.starts_with("error: ") && err.contains(want),
+            "{args:?}: {err}"
+        );
+        assert_eq!(
+            err.trim_end().lines().count(),
+            1,
+            "{args:?}: one line, got {err}"
+        );
+        assert!(!err.contains("panicked"));
+    }
+    assert!(!out.exists(), "nothing was written on error");
+}
+
+#[test]
+fn a_user_head_with_a_sidecar_and_a_fat_json_poses() {
+    // A user's OBJ head: Song's skin written out, feature points as a sidecar, FAT as JSON.
+    let dir = scratch("user-head");
+    let rig = faplay::rig::song(Default::default()).unwrap();
+    let skin = &rig.head.meshes[0];
+    let mut obj = String::from("o face\n");
+    for p in &skin.positions {
+        obj += &format!("v {} {} {}\n", p.x, p.y, p.z);
+    }
+    for t in &skin.triangles {
+        obj += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
+    }
+    let head_path = dir.join("face.obj");
+    std::fs::write(&head_path, obj).unwrap();
+    let mut fps = serde_json::Map::new();
+    for (label, sp) in &rig.feature_points.points {
+        if sp.mesh == 0 {
+            fps.insert(
+                label.to_string(),
+                serde_json::json!({"mesh": "face", "vertex": sp.nearest_vertex(&rig.head)}),
+            );
+        }
+    }
+    std::fs::write(
+        faplay::head::sidecar_path(&head_path),
+        serde_json::json!({"feature_points": fps}).to_string(),
+    )
+    .unwrap();
+    let user = faplay::head::load_head(&head_path).unwrap().head;
+    let mut fat = rig.fat.clone();
+    fat.meshes.retain(|d| d.mesh == 0);
+    fat.transforms.clear();
+    let fat_path = dir.join("face.fat.json");
+    faplay::fat::write_fat_json(&fat_path, &fat, &user).unwrap();
+    let out = dir.join("posed.obj");
+    let (code, _, err) = run(&[
+        "pose",
+        "--head",
+        head_path.to_str().unwrap(),
+        "--fat",
+        fat_path.to_str().unwrap(),
+        "--fap",
+        "3=500",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let got = obj_vertices(&std::fs::read_to_string(&out).unwrap());
+    let drop = 0.6 * 500.0 * 13.9485 / 1024.0;
+    assert!((got[0].1[23][1] - (skin.positions[23].y - drop)).abs() < 1e-3);
+    let (code, info, _) = run(&["info", head_path.to_str().unwrap()]);
+    assert_eq!(code, 0);
+    assert!(
+        info.contains("not animatable") && info.contains("no Face Animation Tables"),
+        "{info}"
+    );
+    assert!(info.contains("1 meshes, 2916 vertices"), "{info}");
+}
