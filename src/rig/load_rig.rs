@@ -145,6 +145,9 @@ pub fn rig_from_fdp(
     let skin = skin_mesh(&points, &head);
     let (parts, w) = fat::add_rigid_parts(&mut fat, &head, &points, skin);
     warnings.extend(w);
+    let mut head = head;
+    // Informational, not a warning: the head plays as authored, only its eyes read better.
+    let _painted = super::paint_missing_eye_textures(&mut head, &parts, &points);
     Ok(finish(
         head,
         points,

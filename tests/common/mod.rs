@@ -48,3 +48,75 @@ pub fn scratch(name: &str) -> PathBuf {
 pub fn faplay() -> std::process::Command {
     std::process::Command::new(env!("CARGO_BIN_EXE_faplay"))
 }
+
+/// A headless GPU for tests (lavapipe on CI); fails with the install hint when there is none.
+pub fn gpu() -> faplay::gpu::Gpu {
+    // Only silences lavapipe's warning about a missing runtime dir; set before any thread reads it.
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        unsafe { std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir()) };
+    }
+    faplay::gpu::Gpu::headless().unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Compares `actual` with the golden PNG at `golden`: passes when at most `max_bad_fraction`
+/// of pixels differ by more than `channel_tolerance` in any channel. On failure writes
+/// `<golden>-actual.png` and `<golden>-difference.png` beside it. Set FAPLAY_BLESS=1 to
+/// (re)write the golden image.
+pub fn assert_golden(
+    actual: &image::RgbaImage,
+    golden: &Path,
+    channel_tolerance: u8,
+    max_bad_fraction: f64,
+) {
+    if std::env::var_os("FAPLAY_BLESS").is_some()
+        || !golden.exists() && std::env::var_os("CI").is_none()
+    {
+        actual.save(golden).unwrap();
+        eprintln!("wrote golden image {}", golden.display());
+        return;
+    }
+    let want = image::open(golden)
+        .unwrap_or_else(|e| panic!("{}: {e}", golden.display()))
+        .to_rgba8();
+    assert_eq!(
+        want.dimensions(),
+        actual.dimensions(),
+        "{}: size",
+        golden.display()
+    );
+    let mut diff = image::RgbaImage::new(want.width(), want.height());
+    let mut bad = 0usize;
+    for (x, y, a) in actual.enumerate_pixels() {
+        let b = want.get_pixel(x, y);
+        let d = (0..3).map(|c| a[c].abs_diff(b[c])).max().unwrap();
+        if d > channel_tolerance {
+            bad += 1;
+        }
+        diff.put_pixel(
+            x,
+            y,
+            image::Rgba([
+                d.saturating_mul(4),
+                if d > channel_tolerance { 255 } else { 0 },
+                0,
+                255,
+            ]),
+        );
+    }
+    let fraction = bad as f64 / (want.width() * want.height()) as f64;
+    if fraction > max_bad_fraction {
+        let stem = golden.with_extension("");
+        let actual_path = PathBuf::from(format!("{}-actual.png", stem.display()));
+        let diff_path = PathBuf::from(format!("{}-difference.png", stem.display()));
+        actual.save(&actual_path).unwrap();
+        diff.save(&diff_path).unwrap();
+        panic!(
+            "{}: {:.3} % of pixels differ by more than {channel_tolerance}/255 (allowed {:.3} %); wrote {} and {}",
+            golden.display(),
+            100.0 * fraction,
+            100.0 * max_bad_fraction,
+            actual_path.display(),
+            diff_path.display()
+        );
+    }
+}

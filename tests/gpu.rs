@@ -1,0 +1,304 @@
+//! The GPU path on lavapipe (CI has no GPU): deformation equals the CPU reference, frames
+//! look right, `faplay render` writes what it promises.
+mod common;
+
+use faplay::fat::{FapValues, FatCsr, mesh_transforms, pose};
+use faplay::gpu::{Camera, Deformer, DeformerOptions, HeadPipeline, OffscreenTarget};
+use faplay::rig::{Rig, song};
+use glam::{Vec3, Vec4};
+
+fn rig() -> Rig {
+    song(Default::default()).unwrap()
+}
+
+/// A reproducible FAP vector within the standard's typical ranges (xorshift).
+fn random_values(seed: u64) -> FapValues {
+    let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+    let mut next = || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f32 / (1u64 << 53) as f32
+    };
+    let mut v = [0.0; 68];
+    for (i, x) in v.iter_mut().enumerate().skip(2) {
+        let range = if (22..26).contains(&i) || (47..50).contains(&i) {
+            20000.0
+        } else {
+            600.0
+        };
+        *x = (next() * 2.0 - 1.0) * range;
+    }
+    v
+}
+
+/// CPU vertex normals, area-weighted, for comparison with `normals.wgsl`.
+fn cpu_normals(rig: &Rig, posed: &[Vec<Vec3>]) -> Vec<Vec3> {
+    let mut out = Vec::new();
+    for (m, mesh) in rig.head.meshes.iter().enumerate() {
+        let mut n = vec![Vec3::ZERO; mesh.positions.len()];
+        for t in &mesh.triangles {
+            let [a, b, c] = t.map(|i| posed[m][i as usize]);
+            let f = (b - a).cross(c - a);
+            for &i in t {
+                n[i as usize] += f;
+            }
+        }
+        out.extend(n.into_iter().map(|v| v.normalize_or(Vec3::Z)));
+    }
+    out
+}
+
+fn check_gpu_equals_cpu(options: DeformerOptions, expect_chunks: impl Fn(usize) -> bool) {
+    let gpu = common::gpu();
+    let rig = rig();
+    let csr = FatCsr::build(&rig.head, &rig.fat);
+    let deformer = Deformer::new(&gpu, &rig.head, &csr, options).unwrap();
+    assert!(
+        expect_chunks(deformer.chunk_count()),
+        "chunks: {}",
+        deformer.chunk_count()
+    );
+    let tolerance = 1e-5 * rig.head.diagonal();
+    for seed in 1..=5 {
+        let values = random_values(seed);
+        let transforms = mesh_transforms(&rig.fat, rig.head.meshes.len(), &values);
+        let (positions, normals) = deformer
+            .deform_and_read(&gpu, &values, &transforms)
+            .unwrap();
+        let want: Vec<Vec3> = pose(&rig.head, &rig.fat, &csr, &values).concat();
+        let posed = pose(&rig.head, &rig.fat, &csr, &values);
+        let want_n = cpu_normals(&rig, &posed);
+        assert_eq!(positions.len(), want.len());
+        let worst = positions
+            .iter()
+            .zip(&want)
+            .map(|(g, c)| g.truncate().distance(*c))
+            .fold(0.0, f32::max);
+        assert!(
+            worst < tolerance,
+            "seed {seed}: GPU and CPU differ by {worst} (> {tolerance})"
+        );
+        let worst_n = normals
+            .iter()
+            .zip(&want_n)
+            .map(|(g, c)| g.truncate().distance(*c))
+            .fold(0.0, f32::max);
+        assert!(worst_n < 1e-3, "seed {seed}: normals differ by {worst_n}");
+        assert!(positions.iter().all(|p| p.w == 1.0) && normals.iter().all(|n: &Vec4| n.w == 0.0));
+    }
+}
+
+#[test]
+fn gpu_deformation_equals_the_cpu_reference_for_random_fap_vectors() {
+    check_gpu_equals_cpu(DeformerOptions::default(), |c| c == 1);
+}
+
+#[test]
+fn chunked_tables_give_the_same_result() {
+    // 4 KiB bindings split Song's 3360-entry table into many chunks.
+    check_gpu_equals_cpu(
+        DeformerOptions {
+            max_binding_bytes: Some(4096),
+        },
+        |c| c > 10,
+    );
+}
+
+#[test]
+fn every_wgsl_file_validates_with_naga() {
+    let dir = common::repo("shaders");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let path = e.unwrap().path();
+        if path.extension().is_some_and(|x| x == "wgsl") {
+            let src = std::fs::read_to_string(&path).unwrap();
+            let module = naga::front::wgsl::parse_str(&src)
+                .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&src)));
+            naga::valid::Validator::new(
+                naga::valid::ValidationFlags::all(),
+                naga::valid::Capabilities::all(),
+            )
+            .validate(&module)
+            .unwrap_or_else(|e| panic!("{}: {e:?}", path.display()));
+            n += 1;
+        }
+    }
+    assert_eq!(n, 3, "deform, normals, face");
+}
+
+struct Scene {
+    gpu: faplay::gpu::Gpu,
+    rig: Rig,
+    pipeline: HeadPipeline,
+    target: OffscreenTarget,
+    camera: Camera,
+}
+
+fn scene(size: u32) -> Scene {
+    let gpu = common::gpu();
+    let rig = rig();
+    let pipeline = HeadPipeline::offscreen(&gpu, &rig.head, &rig.fat).unwrap();
+    let target = OffscreenTarget::new(&gpu, size, size);
+    let camera = Camera::framing(&rig.head, Some(&rig.feature_points));
+    Scene {
+        gpu,
+        rig,
+        pipeline,
+        target,
+        camera,
+    }
+}
+
+impl Scene {
+    fn render(&self, values: &FapValues) -> image::RgbaImage {
+        self.pipeline
+            .render_image(
+                &self.gpu,
+                &self.target,
+                &self.rig.fat,
+                values,
+                &self.camera,
+                [0.1, 0.1, 0.1],
+            )
+            .unwrap()
+    }
+
+    /// Pixel of a feature point on the neutral head.
+    fn pixel_of(&self, label: &str) -> (i32, i32) {
+        let p = self
+            .rig
+            .feature_points
+            .position(label, &self.rig.head)
+            .unwrap();
+        let c = self.camera.clip_from_head(1.0).project_point3(p);
+        let s = self.target.width as f32;
+        (
+            ((c.x * 0.5 + 0.5) * s) as i32,
+            ((0.5 - c.y * 0.5) * s) as i32,
+        )
+    }
+}
+
+/// Mean absolute channel difference over a square of `r` pixels around `at`.
+fn region_difference(a: &image::RgbaImage, b: &image::RgbaImage, at: (i32, i32), r: i32) -> f64 {
+    let (mut sum, mut n) = (0f64, 0f64);
+    for y in at.1 - r..=at.1 + r {
+        for x in at.0 - r..=at.0 + r {
+            let (pa, pb) = (
+                a.get_pixel(x as u32, y as u32),
+                b.get_pixel(x as u32, y as u32),
+            );
+            sum += (0..3).map(|c| pa[c].abs_diff(pb[c]) as f64).sum::<f64>();
+            n += 3.0;
+        }
+    }
+    sum / n
+}
+
+#[test]
+fn golden_neutral_frame_of_the_bundled_head() {
+    let s = scene(256);
+    let image = s.render(&[0.0; 68]);
+    // Tolerance: lavapipe builds and LLVM versions round shading differently; 2 % of pixels may
+    // differ by more than 8/255 (anti-aliased edges), the rest must match.
+    common::assert_golden(
+        &image,
+        &common::repo("tests/golden/song_neutral_256.png"),
+        8,
+        0.02,
+    );
+}
+
+#[test]
+fn jaw_open_changes_the_mouth_and_leaves_the_forehead() {
+    let s = scene(256);
+    let neutral = s.render(&[0.0; 68]);
+    let mut v = [0.0; 68];
+    v[2] = 800.0; // open_jaw
+    v[4] = -600.0; // raise_b_midlip down: the lips part
+    let open = s.render(&v);
+    let (chin, mouth, brow) = (s.pixel_of("2.1"), s.pixel_of("2.3"), s.pixel_of("4.3"));
+    let forehead = (brow.0, brow.1 - 12);
+    assert!(
+        region_difference(&neutral, &open, mouth, 4) > 10.0,
+        "the mouth changes"
+    );
+    assert!(
+        region_difference(&neutral, &open, chin, 4) > 5.0,
+        "the chin changes"
+    );
+    assert!(
+        region_difference(&neutral, &open, forehead, 6) < 0.5,
+        "the forehead does not"
+    );
+}
+
+#[test]
+fn head_yaw_moves_the_silhouette() {
+    let s = scene(128);
+    let mask = |img: &image::RgbaImage| -> Vec<bool> {
+        img.pixels()
+            .map(|p| p[0] > 40 || p[1] > 40 || p[2] > 40)
+            .collect()
+    };
+    let neutral = mask(&s.render(&[0.0; 68]));
+    let mut v = [0.0; 68];
+    v[48] = 35000.0; // head_yaw 0.35 rad to the face's left
+    let turned = mask(&s.render(&v));
+    let changed = neutral.iter().zip(&turned).filter(|(a, b)| a != b).count();
+    assert!(changed > 200, "only {changed} silhouette pixels changed");
+}
+
+#[test]
+fn render_writes_one_png_per_frame_at_the_stream_rate_or_at_fps() {
+    let stream = common::repo("fap_streams/song/basic_emotion.fap");
+    let run = |dir: &std::path::Path, extra: &[&str]| {
+        let mut args = vec![
+            "render",
+            stream.to_str().unwrap(),
+            "-o",
+            dir.to_str().unwrap(),
+            "--size",
+            "64x48",
+        ];
+        args.extend_from_slice(extra);
+        let out = common::faplay()
+            .args(&args)
+            .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+            .output()
+            .unwrap();
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stderr).to_string(),
+        )
+    };
+    let count = |dir: &std::path::Path| faplay::player::existing_frames(dir);
+    let dir = common::scratch("render-e2e");
+    let (code, err) = run(&dir, &[]);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(count(&dir), 13, "13 frames at the stream's 25 fps");
+    let img = image::open(dir.join("000012.png")).unwrap();
+    assert_eq!((img.width(), img.height()), (64, 48));
+    let (code, err) = run(&dir, &[]);
+    assert_eq!(code, Some(2), "refuses a folder holding frames: {err}");
+    assert!(err.contains("--force"));
+    let (code, err) = run(&dir, &["--force", "--fps", "50"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(count(&dir), 25, "0.48 s at 50 fps: frames 0..=24");
+    let dir2 = common::scratch("render-e2e-2");
+    let (code, err) = run(&dir2, &["--start", "3", "--frames", "4"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(count(&dir2), 4);
+    // Same input, same images.
+    let dir3 = common::scratch("render-e2e-3");
+    run(&dir3, &["--start", "3", "--frames", "4"]);
+    for k in 0..4 {
+        let name = format!("{k:06}.png");
+        let (a, b) = (
+            image::open(dir2.join(&name)).unwrap().to_rgba8(),
+            image::open(dir3.join(&name)).unwrap().to_rgba8(),
+        );
+        assert!(a == b, "{name} differs between two identical runs");
+    }
+}
