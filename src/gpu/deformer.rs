@@ -113,10 +113,25 @@ fn split_rows(
     out
 }
 
-fn groups(rows: u32) -> (u32, u32, u32) {
-    let n = rows.div_ceil(WORKGROUP).max(1);
-    let x = n.min(MAX_GROUPS);
-    (x, n.div_ceil(x), x)
+impl ChunkParams {
+    /// Rows `a..b`, with the dispatch wrapped into y past 65535 workgroups along x.
+    fn rows(a: usize, b: usize) -> ChunkParams {
+        let n = ((b - a) as u32).div_ceil(WORKGROUP).max(1);
+        let x = n.min(MAX_GROUPS);
+        ChunkParams {
+            row_start: a as u32,
+            row_count: (b - a) as u32,
+            groups_x: x,
+            groups_y: n.div_ceil(x),
+        }
+    }
+}
+
+fn bind(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry {
+        binding,
+        resource: buffer.as_entire_binding(),
+    }
 }
 
 impl Deformer {
@@ -314,13 +329,7 @@ impl Deformer {
                 })
                 .collect();
             let disp: &[f32] = csr.displacements[d0..d1].as_flattened();
-            let (gx, gy, _) = groups((b - a) as u32);
-            let params = ChunkParams {
-                row_start: a as u32,
-                row_count: (b - a) as u32,
-                groups_x: gx,
-                groups_y: gy,
-            };
+            let params = ChunkParams::rows(a, b);
             let bufs = vec![
                 init(
                     "Deformer::chunk_params",
@@ -339,12 +348,6 @@ impl Deformer {
                     storage,
                 ),
             ];
-            fn bind(i: u32, b: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
-                wgpu::BindGroupEntry {
-                    binding: i,
-                    resource: b.as_entire_binding(),
-                }
-            }
             let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("Deformer::deform_bind_group"),
                 layout: &deform_layout,
@@ -375,13 +378,7 @@ impl Deformer {
                 .iter()
                 .map(|o| o - i0 as u32)
                 .collect();
-            let (gx, gy, _) = groups((b - a) as u32);
-            let params = ChunkParams {
-                row_start: a as u32,
-                row_count: (b - a) as u32,
-                groups_x: gx,
-                groups_y: gy,
-            };
+            let params = ChunkParams::rows(a, b);
             let bufs = vec![
                 init(
                     "Deformer::normal_params",
@@ -399,12 +396,6 @@ impl Deformer {
                     storage,
                 ),
             ];
-            fn bind(i: u32, b: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
-                wgpu::BindGroupEntry {
-                    binding: i,
-                    resource: b.as_entire_binding(),
-                }
-            }
             let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("Deformer::normals_bind_group"),
                 layout: &normals_layout,
