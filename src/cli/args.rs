@@ -72,8 +72,29 @@ pub enum Command {
         /// Write into a folder that already holds frames (or replace the video).
         #[arg(long)]
         force: bool,
+        /// Record FAP frames received over TCP instead of a file: PORT or HOST:PORT
+        /// (host 127.0.0.1 unless given). One image per frame received, or at --fps.
+        #[arg(long, value_name = "ADDR", conflicts_with_all = ["stream", "start", "video"])]
+        listen: Option<String>,
+        /// With --listen: stop after this many seconds with no client connected.
+        #[arg(long, value_name = "SECONDS", requires = "listen")]
+        idle: Option<f64>,
         #[command(flatten)]
         stream_args: StreamArgs,
+    },
+    /// Send a .fap stream to a listening faplay, paced at its frame rate.
+    Send {
+        #[arg(value_name = "STREAM.fap")]
+        stream: PathBuf,
+        /// PORT or HOST:PORT of `faplay render --listen` / `faplay play --listen`.
+        #[arg(long, value_name = "ADDR")]
+        to: String,
+        /// Start over at the end, until interrupted.
+        #[arg(long = "loop")]
+        looped: bool,
+        /// Pace at this rate instead of the stream's.
+        #[arg(long, value_name = "N")]
+        fps: Option<f32>,
     },
 }
 

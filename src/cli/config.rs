@@ -6,7 +6,7 @@ use crate::fap::{self, FapStream, MaskedPolicy};
 use crate::fat::{FapValues, XfaceVariant};
 use crate::gpu::{Camera, View};
 use crate::mpeg4::{self, NUM_FAPS};
-use crate::player::{self, RenderJob};
+use crate::player::{self, ListenJob, RenderJob};
 use crate::rig::{self, Rig, RigRequest};
 use std::path::{Path, PathBuf};
 
@@ -27,6 +27,14 @@ pub enum Config {
         output: PathBuf,
     },
     Render(Box<RenderJob>),
+    Listen(Box<ListenJob>, std::net::SocketAddr),
+    Send {
+        stream: FapStream,
+        path: PathBuf,
+        to: std::net::SocketAddr,
+        fps: Option<f32>,
+        looped: bool,
+    },
 }
 
 impl Config {
@@ -112,6 +120,68 @@ impl Config {
                     output,
                 })
             }
+            Command::Send {
+                stream,
+                to,
+                looped,
+                fps,
+            } => {
+                check_fps(fps)?;
+                let to_addr =
+                    player::parse_listen_addr(&to).map_err(|e| CliError::Usage(e.to_string()))?;
+                let s = fap::read_fap_file(&stream)?;
+                Ok(Config::Send {
+                    stream: s,
+                    path: stream,
+                    to: to_addr,
+                    fps,
+                    looped,
+                })
+            }
+            Command::Render {
+                listen: Some(addr),
+                idle,
+                head,
+                output,
+                view,
+                fps,
+                frames,
+                force,
+                stream_args,
+                ..
+            } => {
+                check_fps(fps)?;
+                let dir =
+                    output.ok_or_else(|| CliError::Usage("render --listen needs -o DIR".into()))?;
+                check_frames_dir(&dir, force)?;
+                if let Some(i) = idle {
+                    if !(i.is_finite() && i >= 0.0) {
+                        return Err(CliError::Usage(format!(
+                            "--idle {i}: must be a non-negative number of seconds"
+                        )));
+                    }
+                }
+                let addr =
+                    player::parse_listen_addr(&addr).map_err(|e| CliError::Usage(e.to_string()))?;
+                let (width, height) = parse_size(&view.size)?;
+                let background = parse_color(&view.background)?;
+                let rig = rig::load_rig(&rig_request(&head))?;
+                let camera = camera_for(&rig, &view);
+                let job = ListenJob {
+                    rig,
+                    width,
+                    height,
+                    camera,
+                    background,
+                    frames_dir: dir,
+                    policy: masked_policy(&stream_args),
+                    mirror_lips: stream_args.mirror_lips,
+                    max_frames: frames,
+                    idle: idle.map(std::time::Duration::from_secs_f64),
+                    fps,
+                };
+                Ok(Config::Listen(Box::new(job), addr))
+            }
             Command::Render {
                 stream,
                 head,
@@ -123,36 +193,19 @@ impl Config {
                 start,
                 force,
                 stream_args,
+                ..
             } => {
                 if output.is_none() && video.is_none() {
                     return Err(CliError::Usage(
                         "render needs -o DIR (PNG frames) and/or --video OUT.mp4".into(),
                     ));
                 }
-                if let Some(f) = fps {
-                    if !(f.is_finite() && f > 0.0) {
-                        return Err(CliError::Usage(format!(
-                            "--fps {f}: must be a positive number"
-                        )));
-                    }
-                }
+                check_fps(fps)?;
                 if frames == Some(0) {
                     return Err(CliError::Usage("--frames 0: nothing to render".into()));
                 }
                 if let Some(dir) = &output {
-                    if dir.exists() && !dir.is_dir() {
-                        return Err(CliError::Usage(format!(
-                            "-o {}: not a folder",
-                            dir.display()
-                        )));
-                    }
-                    let n = player::existing_frames(dir);
-                    if n > 0 && !force {
-                        return Err(CliError::Usage(format!(
-                            "-o {}: the folder already holds {n} frames; pass --force to overwrite them",
-                            dir.display()
-                        )));
-                    }
+                    check_frames_dir(dir, force)?;
                 }
                 if let Some(v) = &video {
                     if v.exists() && !force {
@@ -223,6 +276,33 @@ impl Config {
             }
         }
     }
+}
+
+fn check_fps(fps: Option<f32>) -> Result<(), CliError> {
+    match fps {
+        Some(f) if !(f.is_finite() && f > 0.0) => Err(CliError::Usage(format!(
+            "--fps {f}: must be a positive number"
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// A frames folder must be a folder, and hold no frames unless `--force`.
+fn check_frames_dir(dir: &Path, force: bool) -> Result<(), CliError> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(CliError::Usage(format!(
+            "-o {}: not a folder",
+            dir.display()
+        )));
+    }
+    let n = player::existing_frames(dir);
+    if n > 0 && !force {
+        return Err(CliError::Usage(format!(
+            "-o {}: the folder already holds {n} frames; pass --force to overwrite them",
+            dir.display()
+        )));
+    }
+    Ok(())
 }
 
 /// The camera a view asks for, framed on the rig's face.

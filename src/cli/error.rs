@@ -20,6 +20,8 @@ pub enum CliError {
     #[error(transparent)]
     Gpu(#[from] crate::gpu::GpuError),
     #[error(transparent)]
+    Socket(#[from] crate::player::SocketError),
+    #[error(transparent)]
     Render(#[from] crate::player::RenderError),
     #[error("{file}: {source}")]
     Write {
@@ -29,12 +31,13 @@ pub enum CliError {
 }
 
 impl CliError {
-    /// 2: the command line; 3: an input file; 4: writing output; 5: the GPU.
+    /// 2: the command line; 3: an input file; 4: writing output; 5: the GPU; 6: the network.
     pub fn exit_code(&self) -> i32 {
         match self {
             CliError::Usage(_) => 2,
             CliError::Write { .. } | CliError::Render(crate::player::RenderError::Output(_)) => 4,
             CliError::Gpu(_) | CliError::Render(_) => 5,
+            CliError::Socket(_) => 6,
             _ => 3,
         }
     }

@@ -31,6 +31,36 @@ pub fn run(config: Config, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
             run_pose(&rig, &values, &output)?;
             eprintln!("wrote {} ({label})", output.display());
         }
+        Config::Listen(job, addr) => {
+            job.rig.warnings.iter().for_each(|w| warn(w));
+            let gpu = crate::gpu::Gpu::headless()?;
+            let mut server = crate::player::SocketServer::bind(addr, Default::default())?;
+            eprintln!(
+                "listening on {} (Ctrl-C to stop); recording to {}/",
+                server.local_addr(),
+                job.frames_dir.display()
+            );
+            let stop = crate::player::interrupt_flag();
+            let r = crate::player::render_listen(&gpu, &job, &mut server, &stop)?;
+            eprintln!(
+                "recorded {} frames ({} received from {} clients); stopped by {}",
+                r.frames, r.received, r.clients, r.stopped_by
+            );
+        }
+        Config::Send {
+            stream,
+            path,
+            to,
+            fps,
+            looped,
+        } => {
+            let stop = crate::player::interrupt_flag();
+            let r = crate::player::send_stream(&stream, to, fps, looped, &stop)?;
+            for line in &r.replies {
+                warn(&format!("{to}: {line}"));
+            }
+            eprintln!("sent {} frames of {} to {to}", r.frames, path.display());
+        }
         Config::Render(job) => {
             job.rig.warnings.iter().for_each(|w| warn(w));
             let gpu = crate::gpu::Gpu::headless()?;

@@ -41,7 +41,8 @@ enum HeaderState {
     Present(FapHeader),
 }
 
-/// Streaming `.fap` decoder. After the first error or the end of input it yields nothing more.
+/// Streaming `.fap` decoder. After the first error or the end of input it yields nothing
+/// more, unless [`FapDecoder::resume_after`] says to go on.
 pub struct FapDecoder<R: BufRead> {
     reader: R,
     source: String,
@@ -145,8 +146,14 @@ impl<R: BufRead> FapDecoder<R> {
                 None => (chunk.len(), false),
             };
             if self.buf.len() + take > MAX_LINE_LEN {
+                // Discard the rest of the line so a resumed decoder starts at the next one.
+                self.reader.consume(take + newline as usize);
+                if !newline {
+                    self.skip_to_line_end()?;
+                }
+                self.line += 1;
                 return Err(self.err(
-                    self.line + 1,
+                    self.line,
                     FapErrorKind::LineTooLong {
                         limit: MAX_LINE_LEN,
                     },
@@ -163,6 +170,49 @@ impl<R: BufRead> FapDecoder<R> {
             self.buf.pop();
         }
         Ok(true)
+    }
+
+    /// Consumes input up to and including the next `\n`, keeping nothing (bounded memory).
+    fn skip_to_line_end(&mut self) -> Result<(), FapError> {
+        loop {
+            let chunk = match self.reader.fill_buf() {
+                Ok(c) => c,
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
+                Err(e) => return Err(self.err(self.line + 1, e.into())),
+            };
+            if chunk.is_empty() {
+                return Ok(());
+            }
+            match chunk.iter().position(|&b| b == b'\n') {
+                Some(i) => {
+                    self.reader.consume(i + 1);
+                    return Ok(());
+                }
+                None => {
+                    let n = chunk.len();
+                    self.reader.consume(n);
+                }
+            }
+        }
+    }
+
+    /// After an error in the data (not I/O, not the end of input), carry on with the line
+    /// after the offending one: the next significant line is read as a mask. A socket server
+    /// uses this to reply `error: …` and keep serving the client. Returns whether decoding
+    /// can go on.
+    pub fn resume_after(&mut self, error: &FapError) -> bool {
+        let recoverable = !matches!(
+            error.kind,
+            FapErrorKind::Io(_) | FapErrorKind::Truncated { .. }
+        );
+        if recoverable {
+            self.done = false;
+            self.pending_mask = None;
+            if matches!(self.header, HeaderState::NotYetRead) {
+                self.header = HeaderState::Absent;
+            }
+        }
+        recoverable
     }
 
     /// Reads up to the next line that is neither blank nor a `#` comment.
@@ -579,6 +629,25 @@ mod tests {
             let msg = error(&text);
             assert!(msg.contains(want), "{msg:?} lacks {want:?}");
         }
+    }
+
+    #[test]
+    fn resumes_after_a_bad_frame_at_the_next_line() {
+        let good = format!("{}\n0 7\n", mask_line(&[3]));
+        let text = format!("{good}1 1 1\n{}\n{good}", "x".repeat(MAX_LINE_LEN + 10));
+        let mut d = FapDecoder::new(text.as_bytes(), "tcp");
+        assert_eq!(d.next_frame().unwrap().unwrap().value(3), Some(7.0));
+        let e = d.next_frame().unwrap_err();
+        assert!(matches!(e.kind, FapErrorKind::MaskFlagCount { .. }), "{e}");
+        assert!(d.resume_after(&e));
+        let e = d.next_frame().unwrap_err();
+        assert!(
+            matches!(e.kind, FapErrorKind::LineTooLong { .. }) && e.line == 4,
+            "{e}"
+        );
+        assert!(d.resume_after(&e));
+        assert_eq!(d.next_frame().unwrap().unwrap().value(3), Some(7.0));
+        assert!(d.next_frame().unwrap().is_none());
     }
 
     #[test]

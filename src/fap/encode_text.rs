@@ -15,6 +15,13 @@ use super::frame::{FapFrame, FapHeader};
 /// For FAP 1/2 a missing `viseme`/`expression` is written as zeros. Fails with
 /// `InvalidInput` on a non-finite value or fps, which no reader could decode.
 pub fn write_fap(w: &mut impl Write, header: &FapHeader, frames: &[FapFrame]) -> io::Result<()> {
+    write_header(w, header, frames.len() as u64)?;
+    frames.iter().try_for_each(|f| write_frame(w, f))
+}
+
+/// Writes the header line `2.1 <name> <fps> <count>` alone (a socket sender streams frames
+/// after it one by one).
+pub fn write_header(w: &mut impl Write, header: &FapHeader, count: u64) -> io::Result<()> {
     if !(header.fps.is_finite() && header.fps > 0.0) {
         return Err(invalid(format!(
             "fps {} is not positive and finite",
@@ -26,53 +33,40 @@ pub fn write_fap(w: &mut impl Write, header: &FapHeader, frames: &[FapFrame]) ->
         .chars()
         .map(|c| if c.is_control() { ' ' } else { c })
         .collect();
-    writeln!(w, "2.1 {} {} {}", name.trim(), header.fps, frames.len())?;
-    let mut line = String::new();
-    for frame in frames {
-        line.clear();
-        for fap in 1..=68u8 {
-            if fap > 1 {
-                line.push(' ');
-            }
-            line.push(if frame.mask.is_set(fap) { '1' } else { '0' });
-        }
-        writeln!(w, "{line}")?;
-        let mut values = Vec::with_capacity(frame.mask.value_count());
-        for fap in frame.mask.iter() {
-            match fap {
-                1 => {
-                    let v = frame.viseme.unwrap_or_default();
-                    values.extend([v.select1, v.select2, v.blend, v.def]);
-                }
-                2 => {
-                    let e = frame.expression.unwrap_or_default();
-                    values.extend([
-                        e.select1,
-                        e.intensity1,
-                        e.select2,
-                        e.intensity2,
-                        e.init_face,
-                        e.def,
-                    ]);
-                }
-                _ => values.push(frame.values[fap as usize - 1]),
-            }
-        }
-        if let Some(bad) = values.iter().find(|v| !v.is_finite()) {
-            return Err(invalid(format!(
-                "frame {}: value {bad} is not finite",
-                frame.number
-            )));
-        }
-        line.clear();
-        line.push_str(&frame.number.to_string());
-        for v in values {
+    writeln!(w, "2.1 {} {} {count}", name.trim(), header.fps)
+}
+
+/// Writes one frame: its mask line and its value line.
+pub fn write_frame(w: &mut impl Write, frame: &FapFrame) -> io::Result<()> {
+    let mut line = String::with_capacity(160);
+    for fap in 1..=68u8 {
+        if fap > 1 {
             line.push(' ');
-            line.push_str(&v.to_string());
         }
-        writeln!(w, "{line}")?;
+        line.push(if frame.mask.is_set(fap) { '1' } else { '0' });
     }
-    Ok(())
+    writeln!(w, "{line}")?;
+    let mut values = Vec::with_capacity(frame.mask.value_count());
+    for fap in frame.mask.iter() {
+        match fap {
+            1 => values.extend(frame.viseme.unwrap_or_default().to_array()),
+            2 => values.extend(frame.expression.unwrap_or_default().to_array()),
+            _ => values.push(frame.values[fap as usize - 1]),
+        }
+    }
+    if let Some(bad) = values.iter().find(|v| !v.is_finite()) {
+        return Err(invalid(format!(
+            "frame {}: value {bad} is not finite",
+            frame.number
+        )));
+    }
+    line.clear();
+    line.push_str(&frame.number.to_string());
+    for v in values {
+        line.push(' ');
+        line.push_str(&v.to_string());
+    }
+    writeln!(w, "{line}")
 }
 
 fn invalid(msg: String) -> io::Error {

@@ -75,6 +75,13 @@ pub struct Viseme {
     pub def: f32,
 }
 
+impl Viseme {
+    /// The four values in `.fap` order.
+    pub fn to_array(self) -> [f32; 4] {
+        [self.select1, self.select2, self.blend, self.def]
+    }
+}
+
 /// FAP 2: blend of two expressions (1..=6: joy, sadness, anger, fear, disgust, surprise) with
 /// intensities 0..=63. Decoded and kept, not animated.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -85,6 +92,20 @@ pub struct Expression {
     pub intensity2: f32,
     pub init_face: f32,
     pub def: f32,
+}
+
+impl Expression {
+    /// The six values in `.fap` order.
+    pub fn to_array(self) -> [f32; 6] {
+        [
+            self.select1,
+            self.intensity1,
+            self.select2,
+            self.intensity2,
+            self.init_face,
+            self.def,
+        ]
+    }
 }
 
 /// One frame as the file states it: only masked-on FAPs carry values (see

@@ -1,12 +1,14 @@
 //! FAP streams: frames, the `.fap` text decoder and encoder, timelines.
+mod decode_json;
 mod decode_text;
 mod encode_text;
 mod error;
 mod frame;
 mod timeline;
 
+pub use decode_json::{JsonFrame, decode_json_line};
 pub use decode_text::{FapDecoder, MAX_LINE_LEN, decode_all, read_fap_file};
-pub use encode_text::write_fap;
+pub use encode_text::{write_fap, write_frame, write_header};
 pub use error::{FapError, FapErrorKind};
 pub use frame::{Expression, FapFrame, FapHeader, FapMask, FapStream, Viseme};
 pub use timeline::{DEFAULT_FPS, MaskedPolicy, Timeline, mirror_lips, resolve};

@@ -1,0 +1,460 @@
+//! FAP frames over TCP. Each connection's first byte picks its protocol: `{` starts JSON
+//! lines (`fap::decode_json_line`), anything else is the `.fap` text form (optional header,
+//! then a mask line and a value line per frame, so `cat x.fap | nc HOST PORT` works).
+//!
+//! Threads: one accepts, one reads per client. Frames go to the player on one bounded
+//! channel; a reader blocks while it is full, so a fast sender is slowed by TCP back-pressure
+//! instead of growing memory, and nothing is dropped. A bad line gets `error: <reason>` back
+//! to that client only; replies have a write timeout, and a client that never reads them
+//! stops getting them (they are dropped), so it harms no one else.
+
+use crate::fap::{FapDecoder, FapFrame, decode_json_line};
+use crate::mpeg4;
+use crossbeam_channel::{Receiver, SendTimeoutError, Sender, bounded};
+use std::io::{self, BufRead, BufReader, Read, Write};
+use std::net::{SocketAddr, TcpListener, TcpStream, ToSocketAddrs};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::thread::JoinHandle;
+use std::time::Duration;
+
+/// What the server tells the player.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Event {
+    Connected {
+        client: u64,
+        peer: SocketAddr,
+    },
+    /// A frame, in arrival order per client; `t` is the JSON protocol's stream time.
+    Frame {
+        client: u64,
+        frame: FapFrame,
+        t: Option<f64>,
+    },
+    Disconnected {
+        client: u64,
+    },
+}
+
+/// Limits that keep one client from harming the others.
+#[derive(Debug, Clone, Copy)]
+pub struct ServerOptions {
+    /// Connections served at once; more are told `error: server full` and closed.
+    pub max_clients: usize,
+    /// Longest line accepted (longer lines are an error, read and discarded in bounded memory).
+    pub max_line: usize,
+    /// Frames waiting for the player, all clients together.
+    pub queue: usize,
+    /// A reply that cannot be written in this time is dropped, and the client gets no more.
+    pub reply_timeout: Duration,
+    /// Errors after which a client is disconnected.
+    pub max_errors: usize,
+}
+
+impl Default for ServerOptions {
+    fn default() -> Self {
+        ServerOptions {
+            max_clients: 256,
+            max_line: crate::fap::MAX_LINE_LEN,
+            queue: 256,
+            reply_timeout: Duration::from_millis(200),
+            max_errors: 100,
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum SocketError {
+    #[error("--listen {addr:?}: {message}")]
+    Address { addr: String, message: String },
+    #[error("cannot listen on {addr}: {source}")]
+    Bind { addr: SocketAddr, source: io::Error },
+    #[error("cannot connect to {addr}: {source}")]
+    Connect { addr: SocketAddr, source: io::Error },
+    #[error("{addr}: {source}")]
+    Io { addr: SocketAddr, source: io::Error },
+}
+
+/// `5000` → 127.0.0.1:5000; `HOST:PORT` as given (listening beyond loopback is explicit).
+pub fn parse_listen_addr(text: &str) -> Result<SocketAddr, SocketError> {
+    let err = |message: String| SocketError::Address {
+        addr: text.to_string(),
+        message,
+    };
+    let t = text.trim();
+    if let Ok(port) = t.parse::<u16>() {
+        return Ok(SocketAddr::from(([127, 0, 0, 1], port)));
+    }
+    t.to_socket_addrs()
+        .map_err(|e| err(format!("expected PORT or HOST:PORT ({e})")))?
+        .next()
+        .ok_or_else(|| err("the host resolves to no address".into()))
+}
+
+/// A listening server; dropping it (or [`SocketServer::shutdown`]) stops every thread.
+pub struct SocketServer {
+    addr: SocketAddr,
+    events: Receiver<Event>,
+    stop: Arc<AtomicBool>,
+    accept: Option<JoinHandle<()>>,
+}
+
+impl SocketServer {
+    pub fn bind(addr: SocketAddr, options: ServerOptions) -> Result<SocketServer, SocketError> {
+        let listener =
+            TcpListener::bind(addr).map_err(|source| SocketError::Bind { addr, source })?;
+        let addr = listener
+            .local_addr()
+            .map_err(|source| SocketError::Io { addr, source })?;
+        // Non-blocking accept so the loop can notice `stop`.
+        listener
+            .set_nonblocking(true)
+            .map_err(|source| SocketError::Io { addr, source })?;
+        let (tx, events) = bounded(options.queue.max(1));
+        let stop = Arc::new(AtomicBool::new(false));
+        let accept = {
+            let stop = stop.clone();
+            std::thread::Builder::new()
+                .name("faplay-accept".into())
+                .spawn(move || accept_loop(listener, tx, stop, options))
+                .map_err(|source| SocketError::Io { addr, source })?
+        };
+        Ok(SocketServer {
+            addr,
+            events,
+            stop,
+            accept: Some(accept),
+        })
+    }
+
+    pub fn local_addr(&self) -> SocketAddr {
+        self.addr
+    }
+
+    pub fn events(&self) -> &Receiver<Event> {
+        &self.events
+    }
+
+    /// Stops accepting and reading; frames already queued stay readable from `events`.
+    pub fn shutdown(&mut self) {
+        self.stop.store(true, Ordering::SeqCst);
+        if let Some(h) = self.accept.take() {
+            let _ = h.join();
+        }
+    }
+}
+
+impl Drop for SocketServer {
+    fn drop(&mut self) {
+        self.shutdown();
+    }
+}
+
+fn accept_loop(
+    listener: TcpListener,
+    tx: Sender<Event>,
+    stop: Arc<AtomicBool>,
+    options: ServerOptions,
+) {
+    let active = Arc::new(AtomicUsize::new(0));
+    let mut readers: Vec<JoinHandle<()>> = Vec::new();
+    let mut next_id = 0u64;
+    while !stop.load(Ordering::SeqCst) {
+        match listener.accept() {
+            Ok((mut stream, peer)) => {
+                let _ = stream.set_nonblocking(false);
+                if active.load(Ordering::SeqCst) >= options.max_clients {
+                    let _ = stream.set_write_timeout(Some(options.reply_timeout));
+                    let _ = writeln!(
+                        stream,
+                        "error: server full ({} clients)",
+                        options.max_clients
+                    );
+                    continue;
+                }
+                next_id += 1;
+                let (tx, stop, active) = (tx.clone(), stop.clone(), active.clone());
+                active.fetch_add(1, Ordering::SeqCst);
+                let client = next_id;
+                let spawned = std::thread::Builder::new()
+                    .name(format!("faplay-client-{client}"))
+                    .spawn(move || {
+                        serve_client(client, peer, stream, &tx, &stop, options);
+                        active.fetch_sub(1, Ordering::SeqCst);
+                    });
+                match spawned {
+                    Ok(h) => readers.push(h),
+                    Err(_) => {
+                        // Could not start a thread (resource limits): the connection is dropped.
+                    }
+                }
+                readers.retain(|h| !h.is_finished());
+            }
+            Err(e) if e.kind() == io::ErrorKind::WouldBlock => {
+                std::thread::sleep(Duration::from_millis(5))
+            }
+            Err(_) => std::thread::sleep(Duration::from_millis(20)),
+        }
+    }
+    for h in readers {
+        let _ = h.join();
+    }
+}
+
+/// A socket reader that gives up (end of input) once `stop` is set, polling a read timeout.
+struct StopAwareReader {
+    stream: TcpStream,
+    stop: Arc<AtomicBool>,
+}
+
+impl Read for StopAwareReader {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        loop {
+            match self.stream.read(buf) {
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut
+                    ) =>
+                {
+                    if self.stop.load(Ordering::SeqCst) {
+                        return Ok(0);
+                    }
+                }
+                other => return other,
+            }
+        }
+    }
+}
+
+/// Error replies for one client, dropped once the client stops reading them.
+struct Replies {
+    stream: TcpStream,
+    muted: bool,
+    errors: usize,
+}
+
+impl Replies {
+    fn error(&mut self, reason: &str) {
+        self.errors += 1;
+        if self.muted {
+            return;
+        }
+        let line = format!("error: {}\n", reason.replace(['\n', '\r'], " "));
+        if self.stream.write_all(line.as_bytes()).is_err() {
+            self.muted = true;
+        }
+    }
+}
+
+fn serve_client(
+    client: u64,
+    peer: SocketAddr,
+    stream: TcpStream,
+    tx: &Sender<Event>,
+    stop: &Arc<AtomicBool>,
+    options: ServerOptions,
+) {
+    let _ = stream.set_read_timeout(Some(Duration::from_millis(100)));
+    let Ok(write_half) = stream.try_clone() else {
+        return;
+    };
+    let _ = write_half.set_write_timeout(Some(options.reply_timeout));
+    let mut replies = Replies {
+        stream: write_half,
+        muted: false,
+        errors: 0,
+    };
+    let send = |event: Event| -> bool {
+        let mut event = event;
+        loop {
+            match tx.send_timeout(event, Duration::from_millis(100)) {
+                Ok(()) => return true,
+                Err(SendTimeoutError::Timeout(e)) if !stop.load(Ordering::SeqCst) => event = e,
+                Err(_) => return false,
+            }
+        }
+    };
+    if !send(Event::Connected { client, peer }) {
+        return;
+    }
+    let mut reader = BufReader::new(StopAwareReader {
+        stream,
+        stop: stop.clone(),
+    });
+    let first = match reader.fill_buf() {
+        Ok(b) => b.first().copied(),
+        Err(_) => None,
+    };
+    let name = format!("tcp:{peer}");
+    match first {
+        None => {}
+        Some(b'{') => serve_json(client, &mut reader, &mut replies, &send, options),
+        Some(_) => serve_fap_text(client, reader, &name, &mut replies, &send, options),
+    }
+    let _ = send(Event::Disconnected { client });
+}
+
+fn too_many(replies: &mut Replies, options: &ServerOptions) -> bool {
+    if replies.errors >= options.max_errors {
+        replies.error(&format!(
+            "{} errors; closing the connection",
+            replies.errors
+        ));
+        return true;
+    }
+    false
+}
+
+fn serve_fap_text(
+    client: u64,
+    reader: BufReader<StopAwareReader>,
+    name: &str,
+    replies: &mut Replies,
+    send: &dyn Fn(Event) -> bool,
+    options: ServerOptions,
+) {
+    let mut decoder = FapDecoder::new(reader, name.to_string());
+    loop {
+        match decoder.next_frame() {
+            Ok(Some(frame)) => match check_range(&frame) {
+                Ok(()) => {
+                    if !send(Event::Frame {
+                        client,
+                        frame,
+                        t: None,
+                    }) {
+                        return;
+                    }
+                }
+                Err(reason) => replies.error(&format!("line {}: {reason}", decoder.line())),
+            },
+            Ok(None) => return,
+            Err(e) => {
+                let go_on = decoder.resume_after(&e);
+                if !matches!(e.kind, crate::fap::FapErrorKind::Io(_)) {
+                    // `tcp:PEER:LINE: message` without the peer: the client knows who it is.
+                    replies.error(&format!("line {}: {}", e.line, e.kind));
+                }
+                if !go_on {
+                    return;
+                }
+            }
+        }
+        if too_many(replies, &options) {
+            return;
+        }
+    }
+}
+
+fn serve_json(
+    client: u64,
+    reader: &mut BufReader<StopAwareReader>,
+    replies: &mut Replies,
+    send: &dyn Fn(Event) -> bool,
+    options: ServerOptions,
+) {
+    let mut line = Vec::new();
+    let mut number = 0i64;
+    let mut line_no = 0usize;
+    loop {
+        line_no += 1;
+        match read_bounded_line(reader, &mut line, options.max_line) {
+            Ok(LineRead::End) => return,
+            Ok(LineRead::TooLong) => replies.error(&format!(
+                "line {line_no}: longer than {} bytes",
+                options.max_line
+            )),
+            Ok(LineRead::Line) => {
+                let text = String::from_utf8_lossy(&line);
+                if text.trim().is_empty() {
+                    continue;
+                }
+                match decode_json_line(&text, number) {
+                    Ok(j) => {
+                        number += 1;
+                        if !send(Event::Frame {
+                            client,
+                            frame: j.frame,
+                            t: j.t,
+                        }) {
+                            return;
+                        }
+                    }
+                    Err(reason) => replies.error(&format!("line {line_no}: {reason}")),
+                }
+            }
+            Err(_) => return,
+        }
+        if too_many(replies, &options) {
+            return;
+        }
+    }
+}
+
+enum LineRead {
+    Line,
+    TooLong,
+    End,
+}
+
+/// Reads one `\n`-terminated line into `buf` (without the line end), never holding more than
+/// `max` bytes: a longer line is consumed and reported.
+fn read_bounded_line(
+    reader: &mut impl BufRead,
+    buf: &mut Vec<u8>,
+    max: usize,
+) -> io::Result<LineRead> {
+    buf.clear();
+    let mut too_long = false;
+    let mut any = false;
+    loop {
+        let chunk = reader.fill_buf()?;
+        if chunk.is_empty() {
+            return Ok(if !any {
+                LineRead::End
+            } else if too_long {
+                LineRead::TooLong
+            } else {
+                LineRead::Line
+            });
+        }
+        any = true;
+        let (take, newline) = match chunk.iter().position(|&b| b == b'\n') {
+            Some(i) => (i, true),
+            None => (chunk.len(), false),
+        };
+        if !too_long && buf.len() + take <= max {
+            buf.extend_from_slice(&chunk[..take]);
+        } else {
+            too_long = true;
+            buf.clear();
+        }
+        reader.consume(take + newline as usize);
+        if newline {
+            if buf.last() == Some(&b'\r') {
+                buf.pop();
+            }
+            return Ok(if too_long {
+                LineRead::TooLong
+            } else {
+                LineRead::Line
+            });
+        }
+    }
+}
+
+/// Live values must stay within 4 × the standard's coding range (`mpeg4::live_bound`).
+fn check_range(frame: &FapFrame) -> Result<(), String> {
+    for fap in frame.mask.iter().filter(|&f| f > 2) {
+        let v = frame.values[fap as usize - 1];
+        let bound = mpeg4::live_bound(fap).unwrap_or(f32::INFINITY);
+        if v.abs() > bound {
+            return Err(format!(
+                "FAP {fap} ({}) = {v} is beyond ±{bound} (4 × the standard's coding range)",
+                mpeg4::FAPS[fap as usize - 1].name
+            ));
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,325 @@
+//! Live input over loopback: the same images as from the file, many clients at once, every
+//! kind of bad input answered while the server keeps serving, clean shutdown.
+mod common;
+
+use faplay::player::{Event, ServerOptions, SocketServer};
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::{Shutdown, SocketAddr, TcpStream};
+use std::process::{Child, Stdio};
+use std::time::{Duration, Instant};
+
+/// Starts `faplay render --listen 0 …` and returns it with the address it printed.
+fn start_listener(dir: &std::path::Path, extra: &[&str]) -> (Child, SocketAddr) {
+    let mut args = vec![
+        "render",
+        "--listen",
+        "127.0.0.1:0",
+        "-o",
+        dir.to_str().unwrap(),
+        "--size",
+        "64x64",
+    ];
+    args.extend_from_slice(extra);
+    let mut child = common::faplay()
+        .args(&args)
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut err = BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while Instant::now() < deadline {
+        line.clear();
+        if err.read_line(&mut line).unwrap() == 0 {
+            panic!("faplay exited before listening");
+        }
+        if let Some(rest) = line.strip_prefix("listening on ") {
+            let addr: SocketAddr = rest.split_whitespace().next().unwrap().parse().unwrap();
+            // Keep draining stderr so the child never blocks on a full pipe.
+            std::thread::spawn(move || for _ in err.lines() {});
+            return (child, addr);
+        }
+    }
+    panic!("no 'listening on' line");
+}
+
+fn wait(mut child: Child, limit: Duration) -> i32 {
+    let deadline = Instant::now() + limit;
+    loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            return s.code().unwrap_or(-1);
+        }
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("faplay did not stop within {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn a_stream_sent_over_loopback_records_the_frames_render_makes_from_the_file() {
+    let stream = common::repo("fap_streams/song/basic_emotion.fap");
+    let live = common::scratch("socket-live");
+    let (child, addr) = start_listener(&live, &["--frames", "13"]);
+    let out = common::faplay()
+        .args([
+            "send",
+            stream.to_str().unwrap(),
+            "--to",
+            &addr.to_string(),
+            "--fps",
+            "200",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(wait(child, Duration::from_secs(120)), 0);
+    let file = common::scratch("socket-file");
+    let out = common::faplay()
+        .args([
+            "render",
+            stream.to_str().unwrap(),
+            "-o",
+            file.to_str().unwrap(),
+            "--size",
+            "64x64",
+        ])
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(faplay::player::existing_frames(&live), 13);
+    for k in 0..13 {
+        let name = format!("{k:06}.png");
+        let a = image::open(live.join(&name)).unwrap().to_rgba8();
+        let b = image::open(file.join(&name)).unwrap().to_rgba8();
+        assert!(a == b, "{name}: live and file renders differ");
+    }
+}
+
+#[test]
+fn sigterm_writes_every_frame_already_received() {
+    let dir = common::scratch("socket-sigterm");
+    let (child, addr) = start_listener(&dir, &[]);
+    let mut s = TcpStream::connect(addr).unwrap();
+    for i in 0..5 {
+        writeln!(s, "{{\"faps\": {{\"open_jaw\": {}}}}}", 100 * i).unwrap();
+    }
+    s.flush().unwrap();
+    // Let the frames arrive, then terminate while the client is still connected.
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while faplay::player::existing_frames(&dir) < 5 && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let ok = std::process::Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(ok.success());
+    assert_eq!(
+        wait(child, Duration::from_secs(30)),
+        0,
+        "SIGTERM is a clean stop"
+    );
+    assert_eq!(faplay::player::existing_frames(&dir), 5);
+    let leftovers = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .contains("partial")
+        })
+        .count();
+    assert_eq!(leftovers, 0, "no half-written files");
+}
+
+#[test]
+fn idle_stops_a_recorder_that_no_client_visits() {
+    let dir = common::scratch("socket-idle");
+    let (child, _addr) = start_listener(&dir, &["--idle", "0.3"]);
+    assert_eq!(wait(child, Duration::from_secs(60)), 0);
+    assert_eq!(faplay::player::existing_frames(&dir), 0);
+}
+
+fn server() -> SocketServer {
+    SocketServer::bind(
+        "127.0.0.1:0".parse().unwrap(),
+        ServerOptions {
+            max_line: 4096,
+            ..Default::default()
+        },
+    )
+    .unwrap()
+}
+
+/// Collects events until `frames` frames arrived (or a timeout).
+fn collect(server: &SocketServer, frames: usize) -> Vec<Event> {
+    let mut got = Vec::new();
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while got
+        .iter()
+        .filter(|e| matches!(e, Event::Frame { .. }))
+        .count()
+        < frames
+        && Instant::now() < deadline
+    {
+        if let Ok(e) = server.events().recv_timeout(Duration::from_millis(50)) {
+            got.push(e);
+        }
+    }
+    got
+}
+
+#[test]
+fn concurrent_clients_each_arrive_complete_and_in_order() {
+    let server = server();
+    let addr = server.local_addr();
+    let clients: Vec<_> = (0..8)
+        .map(|c| {
+            std::thread::spawn(move || {
+                let mut s = TcpStream::connect(addr).unwrap();
+                for i in 0..50 {
+                    writeln!(s, "{{\"faps\": {{\"{}\": {}}}}}", 3 + c, i).unwrap();
+                }
+            })
+        })
+        .collect();
+    clients.into_iter().for_each(|h| h.join().unwrap());
+    let events = collect(&server, 400);
+    let mut per_client: std::collections::HashMap<u64, Vec<f32>> = Default::default();
+    for e in &events {
+        if let Event::Frame { client, frame, .. } = e {
+            let fap = frame.mask.iter().next().unwrap();
+            per_client
+                .entry(*client)
+                .or_default()
+                .push(frame.values[fap as usize - 1]);
+        }
+    }
+    assert_eq!(per_client.len(), 8);
+    for v in per_client.values() {
+        assert_eq!(v, &(0..50).map(|i| i as f32).collect::<Vec<_>>());
+    }
+}
+
+/// Sends `bytes` on a fresh connection, half-closes, returns the server's reply lines.
+fn exchange(addr: SocketAddr, bytes: &[u8]) -> Vec<String> {
+    let mut s = TcpStream::connect(addr).unwrap();
+    s.write_all(bytes).unwrap();
+    s.shutdown(Shutdown::Write).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    let mut text = String::new();
+    let _ = s.read_to_string(&mut text);
+    text.lines().map(str::to_string).collect()
+}
+
+#[test]
+fn bad_input_gets_an_error_line_and_the_server_keeps_serving() {
+    let server = server();
+    let addr = server.local_addr();
+    let mask_one = |fap: usize| {
+        (1..=68)
+            .map(|i| if i == fap { "1" } else { "0" })
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let long = format!(
+        "{{\"faps\": {{\"open_jaw\": 1}}, \"pad\": \"{}\"}}\n",
+        "x".repeat(10_000)
+    );
+    let cases: Vec<(Vec<u8>, &str)> = vec![
+        (
+            b"{\"faps\": {\"smile\": 3}}\n".to_vec(),
+            "unknown FAP \"smile\"",
+        ),
+        (b"{\"faps\": {\"open_jaw\": 1e9}}\n".to_vec(), "beyond"),
+        (b"{ not json\n".to_vec(), "not JSON"),
+        (long.into_bytes(), "longer than 4096 bytes"),
+        (
+            format!("{}\n0 NaN\n", mask_one(3)).into_bytes(),
+            "not finite",
+        ),
+        (format!("{}\n0 99999\n", mask_one(3)).into_bytes(), "beyond"),
+        (
+            format!("{}\n0 1 2\n", mask_one(3)).into_bytes(),
+            "expected 1",
+        ),
+        (b"\x00\xff\x13garbage\x01\n\x7f\n".to_vec(), "error"),
+        (format!("{}\n", mask_one(3)).into_bytes(), "truncated"),
+    ];
+    for (bytes, want) in &cases {
+        // A well-behaved client alongside each bad one is still served.
+        let good = std::thread::spawn(move || exchange(addr, b"{\"faps\": {\"open_jaw\": 5}}\n"));
+        let replies = exchange(addr, bytes);
+        assert!(
+            replies
+                .iter()
+                .any(|l| l.starts_with("error: ") && l.contains(want)),
+            "{want:?}: {replies:?}"
+        );
+        assert!(
+            good.join().unwrap().is_empty(),
+            "the good client got no errors"
+        );
+    }
+    // The good clients' frames all arrived, the bad ones' none.
+    let events = collect(&server, cases.len());
+    let frames: Vec<f32> = events
+        .iter()
+        .filter_map(|e| match e {
+            Event::Frame { frame, .. } => frame.value(3),
+            _ => None,
+        })
+        .collect();
+    assert!(
+        frames.iter().filter(|&&v| v == 5.0).count() == cases.len(),
+        "{frames:?}"
+    );
+    // A bad line does not end the connection: the next good line still counts.
+    let replies = exchange(
+        addr,
+        b"{\"faps\": {\"nope\": 1}}\n{\"faps\": {\"open_jaw\": 7}}\n",
+    );
+    assert_eq!(replies.len(), 1);
+    assert!(
+        collect(&server, 1)
+            .iter()
+            .any(|e| matches!(e, Event::Frame { frame, .. } if frame.value(3) == Some(7.0)))
+    );
+}
+
+#[test]
+fn a_client_that_never_reads_its_replies_harms_no_one() {
+    let server = server();
+    let addr = server.local_addr();
+    // Thousands of bad lines, replies never read: the server mutes it and eventually closes it.
+    let spammer = std::thread::spawn(move || {
+        let mut s = TcpStream::connect(addr).unwrap();
+        let line = b"{\"faps\": {\"smile\": 1}}\n".repeat(200);
+        for _ in 0..50 {
+            if s.write_all(&line).is_err() {
+                break;
+            }
+        }
+    });
+    let replies = exchange(addr, b"{\"faps\": {\"open_jaw\": 9}}\n");
+    assert!(replies.is_empty());
+    assert!(
+        collect(&server, 1)
+            .iter()
+            .any(|e| matches!(e, Event::Frame { frame, .. } if frame.value(3) == Some(9.0)))
+    );
+    spammer.join().unwrap();
+}
