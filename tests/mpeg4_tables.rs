@@ -86,3 +86,14 @@ fn every_fap_names_a_feature_point_that_lists_it() {
         }
     }
 }
+
+#[test]
+fn coding_ranges_agree_with_csv() {
+    let rows = common::read_csv(&common::repo("assets/mpeg4/fap_table.csv"));
+    for (row, &r) in rows.iter().zip(faplay::mpeg4::CODING_RANGE.iter()) {
+        let want: f32 = row["derived_max_abs_value_eq_Irange_x_quantstep"]
+            .parse()
+            .unwrap_or(0.0);
+        assert_eq!(r, want, "FAP {}", row["fap"]);
+    }
+}
