@@ -3,6 +3,7 @@
 //! Data flows one way: MPEG-4 tables ([`mpeg4`]) → FAP streams ([`fap`]) → Face Animation
 //! Tables ([`fat`]) applied to a head ([`head`]).
 pub mod cli;
+pub mod clone;
 pub mod fap;
 pub mod fat;
 pub mod geometry;
