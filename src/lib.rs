@@ -2,6 +2,7 @@
 //!
 //! Data flows one way: MPEG-4 tables ([`mpeg4`]) → FAP streams ([`fap`]) → Face Animation
 //! Tables ([`fat`]) applied to a head ([`head`]).
+pub mod bench;
 pub mod cli;
 pub mod fap;
 pub mod fat;

@@ -1,0 +1,10 @@
+//! `faplay bench`: GPU and CPU deformation, render + readback and PNG timings on two heads.
+mod bench_player;
+mod pose_threads;
+mod subdivide_head;
+mod table;
+
+pub use bench_player::{BenchError, BenchOptions, WARMUP_FRAMES, run_bench};
+pub use pose_threads::pose_threads;
+pub use subdivide_head::subdivide_rig;
+pub use table::{BenchReport, GpuTiming, HeadResult, TARGET_FPS, core_count, cpu_model};

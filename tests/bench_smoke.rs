@@ -1,0 +1,56 @@
+//! `faplay bench` on lavapipe: the quick preset runs end to end and reports both heads with
+//! positive numbers. No timing thresholds: CI machines vary. The full benchmark is `--ignored`.
+mod common;
+
+use faplay::bench::{BenchOptions, run_bench};
+
+#[test]
+fn quick_bench_reports_both_heads_with_positive_numbers() {
+    let gpu = common::gpu();
+    let options = BenchOptions::quick();
+    let report = run_bench(&gpu, &options).unwrap();
+    assert_eq!(report.heads.len(), 2);
+    let (song, dense) = (&report.heads[0], &report.heads[1]);
+    assert_eq!(song.vertices, 6379);
+    assert!(
+        dense.vertices >= options.dense_min_vertices,
+        "{}",
+        dense.vertices
+    );
+    assert!(dense.fat_entries > song.fat_entries && song.fat_entries > 0);
+    for h in &report.heads {
+        let times = [
+            h.gpu_deform_ms,
+            h.frame_ms,
+            h.png_ms,
+            h.cpu_deform_ms,
+            h.cpu_deform_threads_ms,
+        ];
+        assert!(
+            times.iter().all(|t| t.is_finite() && *t > 0.0),
+            "{}: {times:?}",
+            h.name
+        );
+        assert!(h.fps() > 0.0 && h.cpu_gpu_ratio() > 0.0);
+    }
+    let text = report.to_string();
+    println!("{text}");
+    for s in [
+        gpu.adapter_name().as_str(),
+        report.cpu_model.as_str(),
+        &song.name,
+        &dense.name,
+        &dense.vertices.to_string(),
+    ] {
+        assert!(text.contains(s), "{s:?} missing from\n{text}");
+    }
+}
+
+/// The full benchmark: `cargo test --release --test bench_smoke -- --ignored --nocapture`.
+#[test]
+#[ignore = "a benchmark (about a minute in release), not a test"]
+fn full_bench_prints_the_table() {
+    let gpu = common::gpu();
+    let report = run_bench(&gpu, &BenchOptions::default()).unwrap();
+    println!("{report}");
+}
