@@ -21,6 +21,7 @@ fn quick_bench_reports_both_heads_with_positive_numbers() {
     for h in &report.heads {
         let times = [
             h.gpu_deform_ms,
+            h.gpu_deform_wall_ms,
             h.frame_ms,
             h.png_ms,
             h.cpu_deform_ms,
@@ -32,6 +33,7 @@ fn quick_bench_reports_both_heads_with_positive_numbers() {
             h.name
         );
         assert!(h.fps() > 0.0 && h.cpu_gpu_ratio() > 0.0);
+        assert!(h.render_frames >= 1 && h.render_frames <= options.frames);
     }
     let text = report.to_string();
     println!("{text}");

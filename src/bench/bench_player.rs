@@ -17,6 +17,12 @@ const STREAM: &[u8] = include_bytes!("../../fap_streams/xface/joy.fap");
 /// Frames rendered before timing starts (pipelines, caches, lazy allocations).
 pub const WARMUP_FRAMES: usize = 5;
 
+/// A head's render + readback loop stops early once it has run this long (warm-up included)
+/// and timed at least [`MIN_RENDER_FRAMES`]: the dense head takes seconds per frame on
+/// lavapipe, and the whole bench should stay near a minute there.
+pub const RENDER_BUDGET: Duration = Duration::from_secs(30);
+pub const MIN_RENDER_FRAMES: usize = 3;
+
 /// Background of the rendered frames (the CLI's default, `30343b`).
 const BACKGROUND: [f32; 3] = [
     0x30 as f32 / 255.0,
@@ -192,12 +198,20 @@ fn measure_head(
         }
         GpuTiming::WallClock => (deform_wall_clock(gpu, &pipeline, rig, warm, timed)?, None),
     };
+    let gpu_deform_wall_ms = match timing {
+        GpuTiming::WallClock => gpu_deform_ms,
+        GpuTiming::TimestampQueries => deform_wall_clock(gpu, &pipeline, rig, warm, timed)?,
+    };
 
     // Whole frames: upload, deform, draw, resolve, copy, map back; then PNG, timed apart.
     let target = OffscreenTarget::new(gpu, options.size.0, options.size.1);
     let camera = Camera::framing(head, Some(&rig.feature_points));
     let (mut frame, mut png) = (Vec::new(), Vec::new());
+    let began = Instant::now();
     for (k, v) in values.iter().enumerate() {
+        if frame.len() >= MIN_RENDER_FRAMES.min(timed.len()) && began.elapsed() >= RENDER_BUDGET {
+            break;
+        }
         let start = Instant::now();
         let image = pipeline.render_image(gpu, &target, fat, v, &camera, BACKGROUND)?;
         let rendered = start.elapsed();
@@ -234,6 +248,8 @@ fn measure_head(
         fat_entries,
         gpu_deform_ms,
         gpu_deform_pass_ms,
+        gpu_deform_wall_ms,
+        render_frames: frame.len(),
         frame_ms: mean(&frame),
         png_ms: mean(&png),
         cpu_deform_ms,

@@ -4,7 +4,9 @@ mod pose_threads;
 mod subdivide_head;
 mod table;
 
-pub use bench_player::{BenchError, BenchOptions, WARMUP_FRAMES, run_bench};
+pub use bench_player::{
+    BenchError, BenchOptions, MIN_RENDER_FRAMES, RENDER_BUDGET, WARMUP_FRAMES, run_bench,
+};
 pub use pose_threads::pose_threads;
 pub use subdivide_head::subdivide_rig;
 pub use table::{BenchReport, GpuTiming, HeadResult, TARGET_FPS, core_count, cpu_model};

@@ -461,6 +461,42 @@ mod tests {
     }
 
     #[test]
+    fn song_subdivided_once_poses_like_song() {
+        let song = crate::rig::song(Default::default()).unwrap();
+        let s = subdivide_rig(&song, song.head.vertex_count() + 1);
+        for (a, b) in song.head.meshes.iter().zip(&s.head.meshes) {
+            let e = edges(&a.triangles).ends.len();
+            assert_eq!(b.positions.len(), a.positions.len() + e, "{}", a.name);
+            assert_eq!(b.triangles.len(), 4 * a.triangles.len());
+        }
+        let mut values: FapValues = [0.0; NUM_FAPS];
+        for (i, v) in values.iter_mut().enumerate().skip(2) {
+            *v = ((i * 37) % 200) as f32 - 100.0;
+        }
+        values[2] = 400.0; // open_jaw moves the lower teeth too
+        let (p0, p1) = (
+            pose_once(&song.head, &song.fat, &values),
+            pose_once(&s.head, &s.fat, &values),
+        );
+        for (m, (a, b)) in p0.iter().zip(&p1).enumerate() {
+            assert_eq!(a[..], b[..a.len()], "mesh {m}: original vertices");
+            let tol = 1e-5 * song.head.diagonal();
+            for (j, &[u, v]) in edges(&song.head.meshes[m].triangles)
+                .ends
+                .iter()
+                .enumerate()
+            {
+                let mid = (a[u as usize] + a[v as usize]) * 0.5;
+                let got = b[a.len() + j];
+                assert!(
+                    got.distance(mid) <= tol,
+                    "mesh {m} edge {j}: {got} vs {mid}"
+                );
+            }
+        }
+    }
+
+    #[test]
     fn feature_points_stay_where_they_were() {
         let r = rig();
         let s = subdivide_rig(&r, 50);

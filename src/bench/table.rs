@@ -26,6 +26,11 @@ pub struct HeadResult {
     pub gpu_deform_ms: f64,
     /// The deformation pass alone (timestamp queries only), ms per frame.
     pub gpu_deform_pass_ms: Option<f64>,
+    /// Deformation + normals by wall clock (submits, then one `poll(wait)`), ms per frame.
+    pub gpu_deform_wall_ms: f64,
+    /// Frames the render + readback mean is over (fewer than asked when the time budget ran
+    /// out).
+    pub render_frames: usize,
     /// One whole frame: FAP upload, deformation, draw, resolve, copy and map back, ms (wall).
     pub frame_ms: f64,
     /// PNG encoding of the read-back image, in memory, ms per frame.
@@ -110,8 +115,13 @@ impl fmt::Display for BenchReport {
         writeln!(f, "CPU: {}, {} cores", self.cpu_model, self.cores)?;
         writeln!(
             f,
-            "{}×{} MSAA 4×, {} frames after {} warm-up, FAP values from {}",
-            self.size.0, self.size.1, self.frames, self.warmup, self.stream
+            "{}×{} MSAA 4×, {} frames after {} warm-up (render: fewer past a {} s budget), FAP values from {}",
+            self.size.0,
+            self.size.1,
+            self.frames,
+            self.warmup,
+            super::bench_player::RENDER_BUDGET.as_secs(),
+            self.stream
         )?;
         writeln!(f, "GPU deformation timed by {timing}")?;
         writeln!(f)?;
@@ -135,7 +145,15 @@ impl fmt::Display for BenchReport {
                 h.gpu_deform_pass_ms.map_or("n/a".into(), ms)
             }));
         }
+        if self.gpu_timing == GpuTiming::TimestampQueries {
+            rows.push(row(&self.heads, "GPU deform + normals, wall clock", |h| {
+                ms(h.gpu_deform_wall_ms)
+            }));
+        }
         rows.extend([
+            row(&self.heads, "frames timed (render + readback)", |h| {
+                h.render_frames.to_string()
+            }),
             row(&self.heads, "render + readback, ms/frame", |h| {
                 ms(h.frame_ms)
             }),
@@ -211,6 +229,8 @@ mod tests {
             fat_entries: 5,
             gpu_deform_ms: 0.5,
             gpu_deform_pass_ms: Some(0.25),
+            gpu_deform_wall_ms: 0.7,
+            render_frames: 60,
             frame_ms,
             png_ms: 3.0,
             cpu_deform_ms: 1.0,
