@@ -82,6 +82,15 @@ pub enum Command {
         #[command(flatten)]
         stream_args: StreamArgs,
     },
+    /// Measure deformation, render + readback and PNG cost on the bundled head and a dense one.
+    Bench {
+        /// A short run (few frames, small images) for smoke tests.
+        #[arg(long)]
+        quick: bool,
+        /// Frames to time per head.
+        #[arg(long, value_name = "N")]
+        frames: Option<usize>,
+    },
     /// Send a .fap stream to a listening faplay, paced at its frame rate.
     Send {
         #[arg(value_name = "STREAM.fap")]

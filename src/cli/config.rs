@@ -28,6 +28,7 @@ pub enum Config {
     },
     Render(Box<RenderJob>),
     Listen(Box<ListenJob>, std::net::SocketAddr),
+    Bench(crate::bench::BenchOptions),
     Send {
         stream: FapStream,
         path: PathBuf,
@@ -119,6 +120,20 @@ impl Config {
                     label,
                     output,
                 })
+            }
+            Command::Bench { quick, frames } => {
+                let mut options = if quick {
+                    crate::bench::BenchOptions::quick()
+                } else {
+                    Default::default()
+                };
+                if let Some(n) = frames {
+                    if n == 0 {
+                        return Err(CliError::Usage("--frames 0: nothing to time".into()));
+                    }
+                    options.frames = n;
+                }
+                Ok(Config::Bench(options))
             }
             Command::Send {
                 stream,

@@ -22,6 +22,8 @@ pub enum CliError {
     #[error(transparent)]
     Socket(#[from] crate::player::SocketError),
     #[error(transparent)]
+    Bench(#[from] crate::bench::BenchError),
+    #[error(transparent)]
     Render(#[from] crate::player::RenderError),
     #[error("{file}: {source}")]
     Write {
@@ -38,6 +40,7 @@ impl CliError {
             CliError::Write { .. } | CliError::Render(crate::player::RenderError::Output(_)) => 4,
             CliError::Gpu(_) | CliError::Render(_) => 5,
             CliError::Socket(_) => 6,
+            CliError::Bench(_) => 5,
             _ => 3,
         }
     }

@@ -47,6 +47,11 @@ pub fn run(config: Config, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
                 r.frames, r.received, r.clients, r.stopped_by
             );
         }
+        Config::Bench(options) => {
+            let gpu = crate::gpu::Gpu::headless()?;
+            let report = crate::bench::run_bench(&gpu, &options)?;
+            println!("{report}");
+        }
         Config::Send {
             stream,
             path,

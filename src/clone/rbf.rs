@@ -28,11 +28,19 @@ impl Kernel {
         match *self {
             Kernel::Wu { support } => {
                 let r = d / support;
-                if r >= 1.0 { 0.0 } else { (1.0 - r).powi(4) * (4.0 + 16.0 * r + 12.0 * r * r + 3.0 * r * r * r) }
+                if r >= 1.0 {
+                    0.0
+                } else {
+                    (1.0 - r).powi(4) * (4.0 + 16.0 * r + 12.0 * r * r + 3.0 * r * r * r)
+                }
             }
             Kernel::Wendland { support } => {
                 let r = d / support;
-                if r >= 1.0 { 0.0 } else { (1.0 - r).powi(4) * (4.0 * r + 1.0) }
+                if r >= 1.0 {
+                    0.0
+                } else {
+                    (1.0 - r).powi(4) * (4.0 * r + 1.0)
+                }
             }
             Kernel::Multiquadric { c } => (d * d + c * c).sqrt(),
             Kernel::Cubic => d * d * d,
@@ -56,7 +64,9 @@ pub struct Rbf {
 
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum RbfError {
-    #[error("{0} correspondences are too few for an RBF with a linear term (need at least 4 not coplanar)")]
+    #[error(
+        "{0} correspondences are too few for an RBF with a linear term (need at least 4 not coplanar)"
+    )]
     TooFew(usize),
     #[error("the RBF system is singular (coincident or coplanar feature points?)")]
     Singular,
@@ -66,7 +76,13 @@ impl Rbf {
     /// Fits `F(centers[i]) = values[i]`. `distance(i, j)` gives the distance between centers
     /// (Euclidean or along the surface); `ridge` (≥ 0) is added to the kernel's diagonal, in
     /// units of its mean absolute entry, for systems that surface distances make indefinite.
-    pub fn fit(kernel: Kernel, centers: &[Vec3], values: &[Vec3], distance: &dyn Fn(usize, usize) -> f64, ridge: f64) -> Result<Rbf, RbfError> {
+    pub fn fit(
+        kernel: Kernel,
+        centers: &[Vec3],
+        values: &[Vec3],
+        distance: &dyn Fn(usize, usize) -> f64,
+        ridge: f64,
+    ) -> Result<Rbf, RbfError> {
         let n = centers.len();
         if n < 4 {
             return Err(RbfError::TooFew(n));
@@ -87,7 +103,11 @@ impl Rbf {
             (false, true) => poly(c[j], i - n),
             (false, false) => 0.0,
         });
-        let b = Mat::<f64>::from_fn(m, 3, |i, k| if i < n { values[i].as_dvec3()[k] } else { 0.0 });
+        let b = Mat::<f64>::from_fn(
+            m,
+            3,
+            |i, k| if i < n { values[i].as_dvec3()[k] } else { 0.0 },
+        );
         let lu = a.full_piv_lu();
         let x = lu.solve(&b);
         // Reject near-singular systems instead of returning garbage.
@@ -100,7 +120,14 @@ impl Rbf {
         let offset = row(n);
         // Row n + 1 + j holds the coefficients of coordinate j for the three outputs: column j.
         let linear = glam::DMat3::from_cols(row(n + 1), row(n + 2), row(n + 3));
-        Ok(Rbf { kernel, centers: c, weights, linear, offset, regularisation: lambda })
+        Ok(Rbf {
+            kernel,
+            centers: c,
+            weights,
+            linear,
+            offset,
+            regularisation: lambda,
+        })
     }
 
     /// Evaluates at `x` given its distances to every center (same metric as the fit).
@@ -139,7 +166,11 @@ mod tests {
         (0..30)
             .map(|i| {
                 let t = i as f32 * 0.61;
-                Vec3::new(t.sin() * 3.0, (t * 1.7).cos() * 2.0, (t * 0.37).sin() * 4.0 + i as f32 * 0.05)
+                Vec3::new(
+                    t.sin() * 3.0,
+                    (t * 1.7).cos() * 2.0,
+                    (t * 0.37).sin() * 4.0 + i as f32 * 0.05,
+                )
             })
             .collect()
     }
@@ -147,12 +178,24 @@ mod tests {
     #[test]
     fn every_kernel_reproduces_its_correspondences() {
         let c = points();
-        let v: Vec<Vec3> = c.iter().map(|p| Vec3::new(p.x * p.y, p.z.sin(), p.x + 0.3 * p.z * p.z)).collect();
+        let v: Vec<Vec3> = c
+            .iter()
+            .map(|p| Vec3::new(p.x * p.y, p.z.sin(), p.x + 0.3 * p.z * p.z))
+            .collect();
         let euclid = |i: usize, j: usize| c[i].as_dvec3().distance(c[j].as_dvec3());
-        for k in [Kernel::Wu { support: 6.0 }, Kernel::Wendland { support: 6.0 }, Kernel::Multiquadric { c: 1.0 }, Kernel::Cubic] {
+        for k in [
+            Kernel::Wu { support: 6.0 },
+            Kernel::Wendland { support: 6.0 },
+            Kernel::Multiquadric { c: 1.0 },
+            Kernel::Cubic,
+        ] {
             let f = Rbf::fit(k, &c, &v, &euclid, 0.0).unwrap();
             for (p, want) in c.iter().zip(&v) {
-                assert!(f.eval(*p).distance(*want) < 1e-4, "{k:?}: {} vs {want}", f.eval(*p));
+                assert!(
+                    f.eval(*p).distance(*want) < 1e-4,
+                    "{k:?}: {} vs {want}",
+                    f.eval(*p)
+                );
             }
         }
     }
@@ -177,7 +220,13 @@ mod tests {
         let mut v2 = v.clone();
         v2[1] += Vec3::X;
         let euclid = |i: usize, j: usize| c[i].as_dvec3().distance(c[j].as_dvec3());
-        assert_eq!(Rbf::fit(Kernel::Cubic, &c, &v2, &euclid, 0.0).unwrap_err(), RbfError::Singular);
-        assert_eq!(Rbf::fit(Kernel::Cubic, &c[..3], &v[..3], &euclid, 0.0).unwrap_err(), RbfError::TooFew(3));
+        assert_eq!(
+            Rbf::fit(Kernel::Cubic, &c, &v2, &euclid, 0.0).unwrap_err(),
+            RbfError::Singular
+        );
+        assert_eq!(
+            Rbf::fit(Kernel::Cubic, &c[..3], &v[..3], &euclid, 0.0).unwrap_err(),
+            RbfError::TooFew(3)
+        );
     }
 }
