@@ -91,6 +91,20 @@ pub enum Command {
         #[arg(long, value_name = "N")]
         frames: Option<usize>,
     },
+    /// Clone FATs from a source head (default: the bundled Song) onto --head, written as FAT JSON.
+    Clone {
+        #[command(flatten)]
+        head: HeadArgs,
+        /// How the target's motion is read off the back-mapping.
+        #[arg(long, value_enum, default_value_t = MotionArg::Difference)]
+        motion: MotionArg,
+        /// Output: OUT.json (faplay FAT JSON; load it back with --head TARGET --fat OUT.json).
+        #[arg(short, long, value_name = "OUT.json")]
+        output: PathBuf,
+        /// Replace OUT if it exists.
+        #[arg(long)]
+        force: bool,
+    },
     /// Send a .fap stream to a listening faplay, paced at its frame rate.
     Send {
         #[arg(value_name = "STREAM.fap")]
@@ -147,6 +161,43 @@ pub struct HeadArgs {
     /// Which Xface the FDP tables reproduce (FAP 19/20 differ).
     #[arg(long, value_enum, default_value_t = Variant::Crystal)]
     pub xface: Variant,
+    /// Head to clone FATs from when --head has none (default: the bundled Song).
+    #[arg(long, value_name = "SOURCE")]
+    pub source: Option<PathBuf>,
+    /// Feature points of --source (.json or Xface .fdp); default: SOURCE.fp.json.
+    #[arg(long, value_name = "F")]
+    pub source_fp: Option<PathBuf>,
+    /// Cloning interpolator.
+    #[arg(long, value_enum, default_value_t = Interp::Wu)]
+    pub interp: Interp,
+    /// Distance the interpolator measures.
+    #[arg(long, value_enum, default_value_t = DistanceArg::Euclidean)]
+    pub distance: DistanceArg,
+    /// Support radius of Wu/Wendland, as a fraction of the feature points' extent.
+    #[arg(long, value_name = "R", default_value_t = 1.0, value_parser = positive_f32)]
+    pub support: f32,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum Interp {
+    Wu,
+    Wendland,
+    Multiquadric,
+    Cubic,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum DistanceArg {
+    Euclidean,
+    Surface,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum MotionArg {
+    /// G(displaced) − G(undisplaced): unbiased.
+    Difference,
+    /// G(displaced) − target vertex: the paper's formula.
+    Literal,
 }
 
 #[derive(Debug, Args, Clone)]
@@ -171,4 +222,11 @@ pub enum Variant {
     Crystal,
     /// Xface 1.0 (FBK-irst).
     Xface10,
+}
+
+fn positive_f32(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("{s:?} is not a positive number")),
+    }
 }

@@ -29,6 +29,10 @@ pub enum Config {
     Render(Box<RenderJob>),
     Listen(Box<ListenJob>, std::net::SocketAddr),
     Bench(crate::bench::BenchOptions),
+    Clone {
+        rig: Box<Rig>,
+        output: PathBuf,
+    },
     Send {
         stream: FapStream,
         path: PathBuf,
@@ -118,6 +122,47 @@ impl Config {
                     rig,
                     values,
                     label,
+                    output,
+                })
+            }
+            Command::Clone {
+                head,
+                motion,
+                output,
+                force,
+            } => {
+                check_output(&output, force, &head)?;
+                if !output
+                    .extension()
+                    .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+                {
+                    return Err(CliError::Usage(format!(
+                        "-o {}: faplay writes cloned FATs as FAT JSON (OUT.json); glTF export is not available yet",
+                        output.display()
+                    )));
+                }
+                if head.head.is_none() {
+                    return Err(CliError::Usage("clone needs --head TARGET".into()));
+                }
+                if head.fat.is_some() {
+                    return Err(CliError::Usage(
+                        "clone makes FATs; --fat does not apply".into(),
+                    ));
+                }
+                let mut request = rig_request(&head);
+                request.clone.motion = match motion {
+                    args::MotionArg::Difference => crate::clone::Motion::Difference,
+                    args::MotionArg::Literal => crate::clone::Motion::Literal,
+                };
+                let rig = rig::load_rig(&request)?;
+                if !matches!(rig.fat_origin, rig::FatOrigin::Cloned(_)) {
+                    return Err(CliError::Usage(format!(
+                        "--head {}: the head already has FATs (from its FDP); nothing to clone",
+                        rig.head.source
+                    )));
+                }
+                Ok(Config::Clone {
+                    rig: Box::new(rig),
                     output,
                 })
             }
@@ -371,7 +416,24 @@ pub fn parse_color(s: &str) -> Result<[f32; 3], CliError> {
 }
 
 pub fn rig_request(h: &HeadArgs) -> RigRequest {
+    let clone = crate::clone::CloneOptions {
+        interpolator: match h.interp {
+            args::Interp::Wu => crate::clone::Interpolator::Wu,
+            args::Interp::Wendland => crate::clone::Interpolator::Wendland,
+            args::Interp::Multiquadric => crate::clone::Interpolator::Multiquadric,
+            args::Interp::Cubic => crate::clone::Interpolator::Cubic,
+        },
+        distance: match h.distance {
+            args::DistanceArg::Euclidean => crate::clone::Distance::Euclidean,
+            args::DistanceArg::Surface => crate::clone::Distance::Surface,
+        },
+        support: h.support,
+        motion: crate::clone::Motion::Difference,
+    };
     RigRequest {
+        source: h.source.clone(),
+        source_fp: h.source_fp.clone(),
+        clone,
         head: h.head.clone(),
         feature_points: h.fp.clone(),
         fat: h.fat.clone(),

@@ -47,6 +47,23 @@ pub fn run(config: Config, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
                 r.frames, r.received, r.clients, r.stopped_by
             );
         }
+        Config::Clone { rig, output } => {
+            rig.warnings.iter().for_each(|w| warn(w));
+            crate::fat::write_fat_json(&output, &rig.fat, &rig.head).map_err(|source| {
+                CliError::Write {
+                    file: output.display().to_string(),
+                    source,
+                }
+            })?;
+            eprintln!(
+                "wrote {}: {} FAPs, {} vertex entries, {} transforms for {}",
+                output.display(),
+                rig.fat.faps().len(),
+                rig.fat.entry_count(),
+                rig.fat.transforms.len(),
+                rig.head.source
+            );
+        }
         Config::Bench(options) => {
             let gpu = crate::gpu::Gpu::headless()?;
             let report = crate::bench::run_bench(&gpu, &options)?;

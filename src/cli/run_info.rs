@@ -170,6 +170,7 @@ pub fn describe_head(
     let origin = match &rig.fat_origin {
         FatOrigin::Fdp(f) => format!("Xface FDP {f} + faplay rigid parts"),
         FatOrigin::Json(f) => format!("FAT JSON {f}"),
+        FatOrigin::Cloned(f) => format!("cloned at load time from {f}"),
     };
     let faps = rig.fat.faps();
     let _ = writeln!(

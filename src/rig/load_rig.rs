@@ -26,6 +26,8 @@ pub enum FatOrigin {
     Fdp(String),
     /// A faplay FAT JSON file.
     Json(String),
+    /// Cloned at load time from a source head.
+    Cloned(String),
 }
 
 /// What to load: a head file, optional feature points, optional FAT JSON.
@@ -37,6 +39,11 @@ pub struct RigRequest {
     pub feature_points: Option<PathBuf>,
     /// `--fat FILE`.
     pub fat: Option<PathBuf>,
+    /// Source head to clone FATs from when the head has none (`None`: the bundled Song).
+    pub source: Option<PathBuf>,
+    /// Feature points of `source`.
+    pub source_fp: Option<PathBuf>,
+    pub clone: crate::clone::CloneOptions,
     pub variant: XfaceVariant,
 }
 
@@ -56,11 +63,14 @@ pub enum RigError {
     NoFeaturePoints { head: String, sidecar: String },
     #[error("{head}: {source}")]
     Fapu { head: String, source: FapuError },
-    #[error(
-        "{head}: the head has no Face Animation Tables: give --fat FILE, or an Xface FDP with --fp \
-         (cloning FATs from the bundled head arrives with `faplay clone`)"
-    )]
-    NoFat { head: String },
+    #[error("{head}: a clone source must carry FATs (an Xface FDP or --fat); this one has none")]
+    NoSourceFat { head: String },
+    #[error("{head}: cloning FATs from {from}: {error}")]
+    Clone {
+        head: String,
+        from: String,
+        error: crate::clone::CloneError,
+    },
 }
 
 /// Loads the rig `request` describes.
@@ -123,7 +133,42 @@ pub fn load_rig(request: &RigRequest) -> Result<Rig, RigError> {
             ))
         }
         (None, Some(fdp)) => rig_from_fdp(head, points, &fdp, request.variant, warnings),
-        (None, None) => Err(RigError::NoFat { head: name }),
+        (None, None) => {
+            let source = load_source(request)?;
+            let (fat, report) = crate::clone::clone_fat(&source, &head, &points, &request.clone)
+                .map_err(|error| RigError::Clone {
+                    head: name,
+                    from: source.head.source.clone(),
+                    error,
+                })?;
+            warnings.extend(report.dropped.iter().cloned());
+            warnings.extend(report.warnings.iter().cloned());
+            let origin = FatOrigin::Cloned(source.head.source.clone());
+            Ok(finish(head, points, fat, origin, None, warnings))
+        }
+    }
+}
+
+/// The head FATs are cloned from: `--source` (with `--source-fp` or its sidecar), else Song.
+pub fn load_source(request: &RigRequest) -> Result<Rig, RigError> {
+    match &request.source {
+        None => super::bundled_song::song(request.variant),
+        Some(path) => load_rig(&RigRequest {
+            head: Some(path.clone()),
+            feature_points: request.source_fp.clone(),
+            fat: None,
+            source: None,
+            source_fp: None,
+            variant: request.variant,
+            clone: request.clone,
+        })
+        .and_then(|rig| match rig.fat_origin {
+            // A source must carry its own tables; cloning from a clone is not offered.
+            FatOrigin::Cloned(_) => Err(RigError::NoSourceFat {
+                head: path.display().to_string(),
+            }),
+            _ => Ok(rig),
+        }),
     }
 }
 

@@ -1,0 +1,530 @@
+//! Cloning a source head's FATs onto a target head: Vila Mani & Ostermann, "Cloning of MPEG-4
+//! Face Models", the steps one function each.
+//!
+//! (1) fit F: target → source with F(T_i) = S_i and G: source → target with G(S_i) = T_i over
+//! the feature points both heads have; (2) map each target skin vertex into source space with
+//! F; (3) take the closest point on the source skin (barycentric, through parry3d's BVH);
+//! (4) displace it by the source FATs for a FAP amplitude; (5) map back with G; (6) the
+//! target's entry is that motion per FAP unit, in the target's own FAPU. The paper takes
+//! G(displaced) − target vertex literally; since G(F(T)) ≠ T once the point was projected onto
+//! the source surface, that carries a bias that swamps small motions, so the default is
+//! G(displaced) − G(undisplaced) ([`Motion::Difference`]); both are available.
+
+use super::geodesic::EdgeGraph;
+use super::rbf::{Kernel, Rbf, RbfError};
+use crate::fat::{self, FaceDefMesh, Fat, interval_weight};
+use crate::head::{ClosestPoint, FeaturePoints, Head, Label, SurfacePoint};
+use crate::mpeg4::{Fapu, FapuError};
+use crate::rig::Rig;
+use glam::Vec3;
+use std::time::{Duration, Instant};
+
+/// How distances between points are measured for the RBFs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Distance {
+    Euclidean,
+    /// Along the skin (edge-path Dijkstra from each feature point), so upper and lower lip,
+    /// upper and lower eyelid do not mix.
+    Surface,
+}
+
+/// Which radial function.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interpolator {
+    Wu,
+    Wendland,
+    Multiquadric,
+    Cubic,
+}
+
+/// How the target's motion is read off G.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Motion {
+    /// G(displaced) − G(undisplaced): unbiased.
+    Difference,
+    /// G(displaced) − target vertex: the paper's literal formula.
+    Literal,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CloneOptions {
+    pub interpolator: Interpolator,
+    pub distance: Distance,
+    /// Support radius of Wu and Wendland as a fraction of each head's feature-point extent
+    /// (the diagonal of their bounding box); also the cutoff of surface distances.
+    pub support: f32,
+    pub motion: Motion,
+}
+
+impl Default for CloneOptions {
+    fn default() -> Self {
+        CloneOptions {
+            interpolator: Interpolator::Wu,
+            distance: Distance::Euclidean,
+            support: 1.0,
+            motion: Motion::Difference,
+        }
+    }
+}
+
+/// What cloning did, stage by stage.
+#[derive(Debug, Clone, Default)]
+pub struct CloneReport {
+    /// Feature points used as correspondences.
+    pub pairs: Vec<Label>,
+    /// Labels dropped, with the reason.
+    pub dropped: Vec<String>,
+    pub warnings: Vec<String>,
+    /// (stage, time).
+    pub stages: Vec<(&'static str, Duration)>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum CloneError {
+    #[error("the target head needs feature points {} to clone FATs (they define its FAPU); give them in its .fp.json", .0.join(", "))]
+    MissingPoints(Vec<String>),
+    #[error(
+        "only {found} feature points are shared by source and target; cloning needs at least {needed} spread over the face (the RBFs need 4 not coplanar, the face's regions each need their own)"
+    )]
+    TooFewPairs { found: usize, needed: usize },
+    #[error("feature point {label} looks misplaced on the target: {why}")]
+    Misplaced { label: String, why: String },
+    #[error("target FAPU: {0}")]
+    Fapu(#[from] FapuError),
+    #[error("fitting the {which} interpolant: {source}")]
+    Rbf {
+        which: &'static str,
+        source: RbfError,
+    },
+    #[error("the {which} head's skin has no triangles")]
+    NoSkin { which: &'static str },
+}
+
+/// Fewest shared feature points worth cloning from.
+pub const MIN_PAIRS: usize = 12;
+
+/// Points whose FAPU distances the target needs unless it declares its FAPU.
+const FAPU_POINTS: [&str; 8] = ["3.1", "3.3", "3.5", "3.6", "9.15", "2.2", "8.3", "8.4"];
+
+/// Left/right twins whose x order (face's left is +x) must hold on the target.
+const MIRROR_PAIRS: [(&str, &str); 8] = [
+    ("2.4", "2.5"),
+    ("3.5", "3.6"),
+    ("8.3", "8.4"),
+    ("4.1", "4.2"),
+    ("4.5", "4.6"),
+    ("3.7", "3.12"),
+    ("5.1", "5.2"),
+    ("10.1", "10.2"),
+];
+
+/// One correspondence.
+#[derive(Debug, Clone, Copy)]
+struct Pair {
+    label: Label,
+    source: SurfacePoint,
+    target: SurfacePoint,
+    s: Vec3,
+    t: Vec3,
+}
+
+/// Step 0: the feature points both heads have; coincident ones merged, ones coincident on one
+/// head only dropped (reported), misplaced ones an error.
+fn feature_pairs(
+    source: &Rig,
+    target: &Head,
+    tfp: &FeaturePoints,
+    report: &mut CloneReport,
+) -> Result<Vec<Pair>, CloneError> {
+    let sfp = &source.feature_points;
+    let mut pairs: Vec<Pair> = Vec::new();
+    for (label, &ssp) in &sfp.points {
+        if ssp.mesh != source.skin {
+            continue;
+        }
+        let Some(&tsp) = tfp.points.get(label) else {
+            continue;
+        };
+        pairs.push(Pair {
+            label: *label,
+            source: ssp,
+            target: tsp,
+            s: ssp.position(&source.head),
+            t: tsp.position(target),
+        });
+    }
+    let extent = |pts: &mut dyn Iterator<Item = Vec3>| {
+        let v: Vec<Vec3> = pts.collect();
+        let lo = v.iter().fold(Vec3::splat(f32::MAX), |a, b| a.min(*b));
+        let hi = v.iter().fold(Vec3::splat(f32::MIN), |a, b| a.max(*b));
+        (hi - lo).length().max(f32::MIN_POSITIVE)
+    };
+    let (se, te) = (
+        extent(&mut pairs.iter().map(|p| p.s)),
+        extent(&mut pairs.iter().map(|p| p.t)),
+    );
+    // NOTE: 0.1 % of the feature-point extent: closer than any two distinct MPEG-4 points.
+    let (s_eps, t_eps) = (1e-3 * se, 1e-3 * te);
+    let mut kept: Vec<Pair> = Vec::new();
+    for p in pairs {
+        match kept
+            .iter()
+            .position(|q| q.s.distance(p.s) < s_eps || q.t.distance(p.t) < t_eps)
+        {
+            None => kept.push(p),
+            Some(i) => {
+                let q = kept[i];
+                let (s_same, t_same) = (q.s.distance(p.s) < s_eps, q.t.distance(p.t) < t_eps);
+                if !(s_same && t_same) {
+                    let on = if s_same { "source" } else { "target" };
+                    report.dropped.push(format!(
+                        "{} coincides with {} on the {on} head only; {} dropped",
+                        p.label, q.label, p.label
+                    ));
+                }
+                // Coincident on both: the same correspondence twice, merged.
+            }
+        }
+    }
+    let at = |l: &str| kept.iter().find(|p| p.label.to_string() == l).map(|p| p.t);
+    for (left, right) in MIRROR_PAIRS {
+        if let (Some(l), Some(r)) = (at(left), at(right)) {
+            if l.x <= r.x {
+                return Err(CloneError::Misplaced {
+                    label: format!("{left}/{right}"),
+                    why: format!(
+                        "the face's left point {left} (x = {:.3}) is not left (+x) of {right} (x = {:.3})",
+                        l.x, r.x
+                    ),
+                });
+            }
+        }
+    }
+    Ok(kept)
+}
+
+/// Distances from each pair's point to every vertex of a skin (Surface), or `None` (Euclidean).
+fn surface_distance_rows(
+    head: &Head,
+    skin: usize,
+    points: &[SurfacePoint],
+    cutoff: f32,
+) -> Vec<Vec<f32>> {
+    let mesh = &head.meshes[skin];
+    let positions = mesh.head_positions();
+    let graph = EdgeGraph::new(&positions, &mesh.triangles);
+    points
+        .iter()
+        .map(|sp| graph.distances_from(mesh, &positions, sp, cutoff))
+        .collect()
+}
+
+/// Distance of a surface point to pair `i` from vertex rows, by barycentric interpolation.
+fn row_distance(rows: &[Vec<f32>], i: usize, head: &Head, sp: &SurfacePoint) -> f64 {
+    let tri = head.meshes[sp.mesh].triangles[sp.triangle as usize];
+    let mut d = 0.0f64;
+    for k in 0..3 {
+        let v = rows[i][tri[k] as usize];
+        // Beyond the cutoff the kernel is 0 anyway; a large finite value keeps the sum finite.
+        d += sp.barycentric[k] as f64 * if v.is_finite() { v as f64 } else { 1e30 };
+    }
+    d
+}
+
+fn kernel_for(options: &CloneOptions, extent: f32) -> Kernel {
+    let support = (options.support * extent) as f64;
+    match options.interpolator {
+        Interpolator::Wu => Kernel::Wu { support },
+        Interpolator::Wendland => Kernel::Wendland { support },
+        // NOTE: c = 10 % of the extent, Hardy's usual choice of the order of the point spacing.
+        Interpolator::Multiquadric => Kernel::Multiquadric {
+            c: 0.1 * extent as f64,
+        },
+        Interpolator::Cubic => Kernel::Cubic,
+    }
+}
+
+/// An interpolant plus the metric it was fitted with.
+struct Mapping {
+    rbf: Rbf,
+    /// Surface-distance rows on the domain head's skin, one per center.
+    rows: Option<Vec<Vec<f32>>>,
+}
+
+impl Mapping {
+    /// Evaluates at a point of the domain skin (`on`), optionally offset from it by `offset`:
+    /// off the surface, the surface distance is taken as the distance at `on` plus |offset|
+    /// (the paper leaves G at displaced points undefined; this is continuous and exact on it).
+    fn eval(&self, head: &Head, on: &SurfacePoint, offset: Vec3) -> Vec3 {
+        let base = on.position(head);
+        let x = base + offset;
+        match &self.rows {
+            None => self.rbf.eval(x),
+            Some(rows) => {
+                let d: Vec<f64> = (0..rows.len())
+                    .map(|i| row_distance(rows, i, head, on) + offset.length() as f64)
+                    .collect();
+                self.rbf.eval_with(x, &d)
+            }
+        }
+    }
+}
+
+fn fit_mapping(
+    which: &'static str,
+    options: &CloneOptions,
+    domain: &Head,
+    skin: usize,
+    from: &[SurfacePoint],
+    from_pos: &[Vec3],
+    to_pos: &[Vec3],
+    extent: f32,
+    report: &mut CloneReport,
+) -> Result<Mapping, CloneError> {
+    let kernel = kernel_for(options, extent);
+    let rows = match options.distance {
+        Distance::Euclidean => None,
+        Distance::Surface => {
+            let cutoff = match kernel {
+                Kernel::Wu { support } | Kernel::Wendland { support } => support as f32,
+                _ => f32::INFINITY,
+            };
+            Some(surface_distance_rows(domain, skin, from, cutoff))
+        }
+    };
+    let dist = |i: usize, j: usize| -> f64 {
+        match &rows {
+            None => from_pos[i].as_dvec3().distance(from_pos[j].as_dvec3()),
+            // Symmetrised: edge paths from i to j and j to i differ by the seeds' offsets.
+            Some(r) => {
+                0.5 * (row_distance(r, i, domain, &from[j]) + row_distance(r, j, domain, &from[i]))
+            }
+        }
+    };
+    // Wu and Wendland are positive definite for Euclidean distance only; with surface distance
+    // the kernel matrix can be indefinite, so a small ridge is tried before giving up.
+    let ridges: &[f64] = if rows.is_some() {
+        &[0.0, 1e-6, 1e-3]
+    } else {
+        &[0.0]
+    };
+    let mut last = RbfError::Singular;
+    for &ridge in ridges {
+        match Rbf::fit(kernel, from_pos, to_pos, &dist, ridge) {
+            Ok(rbf) => {
+                if ridge > 0.0 {
+                    report.warnings.push(format!("{which}: the surface-distance kernel matrix needed a ridge of {ridge} × its mean entry"));
+                }
+                return Ok(Mapping { rbf, rows });
+            }
+            Err(e) => last = e,
+        }
+    }
+    Err(CloneError::Rbf {
+        which,
+        source: last,
+    })
+}
+
+/// Clones every source-skin FAT onto the target's skin, then adds the target's rigid parts
+/// (eyeballs about their own centres, lower teeth with the chin, head rotation).
+pub fn clone_fat(
+    source: &Rig,
+    target: &Head,
+    tfp: &FeaturePoints,
+    options: &CloneOptions,
+) -> Result<(Fat, CloneReport), CloneError> {
+    let mut report = CloneReport::default();
+    let mut stage = Instant::now();
+    let mut lap = |name: &'static str, report: &mut CloneReport| {
+        report.stages.push((name, stage.elapsed()));
+        stage = Instant::now();
+    };
+    let target_skin = crate::rig::skin_mesh(tfp, target);
+    if target.meshes[target_skin].triangles.is_empty() {
+        return Err(CloneError::NoSkin { which: "target" });
+    }
+    if tfp.declared_fapu.is_none() {
+        let missing = tfp.missing(&FAPU_POINTS);
+        if !missing.is_empty() {
+            return Err(CloneError::MissingPoints(
+                missing.iter().map(|s| s.to_string()).collect(),
+            ));
+        }
+    }
+    let fapu_t: Fapu = tfp.fapu(target)?;
+    let pairs = feature_pairs(source, target, tfp, &mut report)?;
+    if pairs.len() < MIN_PAIRS {
+        return Err(CloneError::TooFewPairs {
+            found: pairs.len(),
+            needed: MIN_PAIRS,
+        });
+    }
+    let absent: Vec<String> = source
+        .feature_points
+        .points
+        .keys()
+        .filter(|l| !tfp.points.contains_key(l))
+        .map(|l| l.to_string())
+        .collect();
+    if !absent.is_empty() {
+        report.warnings.push(format!(
+            "the target lacks feature points {} that the source has; their regions follow the nearest others",
+            absent.join(" ")
+        ));
+    }
+    report.pairs = pairs.iter().map(|p| p.label).collect();
+    let (s_pts, t_pts): (Vec<Vec3>, Vec<Vec3>) = pairs.iter().map(|p| (p.s, p.t)).unzip();
+    let extent = |v: &[Vec3]| {
+        let lo = v.iter().fold(Vec3::splat(f32::MAX), |a, b| a.min(*b));
+        let hi = v.iter().fold(Vec3::splat(f32::MIN), |a, b| a.max(*b));
+        (hi - lo).length()
+    };
+    let (s_sp, t_sp): (Vec<SurfacePoint>, Vec<SurfacePoint>) =
+        pairs.iter().map(|p| (p.source, p.target)).unzip();
+    lap("feature points", &mut report);
+    let f = fit_mapping(
+        "F (target → source)",
+        options,
+        target,
+        target_skin,
+        &t_sp,
+        &t_pts,
+        &s_pts,
+        extent(&t_pts),
+        &mut report,
+    )?;
+    let g = fit_mapping(
+        "G (source → target)",
+        options,
+        &source.head,
+        source.skin,
+        &s_sp,
+        &s_pts,
+        &t_pts,
+        extent(&s_pts),
+        &mut report,
+    )?;
+    lap("fit F and G", &mut report);
+
+    // Steps 2-3: every target skin vertex → F → closest point on the source skin.
+    let closest = ClosestPoint::new(source.skin, &source.head.meshes[source.skin])
+        .ok_or(CloneError::NoSkin { which: "source" })?;
+    let tmesh = &target.meshes[target_skin];
+    let corresponding: Vec<SurfacePoint> = (0..tmesh.positions.len() as u32)
+        .map(|v| match SurfacePoint::at_vertex(target_skin, tmesh, v) {
+            Some(sp) => closest
+                .query(f.eval(target, &sp, Vec3::ZERO))
+                .map(|(c, _)| c),
+            None => None,
+        })
+        .map(|c| {
+            c.unwrap_or(SurfacePoint {
+                mesh: source.skin,
+                triangle: 0,
+                barycentric: [1.0, 0.0, 0.0],
+            })
+        })
+        .collect();
+    let used: Vec<bool> = (0..tmesh.positions.len() as u32)
+        .map(|v| SurfacePoint::at_vertex(target_skin, tmesh, v).is_some())
+        .collect();
+    lap("correspondence", &mut report);
+
+    // Steps 4-6 per source table on the skin.
+    let fapu_s = source.fat.fapu;
+    let target_rest = tmesh.head_positions();
+    let mut g_rest: Vec<Option<Vec3>> = vec![None; tmesh.positions.len()];
+    let smesh = &source.head.meshes[source.skin];
+    let mut meshes = Vec::new();
+    for def in source.fat.meshes.iter().filter(|d| d.mesh == source.skin) {
+        let (su, tu) = (fapu_s.for_fap(def.fap), fapu_t.for_fap(def.fap));
+        // Sample amplitudes at the interval borders, so a piecewise table keeps its shape.
+        let n = def.interval_count();
+        let spans: Vec<(f32, f32)> = (0..n)
+            .map(|k| {
+                let lo = if k == 0 {
+                    None
+                } else {
+                    Some(def.interval_borders[k - 1])
+                };
+                let hi = if k == n - 1 {
+                    None
+                } else {
+                    Some(def.interval_borders[k])
+                };
+                match (lo, hi) {
+                    (Some(a), Some(b)) => (a, b),
+                    (None, Some(b)) => (b - 1024.0, b),
+                    (Some(a), None) => (a, a + 1024.0),
+                    (None, None) => (0.0, 1024.0),
+                }
+            })
+            .collect();
+        let mut vertices = Vec::new();
+        let mut displacements = Vec::new();
+        for (v, sp) in corresponding.iter().enumerate() {
+            if !used[v] {
+                continue;
+            }
+            let tri = smesh.triangles[sp.triangle as usize];
+            // Source displacements at the corresponding point, per interval (model units / FAPU).
+            let mut d = vec![Vec3::ZERO; n];
+            let mut moves = false;
+            for (c, &corner) in tri.iter().enumerate() {
+                if let Ok(i) = def.vertices.binary_search(&corner) {
+                    for (k, dk) in def.displacements_of(i).iter().enumerate() {
+                        d[k] += sp.barycentric[c] * *dk;
+                    }
+                    moves = true;
+                }
+            }
+            if !moves || d.iter().all(|x| *x == Vec3::ZERO) {
+                continue;
+            }
+            let motion_at = |value: f32| -> Vec3 {
+                d.iter()
+                    .enumerate()
+                    .map(|(k, dk)| interval_weight(&def.interval_borders, k, value) * su * *dk)
+                    .sum()
+            };
+            let rest = match options.motion {
+                Motion::Difference => {
+                    *g_rest[v].get_or_insert_with(|| g.eval(&source.head, sp, Vec3::ZERO))
+                }
+                Motion::Literal => target_rest[v],
+            };
+            let mut row = Vec::with_capacity(n);
+            for &(a, b) in &spans {
+                let pa = if a == 0.0 {
+                    rest
+                } else {
+                    g.eval(&source.head, sp, motion_at(a))
+                };
+                let pb = g.eval(&source.head, sp, motion_at(b));
+                row.push((pb - pa) / ((b - a) * tu));
+            }
+            vertices.push(v as u32);
+            displacements.extend(row);
+        }
+        if !vertices.is_empty() {
+            meshes.push(FaceDefMesh {
+                fap: def.fap,
+                mesh: target_skin,
+                interval_borders: def.interval_borders.clone(),
+                vertices,
+                displacements,
+            });
+        }
+    }
+    lap("displacements", &mut report);
+    let mut out = Fat {
+        fapu: fapu_t,
+        meshes,
+        transforms: Vec::new(),
+    };
+    let (_, w) = fat::add_rigid_parts(&mut out, target, tfp, target_skin);
+    report.warnings.extend(w);
+    lap("rigid parts", &mut report);
+    Ok((out, report))
+}
