@@ -1,6 +1,8 @@
 //! The player: the only room with threads. Schedules, sinks, the offscreen and window loops.
+mod clock;
 mod face_state;
 mod frame_schedule;
+mod play_window;
 mod render_listen;
 mod render_offscreen;
 mod send_stream;
@@ -8,8 +10,10 @@ mod sink_png;
 mod sink_video;
 mod source_socket;
 
+pub use clock::{Clock, RateMeter};
 pub use face_state::FaceState;
 pub use frame_schedule::frame_schedule;
+pub use play_window::{PlayError, PlayJob, PlayStats, play_window, play_window_stats};
 pub use render_listen::{ListenJob, ListenReport, interrupt_flag, render_listen};
 pub use render_offscreen::{RenderError, RenderJob, render_offscreen};
 pub use send_stream::{SendReport, send_stream};
