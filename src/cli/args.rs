@@ -82,6 +82,26 @@ pub enum Command {
         #[command(flatten)]
         stream_args: StreamArgs,
     },
+    /// Play a stream in a window in real time (no stream: the neutral face), or live with --listen.
+    Play {
+        #[arg(value_name = "STREAM.fap")]
+        stream: Option<PathBuf>,
+        #[command(flatten)]
+        head: HeadArgs,
+        #[command(flatten)]
+        view: ViewArgs,
+        /// Take FAP frames over TCP instead: PORT or HOST:PORT (host 127.0.0.1 unless given).
+        #[arg(long, value_name = "ADDR", conflicts_with = "stream")]
+        listen: Option<String>,
+        /// Close after presenting N frames (smoke tests).
+        #[arg(long, value_name = "N", hide = true)]
+        exit_after: Option<u32>,
+        /// Save the last presented frame as PNG when the window closes.
+        #[arg(long, value_name = "OUT.png")]
+        screenshot: Option<PathBuf>,
+        #[command(flatten)]
+        stream_args: StreamArgs,
+    },
     /// Measure deformation, render + readback and PNG cost on the bundled head and a dense one.
     Bench {
         /// A short run (few frames, small images) for smoke tests.

@@ -29,6 +29,11 @@ pub enum Config {
     Render(Box<RenderJob>),
     Listen(Box<ListenJob>, std::net::SocketAddr),
     Bench(crate::bench::BenchOptions),
+    /// The window job, and for `--listen` the address with the masked policy and mirroring.
+    Play(
+        Box<crate::player::PlayJob>,
+        Option<(std::net::SocketAddr, MaskedPolicy, bool)>,
+    ),
     Clone {
         rig: Box<Rig>,
         output: PathBuf,
@@ -165,6 +170,56 @@ impl Config {
                     rig: Box::new(rig),
                     output,
                 })
+            }
+            Command::Play {
+                stream,
+                head,
+                view,
+                listen,
+                exit_after,
+                screenshot,
+                stream_args,
+            } => {
+                if let Some(p) = &screenshot {
+                    if p.exists() {
+                        return Err(CliError::Usage(format!(
+                            "--screenshot {}: the file exists",
+                            p.display()
+                        )));
+                    }
+                }
+                let (width, height) = parse_size(&view.size)?;
+                let background = parse_color(&view.background)?;
+                let addr = match &listen {
+                    Some(a) => Some((
+                        player::parse_listen_addr(a).map_err(|e| CliError::Usage(e.to_string()))?,
+                        masked_policy(&stream_args),
+                        stream_args.mirror_lips,
+                    )),
+                    None => None,
+                };
+                let mut rig = rig::load_rig(&rig_request(&head))?;
+                let timeline = match &stream {
+                    Some(path) => {
+                        let s = fap::read_fap_file(path)?;
+                        rig.warnings.extend(s.warnings.iter().cloned());
+                        Some(fap::Timeline::new(
+                            &s,
+                            masked_policy(&stream_args),
+                            stream_args.mirror_lips,
+                            None,
+                        ))
+                    }
+                    None => None,
+                };
+                let camera = camera_for(&rig, &view);
+                let mut job = crate::player::PlayJob::new(rig, timeline, camera);
+                job.width = width;
+                job.height = height;
+                job.background = background;
+                job.exit_after_frames = exit_after;
+                job.screenshot = screenshot;
+                Ok(Config::Play(Box::new(job), addr))
             }
             Command::Bench { quick, frames } => {
                 let mut options = if quick {

@@ -24,6 +24,8 @@ pub enum CliError {
     #[error(transparent)]
     Bench(#[from] crate::bench::BenchError),
     #[error(transparent)]
+    Play(#[from] crate::player::PlayError),
+    #[error(transparent)]
     Render(#[from] crate::player::RenderError),
     #[error("{file}: {source}")]
     Write {
@@ -41,6 +43,8 @@ impl CliError {
             CliError::Gpu(_) | CliError::Render(_) => 5,
             CliError::Socket(_) => 6,
             CliError::Bench(_) => 5,
+            CliError::Play(crate::player::PlayError::NoDisplay { .. }) => 2,
+            CliError::Play(_) => 5,
             _ => 3,
         }
     }

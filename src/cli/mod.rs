@@ -64,6 +64,20 @@ pub fn run(config: Config, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
                 rig.head.source
             );
         }
+        Config::Play(mut job, addr) => {
+            job.rig.warnings.iter().for_each(|w| warn(w));
+            if let Some((addr, policy, mirror_lips)) = addr {
+                let server = crate::player::SocketServer::bind(addr, Default::default())?;
+                eprintln!("listening on {}", server.local_addr());
+                let state = crate::player::FaceState::new(policy);
+                job.live = Some(crate::player::LiveInput {
+                    server,
+                    state,
+                    mirror_lips,
+                });
+            }
+            crate::player::play_window(*job)?;
+        }
         Config::Bench(options) => {
             let gpu = crate::gpu::Gpu::headless()?;
             let report = crate::bench::run_bench(&gpu, &options)?;

@@ -13,4 +13,4 @@ pub use deformer::{Deformer, DeformerOptions};
 pub use head_pipeline::HeadPipeline;
 pub use offscreen::{OFFSCREEN_FORMAT, OffscreenTarget};
 pub use readback::read_buffer;
-pub use renderer::{HeadDraw, Renderer};
+pub use renderer::{DEPTH_FORMAT, HeadDraw, Renderer, SAMPLE_COUNT};

@@ -13,7 +13,7 @@ mod source_socket;
 pub use clock::{Clock, RateMeter};
 pub use face_state::FaceState;
 pub use frame_schedule::frame_schedule;
-pub use play_window::{PlayError, PlayJob, PlayStats, play_window, play_window_stats};
+pub use play_window::{LiveInput, PlayError, PlayJob, PlayStats, play_window, play_window_stats};
 pub use render_listen::{ListenJob, ListenReport, interrupt_flag, render_listen};
 pub use render_offscreen::{RenderError, RenderJob, render_offscreen};
 pub use send_stream::{SendReport, send_stream};

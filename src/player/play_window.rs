@@ -22,9 +22,7 @@ use winit::event_loop::{ActiveEventLoop, EventLoop};
 use winit::keyboard::{Key, NamedKey};
 use winit::window::{Window, WindowId};
 
-/// Keep in sync with `renderer.rs` (`DEPTH_FORMAT`, `SAMPLE_COUNT`), which are crate-private.
-const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
-const SAMPLE_COUNT: u32 = 4;
+use crate::gpu::{DEPTH_FORMAT, SAMPLE_COUNT};
 const PITCH_LIMIT_DEG: f32 = 80.0;
 const ZOOM_RANGE: (f32, f32) = (0.2, 5.0);
 /// Degrees of orbit per pixel of drag.
@@ -49,6 +47,16 @@ pub struct PlayJob {
     pub exit_after_frames: Option<u32>,
     /// On closing, save the last presented frame here (PNG).
     pub screenshot: Option<PathBuf>,
+    /// Live FAP frames from the socket server instead of the timeline: every redraw drains
+    /// what arrived and shows the newest merged state.
+    pub live: Option<LiveInput>,
+}
+
+/// The window's live source (`faplay play --listen`).
+pub struct LiveInput {
+    pub server: super::SocketServer,
+    pub state: super::FaceState,
+    pub mirror_lips: bool,
 }
 
 impl PlayJob {
@@ -63,6 +71,7 @@ impl PlayJob {
             height: 800,
             exit_after_frames: None,
             screenshot: None,
+            live: None,
         }
     }
 }
@@ -376,11 +385,26 @@ impl App {
     fn redraw(&mut self) -> Result<(), PlayError> {
         let now = Instant::now();
         let t = self.clock.time(now);
-        let values = self
-            .job
-            .timeline
-            .as_ref()
-            .map_or([0.0; NUM_FAPS], |tl| tl.sample(t));
+        let values = match self.job.live.as_mut() {
+            Some(live) => {
+                // Never waits: takes what has arrived, so a frame is on screen by the next present.
+                while let Ok(event) = live.server.events().try_recv() {
+                    if let super::Event::Frame { frame, .. } = event {
+                        live.state.apply(&frame);
+                    }
+                }
+                let mut v = live.state.values;
+                if live.mirror_lips {
+                    crate::fap::mirror_lips(&mut v);
+                }
+                v
+            }
+            None => self
+                .job
+                .timeline
+                .as_ref()
+                .map_or([0.0; NUM_FAPS], |tl| tl.sample(t)),
+        };
         let last = self
             .job
             .exit_after_frames
