@@ -63,7 +63,12 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     let fill = max(dot(n, frame.fill_dir.xyz), 0.0);
     let hemi = mix(frame.ambient_ground.rgb, frame.ambient_sky.rgb, 0.5 + 0.5 * n.y);
     let h = normalize(frame.key_dir.xyz + v);
-    let spec = 0.12 * pow(max(dot(n, h), 0.0), 24.0) * key;
+    // x^24 by squaring: llvmpipe evaluates pow() as exp2(log2()), several times dearer.
+    let c = max(dot(n, h), 0.0);
+    let c3 = c * c * c;
+    let c6 = c3 * c3;
+    let c12 = c6 * c6;
+    let spec = 0.12 * (c12 * c12) * key;
     let rgb = albedo.rgb * (hemi + key * frame.key_color.rgb + fill * frame.fill_color.rgb) + spec * frame.key_color.rgb;
     return vec4<f32>(rgb, 1.0);
 }

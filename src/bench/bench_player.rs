@@ -74,6 +74,8 @@ pub enum BenchError {
     Png(String),
     #[error("bench options: {0}")]
     Options(String),
+    #[error(transparent)]
+    Live(#[from] crate::player::RenderError),
 }
 
 /// Measures the bundled Song head and a dense head made from it (see [`BenchReport`]).

@@ -82,6 +82,8 @@ pub fn run(config: Config, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
             let gpu = crate::gpu::Gpu::headless()?;
             let report = crate::bench::run_bench(&gpu, &options)?;
             println!("{report}");
+            let live = crate::bench::bench_socket(&gpu, options.frames.max(20), options.size)?;
+            println!("{live}");
         }
         Config::Send {
             stream,

@@ -64,6 +64,11 @@ pub struct HeadDraw {
     _textures: Vec<wgpu::Texture>,
     /// (index range, material) per draw call.
     draws: Vec<(std::ops::Range<u32>, usize)>,
+    /// Rest-pose centre of each draw's mesh, head frame.
+    centres: Vec<Vec3>,
+    /// Draws nearest the camera first, set with the camera: later, hidden fragments (the hair
+    /// behind the face) fail the depth test before shading, which llvmpipe charges for.
+    order: std::sync::Mutex<Vec<usize>>,
 }
 
 impl Renderer {
@@ -191,6 +196,7 @@ impl Renderer {
         let mut vertices: Vec<RenderVertex> = Vec::new();
         let mut indices: Vec<u32> = Vec::new();
         let mut draws = Vec::new();
+        let mut centres = Vec::new();
         let mut materials = Vec::new();
         let mut textures: Vec<wgpu::Texture> = Vec::new();
         let mut texture_of: HashMap<*const image::RgbaImage, usize> = HashMap::new();
@@ -262,11 +268,14 @@ impl Renderer {
                     indices.push(id);
                 }
             }
+            let p = mesh.head_positions();
+            let centre = p.iter().copied().sum::<Vec3>() / p.len().max(1) as f32;
             for r in &mesh.material_ranges {
                 let range = first_index + 3 * r.start..first_index + 3 * r.end;
                 if let Some(&m) = mesh_material_index.get(r.material as usize) {
                     if !range.is_empty() {
                         draws.push((range, m));
+                        centres.push(centre);
                     }
                 }
             }
@@ -320,13 +329,22 @@ impl Renderer {
             frame_bind_group,
             materials,
             _textures: textures,
+            order: std::sync::Mutex::new((0..draws.len()).collect()),
             draws,
+            centres,
         }
     }
 
     /// Writes the camera and lights for this frame.
     pub fn set_camera(&self, gpu: &Gpu, draw: &HeadDraw, camera: &Camera, aspect: f32) {
         let eye = camera.eye();
+        if let Ok(mut order) = draw.order.lock() {
+            order.sort_by(|&a, &b| {
+                draw.centres[a]
+                    .distance_squared(eye)
+                    .total_cmp(&draw.centres[b].distance_squared(eye))
+            });
+        }
         let forward = (camera.target - eye).normalize();
         let right = forward.cross(Vec3::Y).normalize_or(Vec3::X);
         let up = right.cross(forward);
@@ -397,7 +415,9 @@ impl Renderer {
         pass.set_bind_group(0, &draw.frame_bind_group, &[]);
         pass.set_vertex_buffer(0, draw.vertices.slice(..));
         pass.set_index_buffer(draw.indices.slice(..), wgpu::IndexFormat::Uint32);
-        for (range, m) in &draw.draws {
+        let order = draw.order.lock().map(|o| o.clone()).unwrap_or_default();
+        for i in order {
+            let (range, m) = &draw.draws[i];
             pass.set_bind_group(1, &draw.materials[*m].0, &[]);
             pass.draw_indexed(range.clone(), 0, 0..1);
         }
