@@ -252,8 +252,10 @@ fn a_user_head_with_a_sidecar_and_a_fat_json_poses() {
     assert!((got[0].1[23][1] - (skin.positions[23].y - drop)).abs() < 1e-3);
     let (code, info, _) = run(&["info", head_path.to_str().unwrap()]);
     assert_eq!(code, 0);
+    // Without --fat the head would be cloned from Song, which needs the FAPU points: this
+    // sidecar (Song's own points) lacks 9.15, and info says so.
     assert!(
-        info.contains("not animatable") && info.contains("no Face Animation Tables"),
+        info.contains("not animatable") && info.contains("cloning FATs") && info.contains("9.15"),
         "{info}"
     );
     assert!(info.contains("1 meshes, 2916 vertices"), "{info}");

@@ -137,20 +137,29 @@ mod tests {
     }
 
     #[test]
-    fn plane_distances_match_euclidean_within_the_edge_path_bound() {
+    fn plane_distances_are_the_shortest_edge_paths() {
         let h = 0.1;
         let (p, t) = grid(41, h);
         let g = EdgeGraph::new(&p, &t);
         let centre = 20 * 41 + 20;
         let d = g.distances(&[(centre, 0.0)], f32::INFINITY);
         for (v, &dv) in d.iter().enumerate() {
-            let e = p[v].distance(p[centre as usize]);
-            // Paths along this grid's edges (axis + one diagonal) overestimate by at most
-            // 1 / cos(22.5°) − 1 ≈ 8.2 %, plus one edge of discretisation.
+            let (dx, dy) = ((v % 41) as f32 - 20.0, (v / 41) as f32 - 20.0);
+            // This grid's diagonals run along +x+y only: paths there take min(|dx|,|dy|)
+            // diagonals, elsewhere they are Manhattan.
+            let cells = if dx * dy >= 0.0 {
+                let (a, b) = (dx.abs().max(dy.abs()), dx.abs().min(dy.abs()));
+                a - b + b * std::f32::consts::SQRT_2
+            } else {
+                dx.abs() + dy.abs()
+            };
             assert!(
-                dv >= e - 1e-4 && dv <= e * 1.083 + h,
-                "vertex {v}: {dv} vs {e}"
+                (dv - cells * h).abs() < 1e-4,
+                "vertex {v}: {dv} vs {}",
+                cells * h
             );
+            // And never shorter than the true (Euclidean) distance on the plane.
+            assert!(dv >= p[v].distance(p[centre as usize]) - 1e-4);
         }
     }
 
