@@ -260,3 +260,96 @@ fn a_user_head_with_a_sidecar_and_a_fat_json_poses() {
     );
     assert!(info.contains("1 meshes, 2916 vertices"), "{info}");
 }
+
+#[test]
+fn a_user_head_without_fats_is_cloned_from_the_bundled_head() {
+    // Song's skin as a user's OBJ with a sidecar of its points plus a 9.15 (between the
+    // nostrils) so its FAPU can be computed: `clone` writes FATs, `pose` and `render` use them.
+    let dir = scratch("clone-cli");
+    let rig = faplay::rig::song(Default::default()).unwrap();
+    let skin = &rig.head.meshes[0];
+    let mut obj = String::from("o face\n");
+    for p in &skin.positions {
+        obj += &format!("v {} {} {}\n", p.x, p.y, p.z);
+    }
+    for t in &skin.triangles {
+        obj += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
+    }
+    let head_path = dir.join("face.obj");
+    std::fs::write(&head_path, obj).unwrap();
+    let mut fps = serde_json::Map::new();
+    for (label, sp) in &rig.feature_points.points {
+        if sp.mesh == 0 {
+            fps.insert(
+                label.to_string(),
+                serde_json::json!({"mesh": "face", "vertex": sp.nearest_vertex(&rig.head)}),
+            );
+        }
+    }
+    for (label, sp) in &rig.feature_points.points {
+        if sp.mesh != 0 {
+            // The eyes' pupils, on the skin's surface in front of the eyeballs.
+            fps.insert(
+                label.to_string(),
+                serde_json::json!(sp.position(&rig.head).to_array()),
+            );
+        }
+    }
+    let (a, b) = (
+        rig.feature_points.position("9.1", &rig.head).unwrap(),
+        rig.feature_points.position("9.2", &rig.head).unwrap(),
+    );
+    fps.insert("9.15".into(), serde_json::json!(((a + b) * 0.5).to_array()));
+    std::fs::write(
+        faplay::head::sidecar_path(&head_path),
+        serde_json::json!({"feature_points": fps}).to_string(),
+    )
+    .unwrap();
+    let fat_path = dir.join("face.fat.json");
+    let (code, _, err) = run(&[
+        "clone",
+        "--head",
+        head_path.to_str().unwrap(),
+        "-o",
+        fat_path.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("wrote") && fat_path.exists(), "{err}");
+    let out = dir.join("posed.obj");
+    let (code, _, err) = run(&[
+        "pose",
+        "--head",
+        head_path.to_str().unwrap(),
+        "--fat",
+        fat_path.to_str().unwrap(),
+        "--fap",
+        "3=500",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let got = obj_vertices(&std::fs::read_to_string(&out).unwrap());
+    assert!(
+        got[0].1[23][1] < skin.positions[23].y - 1.0,
+        "the cloned open_jaw drops the chin"
+    );
+    assert!(
+        (got[0].1[886][1] - skin.positions[886].y).abs() < 1e-3,
+        "and leaves the brow"
+    );
+    // Load-time cloning: render straight from the head.
+    let frames = dir.join("frames");
+    let stream = repo("fap_streams/song/7_basic_emotion.fap");
+    let (code, _, err) = run(&[
+        "render",
+        stream.to_str().unwrap(),
+        "--head",
+        head_path.to_str().unwrap(),
+        "-o",
+        frames.to_str().unwrap(),
+        "--size",
+        "64x64",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(faplay::player::existing_frames(&frames), 7);
+}
