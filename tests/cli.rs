@@ -199,10 +199,15 @@ fn errors_are_one_line_with_a_nonzero_exit_and_never_a_panic() {
     assert!(!out.exists(), "nothing was written on error");
 }
 
-#[test]
-fn a_user_head_with_a_sidecar_and_a_fat_json_poses() {
-    // A user's OBJ head: Song's skin written out, feature points as a sidecar, FAT as JSON.
-    let dir = scratch("user-head");
+/// Song's skin written as a user's OBJ (`face.obj`, one mesh `face`), and its feature points
+/// on that mesh as sidecar entries still to be written.
+fn song_skin_as_user_head(
+    dir: &std::path::Path,
+) -> (
+    faplay::rig::Rig,
+    std::path::PathBuf,
+    serde_json::Map<String, serde_json::Value>,
+) {
     let rig = faplay::rig::song(Default::default()).unwrap();
     let skin = &rig.head.meshes[0];
     let mut obj = String::from("o face\n");
@@ -223,6 +228,15 @@ fn a_user_head_with_a_sidecar_and_a_fat_json_poses() {
             );
         }
     }
+    (rig, head_path, fps)
+}
+
+#[test]
+fn a_user_head_with_a_sidecar_and_a_fat_json_poses() {
+    // A user's OBJ head: Song's skin written out, feature points as a sidecar, FAT as JSON.
+    let dir = scratch("user-head");
+    let (rig, head_path, fps) = song_skin_as_user_head(&dir);
+    let skin = &rig.head.meshes[0];
     std::fs::write(
         faplay::head::sidecar_path(&head_path),
         serde_json::json!({"feature_points": fps}).to_string(),
@@ -266,26 +280,8 @@ fn a_user_head_without_fats_is_cloned_from_the_bundled_head() {
     // Song's skin as a user's OBJ with a sidecar of its points plus a 9.15 (between the
     // nostrils) so its FAPU can be computed: `clone` writes FATs, `pose` and `render` use them.
     let dir = scratch("clone-cli");
-    let rig = faplay::rig::song(Default::default()).unwrap();
+    let (rig, head_path, mut fps) = song_skin_as_user_head(&dir);
     let skin = &rig.head.meshes[0];
-    let mut obj = String::from("o face\n");
-    for p in &skin.positions {
-        obj += &format!("v {} {} {}\n", p.x, p.y, p.z);
-    }
-    for t in &skin.triangles {
-        obj += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
-    }
-    let head_path = dir.join("face.obj");
-    std::fs::write(&head_path, obj).unwrap();
-    let mut fps = serde_json::Map::new();
-    for (label, sp) in &rig.feature_points.points {
-        if sp.mesh == 0 {
-            fps.insert(
-                label.to_string(),
-                serde_json::json!({"mesh": "face", "vertex": sp.nearest_vertex(&rig.head)}),
-            );
-        }
-    }
     for (label, sp) in &rig.feature_points.points {
         if sp.mesh != 0 {
             // The eyes' pupils, on the skin's surface in front of the eyeballs.

@@ -1,7 +1,7 @@
 //! The CPU pose of [`crate::fat::pose`] split over threads by row ranges, for the benchmark's
 //! multi-thread CPU column. Same arithmetic per vertex, so the result is bit-identical.
 
-use crate::fat::{FapValues, Fat, FatCsr, interval_weight, mesh_transforms};
+use crate::fat::{FapValues, Fat, FatCsr, mesh_transforms, pose_vertex};
 use crate::head::Head;
 use glam::{Mat4, Vec3};
 
@@ -61,25 +61,8 @@ fn pose_rows(
     first: usize,
     out: &mut [Vec3],
 ) {
-    let mesh = &head.meshes[m];
-    let base = csr.mesh_offsets[m] as usize;
     for (i, slot) in out.iter_mut().enumerate() {
-        let v = first + i;
-        let row = base + v;
-        let mut q = mesh.head_from_mesh.transform_point3(mesh.positions[v]);
-        for e in &csr.entries[csr.row_offsets[row] as usize..csr.row_offsets[row + 1] as usize] {
-            let f = values[e.fap as usize];
-            if f == 0.0 {
-                continue;
-            }
-            let borders =
-                &csr.borders[e.border_start as usize..(e.border_start + e.border_count) as usize];
-            for k in 0..=borders.len() {
-                let w = interval_weight(borders, k, f);
-                q += w * Vec3::from(csr.displacements[e.displacement_start as usize + k]);
-            }
-        }
-        *slot = transform.transform_point3(q);
+        *slot = pose_vertex(head, csr, values, m, first + i, transform);
     }
 }
 

@@ -45,38 +45,42 @@ pub fn mesh_transforms(fat: &Fat, mesh_count: usize, values: &FapValues) -> Vec<
 /// `P' = M_mesh · (head_from_mesh · P + Σ_entries Σ_k w_k(F) · d_k)`.
 pub fn pose(head: &Head, fat: &Fat, csr: &FatCsr, values: &FapValues) -> Vec<Vec<Vec3>> {
     let transforms = mesh_transforms(fat, head.meshes.len(), values);
-    head.meshes
-        .iter()
-        .enumerate()
-        .map(|(m, mesh)| {
-            let base = csr.mesh_offsets[m] as usize;
-            mesh.positions
-                .iter()
-                .enumerate()
-                .map(|(v, &p)| {
-                    let row = base + v;
-                    let mut q = mesh.head_from_mesh.transform_point3(p);
-                    for e in &csr.entries
-                        [csr.row_offsets[row] as usize..csr.row_offsets[row + 1] as usize]
-                    {
-                        let f = values[e.fap as usize];
-                        if f == 0.0 {
-                            continue;
-                        }
-                        let borders = &csr.borders
-                            [e.border_start as usize..(e.border_start + e.border_count) as usize];
-                        for k in 0..=borders.len() {
-                            let w = interval_weight(borders, k, f);
-                            q += w * Vec3::from(
-                                csr.displacements[e.displacement_start as usize + k],
-                            );
-                        }
-                    }
-                    transforms[m].transform_point3(q)
-                })
+    (0..head.meshes.len())
+        .map(|m| {
+            (0..head.meshes[m].positions.len())
+                .map(|v| pose_vertex(head, csr, values, m, v, &transforms[m]))
                 .collect()
         })
         .collect()
+}
+
+/// One vertex `v` of mesh `m`: its rest position in the head frame plus its CSR entries, then
+/// `transform` (the mesh's from [`mesh_transforms`]). Shared by every CPU evaluator.
+#[inline]
+pub fn pose_vertex(
+    head: &Head,
+    csr: &FatCsr,
+    values: &FapValues,
+    m: usize,
+    v: usize,
+    transform: &Mat4,
+) -> Vec3 {
+    let mesh = &head.meshes[m];
+    let row = csr.mesh_offsets[m] as usize + v;
+    let mut q = mesh.head_from_mesh.transform_point3(mesh.positions[v]);
+    for e in &csr.entries[csr.row_offsets[row] as usize..csr.row_offsets[row + 1] as usize] {
+        let f = values[e.fap as usize];
+        if f == 0.0 {
+            continue;
+        }
+        let borders =
+            &csr.borders[e.border_start as usize..(e.border_start + e.border_count) as usize];
+        for k in 0..=borders.len() {
+            q += interval_weight(borders, k, f)
+                * Vec3::from(csr.displacements[e.displacement_start as usize + k]);
+        }
+    }
+    transform.transform_point3(q)
 }
 
 /// Convenience for one pose: builds the CSR and poses.

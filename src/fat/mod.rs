@@ -8,7 +8,7 @@ mod table;
 
 pub use add_rigid_parts::{RigidParts, add_rigid_parts};
 pub use compile_csr::{FatCsr, FatEntry};
-pub use evaluate::{FapValues, mesh_transforms, pose, pose_once};
+pub use evaluate::{FapValues, mesh_transforms, pose, pose_once, pose_vertex};
 pub use from_fdp::{XfaceVariant, fat_from_fdp};
 pub use io_json::{FatJsonError, fat_from_json, fat_to_json, read_fat_json, write_fat_json};
 pub use table::{FaceDefMesh, FaceDefTransform, Fat, TransformKind, interval_weight};
