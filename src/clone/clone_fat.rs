@@ -426,8 +426,23 @@ pub fn clone_fat(
             })
         })
         .collect();
-    let used: Vec<bool> = (0..tmesh.positions.len() as u32)
-        .map(|v| SurfacePoint::at_vertex(target_skin, tmesh, v).is_some())
+    // Only the connected pieces of the target skin that carry feature points take the face's
+    // motion: in a one-mesh head (ICT-FaceKit) the eyeballs, teeth and gums are separate pieces
+    // and must not take eyelid or lip motion. The pupils 3.5/3.6 do not count: eyeballs are
+    // rigid parts.
+    let component = connected_components(tmesh.positions.len(), &tmesh.triangles);
+    let mut carries = vec![false; tmesh.positions.len()];
+    for p in &pairs {
+        if !["3.5", "3.6"].contains(&p.label.to_string().as_str()) {
+            carries[component[tmesh.triangles[p.target.triangle as usize][0] as usize] as usize] =
+                true;
+        }
+    }
+    let used: Vec<bool> = (0..tmesh.positions.len())
+        .map(|v| {
+            carries[component[v] as usize]
+                && SurfacePoint::at_vertex(target_skin, tmesh, v as u32).is_some()
+        })
         .collect();
     lap("correspondence", &mut report);
 
@@ -527,4 +542,25 @@ pub fn clone_fat(
     report.warnings.extend(w);
     lap("rigid parts", &mut report);
     Ok((out, report))
+}
+
+/// Connected piece of each vertex (#V labels in 0..#V), joined through triangles.
+fn connected_components(vertices: usize, triangles: &[[u32; 3]]) -> Vec<u32> {
+    fn find(parent: &mut [u32], mut v: u32) -> u32 {
+        while parent[v as usize] != v {
+            parent[v as usize] = parent[parent[v as usize] as usize];
+            v = parent[v as usize];
+        }
+        v
+    }
+    let mut parent: Vec<u32> = (0..vertices as u32).collect();
+    for t in triangles {
+        for k in 1..3 {
+            let (a, b) = (find(&mut parent, t[0]), find(&mut parent, t[k]));
+            if a != b {
+                parent[a.max(b) as usize] = a.min(b);
+            }
+        }
+    }
+    (0..vertices as u32).map(|v| find(&mut parent, v)).collect()
 }
