@@ -137,12 +137,13 @@ impl Config {
                 force,
             } => {
                 check_output(&output, force, &head)?;
-                if !output
+                let ext = output
                     .extension()
-                    .is_some_and(|e| e.eq_ignore_ascii_case("json"))
-                {
+                    .and_then(|e| e.to_str())
+                    .map(|e| e.to_ascii_lowercase());
+                if !matches!(ext.as_deref(), Some("json" | "gltf" | "glb")) {
                     return Err(CliError::Usage(format!(
-                        "-o {}: faplay writes cloned FATs as FAT JSON (OUT.json); glTF export is not available yet",
+                        "-o {}: expected OUT.json (faplay FAT JSON), OUT.gltf or OUT.glb (morph targets)",
                         output.display()
                     )));
                 }

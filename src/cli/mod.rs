@@ -49,11 +49,17 @@ pub fn run(config: Config, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
         }
         Config::Clone { rig, output } => {
             rig.warnings.iter().for_each(|w| warn(w));
-            crate::fat::write_fat_json(&output, &rig.fat, &rig.head).map_err(|source| {
-                CliError::Write {
-                    file: output.display().to_string(),
-                    source,
-                }
+            let gltf = output
+                .extension()
+                .is_some_and(|e| !e.eq_ignore_ascii_case("json"));
+            if gltf {
+                crate::fat::write_gltf(&output, &rig.fat, &rig.head, &rig.feature_points)
+            } else {
+                crate::fat::write_fat_json(&output, &rig.fat, &rig.head)
+            }
+            .map_err(|source| CliError::Write {
+                file: output.display().to_string(),
+                source,
             })?;
             eprintln!(
                 "wrote {}: {} FAPs, {} vertex entries, {} transforms for {}",

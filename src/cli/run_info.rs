@@ -171,6 +171,7 @@ pub fn describe_head(
         FatOrigin::Fdp(f) => format!("Xface FDP {f} + faplay rigid parts"),
         FatOrigin::Json(f) => format!("FAT JSON {f}"),
         FatOrigin::Cloned(f) => format!("cloned at load time from {f}"),
+        FatOrigin::Morphs(f) => format!("FAP-named morph targets in {f}"),
     };
     let faps = rig.fat.faps();
     let _ = writeln!(

@@ -41,6 +41,66 @@ struct Loader<'a> {
     meshes: Vec<Mesh>,
     /// How often each glTF mesh has been instanced so far.
     instances: HashMap<usize, usize>,
+    morphs: Vec<super::load_head::Morph>,
+    /// `featurePoints` entries from every mesh's extras, `mesh` filled in.
+    feature_points: serde_json::Map<String, serde_json::Value>,
+    declared_fapu: Option<crate::mpeg4::Fapu>,
+}
+
+/// What faplay reads from `mesh.extras`: FAP-named morph targets and feature points.
+#[derive(Default)]
+struct MeshExtras {
+    target_names: Vec<String>,
+    amplitudes: Vec<f32>,
+    feature_points: serde_json::Map<String, serde_json::Value>,
+    fapu: Option<crate::mpeg4::Fapu>,
+}
+
+fn mesh_extras(mesh: &gltf::Mesh) -> MeshExtras {
+    let Some(raw) = mesh.extras().as_ref() else {
+        return MeshExtras::default();
+    };
+    let Ok(v) = serde_json::from_str::<serde_json::Value>(raw.get()) else {
+        return MeshExtras::default();
+    };
+    let strings = |k: &str| -> Vec<String> {
+        v.get(k).and_then(|a| a.as_array()).map_or(Vec::new(), |a| {
+            a.iter()
+                .map(|x| x.as_str().unwrap_or("").to_string())
+                .collect()
+        })
+    };
+    MeshExtras {
+        target_names: strings("targetNames"),
+        amplitudes: v
+            .get("fapAmplitudes")
+            .and_then(|a| a.as_array())
+            .map_or(Vec::new(), |a| {
+                a.iter()
+                    .map(|x| x.as_f64().unwrap_or(1024.0) as f32)
+                    .collect()
+            }),
+        feature_points: v
+            .get("featurePoints")
+            .and_then(|f| f.as_object())
+            .cloned()
+            .unwrap_or_default(),
+        fapu: v.get("fapu").and_then(|f| {
+            let d = |k: &str| {
+                f.get(k)
+                    .and_then(|x| x.as_f64())
+                    .map(|x| x as f32)
+                    .filter(|x| x.is_finite() && *x > 0.0)
+            };
+            Some(crate::mpeg4::Fapu::from_distances(
+                d("IRISD0")?,
+                d("ES0")?,
+                d("ENS0")?,
+                d("MNS0")?,
+                d("MW0")?,
+            ))
+        }),
+    }
 }
 
 fn load(bytes: &[u8], source: &str, resources: Resources) -> Result<LoadedHead, HeadError> {
@@ -83,6 +143,9 @@ fn load(bytes: &[u8], source: &str, resources: Resources) -> Result<LoadedHead, 
         warnings: Vec::new(),
         meshes: Vec::new(),
         instances: HashMap::new(),
+        morphs: Vec::new(),
+        feature_points: serde_json::Map::new(),
+        declared_fapu: None,
     };
     let roots: Vec<gltf::Node> = match doc.default_scene().or_else(|| doc.scenes().next()) {
         Some(s) => s.nodes().collect(),
@@ -106,6 +169,10 @@ fn load(bytes: &[u8], source: &str, resources: Resources) -> Result<LoadedHead, 
             meshes: l.meshes,
         },
         warnings: l.warnings,
+        morphs: l.morphs,
+        declared_fapu: l.declared_fapu,
+        feature_points: (!l.feature_points.is_empty())
+            .then(|| serde_json::json!({ "feature_points": l.feature_points })),
     })
 }
 
@@ -140,13 +207,28 @@ impl Loader<'_> {
             let base = mesh
                 .name()
                 .map_or_else(|| format!("mesh{}", mesh.index()), str::to_string);
+            let extras = mesh_extras(&mesh);
+            if self.declared_fapu.is_none() {
+                self.declared_fapu = extras.fapu;
+            }
             for (k, prim) in mesh.primitives().enumerate() {
                 let name = if k == 0 {
                     format!("{base}{suffix}")
                 } else {
                     format!("{base}#{k}{suffix}")
                 };
-                if let Some(mut out) = self.primitive(&prim, &name)? {
+                if k == 0 {
+                    // A vertex entry without `mesh` refers to this mesh's first primitive.
+                    for (label, p) in &extras.feature_points {
+                        let mut p = p.clone();
+                        if let Some(o) = p.as_object_mut() {
+                            o.entry("mesh")
+                                .or_insert_with(|| serde_json::Value::String(name.clone()));
+                        }
+                        self.feature_points.entry(label.clone()).or_insert(p);
+                    }
+                }
+                if let Some(mut out) = self.primitive(&prim, &name, &extras)? {
                     out.head_from_mesh = m;
                     self.meshes.push(out);
                 }
@@ -192,7 +274,12 @@ impl Loader<'_> {
         }
     }
 
-    fn primitive(&mut self, prim: &gltf::Primitive, name: &str) -> Result<Option<Mesh>, HeadError> {
+    fn primitive(
+        &mut self,
+        prim: &gltf::Primitive,
+        name: &str,
+        extras: &MeshExtras,
+    ) -> Result<Option<Mesh>, HeadError> {
         let mode = prim.mode();
         if !matches!(
             mode,
@@ -289,6 +376,37 @@ impl Loader<'_> {
                 uvs.clear();
             }
         }
+        let positions_len = positions.len();
+        // Morph targets are read before `self.material` borrows the loader mutably.
+        let mut morphs = Vec::new();
+        for (k, (target, _, _)) in reader.read_morph_targets().enumerate() {
+            let Some(it) = target else { continue };
+            let displacements: Vec<Vec3> = it.map(Vec3::from).collect();
+            if displacements.len() != positions_len || displacements.iter().any(|d| !d.is_finite())
+            {
+                self.warnings.push(format!(
+                    "{}: mesh {name}: morph target {k} has bad POSITION data; skipped",
+                    self.file
+                ));
+                continue;
+            }
+            let amplitude = extras
+                .amplitudes
+                .get(k)
+                .copied()
+                .filter(|a| a.is_finite() && *a != 0.0)
+                .unwrap_or(1024.0);
+            morphs.push(super::load_head::Morph {
+                mesh: self.meshes.len(),
+                name: extras
+                    .target_names
+                    .get(k)
+                    .cloned()
+                    .unwrap_or_else(|| format!("target{k}")),
+                amplitude,
+                displacements,
+            });
+        }
         let material = self.material(&prim.material());
         let mut mesh = Mesh::new(name, positions, triangles);
         if !uvs.is_empty() {
@@ -296,6 +414,7 @@ impl Loader<'_> {
             mesh.uvs = uvs;
         }
         mesh.materials = vec![material];
+        self.morphs.extend(morphs);
         mesh.material_ranges = vec![MaterialRange {
             start: 0,
             end: mesh.triangles.len() as u32,

@@ -11,6 +11,27 @@ use std::sync::Arc;
 pub struct LoadedHead {
     pub head: Head,
     pub warnings: Vec<String>,
+    /// Morph targets (glTF shape keys), as the file gives them.
+    pub morphs: Vec<Morph>,
+    /// Feature points the file carries (glTF `mesh.extras.featurePoints`), in the sidecar's
+    /// JSON form `{"feature_points": {...}}`.
+    pub feature_points: Option<serde_json::Value>,
+    /// FAPU the file declares (faplay's glTF export writes `mesh.extras.fapu`).
+    pub declared_fapu: Option<crate::mpeg4::Fapu>,
+}
+
+/// One morph target of one mesh: the displacement of every vertex, mesh-local model units, at
+/// FAP value `amplitude` when `name` names a FAP.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Morph {
+    /// Index into `Head::meshes`.
+    pub mesh: usize,
+    /// `mesh.extras.targetNames[k]`, or `target<k>`.
+    pub name: String,
+    /// `mesh.extras.fapAmplitudes[k]`, else 1024.
+    pub amplitude: f32,
+    /// #V displacements.
+    pub displacements: Vec<glam::Vec3>,
 }
 
 /// Why a head could not be loaded. `file` is the name given as `source` (the file name for

@@ -191,6 +191,9 @@ pub fn load_obj_str(
             meshes,
         },
         warnings,
+        morphs: Vec::new(),
+        feature_points: None,
+        declared_fapu: None,
     })
 }
 

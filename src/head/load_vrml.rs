@@ -74,6 +74,9 @@ pub fn load_vrml_str(
             meshes: w.meshes,
         },
         warnings: w.warnings,
+        morphs: Vec::new(),
+        feature_points: None,
+        declared_fapu: None,
     })
 }
 

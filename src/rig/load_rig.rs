@@ -28,6 +28,8 @@ pub enum FatOrigin {
     Json(String),
     /// Cloned at load time from a source head.
     Cloned(String),
+    /// FAP-named morph targets in the head file.
+    Morphs(String),
 }
 
 /// What to load: a head file, optional feature points, optional FAT JSON.
@@ -84,40 +86,56 @@ pub fn load_rig(request: &RigRequest) -> Result<Rig, RigError> {
         }
         return Ok(rig);
     };
-    let loaded = head::load_head(head_path)?;
-    let mut warnings = loaded.warnings;
-    let head = loaded.head;
+    let mut loaded = head::load_head(head_path)?;
+    let mut warnings = std::mem::take(&mut loaded.warnings);
+    let head = std::mem::replace(
+        &mut loaded.head,
+        Head {
+            source: String::new(),
+            meshes: Vec::new(),
+        },
+    );
+    let morphs = std::mem::take(&mut loaded.morphs);
     let sidecar = head::sidecar_path(head_path);
+    // Feature points: --fp, else the sidecar, else those the file carries (glTF extras).
     let fp_path = match &request.feature_points {
-        Some(p) => p.clone(),
-        None if sidecar.exists() => sidecar.clone(),
-        None => {
+        Some(p) => Some(p.clone()),
+        None if sidecar.exists() => Some(sidecar.clone()),
+        None => None,
+    };
+    let is_fdp = fp_path.as_ref().is_some_and(|p| {
+        matches!(
+            p.extension()
+                .and_then(|e| e.to_str())
+                .map(|e| e.to_ascii_lowercase())
+                .as_deref(),
+            Some("fdp" | "xml")
+        )
+    });
+    let fdp = match (&fp_path, is_fdp) {
+        (Some(p), true) => Some(xface::read_fdp(p)?),
+        _ => None,
+    };
+    let LoadedFeaturePoints {
+        mut points,
+        warnings: w,
+    } = match (&fdp, &fp_path, &loaded.feature_points) {
+        (Some(f), _, _) => head::feature_points_from_fdp(f, &head),
+        (None, Some(p), _) => head::read_feature_points(p, &head)?,
+        (None, None, Some(json)) => {
+            let source = format!("{} (mesh.extras.featurePoints)", head_path.display());
+            head::feature_points_from_json(&json.to_string(), &source, &head)?
+        }
+        (None, None, None) => {
             return Err(RigError::NoFeaturePoints {
                 head: head_path.display().to_string(),
                 sidecar: sidecar.display().to_string(),
             });
         }
     };
-    let is_fdp = matches!(
-        fp_path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(|e| e.to_ascii_lowercase())
-            .as_deref(),
-        Some("fdp" | "xml")
-    );
-    let fdp = if is_fdp {
-        Some(xface::read_fdp(&fp_path)?)
-    } else {
-        None
-    };
-    let LoadedFeaturePoints {
-        points,
-        warnings: w,
-    } = match &fdp {
-        Some(f) => head::feature_points_from_fdp(f, &head),
-        None => head::read_feature_points(&fp_path, &head)?,
-    };
+    if points.declared_fapu.is_none() {
+        points.declared_fapu = loaded.declared_fapu;
+    }
     warnings.extend(w);
     let name = head_path.display().to_string();
     match (&request.fat, fdp) {
@@ -133,6 +151,30 @@ pub fn load_rig(request: &RigRequest) -> Result<Rig, RigError> {
             ))
         }
         (None, Some(fdp)) => rig_from_fdp(head, points, &fdp, request.variant, warnings),
+        // A head whose file carries FAP-named morph targets is used as it is.
+        (None, None)
+            if morphs
+                .iter()
+                .any(|m| crate::mpeg4::fap_by_name(&m.name).is_some_and(|f| f.number > 2)) =>
+        {
+            let fapu = points.fapu(&head).map_err(|source| RigError::Fapu {
+                head: name.clone(),
+                source,
+            })?;
+            let (mut fat, w) = fat::fat_from_morphs(&head, &morphs, fapu);
+            warnings.extend(w);
+            let skin = skin_mesh(&points, &head);
+            let (parts, w) = fat::add_rigid_parts(&mut fat, &head, &points, skin);
+            warnings.extend(w);
+            Ok(finish(
+                head,
+                points,
+                fat,
+                FatOrigin::Morphs(name),
+                Some(parts),
+                warnings,
+            ))
+        }
         (None, None) => {
             let source = load_source(request)?;
             let (fat, report) = crate::clone::clone_fat(&source, &head, &points, &request.clone)

@@ -1,0 +1,257 @@
+//! A head with its FATs as glTF 2.0 morph targets, which Blender and three.js open.
+//!
+//! Each mesh keeps its vertices in file order (one glTF mesh and node per faplay mesh, the
+//! node carrying `head_from_mesh`); each FAP with a table on it becomes one morph target named
+//! after the FAP (MPEG-4 name), the displacement at FAP value 1024, listed in
+//! `mesh.extras.targetNames` with `fapAmplitudes` (all 1024) and the feature points on that
+//! mesh in `featurePoints` (`{"2.1": {"mesh": name, "vertex": i}}`). The first mesh's extras also
+//! carry `fapu` (IRISD0, ES0, ENS0, MNS0, MW0) so a head whose points cannot define them (Song
+//! has no 9.15) reads back with the same units.
+//!
+//! What morph targets cannot hold, and is approximated: piecewise-linear tables become the
+//! straight line through their value at 1024; rotations (eyeballs, head) are left out; rigid
+//! translations (the lower teeth with the jaw) become targets of that mesh. A vertex with
+//! several UVs (a seam) keeps the UV of its first triangle corner, since glTF has one UV per
+//! vertex and the vertex order must not change.
+
+use super::table::{Fat, TransformKind, interval_weight};
+use crate::head::{FeaturePoints, Head};
+use crate::mpeg4;
+use glam::Vec3;
+use serde_json::{Value, json};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+const AMPLITUDE: f32 = 1024.0;
+
+/// Builds the glTF JSON and its binary buffer.
+pub fn gltf_document(fat: &Fat, head: &Head, points: &FeaturePoints) -> (Value, Vec<u8>) {
+    let mut bin: Vec<u8> = Vec::new();
+    let mut views: Vec<Value> = Vec::new();
+    let mut accessors: Vec<Value> = Vec::new();
+    let mut push = |bytes: &[u8], target: Option<u32>, accessor: Value| -> usize {
+        while bin.len() % 4 != 0 {
+            bin.push(0);
+        }
+        let mut view = json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": bytes.len()});
+        if let Some(t) = target {
+            view["target"] = json!(t);
+        }
+        bin.extend_from_slice(bytes);
+        views.push(view);
+        let mut a = accessor;
+        a["bufferView"] = json!(views.len() - 1);
+        accessors.push(a);
+        accessors.len() - 1
+    };
+    let vec3 = |v: &[Vec3], push: &mut dyn FnMut(&[u8], Option<u32>, Value) -> usize| {
+        let lo = v.iter().fold(Vec3::splat(f32::MAX), |a, b| a.min(*b));
+        let hi = v.iter().fold(Vec3::splat(f32::MIN), |a, b| a.max(*b));
+        let (lo, hi) = if v.is_empty() {
+            (Vec3::ZERO, Vec3::ZERO)
+        } else {
+            (lo, hi)
+        };
+        push(
+            bytemuck::cast_slice(v),
+            Some(34962),
+            json!({"componentType": 5126, "count": v.len(), "type": "VEC3", "min": lo.to_array(), "max": hi.to_array()}),
+        )
+    };
+    let mut meshes = Vec::new();
+    let mut nodes = Vec::new();
+    let mut materials = Vec::new();
+    for (m, mesh) in head.meshes.iter().enumerate() {
+        let mesh_from_head = mesh.head_from_mesh.inverse();
+        // Per FAP, the displacement at 1024 of every vertex, mesh-local.
+        let mut targets: BTreeMap<u8, Vec<Vec3>> = BTreeMap::new();
+        for def in fat.meshes.iter().filter(|d| d.mesh == m) {
+            let t = targets
+                .entry(def.fap)
+                .or_insert_with(|| vec![Vec3::ZERO; mesh.positions.len()]);
+            let unit = fat.fapu.for_fap(def.fap);
+            for (k, &v) in def.vertices.iter().enumerate() {
+                let d: Vec3 = (0..def.interval_count())
+                    .map(|i| {
+                        interval_weight(&def.interval_borders, i, AMPLITUDE)
+                            * def.displacements_of(k)[i]
+                    })
+                    .sum();
+                t[v as usize] += mesh_from_head.transform_vector3(d * unit);
+            }
+        }
+        for tr in fat.transforms.iter().filter(|t| t.meshes.contains(&m)) {
+            if let TransformKind::Translation { direction } = tr.kind {
+                let d = mesh_from_head
+                    .transform_vector3(direction * (AMPLITUDE * fat.fapu.for_fap(tr.fap)));
+                let t = targets
+                    .entry(tr.fap)
+                    .or_insert_with(|| vec![Vec3::ZERO; mesh.positions.len()]);
+                t.iter_mut().for_each(|x| *x += d);
+            }
+        }
+        let position = vec3(&mesh.positions, &mut push);
+        let mut attributes = json!({"POSITION": position});
+        if !mesh.uvs.is_empty() && mesh.triangle_uvs.len() == mesh.triangles.len() {
+            let mut uv = vec![[0f32; 2]; mesh.positions.len()];
+            let mut seen = vec![false; mesh.positions.len()];
+            for (t, tri) in mesh.triangles.iter().enumerate() {
+                for k in 0..3 {
+                    let v = tri[k] as usize;
+                    if !seen[v] {
+                        seen[v] = true;
+                        let u = mesh.uvs[mesh.triangle_uvs[t][k] as usize];
+                        uv[v] = [u.x, 1.0 - u.y]; // glTF's v runs top-down
+                    }
+                }
+            }
+            let a = push(
+                bytemuck::cast_slice(&uv),
+                Some(34962),
+                json!({"componentType": 5126, "count": uv.len(), "type": "VEC2"}),
+            );
+            attributes["TEXCOORD_0"] = json!(a);
+        }
+        let indices: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
+        let index = push(
+            bytemuck::cast_slice(&indices),
+            Some(34963),
+            json!({"componentType": 5125, "count": indices.len(), "type": "SCALAR"}),
+        );
+        let morph: Vec<Value> = targets
+            .values()
+            .map(|t| json!({"POSITION": vec3(t, &mut push)}))
+            .collect();
+        let names: Vec<&str> = targets
+            .keys()
+            .map(|&f| mpeg4::FAPS[f as usize - 1].name)
+            .collect();
+        let mut fps = serde_json::Map::new();
+        for (label, sp) in points
+            .points
+            .iter()
+            .chain(points.anchors.iter().map(|(l, s)| (l, s)))
+        {
+            if sp.mesh == m && !fps.contains_key(&label.to_string()) {
+                fps.insert(
+                    label.to_string(),
+                    json!({"mesh": mesh.name, "vertex": sp.nearest_vertex(head)}),
+                );
+            }
+        }
+        let mut extras = json!({"targetNames": names, "fapAmplitudes": vec![AMPLITUDE; names.len()], "featurePoints": fps});
+        if m == 0 {
+            let f = fat.fapu;
+            extras["fapu"] = json!({"IRISD0": f.irisd * 1024.0, "ES0": f.es * 1024.0, "ENS0": f.ens * 1024.0, "MNS0": f.mns * 1024.0, "MW0": f.mw * 1024.0});
+        }
+        let base = mesh
+            .materials
+            .first()
+            .map_or([0.8, 0.8, 0.8, 1.0], |mat| mat.base_color);
+        materials.push(json!({"name": mesh.materials.first().map_or("", |x| x.name.as_str()), "pbrMetallicRoughness": {"baseColorFactor": base, "metallicFactor": 0.0, "roughnessFactor": 0.7}}));
+        let mut primitive =
+            json!({"attributes": attributes, "indices": index, "material": m, "mode": 4});
+        if !morph.is_empty() {
+            primitive["targets"] = json!(morph);
+        }
+        let mut gmesh = json!({"name": mesh.name, "primitives": [primitive], "extras": extras});
+        if !names.is_empty() {
+            gmesh["weights"] = json!(vec![0.0; names.len()]);
+        }
+        meshes.push(gmesh);
+        let mut node = json!({"name": mesh.name, "mesh": m});
+        if mesh.head_from_mesh != glam::Mat4::IDENTITY {
+            node["matrix"] = json!(mesh.head_from_mesh.to_cols_array());
+        }
+        nodes.push(node);
+    }
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let doc = json!({
+        "asset": {"version": "2.0", "generator": "faplay"},
+        "scene": 0,
+        "scenes": [{"nodes": (0..nodes.len()).collect::<Vec<_>>()}],
+        "nodes": nodes,
+        "meshes": meshes,
+        "materials": materials,
+        "accessors": accessors,
+        "bufferViews": views,
+        "buffers": [{"byteLength": bin.len()}],
+    });
+    (doc, bin)
+}
+
+/// Writes `.gltf` (buffer embedded as a data URI) or `.glb`, through a temporary file.
+pub fn write_gltf(
+    path: &Path,
+    fat: &Fat,
+    head: &Head,
+    points: &FeaturePoints,
+) -> std::io::Result<()> {
+    let (mut doc, bin) = gltf_document(fat, head, points);
+    let glb = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("glb"));
+    let bytes = if glb {
+        let mut json = serde_json::to_vec(&doc).map_err(std::io::Error::other)?;
+        while json.len() % 4 != 0 {
+            json.push(b' ');
+        }
+        let total = 12 + 8 + json.len() + 8 + bin.len();
+        let mut out = Vec::with_capacity(total);
+        out.extend_from_slice(b"glTF");
+        out.extend_from_slice(&2u32.to_le_bytes());
+        out.extend_from_slice(&(total as u32).to_le_bytes());
+        out.extend_from_slice(&(json.len() as u32).to_le_bytes());
+        out.extend_from_slice(b"JSON");
+        out.extend_from_slice(&json);
+        out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+        out.extend_from_slice(b"BIN\0");
+        out.extend_from_slice(&bin);
+        out
+    } else {
+        doc["buffers"][0]["uri"] = json!(format!(
+            "data:application/octet-stream;base64,{}",
+            base64(&bin)
+        ));
+        serde_json::to_vec(&doc).map_err(std::io::Error::other)?
+    };
+    crate::io_atomic::write_atomic(path, &bytes)
+}
+
+/// Standard base64 with padding (RFC 4648 §4).
+fn base64(data: &[u8]) -> String {
+    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::with_capacity(data.len().div_ceil(3) * 4);
+    for c in data.chunks(3) {
+        let n = (c[0] as u32) << 16
+            | (*c.get(1).unwrap_or(&0) as u32) << 8
+            | *c.get(2).unwrap_or(&0) as u32;
+        for k in 0..4 {
+            if k <= c.len() {
+                out.push(A[(n >> (18 - 6 * k) & 63) as usize] as char);
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn base64_matches_rfc4648_vectors() {
+        for (i, o) in [
+            ("", ""),
+            ("f", "Zg=="),
+            ("fo", "Zm8="),
+            ("foo", "Zm9v"),
+            ("foob", "Zm9vYg=="),
+            ("foobar", "Zm9vYmFy"),
+        ] {
+            assert_eq!(super::base64(i.as_bytes()), o);
+        }
+    }
+}

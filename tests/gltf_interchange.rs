@@ -1,0 +1,121 @@
+//! glTF interchange: a head's FATs exported as FAP-named morph targets import back as a head
+//! with the same animation.
+mod common;
+
+use faplay::fat::{FapValues, pose_once, write_gltf};
+use faplay::rig::{FatOrigin, RigRequest, load_rig, song};
+
+fn values() -> FapValues {
+    let mut v = [0.0; 68];
+    for (f, x) in [
+        (3, 500.0),
+        (4, -200.0),
+        (12, 300.0),
+        (13, 300.0),
+        (19, 400.0),
+        (31, 250.0),
+        (44, 100.0),
+        (23, 20000.0),
+        (49, 15000.0),
+    ] {
+        v[f - 1] = x;
+    }
+    v
+}
+
+#[test]
+fn export_then_import_poses_the_same() {
+    let song = song(Default::default()).unwrap();
+    let dir = common::scratch("gltf-roundtrip");
+    for name in ["song.gltf", "song.glb"] {
+        let path = dir.join(name);
+        write_gltf(&path, &song.fat, &song.head, &song.feature_points).unwrap();
+        let back = load_rig(&RigRequest {
+            head: Some(path.clone()),
+            ..Default::default()
+        })
+        .unwrap();
+        assert!(
+            matches!(back.fat_origin, FatOrigin::Morphs(_)),
+            "{:?}",
+            back.fat_origin
+        );
+        assert_eq!(back.head.meshes.len(), song.head.meshes.len());
+        assert_eq!(
+            back.fat.fapu, song.fat.fapu,
+            "the FAPU travel in mesh.extras.fapu"
+        );
+        let a = pose_once(&song.head, &song.fat, &values());
+        let b = pose_once(&back.head, &back.fat, &values());
+        let tolerance = 1e-4 * song.head.diagonal();
+        for (m, mesh) in song.head.meshes.iter().enumerate() {
+            assert_eq!(back.head.meshes[m].name, mesh.name);
+            assert_eq!(
+                back.head.meshes[m].positions, mesh.positions,
+                "{name}: vertices in file order, exactly"
+            );
+            let worst = a[m]
+                .iter()
+                .zip(&b[m])
+                .map(|(p, q)| p.distance(*q))
+                .fold(0.0, f32::max);
+            assert!(
+                worst < tolerance,
+                "{name}: {} differs by {worst}",
+                mesh.name
+            );
+        }
+    }
+}
+
+#[test]
+fn morph_names_may_be_aliases_or_numbers_in_any_case() {
+    // Export, then rename the targets in the JSON: BIFS alias, fapN, upper case.
+    let song = song(Default::default()).unwrap();
+    let (mut doc, bin) = faplay::fat::gltf_document(&song.fat, &song.head, &song.feature_points);
+    let names = doc["meshes"][0]["extras"]["targetNames"]
+        .as_array_mut()
+        .unwrap();
+    let mut renamed = 0;
+    for n in names.iter_mut() {
+        let new = match n.as_str().unwrap() {
+            "stretch_l_cornerlip" => "stretch_l_corner".to_string(),
+            "open_jaw" => "FAP3".to_string(),
+            "raise_l_i_eyebrow" => "RAISE_L_I_EYEBROW".to_string(),
+            _ => continue,
+        };
+        *n = serde_json::json!(new);
+        renamed += 1;
+    }
+    assert_eq!(renamed, 3);
+    let dir = common::scratch("gltf-aliases");
+    let path = dir.join("renamed.glb");
+    let mut json = serde_json::to_vec(&doc).unwrap();
+    while json.len() % 4 != 0 {
+        json.push(b' ');
+    }
+    let total = 12 + 8 + json.len() + 8 + bin.len();
+    let mut out = Vec::new();
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&json);
+    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(&bin);
+    std::fs::write(&path, out).unwrap();
+    let back = load_rig(&RigRequest {
+        head: Some(path),
+        ..Default::default()
+    })
+    .unwrap();
+    let faps = back.fat.faps();
+    for f in [3u8, 6, 31] {
+        assert!(
+            faps.contains(&f),
+            "FAP {f} imported under its alias/number/upper-case name"
+        );
+    }
+}
