@@ -125,6 +125,17 @@ pub enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Write a head's FATs (bundled, FDP, FAT JSON, morphs or cloned) as OUT.gltf/.glb morph
+    /// targets or OUT.json.
+    Export {
+        #[command(flatten)]
+        head: HeadArgs,
+        #[arg(short, long, value_name = "OUT")]
+        output: PathBuf,
+        /// Replace OUT if it exists.
+        #[arg(long)]
+        force: bool,
+    },
     /// Send a .fap stream to a listening faplay, paced at its frame rate.
     Send {
         #[arg(value_name = "STREAM.fap")]

@@ -222,6 +222,28 @@ impl Config {
                 job.screenshot = screenshot;
                 Ok(Config::Play(Box::new(job), addr))
             }
+            Command::Export {
+                head,
+                output,
+                force,
+            } => {
+                check_output(&output, force, &head)?;
+                let ext = output
+                    .extension()
+                    .and_then(|e| e.to_str())
+                    .map(|e| e.to_ascii_lowercase());
+                if !matches!(ext.as_deref(), Some("json" | "gltf" | "glb")) {
+                    return Err(CliError::Usage(format!(
+                        "-o {}: expected OUT.json, OUT.gltf or OUT.glb",
+                        output.display()
+                    )));
+                }
+                let rig = rig::load_rig(&rig_request(&head))?;
+                Ok(Config::Clone {
+                    rig: Box::new(rig),
+                    output,
+                })
+            }
             Command::Bench { quick, frames } => {
                 let mut options = if quick {
                     crate::bench::BenchOptions::quick()

@@ -12,7 +12,7 @@
 //! straight line through their value at 1024; rotations (eyeballs, head) are left out; rigid
 //! translations (the lower teeth with the jaw) become targets of that mesh. A vertex with
 //! several UVs (a seam) keeps the UV of its first triangle corner, since glTF has one UV per
-//! vertex and the vertex order must not change.
+//! vertex and the vertex order must not change. Base-colour textures are embedded as PNG.
 
 use super::table::{Fat, TransformKind, interval_weight};
 use crate::head::{FeaturePoints, Head};
@@ -61,6 +61,26 @@ pub fn gltf_document(fat: &Fat, head: &Head, points: &FeaturePoints) -> (Value, 
     let mut meshes = Vec::new();
     let mut nodes = Vec::new();
     let mut materials = Vec::new();
+    // Base-colour textures, each image once; written as PNG after the geometry. Their rows are
+    // as faplay samples them, which is glTF's top-down v for the UVs written below.
+    let mut images: Vec<&crate::head::Texture> = Vec::new();
+    let texture_of: Vec<Option<usize>> = head
+        .meshes
+        .iter()
+        .map(|mesh| {
+            let tex = mesh.materials.first()?.texture.as_ref()?;
+            match images
+                .iter()
+                .position(|t| std::sync::Arc::ptr_eq(&t.image, &tex.image))
+            {
+                Some(i) => Some(i),
+                None => {
+                    images.push(tex);
+                    Some(images.len() - 1)
+                }
+            }
+        })
+        .collect();
     for (m, mesh) in head.meshes.iter().enumerate() {
         let mesh_from_head = mesh.head_from_mesh.inverse();
         // Per FAP, the displacement at 1024 of every vertex, mesh-local.
@@ -148,7 +168,12 @@ pub fn gltf_document(fat: &Fat, head: &Head, points: &FeaturePoints) -> (Value, 
             .materials
             .first()
             .map_or([0.8, 0.8, 0.8, 1.0], |mat| mat.base_color);
-        materials.push(json!({"name": mesh.materials.first().map_or("", |x| x.name.as_str()), "pbrMetallicRoughness": {"baseColorFactor": base, "metallicFactor": 0.0, "roughnessFactor": 0.7}}));
+        let mut pbr =
+            json!({"baseColorFactor": base, "metallicFactor": 0.0, "roughnessFactor": 0.7});
+        if let Some(i) = texture_of[m] {
+            pbr["baseColorTexture"] = json!({"index": i});
+        }
+        materials.push(json!({"name": mesh.materials.first().map_or("", |x| x.name.as_str()), "pbrMetallicRoughness": pbr}));
         let mut primitive =
             json!({"attributes": attributes, "indices": index, "material": m, "mode": 4});
         if !morph.is_empty() {
@@ -165,10 +190,26 @@ pub fn gltf_document(fat: &Fat, head: &Head, points: &FeaturePoints) -> (Value, 
         }
         nodes.push(node);
     }
+    let mut image_json = Vec::new();
+    for tex in &images {
+        let mut png = Vec::new();
+        // Encoding an in-memory RGBA image cannot fail but for allocation; skip it if it does.
+        let _ = tex
+            .image
+            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png);
+        while bin.len() % 4 != 0 {
+            bin.push(0);
+        }
+        views.push(json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": png.len()}));
+        bin.extend_from_slice(&png);
+        image_json.push(
+            json!({"bufferView": views.len() - 1, "mimeType": "image/png", "name": tex.source}),
+        );
+    }
     while bin.len() % 4 != 0 {
         bin.push(0);
     }
-    let doc = json!({
+    let mut doc = json!({
         "asset": {"version": "2.0", "generator": "faplay"},
         "scene": 0,
         "scenes": [{"nodes": (0..nodes.len()).collect::<Vec<_>>()}],
@@ -179,6 +220,17 @@ pub fn gltf_document(fat: &Fat, head: &Head, points: &FeaturePoints) -> (Value, 
         "bufferViews": views,
         "buffers": [{"byteLength": bin.len()}],
     });
+    if !images.is_empty() {
+        // Image i is texture i.
+        doc["textures"] = json!(
+            (0..images.len())
+                .map(|i| json!({"source": i, "sampler": 0}))
+                .collect::<Vec<_>>()
+        );
+        doc["samplers"] =
+            json!([{"magFilter": 9729, "minFilter": 9729, "wrapS": 10497, "wrapT": 33071}]);
+        doc["images"] = json!(image_json);
+    }
     (doc, bin)
 }
 
