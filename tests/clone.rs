@@ -133,3 +133,71 @@ fn a_mirrored_target_is_an_error_naming_the_points() {
         .to_string();
     assert!(e.contains("misplaced") && e.contains("2.4/2.5"), "{e}");
 }
+
+/// ICT-FaceKit (shipped, with points from its iBUG landmarks), cloned from Song.
+fn ict(distance: Distance) -> faplay::rig::Rig {
+    let request = faplay::rig::RigRequest {
+        head: Some(common::repo("assets/ict-facekit/generic_neutral_mesh.obj")),
+        clone: CloneOptions {
+            distance,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    faplay::rig::load_rig(&request).unwrap()
+}
+
+/// Largest motion of ICT's lower-lip vertices for an upper-lip FAP, relative to the motion of
+/// that FAP's own point. Lower lip: the face's vertices clearly below the line where the lips
+/// meet (through 2.5, the middle of 2.2/2.3, and 2.4; margin 2 % of the mouth width) and above
+/// the outer lower lip 8.2, inside 80 % of the corners' span, in front of the corners.
+fn lower_lip_bleed(rig: &faplay::rig::Rig, fap: u8) -> f32 {
+    let at = |l: &str| rig.feature_points.position(l, &rig.head).unwrap();
+    let (lower_out, left, right) = (at("8.2"), at("2.4"), at("2.5"));
+    let middle = (at("2.2") + at("2.3")) * 0.5;
+    let width = left.x - right.x;
+    let line_y = |x: f32| {
+        let (a, b) = if x < middle.x {
+            (right, middle)
+        } else {
+            (middle, left)
+        };
+        a.y + (b.y - a.y) * ((x - a.x) / (b.x - a.x)).clamp(0.0, 1.0)
+    };
+    let mut v = [0.0; 68];
+    v[fap as usize - 1] = 300.0;
+    let posed = faplay::fat::pose_once(&rig.head, &rig.fat, &v);
+    let mesh = &rig.head.meshes[0];
+    // The upper-lip point this FAP moves (2.2 for FAP 4, 2.6 for 8, 8.1 for 51, ...).
+    let fp = faplay::mpeg4::fap(fap).unwrap().feature_points[0];
+    let up_sp = rig.feature_points.points[&faplay::head::Label::parse(fp).unwrap()];
+    let up_motion = up_sp.locate(&posed[0], &mesh.triangles).distance(at(fp));
+    let mut worst = 0f32;
+    for (i, p) in mesh.positions.iter().enumerate() {
+        let lower = p.x.abs() < 0.4 * width
+            && p.y < line_y(p.x) - 0.02 * width
+            && p.y > lower_out.y
+            && p.z > left.z;
+        if lower {
+            worst = worst.max(posed[0][i].distance(*p));
+        }
+    }
+    worst / up_motion
+}
+
+#[test]
+fn upper_lip_faps_barely_move_ictfacekits_lower_lip() {
+    // Regression: plain closest-point correspondence let FAP 8 move ICT's lower lip by 74 % of
+    // the upper lip's motion; the lip-side-aware projection keeps it under 1 %. Surface distance
+    // alone did not help on ICT (139 % for FAP 4 before that fix): its mouth socket joins the
+    // inner sides of both lips, so edge paths from 2.2 reach the lower lip's inside quickly.
+    let rig = ict(Distance::Euclidean);
+    for fap in [4u8, 8, 9, 51, 55, 56] {
+        let bleed = lower_lip_bleed(&rig, fap);
+        assert!(
+            bleed < 0.01,
+            "FAP {fap}: the lower lip moves {:.2} % of the upper lip's motion",
+            100.0 * bleed
+        );
+    }
+}

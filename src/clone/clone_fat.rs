@@ -407,15 +407,54 @@ pub fn clone_fat(
     )?;
     lap("fit F and G", &mut report);
 
-    // Steps 2-3: every target skin vertex → F → closest point on the source skin.
-    let closest = ClosestPoint::new(source.skin, &source.head.meshes[source.skin])
-        .ok_or(CloneError::NoSkin { which: "source" })?;
+    // Steps 2-3: every target skin vertex → F → closest point on the source skin. Around the
+    // mouth a vertex only looks on its own side of the lip line on the source (upper-lip
+    // vertices on the upper lip): neither Euclidean nor surface distance keeps a closed mouth's
+    // lips apart on its own (ICT's mouth socket joins their inner sides).
+    let smesh_skin = &source.head.meshes[source.skin];
+    let closest =
+        ClosestPoint::new(source.skin, smesh_skin).ok_or(CloneError::NoSkin { which: "source" })?;
+    let s_lips = LipLine::of(&source.feature_points, &source.head);
+    let t_lips = LipLine::of(tfp, target);
+    let sided = match (&s_lips, &t_lips) {
+        (Some(sl), Some(_)) => {
+            let spos = smesh_skin.head_positions();
+            let side_of = |t: &[u32; 3]| {
+                sl.side((spos[t[0] as usize] + spos[t[1] as usize] + spos[t[2] as usize]) / 3.0)
+            };
+            let keep = |not: LipSide| -> Vec<u32> {
+                (0..smesh_skin.triangles.len() as u32)
+                    .filter(|&t| side_of(&smesh_skin.triangles[t as usize]) != not)
+                    .collect()
+            };
+            Some((
+                ClosestPoint::over(source.skin, smesh_skin, keep(LipSide::Lower)),
+                ClosestPoint::over(source.skin, smesh_skin, keep(LipSide::Upper)),
+            ))
+        }
+        _ => {
+            report.warnings.push(
+                "feature points 2.2-2.5 missing on one head: the lips are not kept apart".into(),
+            );
+            None
+        }
+    };
     let tmesh = &target.meshes[target_skin];
+    let tpos = tmesh.head_positions();
     let corresponding: Vec<SurfacePoint> = (0..tmesh.positions.len() as u32)
         .map(|v| match SurfacePoint::at_vertex(target_skin, tmesh, v) {
-            Some(sp) => closest
-                .query(f.eval(target, &sp, Vec3::ZERO))
-                .map(|(c, _)| c),
+            Some(sp) => {
+                let x = f.eval(target, &sp, Vec3::ZERO);
+                let side = t_lips
+                    .as_ref()
+                    .map_or(LipSide::Neither, |l| l.side(tpos[v as usize]));
+                let by_side = match (&sided, side) {
+                    (Some((Some(upper), _)), LipSide::Upper) => Some(upper),
+                    (Some((_, Some(lower))), LipSide::Lower) => Some(lower),
+                    _ => None,
+                };
+                by_side.unwrap_or(&closest).query(x).map(|(c, _)| c)
+            }
             None => None,
         })
         .map(|c| {
@@ -563,4 +602,58 @@ fn connected_components(vertices: usize, triangles: &[[u32; 3]]) -> Vec<u32> {
         }
     }
     (0..vertices as u32).map(|v| find(&mut parent, v)).collect()
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum LipSide {
+    Upper,
+    Lower,
+    Neither,
+}
+
+/// The line where the lips meet, through the inner corners 2.5 and 2.4 and the midpoint of
+/// 2.2 and 2.3, in the face frame (+x the face's left, +y up).
+struct LipLine {
+    right: Vec3,
+    middle: Vec3,
+    left: Vec3,
+    /// Half-height of the band around the line that counts as lips (and mouth inside).
+    band: f32,
+}
+
+impl LipLine {
+    fn of(points: &FeaturePoints, head: &Head) -> Option<LipLine> {
+        let at = |l: &str| points.position(l, head);
+        let (right, left) = (at("2.5")?, at("2.4")?);
+        let middle = (at("2.2")? + at("2.3")?) * 0.5;
+        // NOTE: 40 % of the mouth width reaches past the outer lip contour (8.1, 8.2) on typical
+        // faces, without reaching the nose or the chin.
+        let band = 0.4 * (left.x - right.x);
+        (band > 0.0).then_some(LipLine {
+            right,
+            middle,
+            left,
+            band,
+        })
+    }
+
+    fn side(&self, p: Vec3) -> LipSide {
+        if p.x <= self.right.x || p.x >= self.left.x {
+            return LipSide::Neither;
+        }
+        let (a, b) = if p.x < self.middle.x {
+            (self.right, self.middle)
+        } else {
+            (self.middle, self.left)
+        };
+        let t = ((p.x - a.x) / (b.x - a.x).max(f32::MIN_POSITIVE)).clamp(0.0, 1.0);
+        let dy = p.y - (a.y + (b.y - a.y) * t);
+        if dy.abs() > self.band {
+            LipSide::Neither
+        } else if dy >= 0.0 {
+            LipSide::Upper
+        } else {
+            LipSide::Lower
+        }
+    }
 }

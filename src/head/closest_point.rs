@@ -10,6 +10,8 @@ use parry3d::shape::TriMesh;
 pub struct ClosestPoint {
     mesh_index: usize,
     trimesh: TriMesh,
+    /// Mesh triangle of each BVH triangle, when built over a subset.
+    subset: Option<Vec<u32>>,
 }
 
 impl ClosestPoint {
@@ -22,6 +24,24 @@ impl ClosestPoint {
         Some(ClosestPoint {
             mesh_index,
             trimesh,
+            subset: None,
+        })
+    }
+
+    /// Over the mesh triangles `triangles` only; results still index the whole mesh.
+    pub fn over(mesh_index: usize, mesh: &Mesh, triangles: Vec<u32>) -> Option<ClosestPoint> {
+        if triangles.is_empty() {
+            return None;
+        }
+        let tris = triangles
+            .iter()
+            .map(|&t| mesh.triangles[t as usize])
+            .collect();
+        let trimesh = TriMesh::new(mesh.head_positions(), tris).ok()?;
+        Some(ClosestPoint {
+            mesh_index,
+            trimesh,
+            subset: Some(triangles),
         })
     }
 
@@ -33,6 +53,10 @@ impl ClosestPoint {
         let (proj, (triangle, _)) = self.trimesh.project_local_point_and_get_location(p, false);
         let tri = self.trimesh.triangle(triangle);
         let bary = barycentric(proj.point, tri.a, tri.b, tri.c);
+        let triangle = self
+            .subset
+            .as_ref()
+            .map_or(triangle, |s| s[triangle as usize]);
         let sp = SurfacePoint {
             mesh: self.mesh_index,
             triangle,
