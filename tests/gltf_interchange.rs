@@ -90,21 +90,7 @@ fn morph_names_may_be_aliases_or_numbers_in_any_case() {
     assert_eq!(renamed, 3);
     let dir = common::scratch("gltf-aliases");
     let path = dir.join("renamed.glb");
-    let mut json = serde_json::to_vec(&doc).unwrap();
-    while json.len() % 4 != 0 {
-        json.push(b' ');
-    }
-    let total = 12 + 8 + json.len() + 8 + bin.len();
-    let mut out = Vec::new();
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&(total as u32).to_le_bytes());
-    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"JSON");
-    out.extend_from_slice(&json);
-    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"BIN\0");
-    out.extend_from_slice(&bin);
+    let out = faplay::fat::glb_bytes(&doc, &bin).unwrap();
     std::fs::write(&path, out).unwrap();
     let back = load_rig(&RigRequest {
         head: Some(path),

@@ -136,17 +136,7 @@ impl Config {
                 output,
                 force,
             } => {
-                check_output(&output, force, &head)?;
-                let ext = output
-                    .extension()
-                    .and_then(|e| e.to_str())
-                    .map(|e| e.to_ascii_lowercase());
-                if !matches!(ext.as_deref(), Some("json" | "gltf" | "glb")) {
-                    return Err(CliError::Usage(format!(
-                        "-o {}: expected OUT.json (faplay FAT JSON), OUT.gltf or OUT.glb (morph targets)",
-                        output.display()
-                    )));
-                }
+                check_fat_output(&output, force, &head)?;
                 if head.head.is_none() {
                     return Err(CliError::Usage("clone needs --head TARGET".into()));
                 }
@@ -227,17 +217,7 @@ impl Config {
                 output,
                 force,
             } => {
-                check_output(&output, force, &head)?;
-                let ext = output
-                    .extension()
-                    .and_then(|e| e.to_str())
-                    .map(|e| e.to_ascii_lowercase());
-                if !matches!(ext.as_deref(), Some("json" | "gltf" | "glb")) {
-                    return Err(CliError::Usage(format!(
-                        "-o {}: expected OUT.json, OUT.gltf or OUT.glb",
-                        output.display()
-                    )));
-                }
+                check_fat_output(&output, force, &head)?;
                 let rig = rig::load_rig(&rig_request(&head))?;
                 Ok(Config::Clone {
                     rig: Box::new(rig),
@@ -414,6 +394,22 @@ impl Config {
             }
         }
     }
+}
+
+/// A FAT output: not an input, not an existing file without --force, and .json/.gltf/.glb.
+fn check_fat_output(output: &Path, force: bool, head: &HeadArgs) -> Result<(), CliError> {
+    check_output(output, force, head)?;
+    let ext = output
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
+    if !matches!(ext.as_deref(), Some("json" | "gltf" | "glb")) {
+        return Err(CliError::Usage(format!(
+            "-o {}: expected OUT.json (faplay FAT JSON), OUT.gltf or OUT.glb (morph targets)",
+            output.display()
+        )));
+    }
+    Ok(())
 }
 
 fn check_fps(fps: Option<f32>) -> Result<(), CliError> {

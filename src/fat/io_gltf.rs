@@ -246,22 +246,7 @@ pub fn write_gltf(
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("glb"));
     let bytes = if glb {
-        let mut json = serde_json::to_vec(&doc).map_err(std::io::Error::other)?;
-        while json.len() % 4 != 0 {
-            json.push(b' ');
-        }
-        let total = 12 + 8 + json.len() + 8 + bin.len();
-        let mut out = Vec::with_capacity(total);
-        out.extend_from_slice(b"glTF");
-        out.extend_from_slice(&2u32.to_le_bytes());
-        out.extend_from_slice(&(total as u32).to_le_bytes());
-        out.extend_from_slice(&(json.len() as u32).to_le_bytes());
-        out.extend_from_slice(b"JSON");
-        out.extend_from_slice(&json);
-        out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-        out.extend_from_slice(b"BIN\0");
-        out.extend_from_slice(&bin);
-        out
+        glb_bytes(&doc, &bin)?
     } else {
         doc["buffers"][0]["uri"] = json!(format!(
             "data:application/octet-stream;base64,{}",
@@ -270,6 +255,26 @@ pub fn write_gltf(
         serde_json::to_vec(&doc).map_err(std::io::Error::other)?
     };
     crate::io_atomic::write_atomic(path, &bytes)
+}
+
+/// A binary glTF: header, JSON chunk (space-padded), BIN chunk.
+pub fn glb_bytes(doc: &Value, bin: &[u8]) -> std::io::Result<Vec<u8>> {
+    let mut json = serde_json::to_vec(doc).map_err(std::io::Error::other)?;
+    while json.len() % 4 != 0 {
+        json.push(b' ');
+    }
+    let total = 12 + 8 + json.len() + 8 + bin.len();
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&json);
+    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(bin);
+    Ok(out)
 }
 
 /// Standard base64 with padding (RFC 4648 §4).
