@@ -302,3 +302,48 @@ fn render_writes_one_png_per_frame_at_the_stream_rate_or_at_fps() {
         assert!(a == b, "{name} differs between two identical runs");
     }
 }
+
+#[test]
+fn render_video_pipes_every_frame_through_ffmpeg() {
+    // scripts/setup installs ffmpeg; without it render refuses --video with a message instead.
+    let dir = common::scratch("render-video");
+    let video = dir.join("be.mp4");
+    let stream = common::repo("fap_streams/song/basic_emotion.fap");
+    let out = common::faplay()
+        .args([
+            "render",
+            stream.to_str().unwrap(),
+            "--video",
+            video.to_str().unwrap(),
+            "--size",
+            "64x64",
+        ])
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let probe = std::process::Command::new("ffprobe")
+        .args([
+            "-v",
+            "error",
+            "-count_frames",
+            "-show_entries",
+            "stream=width,height,nb_read_frames,r_frame_rate",
+            "-of",
+            "csv=p=0",
+        ])
+        .arg(&video)
+        .output()
+        .expect("ffprobe (installed with ffmpeg by scripts/setup)");
+    let text = String::from_utf8_lossy(&probe.stdout);
+    assert_eq!(text.trim(), "64,64,25/1,13", "ffprobe says {text}");
+    assert_eq!(
+        std::fs::read_dir(&dir).unwrap().count(),
+        1,
+        "no partial file left beside the video"
+    );
+}
