@@ -89,6 +89,7 @@ fn a_similar_head_gets_exactly_transformed_displacements() {
         Interpolator::Wendland,
         Interpolator::Multiquadric,
         Interpolator::Cubic,
+        Interpolator::Bspline,
     ] {
         let options = CloneOptions {
             interpolator,
@@ -135,11 +136,12 @@ fn a_mirrored_target_is_an_error_naming_the_points() {
 }
 
 /// ICT-FaceKit (shipped, with points from its iBUG landmarks), cloned from Song.
-fn ict(distance: Distance) -> faplay::rig::Rig {
+fn ict(distance: Distance, interpolator: Interpolator) -> faplay::rig::Rig {
     let request = faplay::rig::RigRequest {
         head: Some(common::repo("assets/ict-facekit/generic_neutral_mesh.obj")),
         clone: CloneOptions {
             distance,
+            interpolator,
             ..Default::default()
         },
         ..Default::default()
@@ -191,13 +193,15 @@ fn upper_lip_faps_barely_move_ictfacekits_lower_lip() {
     // the upper lip's motion; the lip-side-aware projection keeps it under 1 %. Surface distance
     // alone did not help on ICT (139 % for FAP 4 before that fix): its mouth socket joins the
     // inner sides of both lips, so edge paths from 2.2 reach the lower lip's inside quickly.
-    let rig = ict(Distance::Euclidean);
-    for fap in [4u8, 8, 9, 51, 55, 56] {
-        let bleed = lower_lip_bleed(&rig, fap);
-        assert!(
-            bleed < 0.01,
-            "FAP {fap}: the lower lip moves {:.2} % of the upper lip's motion",
-            100.0 * bleed
-        );
+    for interpolator in [Interpolator::Wu, Interpolator::Bspline] {
+        let rig = ict(Distance::Euclidean, interpolator);
+        for fap in [4u8, 8, 9, 51, 55, 56] {
+            let bleed = lower_lip_bleed(&rig, fap);
+            assert!(
+                bleed < 0.01,
+                "{interpolator:?} FAP {fap}: the lower lip moves {:.2} % of the upper lip's",
+                100.0 * bleed
+            );
+        }
     }
 }

@@ -215,6 +215,8 @@ pub enum Interp {
     Wendland,
     Multiquadric,
     Cubic,
+    /// Weighted cubic B-spline free-form deformation (Euclidean only).
+    Bspline,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]

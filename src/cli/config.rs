@@ -496,6 +496,7 @@ pub fn rig_request(h: &HeadArgs) -> RigRequest {
             args::Interp::Wendland => crate::clone::Interpolator::Wendland,
             args::Interp::Multiquadric => crate::clone::Interpolator::Multiquadric,
             args::Interp::Cubic => crate::clone::Interpolator::Cubic,
+            args::Interp::Bspline => crate::clone::Interpolator::Bspline,
         },
         distance: match h.distance {
             args::DistanceArg::Euclidean => crate::clone::Distance::Euclidean,

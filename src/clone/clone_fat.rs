@@ -10,6 +10,7 @@
 //! the source surface, that carries a bias that swamps small motions, so the default is
 //! G(displaced) − G(undisplaced) ([`Motion::Difference`]); both are available.
 
+use super::bspline::BsplineFfd;
 use super::geodesic::EdgeGraph;
 use super::rbf::{Kernel, Rbf, RbfError};
 use crate::fat::{self, FaceDefMesh, Fat, interval_weight};
@@ -35,6 +36,8 @@ pub enum Interpolator {
     Wendland,
     Multiquadric,
     Cubic,
+    /// Weighted cubic B-spline free-form deformation (see `bspline.rs`); always Euclidean.
+    Bspline,
 }
 
 /// How the target's motion is read off G.
@@ -240,15 +243,21 @@ fn kernel_for(options: &CloneOptions, extent: f32) -> Kernel {
         Interpolator::Multiquadric => Kernel::Multiquadric {
             c: 0.1 * extent as f64,
         },
-        Interpolator::Cubic => Kernel::Cubic,
+        // The B-spline does not use a kernel; fit_mapping branches before this matters.
+        Interpolator::Cubic | Interpolator::Bspline => Kernel::Cubic,
     }
 }
 
 /// An interpolant plus the metric it was fitted with.
 struct Mapping {
-    rbf: Rbf,
+    fit: Fit,
     /// Surface-distance rows on the domain head's skin, one per center.
     rows: Option<Vec<Vec<f32>>>,
+}
+
+enum Fit {
+    Rbf(Rbf),
+    Ffd(BsplineFfd),
 }
 
 impl Mapping {
@@ -258,13 +267,17 @@ impl Mapping {
     fn eval(&self, head: &Head, on: &SurfacePoint, offset: Vec3) -> Vec3 {
         let base = on.position(head);
         let x = base + offset;
+        let rbf = match &self.fit {
+            Fit::Ffd(ffd) => return ffd.eval(x),
+            Fit::Rbf(rbf) => rbf,
+        };
         match &self.rows {
-            None => self.rbf.eval(x),
+            None => rbf.eval(x),
             Some(rows) => {
                 let d: Vec<f64> = (0..rows.len())
                     .map(|i| row_distance(rows, i, head, on) + offset.length() as f64)
                     .collect();
-                self.rbf.eval_with(x, &d)
+                rbf.eval_with(x, &d)
             }
         }
     }
@@ -282,6 +295,28 @@ fn fit_mapping(
     report: &mut CloneReport,
 ) -> Result<Mapping, CloneError> {
     let kernel = kernel_for(options, extent);
+    if options.interpolator == Interpolator::Bspline {
+        let positions = domain.meshes[skin].head_positions();
+        let kappa = umbrella_curvature(&positions, &domain.meshes[skin].triangles);
+        let reach = 0.2 * extent as f64;
+        // Mean curvature of the domain's vertices within 20 % of the extent of a point.
+        let near = |c: glam::DVec3| -> f64 {
+            let (mut sum, mut n) = (0.0, 0usize);
+            for (p, k) in positions.iter().zip(&kappa) {
+                if p.as_dvec3().distance(c) < reach {
+                    sum += *k as f64;
+                    n += 1;
+                }
+            }
+            if n == 0 { 0.0 } else { sum / n as f64 }
+        };
+        let ffd = BsplineFfd::fit(from_pos, to_pos, &positions, &near)
+            .map_err(|source| CloneError::Rbf { which, source })?;
+        return Ok(Mapping {
+            fit: Fit::Ffd(ffd),
+            rows: None,
+        });
+    }
     let rows = match options.distance {
         Distance::Euclidean => None,
         Distance::Surface => {
@@ -315,7 +350,10 @@ fn fit_mapping(
                 if ridge > 0.0 {
                     report.warnings.push(format!("{which}: the surface-distance kernel matrix needed a ridge of {ridge} × its mean entry"));
                 }
-                return Ok(Mapping { rbf, rows });
+                return Ok(Mapping {
+                    fit: Fit::Rbf(rbf),
+                    rows,
+                });
             }
             Err(e) => last = e,
         }
@@ -656,4 +694,33 @@ impl LipLine {
             LipSide::Lower
         }
     }
+}
+
+/// Umbrella-operator curvature per vertex: |v − mean of its neighbours| / mean edge², a
+/// discrete mean-curvature magnitude (Desbrun et al. 1999, uniform weights).
+fn umbrella_curvature(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<f32> {
+    let mut sum = vec![Vec3::ZERO; positions.len()];
+    let mut count = vec![0u32; positions.len()];
+    let mut edge = (0f64, 0usize);
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k] as usize, t[(k + 1) % 3] as usize);
+            sum[a] += positions[b];
+            sum[b] += positions[a];
+            count[a] += 1;
+            count[b] += 1;
+            edge.0 += positions[a].distance(positions[b]) as f64;
+            edge.1 += 1;
+        }
+    }
+    let e = (edge.0 / edge.1.max(1) as f64) as f32;
+    (0..positions.len())
+        .map(|v| {
+            if count[v] == 0 {
+                0.0
+            } else {
+                (positions[v] - sum[v] / count[v] as f32).length() / (e * e).max(f32::MIN_POSITIVE)
+            }
+        })
+        .collect()
 }

@@ -1,8 +1,10 @@
 //! Cloning FATs from a source head onto a target head (Vila Mani & Ostermann).
+mod bspline;
 mod clone_fat;
 mod geodesic;
 mod rbf;
 
+pub use bspline::BsplineFfd;
 pub use clone_fat::{
     CloneError, CloneOptions, CloneReport, Distance, Interpolator, MIN_PAIRS, Motion, clone_fat,
 };
