@@ -199,6 +199,28 @@ fn errors_are_one_line_with_a_nonzero_exit_and_never_a_panic() {
     assert!(!out.exists(), "nothing was written on error");
 }
 
+/// `faplay pose --head H --fat T --fap 3=500` into `dir/posed.obj`, read back.
+fn pose_jaw_open(
+    dir: &std::path::Path,
+    head: &std::path::Path,
+    fat: &std::path::Path,
+) -> Vec<(String, Vec<[f32; 3]>)> {
+    let out = dir.join("posed.obj");
+    let (code, _, err) = run(&[
+        "pose",
+        "--head",
+        head.to_str().unwrap(),
+        "--fat",
+        fat.to_str().unwrap(),
+        "--fap",
+        "3=500",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    obj_vertices(&std::fs::read_to_string(&out).unwrap())
+}
+
 /// Song's skin written as a user's OBJ (`face.obj`, one mesh `face`), and its feature points
 /// on that mesh as sidecar entries still to be written.
 fn song_skin_as_user_head(
@@ -248,20 +270,7 @@ fn a_user_head_with_a_sidecar_and_a_fat_json_poses() {
     fat.transforms.clear();
     let fat_path = dir.join("face.fat.json");
     faplay::fat::write_fat_json(&fat_path, &fat, &user).unwrap();
-    let out = dir.join("posed.obj");
-    let (code, _, err) = run(&[
-        "pose",
-        "--head",
-        head_path.to_str().unwrap(),
-        "--fat",
-        fat_path.to_str().unwrap(),
-        "--fap",
-        "3=500",
-        "-o",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{err}");
-    let got = obj_vertices(&std::fs::read_to_string(&out).unwrap());
+    let got = pose_jaw_open(&dir, &head_path, &fat_path);
     let drop = 0.6 * 500.0 * 13.9485 / 1024.0;
     assert!((got[0].1[23][1] - (skin.positions[23].y - drop)).abs() < 1e-3);
     let (code, info, _) = run(&["info", head_path.to_str().unwrap()]);
@@ -311,20 +320,7 @@ fn a_user_head_without_fats_is_cloned_from_the_bundled_head() {
     ]);
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("wrote") && fat_path.exists(), "{err}");
-    let out = dir.join("posed.obj");
-    let (code, _, err) = run(&[
-        "pose",
-        "--head",
-        head_path.to_str().unwrap(),
-        "--fat",
-        fat_path.to_str().unwrap(),
-        "--fap",
-        "3=500",
-        "-o",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{err}");
-    let got = obj_vertices(&std::fs::read_to_string(&out).unwrap());
+    let got = pose_jaw_open(&dir, &head_path, &fat_path);
     assert!(
         got[0].1[23][1] < skin.positions[23].y - 1.0,
         "the cloned open_jaw drops the chin"

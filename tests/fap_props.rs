@@ -49,18 +49,10 @@ fn frame() -> impl Strategy<Value = FapFrame> {
 fn bits(f: &FapFrame) -> Vec<u32> {
     let mut out: Vec<u32> = f.values.iter().map(|v| v.to_bits()).collect();
     if let Some(v) = f.viseme {
-        out.extend([v.select1, v.select2, v.blend, v.def].map(f32::to_bits));
+        out.extend(v.to_array().map(f32::to_bits));
     }
     if let Some(e) = f.expression {
-        let e = [
-            e.select1,
-            e.intensity1,
-            e.select2,
-            e.intensity2,
-            e.init_face,
-            e.def,
-        ];
-        out.extend(e.map(f32::to_bits));
+        out.extend(e.to_array().map(f32::to_bits));
     }
     out
 }

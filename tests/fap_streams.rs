@@ -142,20 +142,11 @@ fn viseme_takes_4_values_and_expression_6() {
     let s = fixture("viseme_expression.fap");
     let f = &s.frames[0];
     let v = f.viseme.unwrap();
+    assert_eq!(v.to_array(), [3.0, 7.0, 31.5, 0.0]);
     assert_eq!(
-        [v.select1, v.select2, v.blend, v.def],
-        [3.0, 7.0, 31.5, 0.0]
+        f.expression.unwrap().to_array(),
+        [1.0, 63.0, 2.0, 0.25, 0.0, 1.0]
     );
-    let e = f.expression.unwrap();
-    let e = [
-        e.select1,
-        e.intensity1,
-        e.select2,
-        e.intensity2,
-        e.init_face,
-        e.def,
-    ];
-    assert_eq!(e, [1.0, 63.0, 2.0, 0.25, 0.0, 1.0]);
     assert_eq!([f.value(3), f.value(68)], [Some(-10.0), Some(20.0)]);
 }
 

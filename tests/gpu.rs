@@ -309,23 +309,14 @@ fn render_video_pipes_every_frame_through_ffmpeg() {
     let dir = common::scratch("render-video");
     let video = dir.join("be.mp4");
     let stream = common::repo("fap_streams/song/basic_emotion.fap");
-    let out = common::faplay()
-        .args([
-            "render",
-            stream.to_str().unwrap(),
-            "--video",
-            video.to_str().unwrap(),
-            "--size",
-            "64x64",
-        ])
-        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::faplay_ok(&[
+        "render",
+        stream.to_str().unwrap(),
+        "--video",
+        video.to_str().unwrap(),
+        "--size",
+        "64x64",
+    ]);
     let probe = std::process::Command::new("ffprobe")
         .args([
             "-v",

@@ -63,41 +63,24 @@ fn a_stream_sent_over_loopback_records_the_frames_render_makes_from_the_file() {
     let stream = common::repo("fap_streams/song/basic_emotion.fap");
     let live = common::scratch("socket-live");
     let (child, addr) = start_listener(&live, &["--frames", "13"]);
-    let out = common::faplay()
-        .args([
-            "send",
-            stream.to_str().unwrap(),
-            "--to",
-            &addr.to_string(),
-            "--fps",
-            "200",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::faplay_ok(&[
+        "send",
+        stream.to_str().unwrap(),
+        "--to",
+        &addr.to_string(),
+        "--fps",
+        "200",
+    ]);
     assert_eq!(wait(child, Duration::from_secs(120)), 0);
     let file = common::scratch("socket-file");
-    let out = common::faplay()
-        .args([
-            "render",
-            stream.to_str().unwrap(),
-            "-o",
-            file.to_str().unwrap(),
-            "--size",
-            "64x64",
-        ])
-        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::faplay_ok(&[
+        "render",
+        stream.to_str().unwrap(),
+        "-o",
+        file.to_str().unwrap(),
+        "--size",
+        "64x64",
+    ]);
     assert_eq!(faplay::player::existing_frames(&live), 13);
     for k in 0..13 {
         let name = format!("{k:06}.png");

@@ -49,6 +49,19 @@ pub fn faplay() -> std::process::Command {
     std::process::Command::new(env!("CARGO_BIN_EXE_faplay"))
 }
 
+/// Runs `faplay args…` (lavapipe's runtime-dir warning silenced), asserts it succeeded, and
+/// returns its standard error.
+pub fn faplay_ok(args: &[&str]) -> String {
+    let out = faplay()
+        .args(args)
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "faplay {args:?}: {err}");
+    err
+}
+
 /// A headless GPU for tests (lavapipe on CI); fails with the install hint when there is none.
 pub fn gpu() -> faplay::gpu::Gpu {
     // Only silences lavapipe's warning about a missing runtime dir; set before any thread reads it.
