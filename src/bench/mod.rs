@@ -1,10 +1,18 @@
-//! `faplay bench`: GPU and CPU deformation, render + readback and PNG timings on two heads.
+//! `faplay bench`: GPU and CPU deformation, render + readback and PNG timings; `faplay bench
+//! clone`: cloning fidelity against ground truth, and its speed.
+mod bench_clone;
 mod bench_player;
 mod bench_socket;
 mod pose_threads;
 mod subdivide_head;
 mod table;
+mod warp_head;
 
+pub use bench_clone::{
+    CaseReport, CloneBenchOptions, CloneBenchReport, ComboScore, FapScore, FidelityCase, SpeedRow,
+    Truth, combinations, run_case, run_clone_bench, score_case, skin_faps, song_with_nose_bottom,
+    source_motion, time_clone, value_moving, warped_case,
+};
 pub use bench_player::{
     BenchError, BenchOptions, MIN_RENDER_FRAMES, RENDER_BUDGET, WARMUP_FRAMES, run_bench,
 };
@@ -12,3 +20,4 @@ pub use bench_socket::{SocketBench, bench_socket};
 pub use pose_threads::pose_threads;
 pub use subdivide_head::subdivide_rig;
 pub use table::{BenchReport, GpuTiming, HeadResult, TARGET_FPS, core_count, cpu_model};
+pub use warp_head::{Origin, Warp, WarpKind, WarpedHead, warp_head};

@@ -102,8 +102,11 @@ pub enum Command {
         #[command(flatten)]
         stream_args: StreamArgs,
     },
-    /// Measure deformation, render + readback and PNG cost on the bundled head and a dense one.
+    /// Measure the player (deformation, render + readback, PNG, live latency) or cloning.
     Bench {
+        /// What to measure: the player (default), or cloning fidelity and speed.
+        #[arg(value_enum, default_value_t = BenchSuite::Player)]
+        suite: BenchSuite,
         /// A short run (few frames, small images) for smoke tests.
         #[arg(long)]
         quick: bool,
@@ -217,6 +220,14 @@ pub enum Interp {
     Cubic,
     /// Weighted cubic B-spline free-form deformation (Euclidean only).
     Bspline,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum BenchSuite {
+    /// Deformation, render + readback, PNG, live latency.
+    Player,
+    /// Cloning against ground truth (every interpolator × distance) and time per stage.
+    Clone,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]

@@ -1,6 +1,6 @@
 //! Validated configuration: every file loaded and every value checked before anything runs.
 
-use super::args::{self, Cli, Command, HeadArgs, StreamArgs, ViewArgs};
+use super::args::{self, BenchSuite, Cli, Command, HeadArgs, StreamArgs, ViewArgs};
 use super::error::CliError;
 use crate::fap::{self, FapStream, MaskedPolicy};
 use crate::fat::{FapValues, XfaceVariant};
@@ -29,6 +29,7 @@ pub enum Config {
     Render(Box<RenderJob>),
     Listen(Box<ListenJob>, std::net::SocketAddr),
     Bench(crate::bench::BenchOptions),
+    BenchClone(crate::bench::CloneBenchOptions),
     /// The window job, and for `--listen` the address with the masked policy and mirroring.
     Play(
         Box<crate::player::PlayJob>,
@@ -224,7 +225,26 @@ impl Config {
                     output,
                 })
             }
-            Command::Bench { quick, frames } => {
+            Command::Bench {
+                suite: BenchSuite::Clone,
+                quick,
+                frames,
+            } => {
+                if frames.is_some() {
+                    return Err(CliError::Usage(
+                        "--frames times the player; `bench clone` takes --quick only".into(),
+                    ));
+                }
+                Ok(Config::BenchClone(crate::bench::CloneBenchOptions {
+                    quick,
+                    ..Default::default()
+                }))
+            }
+            Command::Bench {
+                suite: BenchSuite::Player,
+                quick,
+                frames,
+            } => {
                 let mut options = if quick {
                     crate::bench::BenchOptions::quick()
                 } else {

@@ -84,6 +84,10 @@ pub fn run(config: Config, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
             }
             crate::player::play_window(*job)?;
         }
+        Config::BenchClone(options) => {
+            let report = crate::bench::run_clone_bench(&options)?;
+            println!("{report}");
+        }
         Config::Bench(options) => {
             let gpu = crate::gpu::Gpu::headless()?;
             let report = crate::bench::run_bench(&gpu, &options)?;

@@ -222,14 +222,19 @@ fn surface_distance_rows(
         .collect()
 }
 
+/// What [`row_distance`] returns when a corner of the point's triangle is unreachable.
+const UNREACHABLE: f64 = 1e30;
+
 /// Distance of a surface point to pair `i` from vertex rows, by barycentric interpolation.
 fn row_distance(rows: &[Vec<f32>], i: usize, head: &Head, sp: &SurfacePoint) -> f64 {
     let tri = head.meshes[sp.mesh].triangles[sp.triangle as usize];
     let mut d = 0.0f64;
     for k in 0..3 {
         let v = rows[i][tri[k] as usize];
-        // Beyond the cutoff the kernel is 0 anyway; a large finite value keeps the sum finite.
-        d += sp.barycentric[k] as f64 * if v.is_finite() { v as f64 } else { 1e30 };
+        if !v.is_finite() {
+            return UNREACHABLE;
+        }
+        d += sp.barycentric[k] as f64 * v as f64;
     }
     d
 }
@@ -253,6 +258,13 @@ struct Mapping {
     fit: Fit,
     /// Surface-distance rows on the domain head's skin, one per center.
     rows: Option<Vec<Vec<f32>>>,
+    /// Centers, domain head frame (#centers).
+    centers: Vec<Vec3>,
+    /// The distance that stands for "unreachable along the surface" (another piece of the
+    /// skin, or beyond the cutoff): beyond the support for compact kernels, so they vanish;
+    /// `None` for global kernels (multiquadric, r³), which take the Euclidean distance there
+    /// instead, a finite lower bound, rather than an infinity that turns their sums into NaN.
+    far: Option<f64>,
 }
 
 enum Fit {
@@ -261,9 +273,13 @@ enum Fit {
 }
 
 impl Mapping {
-    /// Evaluates at a point of the domain skin (`on`), optionally offset from it by `offset`:
-    /// off the surface, the surface distance is taken as the distance at `on` plus |offset|
-    /// (the paper leaves G at displaced points undefined; this is continuous and exact on it).
+    /// Evaluates at a point of the domain skin (`on`), optionally offset from it by `offset`.
+    /// The paper leaves G at displaced points undefined, where surface distance does not
+    /// exist. Here each distance field is continued off the surface to first order: along the
+    /// surface by its gradient on `on`'s triangle (the field is linear there), across it as a
+    /// height, `d(on + m) = √((d(on) + ∇d·m)² + (n·m)²)`. It equals the surface distance on
+    /// the surface and, unlike `d(on) + |m|`, grows only as far as the motion leads away from
+    /// a centre, so it adds no bias to motion of any direction.
     fn eval(&self, head: &Head, on: &SurfacePoint, offset: Vec3) -> Vec3 {
         let base = on.position(head);
         let x = base + offset;
@@ -271,15 +287,37 @@ impl Mapping {
             Fit::Ffd(ffd) => return ffd.eval(x),
             Fit::Rbf(rbf) => rbf,
         };
-        match &self.rows {
-            None => rbf.eval(x),
-            Some(rows) => {
-                let d: Vec<f64> = (0..rows.len())
-                    .map(|i| row_distance(rows, i, head, on) + offset.length() as f64)
-                    .collect();
-                rbf.eval_with(x, &d)
-            }
-        }
+        let Some(rows) = &self.rows else {
+            return rbf.eval(x);
+        };
+        let mesh = &head.meshes[on.mesh];
+        let tri = mesh.triangles[on.triangle as usize];
+        let p = tri.map(|v| {
+            mesh.head_from_mesh
+                .transform_point3(mesh.positions[v as usize])
+        });
+        let area2 = (p[1] - p[0]).cross(p[2] - p[0]);
+        let normal = area2.normalize_or_zero();
+        // ∇d = Σ_k d_k (n × e_k) / 2A, e_k the edge opposite corner k, counter-clockwise.
+        let rot: [Vec3; 3] = std::array::from_fn(|k| {
+            let e = p[(k + 2) % 3] - p[(k + 1) % 3];
+            normal.cross(e) / area2.length().max(f32::MIN_POSITIVE)
+        });
+        let (m_t, m_n) = (offset - normal * normal.dot(offset), normal.dot(offset));
+        let d: Vec<f64> = (0..rows.len())
+            .map(|i| {
+                let r = row_distance(rows, i, head, on);
+                if r >= UNREACHABLE {
+                    return self
+                        .far
+                        .unwrap_or_else(|| x.as_dvec3().distance(self.centers[i].as_dvec3()));
+                }
+                let grad: Vec3 = (0..3).map(|k| rows[i][tri[k] as usize] * rot[k]).sum();
+                let along = (r + grad.dot(m_t) as f64).max(0.0);
+                (along * along + (m_n * m_n) as f64).sqrt()
+            })
+            .collect();
+        rbf.eval_with(x, &d)
     }
 }
 
@@ -315,6 +353,8 @@ fn fit_mapping(
         return Ok(Mapping {
             fit: Fit::Ffd(ffd),
             rows: None,
+            centers: from_pos.to_vec(),
+            far: None,
         });
     }
     let rows = match options.distance {
@@ -332,7 +372,19 @@ fn fit_mapping(
             None => from_pos[i].as_dvec3().distance(from_pos[j].as_dvec3()),
             // Symmetrised: edge paths from i to j and j to i differ by the seeds' offsets.
             Some(r) => {
-                0.5 * (row_distance(r, i, domain, &from[j]) + row_distance(r, j, domain, &from[i]))
+                let (a, b) = (
+                    row_distance(r, i, domain, &from[j]),
+                    row_distance(r, j, domain, &from[i]),
+                );
+                if a < UNREACHABLE && b < UNREACHABLE {
+                    0.5 * (a + b)
+                } else {
+                    // Points on different pieces: as in `Mapping::eval`.
+                    match kernel {
+                        Kernel::Wu { support } | Kernel::Wendland { support } => 2.0 * support,
+                        _ => from_pos[i].as_dvec3().distance(from_pos[j].as_dvec3()),
+                    }
+                }
             }
         }
     };
@@ -350,9 +402,15 @@ fn fit_mapping(
                 if ridge > 0.0 {
                     report.warnings.push(format!("{which}: the surface-distance kernel matrix needed a ridge of {ridge} × its mean entry"));
                 }
+                let far = match kernel {
+                    Kernel::Wu { support } | Kernel::Wendland { support } => Some(2.0 * support),
+                    _ => None,
+                };
                 return Ok(Mapping {
                     fit: Fit::Rbf(rbf),
                     rows,
+                    centers: from_pos.to_vec(),
+                    far,
                 });
             }
             Err(e) => last = e,
@@ -454,11 +512,23 @@ pub fn clone_fat(
         ClosestPoint::new(source.skin, smesh_skin).ok_or(CloneError::NoSkin { which: "source" })?;
     let s_lips = LipLine::of(&source.feature_points, &source.head);
     let t_lips = LipLine::of(tfp, target);
+    let t_sides = t_lips
+        .as_ref()
+        .map(|l| l.vertex_sides(tfp, target, target_skin));
     let sided = match (&s_lips, &t_lips) {
         (Some(sl), Some(_)) => {
             let spos = smesh_skin.head_positions();
+            let s_sides = sl.vertex_sides(&source.feature_points, &source.head, source.skin);
             let side_of = |t: &[u32; 3]| {
-                sl.side((spos[t[0] as usize] + spos[t[1] as usize] + spos[t[2] as usize]) / 3.0)
+                let s = t.map(|v| s_sides[v as usize]);
+                let (up, low) = (s.contains(&LipSide::Upper), s.contains(&LipSide::Lower));
+                match (up, low) {
+                    (true, false) => LipSide::Upper,
+                    (false, true) => LipSide::Lower,
+                    _ => sl.side(
+                        (spos[t[0] as usize] + spos[t[1] as usize] + spos[t[2] as usize]) / 3.0,
+                    ),
+                }
             };
             let keep = |not: LipSide| -> Vec<u32> {
                 (0..smesh_skin.triangles.len() as u32)
@@ -478,31 +548,7 @@ pub fn clone_fat(
         }
     };
     let tmesh = &target.meshes[target_skin];
-    let tpos = tmesh.head_positions();
-    let corresponding: Vec<SurfacePoint> = (0..tmesh.positions.len() as u32)
-        .map(|v| match SurfacePoint::at_vertex(target_skin, tmesh, v) {
-            Some(sp) => {
-                let x = f.eval(target, &sp, Vec3::ZERO);
-                let side = t_lips
-                    .as_ref()
-                    .map_or(LipSide::Neither, |l| l.side(tpos[v as usize]));
-                let by_side = match (&sided, side) {
-                    (Some((Some(upper), _)), LipSide::Upper) => Some(upper),
-                    (Some((_, Some(lower))), LipSide::Lower) => Some(lower),
-                    _ => None,
-                };
-                by_side.unwrap_or(&closest).query(x).map(|(c, _)| c)
-            }
-            None => None,
-        })
-        .map(|c| {
-            c.unwrap_or(SurfacePoint {
-                mesh: source.skin,
-                triangle: 0,
-                barycentric: [1.0, 0.0, 0.0],
-            })
-        })
-        .collect();
+
     // Only the connected pieces of the target skin that carry feature points take the face's
     // motion: in a one-mesh head (ICT-FaceKit) the eyeballs, teeth and gums are separate pieces
     // and must not take eyelid or lip motion. The pupils 3.5/3.6 do not count: eyeballs are
@@ -515,36 +561,210 @@ pub fn clone_fat(
                 true;
         }
     }
-    let used: Vec<bool> = (0..tmesh.positions.len())
+    let skin_points: Vec<Option<SurfacePoint>> = (0..tmesh.positions.len() as u32)
         .map(|v| {
-            carries[component[v] as usize]
-                && SurfacePoint::at_vertex(target_skin, tmesh, v as u32).is_some()
+            let sp = SurfacePoint::at_vertex(target_skin, tmesh, v)?;
+            if !carries[component[v as usize] as usize] {
+                return None;
+            }
+            let x = f.eval(target, &sp, Vec3::ZERO);
+            let side = t_sides.as_ref().map_or(LipSide::Neither, |s| s[v as usize]);
+            let by_side = match (&sided, side) {
+                (Some((Some(upper), _)), LipSide::Upper) => Some(upper),
+                (Some((_, Some(lower))), LipSide::Lower) => Some(lower),
+                _ => None,
+            };
+            by_side.unwrap_or(&closest).query(x).map(|(c, _)| c)
         })
         .collect();
+    let mut parts = vec![Correspondence {
+        target_mesh: target_skin,
+        source_mesh: source.skin,
+        anchors: skin_points
+            .iter()
+            .map(|c| {
+                c.map(|c| Anchor {
+                    point: c,
+                    on_skin: c,
+                    offset: Vec3::ZERO,
+                })
+            })
+            .collect(),
+    }];
+    // Other meshes (eyelids, lashes, tongue, teeth) take the tables of the source mesh of the
+    // same role: the same name, else the one F maps them onto.
+    let t_closest =
+        ClosestPoint::new(target_skin, tmesh).ok_or(CloneError::NoSkin { which: "target" })?;
+    let f_of = |m: usize, v: usize| -> Option<Vec3> {
+        let mesh = &target.meshes[m];
+        let p = mesh.head_from_mesh.transform_point3(mesh.positions[v]);
+        let (on, _) = t_closest.query(p)?;
+        Some(f.eval(target, &on, p - on.position(target)))
+    };
+    for (tm, sm) in match_meshes(source, target, target_skin, &f_of, &mut report) {
+        let Some(on_mesh) = ClosestPoint::new(sm, &source.head.meshes[sm]) else {
+            continue;
+        };
+        let anchors = (0..target.meshes[tm].positions.len())
+            .map(|v| {
+                let (point, _) = on_mesh.query(f_of(tm, v)?)?;
+                let p = point.position(&source.head);
+                // G's surface distances live on the skin; off it they grow by the offset from
+                // the nearest skin point (see `Mapping::eval`).
+                let (on_skin, _) = closest.query(p)?;
+                Some(Anchor {
+                    point,
+                    on_skin,
+                    offset: p - on_skin.position(&source.head),
+                })
+            })
+            .collect();
+        parts.push(Correspondence {
+            target_mesh: tm,
+            source_mesh: sm,
+            anchors,
+        });
+    }
     lap("correspondence", &mut report);
 
-    // Steps 4-6 per source table on the skin.
-    let fapu_s = source.fat.fapu;
-    let target_rest = tmesh.head_positions();
-    let mut g_rest: Vec<Option<Vec3>> = vec![None; tmesh.positions.len()];
-    let smesh = &source.head.meshes[source.skin];
+    // Steps 4-6 per source table of each matched mesh.
     let mut meshes = Vec::new();
-    for def in source.fat.meshes.iter().filter(|d| d.mesh == source.skin) {
+    for part in &parts {
+        meshes.extend(clone_tables(part, source, target, &g, fapu_t, options));
+    }
+    lap("displacements", &mut report);
+    let mut out = Fat {
+        fapu: fapu_t,
+        meshes,
+        transforms: Vec::new(),
+    };
+    let (_, w) = fat::add_rigid_parts(&mut out, target, tfp, target_skin);
+    report.warnings.extend(w);
+    lap("rigid parts", &mut report);
+    Ok((out, report))
+}
+
+/// Where a target mesh's vertices read the source's motion.
+struct Correspondence {
+    target_mesh: usize,
+    source_mesh: usize,
+    /// Per target vertex; `None` for vertices that take no motion.
+    anchors: Vec<Option<Anchor>>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Anchor {
+    /// The corresponding point on the source mesh, whose tables it reads.
+    point: SurfacePoint,
+    /// The source skin point G's distances are measured from, and `point`'s offset from it
+    /// (zero on the skin).
+    on_skin: SurfacePoint,
+    offset: Vec3,
+}
+
+/// Pairs each target mesh other than the skin with the source mesh whose tables it takes: the
+/// same name (any case), else the mesh nearest to where F maps the target mesh (mean distance
+/// of a sample of its vertices under 2 % of the source's diagonal, closer than the source
+/// skin). A match without tables, or no match, takes no table motion (rigid parts may still
+/// move it).
+fn match_meshes(
+    source: &Rig,
+    target: &Head,
+    target_skin: usize,
+    f_of: &dyn Fn(usize, usize) -> Option<Vec3>,
+    report: &mut CloneReport,
+) -> Vec<(usize, usize)> {
+    let has_tables = |m: usize| source.fat.meshes.iter().any(|d| d.mesh == m);
+    if !(0..source.head.meshes.len()).any(|m| m != source.skin && has_tables(m)) {
+        return Vec::new();
+    }
+    let finders: Vec<(usize, ClosestPoint)> = (0..source.head.meshes.len())
+        .filter_map(|m| ClosestPoint::new(m, &source.head.meshes[m]).map(|c| (m, c)))
+        .collect();
+    let limit = 0.02 * source.head.diagonal();
+    let mut out = Vec::new();
+    for (tm, mesh) in target.meshes.iter().enumerate() {
+        if tm == target_skin || mesh.triangles.is_empty() {
+            continue;
+        }
+        // A source mesh without tables (upper teeth) matches too: it keeps its target still.
+        let by_name = (0..source.head.meshes.len()).find(|&sm| {
+            sm != source.skin && source.head.meshes[sm].name.eq_ignore_ascii_case(&mesh.name)
+        });
+        if let Some(sm) = by_name {
+            if has_tables(sm) {
+                out.push((tm, sm));
+            }
+            continue;
+        }
+        // NOTE: 64 vertices spread over the mesh tell its place well enough and keep matching
+        // cheap for dense meshes.
+        let step = (mesh.positions.len() / 64).max(1);
+        let sample: Vec<Vec3> = (0..mesh.positions.len())
+            .step_by(step)
+            .filter_map(|v| f_of(tm, v))
+            .collect();
+        if sample.is_empty() {
+            continue;
+        }
+        let mean = |c: &ClosestPoint| -> f32 {
+            sample
+                .iter()
+                .map(|&p| c.query(p).map_or(f32::INFINITY, |(_, d)| d))
+                .sum::<f32>()
+                / sample.len() as f32
+        };
+        let scored: Vec<(usize, f32)> = finders.iter().map(|(m, c)| (*m, mean(c))).collect();
+        let skin = scored
+            .iter()
+            .find(|(m, _)| *m == source.skin)
+            .map_or(f32::INFINITY, |s| s.1);
+        if let Some(&(sm, d)) = scored
+            .iter()
+            .filter(|(m, _)| *m != source.skin)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+        {
+            if d < limit && d < skin && has_tables(sm) {
+                report.warnings.push(format!(
+                    "target mesh {:?} takes the tables of source mesh {:?} (mean distance {d:.3} under F)",
+                    mesh.name, source.head.meshes[sm].name
+                ));
+                out.push((tm, sm));
+            }
+        }
+    }
+    out
+}
+
+/// Steps 4-6 for every source table of `part.source_mesh`: displace each anchor's point by the
+/// table at the interval borders, map back with G, and express the motion per target FAPU.
+fn clone_tables(
+    part: &Correspondence,
+    source: &Rig,
+    target: &Head,
+    g: &Mapping,
+    fapu_t: Fapu,
+    options: &CloneOptions,
+) -> Vec<FaceDefMesh> {
+    let fapu_s = source.fat.fapu;
+    let tmesh = &target.meshes[part.target_mesh];
+    let target_rest = tmesh.head_positions();
+    let smesh = &source.head.meshes[part.source_mesh];
+    let mut g_rest: Vec<Option<Vec3>> = vec![None; tmesh.positions.len()];
+    let mut meshes = Vec::new();
+    for def in source
+        .fat
+        .meshes
+        .iter()
+        .filter(|d| d.mesh == part.source_mesh)
+    {
         let (su, tu) = (fapu_s.for_fap(def.fap), fapu_t.for_fap(def.fap));
         // Sample amplitudes at the interval borders, so a piecewise table keeps its shape.
         let n = def.interval_count();
         let spans: Vec<(f32, f32)> = (0..n)
             .map(|k| {
-                let lo = if k == 0 {
-                    None
-                } else {
-                    Some(def.interval_borders[k - 1])
-                };
-                let hi = if k == n - 1 {
-                    None
-                } else {
-                    Some(def.interval_borders[k])
-                };
+                let lo = (k > 0).then(|| def.interval_borders[k - 1]);
+                let hi = (k < n - 1).then(|| def.interval_borders[k]);
                 match (lo, hi) {
                     (Some(a), Some(b)) => (a, b),
                     (None, Some(b)) => (b - 1024.0, b),
@@ -555,18 +775,18 @@ pub fn clone_fat(
             .collect();
         let mut vertices = Vec::new();
         let mut displacements = Vec::new();
-        for (v, sp) in corresponding.iter().enumerate() {
-            if !used[v] {
+        for (v, anchor) in part.anchors.iter().enumerate() {
+            let Some(a) = anchor else {
                 continue;
-            }
-            let tri = smesh.triangles[sp.triangle as usize];
+            };
+            let tri = smesh.triangles[a.point.triangle as usize];
             // Source displacements at the corresponding point, per interval (model units / FAPU).
             let mut d = vec![Vec3::ZERO; n];
             let mut moves = false;
             for (c, &corner) in tri.iter().enumerate() {
                 if let Ok(i) = def.vertices.binary_search(&corner) {
                     for (k, dk) in def.displacements_of(i).iter().enumerate() {
-                        d[k] += sp.barycentric[c] * *dk;
+                        d[k] += a.point.barycentric[c] * *dk;
                     }
                     moves = true;
                 }
@@ -580,45 +800,34 @@ pub fn clone_fat(
                     .map(|(k, dk)| interval_weight(&def.interval_borders, k, value) * su * *dk)
                     .sum()
             };
+            let g_at = |motion: Vec3| g.eval(&source.head, &a.on_skin, a.offset + motion);
             let rest = match options.motion {
-                Motion::Difference => {
-                    *g_rest[v].get_or_insert_with(|| g.eval(&source.head, sp, Vec3::ZERO))
-                }
+                Motion::Difference => *g_rest[v].get_or_insert_with(|| g_at(Vec3::ZERO)),
                 Motion::Literal => target_rest[v],
             };
             let mut row = Vec::with_capacity(n);
-            for &(a, b) in &spans {
-                let pa = if a == 0.0 {
-                    rest
-                } else {
-                    g.eval(&source.head, sp, motion_at(a))
-                };
-                let pb = g.eval(&source.head, sp, motion_at(b));
-                row.push((pb - pa) / ((b - a) * tu));
+            for &(lo, hi) in &spans {
+                let pa = if lo == 0.0 { rest } else { g_at(motion_at(lo)) };
+                let pb = g_at(motion_at(hi));
+                row.push((pb - pa) / ((hi - lo) * tu));
             }
-            vertices.push(v as u32);
-            displacements.extend(row);
+            // A non-finite row (a degenerate fit far from every feature point) is no motion.
+            if row.iter().all(|r| r.is_finite()) {
+                vertices.push(v as u32);
+                displacements.extend(row);
+            }
         }
         if !vertices.is_empty() {
             meshes.push(FaceDefMesh {
                 fap: def.fap,
-                mesh: target_skin,
+                mesh: part.target_mesh,
                 interval_borders: def.interval_borders.clone(),
                 vertices,
                 displacements,
             });
         }
     }
-    lap("displacements", &mut report);
-    let mut out = Fat {
-        fapu: fapu_t,
-        meshes,
-        transforms: Vec::new(),
-    };
-    let (_, w) = fat::add_rigid_parts(&mut out, target, tfp, target_skin);
-    report.warnings.extend(w);
-    lap("rigid parts", &mut report);
-    Ok((out, report))
+    meshes
 }
 
 /// Connected piece of each vertex (#V labels in 0..#V), joined through triangles.
@@ -673,6 +882,46 @@ impl LipLine {
             left,
             band,
         })
+    }
+
+    /// The side of every vertex of mesh `m` (#V). Inside the band, the lip whose inner
+    /// midpoint (2.2 upper, 2.3 lower) is nearer along the surface: Vila Mani & Ostermann's
+    /// reason for surface distance — paths do not cross the mouth's slit, while a straight
+    /// line through the lips misjudges vertices at the contact. Where neither point is
+    /// reachable (a closed mesh piece without them), the side of the line.
+    fn vertex_sides(&self, points: &FeaturePoints, head: &Head, m: usize) -> Vec<LipSide> {
+        let mesh = &head.meshes[m];
+        let positions = mesh.head_positions();
+        let geometric: Vec<LipSide> = positions.iter().map(|&p| self.side(p)).collect();
+        let at = |l: &str| {
+            Label::parse(l)
+                .and_then(|l| points.points.get(&l))
+                .filter(|sp| sp.mesh == m)
+        };
+        let (Some(upper), Some(lower)) = (at("2.2"), at("2.3")) else {
+            return geometric;
+        };
+        let graph = EdgeGraph::new(&positions, &mesh.triangles);
+        // NOTE: 4 bands reach every vertex of the band from the lips' midpoints on any
+        // plausible mouth, while keeping the searches local.
+        let cutoff = 4.0 * self.band;
+        let du = graph.distances_from(mesh, &positions, upper, cutoff);
+        let dl = graph.distances_from(mesh, &positions, lower, cutoff);
+        geometric
+            .iter()
+            .enumerate()
+            .map(|(v, &g)| match g {
+                LipSide::Neither => LipSide::Neither,
+                _ if du[v].is_finite() || dl[v].is_finite() => {
+                    if du[v] <= dl[v] {
+                        LipSide::Upper
+                    } else {
+                        LipSide::Lower
+                    }
+                }
+                _ => g,
+            })
+            .collect()
     }
 
     fn side(&self, p: Vec3) -> LipSide {
