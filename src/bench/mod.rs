@@ -1,6 +1,7 @@
 //! `faplay bench`: GPU and CPU deformation, render + readback and PNG timings on two heads.
 mod bench_player;
 mod bench_socket;
+pub mod load_sfm;
 mod pose_threads;
 mod subdivide_head;
 mod table;
@@ -9,6 +10,9 @@ pub use bench_player::{
     BenchError, BenchOptions, MIN_RENDER_FRAMES, RENDER_BUDGET, WARMUP_FRAMES, run_bench,
 };
 pub use bench_socket::{SocketBench, bench_socket};
+pub use load_sfm::{
+    BasisOrder, SFM_MESH, SfmError, SfmModel, read_sfm_blendshapes, sfm_blendshapes_from_bytes,
+};
 pub use pose_threads::pose_threads;
 pub use subdivide_head::subdivide_rig;
 pub use table::{BenchReport, GpuTiming, HeadResult, TARGET_FPS, core_count, cpu_model};
