@@ -2,9 +2,12 @@
 //!
 //! JSON form (positions in the head frame, vertex indices 0-based into that mesh's positions):
 //! `{"feature_points": {"2.1": [x, y, z], "8.3": {"mesh": "name", "vertex": 123},
-//!   "9.3": {"mesh": "name", "position": [x, y, z]}}}`. A position is snapped to the nearest
-//! surface point of the head, or of `mesh` when given; `mesh` may be left out when the head has
-//! one mesh.
+//!   "9.3": {"mesh": "name", "position": [x, y, z]},
+//!   "3.5": {"mesh": "name", "triangle": 7, "barycentric": [0.2, 0.3, 0.5]}}}`. A position is
+//! snapped to the nearest surface point of the head, or of `mesh` when given; `mesh` may be left
+//! out when the head has one mesh. A triangle (0-based) with barycentric weights is a surface
+//! point as it is: it follows the mesh, so one file serves every shape of a fixed topology
+//! (the Surrey Face Model's identities).
 
 use super::closest_point::closest_point_on_head;
 use super::{Head, SurfacePoint};
@@ -208,10 +211,10 @@ fn locate_json_point(
         .ok_or("expected [x, y, z] or {\"mesh\": ..., \"vertex\": ...}")?;
     if let Some(k) = obj
         .keys()
-        .find(|k| !["mesh", "vertex", "position"].contains(&k.as_str()))
+        .find(|k| !["mesh", "vertex", "position", "triangle", "barycentric"].contains(&k.as_str()))
     {
         return Err(format!(
-            "unknown key {k:?} (expected \"mesh\", \"vertex\" or \"position\")"
+            "unknown key {k:?} (expected \"mesh\", \"vertex\", \"position\" or \"triangle\" + \"barycentric\")"
         ));
     }
     let mesh = match obj.get("mesh") {
@@ -224,7 +227,7 @@ fn locate_json_point(
         }
         None if head.meshes.len() == 1 => 0,
         None => {
-            if obj.contains_key("vertex") {
+            if obj.contains_key("vertex") || obj.contains_key("triangle") {
                 return Err(format!(
                     "\"mesh\" is required: the head has {} meshes",
                     head.meshes.len()
@@ -233,6 +236,12 @@ fn locate_json_point(
             usize::MAX
         }
     };
+    if obj.contains_key("triangle") || obj.contains_key("barycentric") {
+        if obj.contains_key("vertex") || obj.contains_key("position") {
+            return Err("expected exactly one of \"vertex\", \"position\" or \"triangle\"".into());
+        }
+        return triangle_point(obj, mesh, head).map(|sp| (sp, None));
+    }
     match (obj.get("vertex"), obj.get("position")) {
         (Some(v), None) => {
             let count = head.meshes[mesh].positions.len();
@@ -264,6 +273,47 @@ fn locate_json_point(
         }
         _ => Err("expected exactly one of \"vertex\" or \"position\"".into()),
     }
+}
+
+/// `{"triangle": t, "barycentric": [a, b, c]}` on mesh `mesh`: weights must be finite, not
+/// clearly negative, and sum to 1 within rounding (they are renormalised).
+fn triangle_point(
+    obj: &serde_json::Map<String, serde_json::Value>,
+    mesh: usize,
+    head: &Head,
+) -> Result<SurfacePoint, String> {
+    let m = &head.meshes[mesh];
+    let t = obj
+        .get("triangle")
+        .and_then(|v| v.as_u64())
+        .ok_or("\"triangle\" must be a non-negative integer, with \"barycentric\"")?;
+    if t as usize >= m.triangles.len() {
+        return Err(format!(
+            "triangle {t} is out of range: mesh {:?} has {} triangles (0-based)",
+            m.name,
+            m.triangles.len()
+        ));
+    }
+    let w: Vec<f64> = obj
+        .get("barycentric")
+        .and_then(|v| v.as_array())
+        .filter(|a| a.len() == 3)
+        .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
+        .unwrap_or_default();
+    let sum: f64 = w.iter().sum();
+    // 1e-3 leaves room for weights rounded to a few digits in a hand-edited file.
+    if w.len() != 3 || w.iter().any(|x| !x.is_finite() || *x < -1e-3) || (sum - 1.0).abs() > 1e-3 {
+        return Err("\"barycentric\" must be three finite weights >= 0 that sum to 1".into());
+    }
+    Ok(SurfacePoint {
+        mesh,
+        triangle: t as u32,
+        barycentric: [
+            (w[0] / sum) as f32,
+            (w[1] / sum) as f32,
+            (w[2] / sum) as f32,
+        ],
+    })
 }
 
 /// Feature points of an Xface FDP. Where the FDP names one point on several meshes, the skin's
@@ -385,7 +435,8 @@ mod tests {
     fn json_forms_vertex_position_and_mesh_position() {
         let head = two_meshes();
         let text = r#"{"feature_points": {"2.1": [0.5, 0.25, 4.0], "8.3": {"mesh": "skin", "vertex": 2},
-                      "3.5": {"mesh": "skin", "position": [0.5, 0.5, 4.9]}}}"#;
+                      "3.5": {"mesh": "skin", "position": [0.5, 0.5, 4.9]},
+                      "3.6": {"mesh": "eye", "triangle": 1, "barycentric": [0.5, 0.25, 0.25]}}}"#;
         let got = feature_points_from_json(text, "fp.json", &head).unwrap();
         let fp = &got.points;
         assert_eq!(
@@ -396,6 +447,9 @@ mod tests {
         assert_eq!(fp.position("8.3", &head), Some(Vec3::new(1.0, 1.0, 0.0)));
         let p = fp.position("3.5", &head).unwrap();
         assert!(p.distance(Vec3::new(0.5, 0.5, 0.0)) < 1e-5);
+        // Triangle 1 of the eye is (0, 2, 3): 0.5·(0,0) + 0.25·(1,1) + 0.25·(0,1) at z = 5.
+        let p = fp.position("3.6", &head).unwrap();
+        assert!(p.distance(Vec3::new(0.25, 0.5, 5.0)) < 1e-6, "{p}");
         assert!(
             !got.warnings.is_empty(),
             "4.9 units off the surface is reported"
@@ -427,6 +481,18 @@ mod tests {
                 "three finite numbers",
             ),
             (r#"{"points": {}}"#, "unknown key \"points\""),
+            (
+                r#"{"feature_points": {"2.1": {"mesh": "skin", "triangle": 2, "barycentric": [1, 0, 0]}}}"#,
+                "triangle 2 is out of range",
+            ),
+            (
+                r#"{"feature_points": {"2.1": {"mesh": "skin", "triangle": 0, "barycentric": [0.5, 0.6, 0]}}}"#,
+                "sum to 1",
+            ),
+            (
+                r#"{"feature_points": {"2.1": {"triangle": 0, "barycentric": [1, 0, 0]}}}"#,
+                "\"mesh\" is required",
+            ),
             (r#"{"feature_points": "#, "fp.json: EOF"),
         ];
         for (text, want) in cases {
