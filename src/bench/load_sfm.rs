@@ -16,7 +16,7 @@
 //! out of the face, millimetres, triangles counter-clockwise seen from outside — so
 //! [`SfmModel::head`] applies no transform (checked by `frame_is_faplays_face_frame`).
 
-use crate::head::{Head, Mesh};
+use crate::head::{FeaturePointError, FeaturePoints, Head, Mesh, feature_points_from_json};
 use glam::Vec3;
 use std::path::Path;
 
@@ -317,6 +317,17 @@ impl SfmModel {
 /// Name of the SFM head's one mesh; `sfm_shape_3448.fp.json` refers to it.
 pub const SFM_MESH: &str = "sfm_face";
 
+/// `assets/eos-sfm/sfm_shape_3448.fp.json` (made by `cargo run --example sfm_feature_points`):
+/// 41 MPEG-4 feature points as vertices or triangle + barycentric, so they hold for every
+/// identity and expression of the 3448-vertex model.
+pub const SFM_FEATURE_POINTS_JSON: &str =
+    include_str!("../../assets/eos-sfm/sfm_shape_3448.fp.json");
+
+/// The SFM's feature points on `head`, a head made by [`SfmModel::head`] (any identity).
+pub fn sfm_feature_points(head: &Head) -> Result<FeaturePoints, FeaturePointError> {
+    Ok(feature_points_from_json(SFM_FEATURE_POINTS_JSON, "sfm_shape_3448.fp.json", head)?.points)
+}
+
 /// Reads `expression_blendshapes_3448.bin`: (name, #V displacements in mm) per expression.
 pub fn read_sfm_blendshapes(path: &Path) -> Result<Vec<(String, Vec<Vec3>)>, SfmError> {
     let (bytes, file) = read_file(path)?;
@@ -454,6 +465,38 @@ mod tests {
         let head = m.head(&m.identity(&[1.0, -1.0])).unwrap();
         assert_eq!(head.meshes[0].name, SFM_MESH);
         assert!(m.head(&m.mean[1..]).is_err());
+    }
+
+    #[test]
+    fn feature_points_hold_for_every_identity() {
+        let m = SfmModel::read(&asset("sfm_shape_3448.bin")).unwrap();
+        let mut drawn = vec![0.0f32; 63];
+        for (k, c) in drawn.iter_mut().enumerate().take(10) {
+            *c = [1.2, -0.8, 0.5, 1.5, -1.1, 0.3, -0.6, 0.9, -1.4, 0.7][k];
+        }
+        for coefficients in [vec![], drawn] {
+            let head = m.head(&m.identity(&coefficients)).unwrap();
+            let fp = sfm_feature_points(&head).unwrap();
+            assert_eq!(fp.points.len(), 41);
+            let at = |l: &str| fp.position(l, &head).unwrap();
+            // The face's left is +x; lips and eyelids in order top to bottom.
+            for (l, r) in [
+                ("2.4", "2.5"),
+                ("3.5", "3.6"),
+                ("3.7", "3.12"),
+                ("4.5", "4.6"),
+            ] {
+                assert!(at(l).x > at(r).x + 10.0, "{l} / {r}");
+            }
+            assert!(at("8.1").y > at("2.2").y && at("2.2").y > at("2.3").y);
+            assert!(at("2.3").y > at("8.2").y && at("8.2").y > at("2.1").y);
+            assert!(at("3.1").y > at("3.5").y && at("3.5").y > at("3.3").y);
+            let f = fp.computed_fapu(&head).unwrap();
+            // Mean head (mm): ES0 ≈ 64, MW0 ≈ 47, IRISD0 ≈ 8, each a plausible human size.
+            assert!((50.0..80.0).contains(&(f.es * 1024.0)), "{f:?}");
+            assert!((35.0..65.0).contains(&(f.mw * 1024.0)), "{f:?}");
+            assert!((3.0..15.0).contains(&(f.irisd * 1024.0)), "{f:?}");
+        }
     }
 
     #[test]

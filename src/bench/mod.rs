@@ -11,7 +11,8 @@ pub use bench_player::{
 };
 pub use bench_socket::{SocketBench, bench_socket};
 pub use load_sfm::{
-    BasisOrder, SFM_MESH, SfmError, SfmModel, read_sfm_blendshapes, sfm_blendshapes_from_bytes,
+    BasisOrder, SFM_FEATURE_POINTS_JSON, SFM_MESH, SfmError, SfmModel, read_sfm_blendshapes,
+    sfm_blendshapes_from_bytes, sfm_feature_points,
 };
 pub use pose_threads::pose_threads;
 pub use subdivide_head::subdivide_rig;
