@@ -79,7 +79,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 (moved.dot(dir) / unit).round()
             }
         };
-        if !(a > 0.0) {
+        if a.is_nan() || a <= 0.0 {
             return Err(format!("{name}: FAP {fap}'s point does not move its way").into());
         }
         let (vertices, displacements): (Vec<u32>, Vec<glam::Vec3>) = d

@@ -87,7 +87,7 @@ fn upper_lip_faps_barely_move_an_sfm_lower_lip() {
                     "{who} {distance:?} {interpolator:?} FAP {fap}: upper lip moves {up:.3} mm, lower lip {:.4} % of that",
                     100.0 * bleed
                 );
-                if !(bleed < 0.01) {
+                if bleed.is_nan() || bleed >= 0.01 {
                     failures.push(format!(
                         "{who} {interpolator:?} FAP {fap}: {:.2} %",
                         100.0 * bleed
