@@ -3,6 +3,7 @@
 mod bench_clone;
 mod bench_player;
 mod bench_socket;
+pub mod load_sfm;
 mod pose_threads;
 mod subdivide_head;
 mod table;
@@ -17,6 +18,10 @@ pub use bench_player::{
     BenchError, BenchOptions, MIN_RENDER_FRAMES, RENDER_BUDGET, WARMUP_FRAMES, run_bench,
 };
 pub use bench_socket::{SocketBench, bench_socket};
+pub use load_sfm::{
+    BasisOrder, SFM_FEATURE_POINTS_JSON, SFM_MESH, SfmError, SfmModel, read_sfm_blendshapes,
+    sfm_blendshapes_from_bytes, sfm_feature_points,
+};
 pub use pose_threads::pose_threads;
 pub use subdivide_head::subdivide_rig;
 pub use table::{BenchReport, GpuTiming, HeadResult, TARGET_FPS, core_count, cpu_model};
