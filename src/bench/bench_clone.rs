@@ -698,6 +698,23 @@ pub fn run_clone_bench(options: &CloneBenchOptions) -> Result<CloneBenchReport, 
         );
         cases.push(run_case(&case, options.support, detail));
     }
+    for (k, coefficients) in sfm_identities(options.quick).iter().enumerate() {
+        let case = sfm_case(k + 1, coefficients)?;
+        cases.push(run_case(&case, options.support, detail));
+    }
+    let ict_source = ict_with_shapes()?;
+    let ict_faps = skin_faps(&ict_source);
+    let case = warped_case(
+        "(c) ICT-FaceKit → ICT-FaceKit warped (stretch + bend)",
+        "ICT-FaceKit neutral with its five authored shapes as FATs (assets/ict-facekit/ict_shapes.fat.json)",
+        ict_source,
+        WarpKind::StretchBend,
+        &ict_faps,
+        &|_, fap| ict_amplitude(fap),
+        true,
+    );
+    cases.push(run_case(&case, options.support, detail));
+    drop(case);
     let mut speed = Vec::new();
     let ict = ict_target()?;
     for distance in [Distance::Euclidean, Distance::Surface] {
@@ -750,3 +767,140 @@ const ICT_HEAD: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/assets/ict-facekit/generic_neutral_mesh.obj"
 );
+
+const ICT_SHAPES: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/assets/ict-facekit/ict_shapes.fat.json"
+);
+
+/// The ICT neutral with its authored shapes as FATs.
+fn ict_with_shapes() -> Result<Rig, super::BenchError> {
+    let request = crate::rig::RigRequest {
+        head: Some(ICT_HEAD.into()),
+        fat: Some(ICT_SHAPES.into()),
+        ..Default::default()
+    };
+    Ok(crate::rig::load_rig(&request)?)
+}
+
+/// The FAP value at which each ICT table reproduces its authored shape
+/// (assets/ict-facekit/README.md).
+fn ict_amplitude(fap: u8) -> f32 {
+    match fap {
+        3 => 1360.0,
+        12 => 474.0,
+        16 => 320.0,
+        31 => 99.0,
+        _ => 1024.0,
+    }
+}
+
+/// The FAP each Surrey expression blendshape stands for. The blendshapes are whole-face
+/// expressions, not single FAPs; each is carried by the FAP nearest its dominant motion, in
+/// that FAP's FAPU.
+pub const SFM_EXPRESSION_FAPS: [(&str, &str); 6] = [
+    ("anger", "squeeze_l_eyebrow"),
+    ("disgust", "raise_nose"),
+    ("fear", "raise_l_m_eyebrow"),
+    ("happiness", "raise_l_cornerlip"),
+    ("sadness", "raise_l_i_eyebrow"),
+    ("surprise", "open_jaw"),
+];
+
+const SFM_MODEL: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/assets/eos-sfm/sfm_shape_3448.bin"
+);
+const SFM_BLENDSHAPES: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/assets/eos-sfm/expression_blendshapes_3448.bin"
+);
+
+/// Identities drawn from the SFM's PCA modes: every mode ~ N(0, 1) standard deviations, from a
+/// fixed seed per identity (reproducible).
+fn sfm_identities(quick: bool) -> Vec<Vec<f32>> {
+    let n = if quick { 1 } else { 3 };
+    (0..n)
+        .map(|k| {
+            let mut state =
+                0x9E37_79B9_7F4A_7C15u64 ^ (k as u64 + 1).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            let mut uniform = move || {
+                // SplitMix64.
+                state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+                let mut z = state;
+                z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+                z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+                ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+            };
+            (0..63)
+                .map(|_| {
+                    // Box-Muller.
+                    let (u, v) = (uniform().max(1e-12), uniform());
+                    ((-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()) as f32
+                })
+                .collect()
+        })
+        .collect()
+}
+
+fn sfm_error(e: impl std::fmt::Display) -> super::BenchError {
+    super::BenchError::Options(format!("Surrey Face Model: {e}"))
+}
+
+/// Case (b): source = the SFM mean with its expression blendshapes as FATs; target = an
+/// identity drawn from the PCA modes; truth = the same blendshape (the model is linear).
+fn sfm_case(k: usize, coefficients: &[f32]) -> Result<FidelityCase, super::BenchError> {
+    let model = super::SfmModel::read(std::path::Path::new(SFM_MODEL)).map_err(sfm_error)?;
+    let shapes =
+        super::read_sfm_blendshapes(std::path::Path::new(SFM_BLENDSHAPES)).map_err(sfm_error)?;
+    let head = model.head(&model.mean).map_err(sfm_error)?;
+    let points = super::sfm_feature_points(&head).map_err(sfm_error)?;
+    let fapu = points.fapu(&head).map_err(sfm_error)?;
+    let morphs: Vec<crate::head::Morph> = shapes
+        .iter()
+        .filter_map(|(name, d)| {
+            let fap = SFM_EXPRESSION_FAPS.iter().find(|(n, _)| n == name)?.1;
+            Some(crate::head::Morph {
+                mesh: 0,
+                name: fap.into(),
+                amplitude: 1024.0,
+                displacements: d.clone(),
+            })
+        })
+        .collect();
+    let (fat, _) = crate::fat::fat_from_morphs(&head, &morphs, fapu);
+    let source = Rig {
+        skin: crate::rig::skin_mesh(&points, &head),
+        head,
+        feature_points: points,
+        fat,
+        fat_origin: crate::rig::FatOrigin::Morphs("expression_blendshapes_3448.bin".into()),
+        parts: None,
+        warnings: Vec::new(),
+    };
+    let target = model
+        .head(&model.identity(coefficients))
+        .map_err(sfm_error)?;
+    let target_points = super::sfm_feature_points(&target).map_err(sfm_error)?;
+    let truths = morphs
+        .iter()
+        .filter_map(|m| {
+            Some(Truth {
+                fap: crate::mpeg4::fap_by_name(&m.name)?.number,
+                value: 1024.0,
+                displacement: vec![m.displacements.clone()],
+            })
+        })
+        .collect();
+    Ok(FidelityCase {
+        name: format!("(b{k}) Surrey mean → Surrey identity {k}"),
+        source_name: "Surrey Face Model mean, its 6 expression blendshapes as FATs (anger → 37, disgust → 63, fear → 33, happiness → 12, sadness → 31, surprise → 3)".into(),
+        target_name: format!("identity {k}: all 63 PCA modes drawn ~ N(0, 1) s.d., fixed seed"),
+        truth_name: "the identity plus the same blendshape (best single scale per FAP)".into(),
+        source,
+        target,
+        target_points,
+        truths,
+        best_scale: true,
+    })
+}

@@ -579,7 +579,6 @@ pub fn clone_fat(
         .collect();
     let mut parts = vec![Correspondence {
         target_mesh: target_skin,
-        source_mesh: source.skin,
         anchors: skin_points
             .iter()
             .map(|c| {
@@ -601,29 +600,54 @@ pub fn clone_fat(
         let (on, _) = t_closest.query(p)?;
         Some(f.eval(target, &on, p - on.position(target)))
     };
-    for (tm, sm) in match_meshes(source, target, target_skin, &f_of, &mut report) {
-        let Some(on_mesh) = ClosestPoint::new(sm, &source.head.meshes[sm]) else {
+    let free: Vec<u32> = (0..tmesh.positions.len() as u32)
+        .filter(|&v| !carries[component[v as usize] as usize])
+        .collect();
+    for piece in match_pieces(
+        source,
+        target,
+        target_skin,
+        &component,
+        &free,
+        &f_of,
+        &mut report,
+    ) {
+        let smesh = &source.head.meshes[piece.source_mesh];
+        let finder = match piece.source_triangles {
+            Some(t) => ClosestPoint::over(piece.source_mesh, smesh, t),
+            None => ClosestPoint::new(piece.source_mesh, smesh),
+        };
+        let Some(finder) = finder else {
             continue;
         };
-        let anchors = (0..target.meshes[tm].positions.len())
-            .map(|v| {
-                let (point, _) = on_mesh.query(f_of(tm, v)?)?;
-                let p = point.position(&source.head);
-                // G's surface distances live on the skin; off it they grow by the offset from
-                // the nearest skin point (see `Mapping::eval`).
-                let (on_skin, _) = closest.query(p)?;
-                Some(Anchor {
-                    point,
-                    on_skin,
-                    offset: p - on_skin.position(&source.head),
-                })
-            })
-            .collect();
-        parts.push(Correspondence {
-            target_mesh: tm,
-            source_mesh: sm,
-            anchors,
-        });
+        let part = match parts
+            .iter()
+            .position(|p| p.target_mesh == piece.target_mesh)
+        {
+            Some(i) => &mut parts[i],
+            None => {
+                parts.push(Correspondence {
+                    target_mesh: piece.target_mesh,
+                    anchors: vec![None; target.meshes[piece.target_mesh].positions.len()],
+                });
+                parts.last_mut().expect("just pushed")
+            }
+        };
+        for &v in &piece.vertices {
+            part.anchors[v as usize] = f_of(piece.target_mesh, v as usize)
+                .and_then(|x| finder.query(x))
+                .and_then(|(point, _)| {
+                    let p = point.position(&source.head);
+                    // G's surface distances live on the skin; off it they grow by the offset
+                    // from the nearest skin point (see `Mapping::eval`).
+                    let (on_skin, _) = closest.query(p)?;
+                    Some(Anchor {
+                        point,
+                        on_skin,
+                        offset: p - on_skin.position(&source.head),
+                    })
+                });
+        }
     }
     lap("correspondence", &mut report);
 
@@ -632,6 +656,7 @@ pub fn clone_fat(
     for part in &parts {
         meshes.extend(clone_tables(part, source, target, &g, fapu_t, options));
     }
+    let meshes = merge_tables(meshes);
     lap("displacements", &mut report);
     let mut out = Fat {
         fapu: fapu_t,
@@ -647,8 +672,8 @@ pub fn clone_fat(
 /// Where a target mesh's vertices read the source's motion.
 struct Correspondence {
     target_mesh: usize,
-    source_mesh: usize,
-    /// Per target vertex; `None` for vertices that take no motion.
+    /// Per target vertex; `None` for vertices that take no motion. Anchors of one target mesh
+    /// may lie on several source meshes (ICT's one mesh holds face, teeth and gums).
     anchors: Vec<Option<Anchor>>,
 }
 
@@ -662,81 +687,199 @@ struct Anchor {
     offset: Vec3,
 }
 
-/// Pairs each target mesh other than the skin with the source mesh whose tables it takes: the
-/// same name (any case), else the mesh nearest to where F maps the target mesh (mean distance
-/// of a sample of its vertices under 2 % of the source's diagonal, closer than the source
-/// skin). A match without tables, or no match, takes no table motion (rigid parts may still
-/// move it).
-fn match_meshes(
+/// A target piece and the source piece it takes its tables from.
+struct PieceMatch {
+    target_mesh: usize,
+    /// Target vertices of the piece.
+    vertices: Vec<u32>,
+    source_mesh: usize,
+    /// Triangles of the source piece; `None` for the whole mesh.
+    source_triangles: Option<Vec<u32>>,
+}
+
+/// Pairs the target's other parts with the source parts whose tables they take, by role:
+/// every target mesh other than the skin, and every connected piece of the skin without
+/// feature points (`free`: eyeballs, teeth, gums, tongue in a one-mesh head such as
+/// ICT-FaceKit). A mesh of the same name (any case) matches first; else the source piece
+/// nearest to where F maps the target piece (mean distance of a sample of its vertices under
+/// 2 % of the source's diagonal), unless that is the face itself. A match without tables, or
+/// none, takes no table motion (rigid parts may still move it).
+fn match_pieces(
     source: &Rig,
     target: &Head,
     target_skin: usize,
+    skin_component: &[u32],
+    free: &[u32],
     f_of: &dyn Fn(usize, usize) -> Option<Vec3>,
     report: &mut CloneReport,
-) -> Vec<(usize, usize)> {
-    let has_tables = |m: usize| source.fat.meshes.iter().any(|d| d.mesh == m);
-    if !(0..source.head.meshes.len()).any(|m| m != source.skin && has_tables(m)) {
+) -> Vec<PieceMatch> {
+    let has_tables = |m: usize, verts: Option<&[bool]>| {
+        source.fat.meshes.iter().any(|d| {
+            d.mesh == m
+                && verts.is_none_or(|in_piece| d.vertices.iter().any(|&v| in_piece[v as usize]))
+        })
+    };
+    if !(0..source.head.meshes.len()).any(|m| m != source.skin && has_tables(m, None))
+        && free.is_empty()
+    {
         return Vec::new();
     }
-    let finders: Vec<(usize, ClosestPoint)> = (0..source.head.meshes.len())
-        .filter_map(|m| ClosestPoint::new(m, &source.head.meshes[m]).map(|c| (m, c)))
+    // The source's pieces: every connected piece of every mesh.
+    struct SourcePiece {
+        mesh: usize,
+        triangles: Vec<u32>,
+        finder: ClosestPoint,
+        tables: bool,
+        face: bool,
+    }
+    let face_labels: Vec<SurfacePoint> = source
+        .feature_points
+        .points
+        .iter()
+        .filter(|(l, sp)| sp.mesh == source.skin && !["3.5", "3.6"].contains(&l.as_str()))
+        .map(|(_, sp)| *sp)
         .collect();
+    let mut pieces = Vec::new();
+    for (m, mesh) in source.head.meshes.iter().enumerate() {
+        let component = connected_components(mesh.positions.len(), &mesh.triangles);
+        let mut by: std::collections::BTreeMap<u32, Vec<u32>> = Default::default();
+        for (t, tri) in mesh.triangles.iter().enumerate() {
+            by.entry(component[tri[0] as usize])
+                .or_default()
+                .push(t as u32);
+        }
+        for (c, triangles) in by {
+            let in_piece: Vec<bool> = component.iter().map(|&x| x == c).collect();
+            let face = m == source.skin
+                && face_labels
+                    .iter()
+                    .any(|sp| component[mesh.triangles[sp.triangle as usize][0] as usize] == c);
+            let tables = has_tables(m, Some(&in_piece));
+            if let Some(finder) = ClosestPoint::over(m, mesh, triangles.clone()) {
+                pieces.push(SourcePiece {
+                    mesh: m,
+                    triangles,
+                    finder,
+                    tables,
+                    face,
+                });
+            }
+        }
+    }
     let limit = 0.02 * source.head.diagonal();
+    let nearest = |tm: usize, vertices: &[u32]| -> Option<(&SourcePiece, f32)> {
+        // NOTE: 64 vertices spread over the piece tell its place well enough and keep
+        // matching cheap for dense meshes.
+        let step = (vertices.len() / 64).max(1);
+        let sample: Vec<Vec3> = vertices
+            .iter()
+            .step_by(step)
+            .filter_map(|&v| f_of(tm, v as usize))
+            .collect();
+        if sample.is_empty() {
+            return None;
+        }
+        pieces
+            .iter()
+            .map(|p| {
+                let d = sample
+                    .iter()
+                    .map(|&x| p.finder.query(x).map_or(f32::INFINITY, |(_, d)| d))
+                    .sum::<f32>()
+                    / sample.len() as f32;
+                (p, d)
+            })
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+    };
     let mut out = Vec::new();
+    let mut take = |tm: usize, vertices: Vec<u32>, what: String, out: &mut Vec<PieceMatch>| {
+        if let Some((p, d)) = nearest(tm, &vertices) {
+            if d < limit && !p.face && p.tables {
+                report.warnings.push(format!(
+                    "{what} takes the tables of a piece of source mesh {:?} (mean distance {d:.3} under F)",
+                    source.head.meshes[p.mesh].name
+                ));
+                out.push(PieceMatch {
+                    target_mesh: tm,
+                    vertices,
+                    source_mesh: p.mesh,
+                    source_triangles: Some(p.triangles.clone()),
+                });
+            }
+        }
+    };
     for (tm, mesh) in target.meshes.iter().enumerate() {
         if tm == target_skin || mesh.triangles.is_empty() {
             continue;
         }
+        let all: Vec<u32> = (0..mesh.positions.len() as u32).collect();
         // A source mesh without tables (upper teeth) matches too: it keeps its target still.
         let by_name = (0..source.head.meshes.len()).find(|&sm| {
             sm != source.skin && source.head.meshes[sm].name.eq_ignore_ascii_case(&mesh.name)
         });
-        if let Some(sm) = by_name {
-            if has_tables(sm) {
-                out.push((tm, sm));
-            }
-            continue;
+        match by_name {
+            Some(sm) if has_tables(sm, None) => out.push(PieceMatch {
+                target_mesh: tm,
+                vertices: all,
+                source_mesh: sm,
+                source_triangles: None,
+            }),
+            Some(_) => {}
+            None => take(tm, all, format!("target mesh {:?}", mesh.name), &mut out),
         }
-        // NOTE: 64 vertices spread over the mesh tell its place well enough and keep matching
-        // cheap for dense meshes.
-        let step = (mesh.positions.len() / 64).max(1);
-        let sample: Vec<Vec3> = (0..mesh.positions.len())
-            .step_by(step)
-            .filter_map(|v| f_of(tm, v))
-            .collect();
-        if sample.is_empty() {
-            continue;
-        }
-        let mean = |c: &ClosestPoint| -> f32 {
-            sample
-                .iter()
-                .map(|&p| c.query(p).map_or(f32::INFINITY, |(_, d)| d))
-                .sum::<f32>()
-                / sample.len() as f32
-        };
-        let scored: Vec<(usize, f32)> = finders.iter().map(|(m, c)| (*m, mean(c))).collect();
-        let skin = scored
-            .iter()
-            .find(|(m, _)| *m == source.skin)
-            .map_or(f32::INFINITY, |s| s.1);
-        if let Some(&(sm, d)) = scored
-            .iter()
-            .filter(|(m, _)| *m != source.skin)
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-        {
-            if d < limit && d < skin && has_tables(sm) {
-                report.warnings.push(format!(
-                    "target mesh {:?} takes the tables of source mesh {:?} (mean distance {d:.3} under F)",
-                    mesh.name, source.head.meshes[sm].name
-                ));
-                out.push((tm, sm));
-            }
-        }
+    }
+    let mut by: std::collections::BTreeMap<u32, Vec<u32>> = Default::default();
+    for &v in free {
+        by.entry(skin_component[v as usize]).or_default().push(v);
+    }
+    for (_, vertices) in by {
+        let n = vertices.len();
+        take(
+            target_skin,
+            vertices,
+            format!("a {n}-vertex piece of the target skin without feature points"),
+            &mut out,
+        );
     }
     out
 }
 
-/// Steps 4-6 for every source table of `part.source_mesh`: displace each anchor's point by the
+/// One table per (FAP, mesh, interval borders): the parts of a target mesh cloned from
+/// several source meshes are joined, vertices in increasing order (as lookups expect).
+fn merge_tables(tables: Vec<FaceDefMesh>) -> Vec<FaceDefMesh> {
+    let mut out: Vec<FaceDefMesh> = Vec::new();
+    for t in tables {
+        match out.iter_mut().find(|o| {
+            o.fap == t.fap && o.mesh == t.mesh && o.interval_borders == t.interval_borders
+        }) {
+            None => out.push(t),
+            Some(o) => {
+                let n = o.interval_count();
+                let mut rows: Vec<(u32, Vec<Vec3>)> = o
+                    .vertices
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &v)| (v, o.displacements_of(i).to_vec()))
+                    .chain(
+                        t.vertices
+                            .iter()
+                            .enumerate()
+                            .map(|(i, &v)| (v, t.displacements_of(i).to_vec())),
+                    )
+                    .collect();
+                rows.sort_by_key(|r| r.0);
+                rows.dedup_by_key(|r| r.0);
+                o.vertices = rows.iter().map(|r| r.0).collect();
+                o.displacements = rows.into_iter().flat_map(|r| r.1).collect();
+                debug_assert_eq!(o.displacements.len(), o.vertices.len() * n);
+            }
+        }
+    }
+    out.sort_by_key(|t| (t.fap, t.mesh));
+    out
+}
+
+/// Steps 4-6 for every source table its anchors lie on: displace each anchor's point by the
 /// table at the interval borders, map back with G, and express the motion per target FAPU.
 fn clone_tables(
     part: &Correspondence,
@@ -749,15 +892,18 @@ fn clone_tables(
     let fapu_s = source.fat.fapu;
     let tmesh = &target.meshes[part.target_mesh];
     let target_rest = tmesh.head_positions();
-    let smesh = &source.head.meshes[part.source_mesh];
     let mut g_rest: Vec<Option<Vec3>> = vec![None; tmesh.positions.len()];
     let mut meshes = Vec::new();
-    for def in source
-        .fat
-        .meshes
-        .iter()
-        .filter(|d| d.mesh == part.source_mesh)
-    {
+    for def in &source.fat.meshes {
+        if !part
+            .anchors
+            .iter()
+            .flatten()
+            .any(|a| a.point.mesh == def.mesh)
+        {
+            continue;
+        }
+        let smesh = &source.head.meshes[def.mesh];
         let (su, tu) = (fapu_s.for_fap(def.fap), fapu_t.for_fap(def.fap));
         // Sample amplitudes at the interval borders, so a piecewise table keeps its shape.
         let n = def.interval_count();
@@ -776,7 +922,7 @@ fn clone_tables(
         let mut vertices = Vec::new();
         let mut displacements = Vec::new();
         for (v, anchor) in part.anchors.iter().enumerate() {
-            let Some(a) = anchor else {
+            let Some(a) = anchor.filter(|a| a.point.mesh == def.mesh) else {
                 continue;
             };
             let tri = smesh.triangles[a.point.triangle as usize];
