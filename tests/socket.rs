@@ -306,3 +306,30 @@ fn a_client_that_never_reads_its_replies_harms_no_one() {
     );
     spammer.join().unwrap();
 }
+
+/// Regression: an error reply quoted the offending input whole, so a 10 kB unknown FAP name
+/// came back as a 3 kB reply (as long as the line, for every bad line). Replies are now cut
+/// at `MAX_REPLY` bytes.
+#[test]
+fn a_reply_quoting_a_huge_fap_name_is_cut_to_max_reply() {
+    let server = server();
+    let name = "n".repeat(3000);
+    let replies = exchange(
+        server.local_addr(),
+        format!(
+            "{{\"faps\": {{\"{name}\": 1}}}}\n{{\"faps\": {{\"3\": \"{}\"}}}}\n",
+            "é".repeat(500)
+        )
+        .as_bytes(),
+    );
+    assert_eq!(replies.len(), 2, "{replies:?}");
+    for r in &replies {
+        assert!(r.starts_with("error: ") && r.ends_with(" …"), "{r}");
+        assert!(
+            r.len() + 1 <= faplay::player::MAX_REPLY,
+            "{} bytes",
+            r.len() + 1
+        );
+    }
+    assert!(replies[0].contains("unknown FAP \"nnnn"));
+}

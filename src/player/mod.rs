@@ -19,4 +19,6 @@ pub use render_offscreen::{RenderError, RenderJob, render_offscreen};
 pub use send_stream::{SendReport, send_stream};
 pub use sink_png::{PngSink, existing_frames, frame_path, is_frame_name};
 pub use sink_video::{VideoSink, ffmpeg_available};
-pub use source_socket::{Event, ServerOptions, SocketError, SocketServer, parse_listen_addr};
+pub use source_socket::{
+    Event, MAX_REPLY, ServerOptions, ServerStats, SocketError, SocketServer, parse_listen_addr,
+};

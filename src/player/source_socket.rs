@@ -7,6 +7,10 @@
 //! instead of growing memory, and nothing is dropped. A bad line gets `error: <reason>` back
 //! to that client only; replies have a write timeout, and a client that never reads them
 //! stops getting them (they are dropped), so it harms no one else.
+//!
+//! Memory per client is bounded whatever it sends: the socket's read buffer, one line of at
+//! most [`ServerOptions::max_line`] bytes (the `.fap` decoder caps its own at
+//! [`crate::fap::MAX_LINE_LEN`]), and one reply of at most [`MAX_REPLY`] bytes at a time.
 
 use crate::fap::{FapDecoder, FapFrame, decode_json_line};
 use crate::mpeg4;
@@ -14,7 +18,7 @@ use crossbeam_channel::{Receiver, SendTimeoutError, Sender, bounded};
 use std::io::{self, BufRead, BufReader, Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream, ToSocketAddrs};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
@@ -34,6 +38,59 @@ pub enum Event {
     Disconnected {
         client: u64,
     },
+}
+
+/// Longest error reply line: a reason quoting the client's input (an unknown 60 kB FAP name)
+/// is cut here, so a reply never costs more than this however long the offending line was.
+pub const MAX_REPLY: usize = 256;
+
+/// Counts since the server started, all clients together (for load tests and the bench).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ServerStats {
+    /// Connections served (not counting those refused as `server full`).
+    pub connections: u64,
+    /// Connections refused because `max_clients` were being served.
+    pub refused: u64,
+    /// Frames passed to the player.
+    pub frames: u64,
+    /// Bad lines or frames (each one answered unless that client was muted).
+    pub errors: u64,
+    /// Error replies written.
+    pub replies: u64,
+    /// Error replies dropped because the client was not reading them.
+    pub replies_dropped: u64,
+    /// Clients disconnected for sending `max_errors` errors.
+    pub closed_for_errors: u64,
+}
+
+#[derive(Default)]
+struct Counters {
+    connections: AtomicU64,
+    refused: AtomicU64,
+    frames: AtomicU64,
+    errors: AtomicU64,
+    replies: AtomicU64,
+    replies_dropped: AtomicU64,
+    closed_for_errors: AtomicU64,
+}
+
+impl Counters {
+    fn add(counter: &AtomicU64) {
+        counter.fetch_add(1, Ordering::Relaxed);
+    }
+
+    fn snapshot(&self) -> ServerStats {
+        let get = |c: &AtomicU64| c.load(Ordering::Relaxed);
+        ServerStats {
+            connections: get(&self.connections),
+            refused: get(&self.refused),
+            frames: get(&self.frames),
+            errors: get(&self.errors),
+            replies: get(&self.replies),
+            replies_dropped: get(&self.replies_dropped),
+            closed_for_errors: get(&self.closed_for_errors),
+        }
+    }
 }
 
 /// Limits that keep one client from harming the others.
@@ -97,6 +154,7 @@ pub struct SocketServer {
     events: Receiver<Event>,
     stop: Arc<AtomicBool>,
     accept: Option<JoinHandle<()>>,
+    counters: Arc<Counters>,
 }
 
 impl SocketServer {
@@ -112,11 +170,12 @@ impl SocketServer {
             .map_err(|source| SocketError::Io { addr, source })?;
         let (tx, events) = bounded(options.queue.max(1));
         let stop = Arc::new(AtomicBool::new(false));
+        let counters = Arc::new(Counters::default());
         let accept = {
-            let stop = stop.clone();
+            let (stop, counters) = (stop.clone(), counters.clone());
             std::thread::Builder::new()
                 .name("faplay-accept".into())
-                .spawn(move || accept_loop(listener, tx, stop, options))
+                .spawn(move || accept_loop(listener, tx, stop, counters, options))
                 .map_err(|source| SocketError::Io { addr, source })?
         };
         Ok(SocketServer {
@@ -124,7 +183,13 @@ impl SocketServer {
             events,
             stop,
             accept: Some(accept),
+            counters,
         })
+    }
+
+    /// What the server has done so far.
+    pub fn stats(&self) -> ServerStats {
+        self.counters.snapshot()
     }
 
     pub fn local_addr(&self) -> SocketAddr {
@@ -154,6 +219,7 @@ fn accept_loop(
     listener: TcpListener,
     tx: Sender<Event>,
     stop: Arc<AtomicBool>,
+    counters: Arc<Counters>,
     options: ServerOptions,
 ) {
     let active = Arc::new(AtomicUsize::new(0));
@@ -164,6 +230,7 @@ fn accept_loop(
             Ok((mut stream, peer)) => {
                 let _ = stream.set_nonblocking(false);
                 if active.load(Ordering::SeqCst) >= options.max_clients {
+                    Counters::add(&counters.refused);
                     let _ = stream.set_write_timeout(Some(options.reply_timeout));
                     let _ = writeln!(
                         stream,
@@ -173,13 +240,15 @@ fn accept_loop(
                     continue;
                 }
                 next_id += 1;
+                Counters::add(&counters.connections);
                 let (tx, stop, active) = (tx.clone(), stop.clone(), active.clone());
+                let counters = counters.clone();
                 active.fetch_add(1, Ordering::SeqCst);
                 let client = next_id;
                 let spawned = std::thread::Builder::new()
                     .name(format!("faplay-client-{client}"))
                     .spawn(move || {
-                        serve_client(client, peer, stream, &tx, &stop, options);
+                        serve_client(client, peer, stream, &tx, &stop, &counters, options);
                         active.fetch_sub(1, Ordering::SeqCst);
                     });
                 match spawned {
@@ -232,19 +301,50 @@ struct Replies {
     stream: TcpStream,
     muted: bool,
     errors: usize,
+    counters: Arc<Counters>,
 }
 
 impl Replies {
     fn error(&mut self, reason: &str) {
         self.errors += 1;
+        Counters::add(&self.counters.errors);
         if self.muted {
+            Counters::add(&self.counters.replies_dropped);
             return;
         }
-        let line = format!("error: {}\n", reason.replace(['\n', '\r'], " "));
+        let line = reply_line(reason);
         if self.stream.write_all(line.as_bytes()).is_err() {
             self.muted = true;
+            Counters::add(&self.counters.replies_dropped);
+        } else {
+            Counters::add(&self.counters.replies);
         }
     }
+}
+
+/// `error: <reason>\n` on one line, at most [`MAX_REPLY`] bytes (cut at a character boundary).
+fn reply_line(reason: &str) -> String {
+    const PREFIX: &str = "error: ";
+    const CUT: &str = " …";
+    let mut line = String::with_capacity(MAX_REPLY);
+    line.push_str(PREFIX);
+    let room = MAX_REPLY - PREFIX.len() - 1;
+    let mut chars = reason
+        .chars()
+        .map(|c| if c == '\n' || c == '\r' { ' ' } else { c });
+    for c in chars.by_ref() {
+        if line.len() + c.len_utf8() > PREFIX.len() + room {
+            // Back off far enough for the cut mark.
+            while line.len() + CUT.len() > PREFIX.len() + room {
+                line.pop();
+            }
+            line.push_str(CUT);
+            break;
+        }
+        line.push(c);
+    }
+    line.push('\n');
+    line
 }
 
 fn serve_client(
@@ -253,6 +353,7 @@ fn serve_client(
     stream: TcpStream,
     tx: &Sender<Event>,
     stop: &Arc<AtomicBool>,
+    counters: &Arc<Counters>,
     options: ServerOptions,
 ) {
     let _ = stream.set_read_timeout(Some(Duration::from_millis(100)));
@@ -264,12 +365,19 @@ fn serve_client(
         stream: write_half,
         muted: false,
         errors: 0,
+        counters: counters.clone(),
     };
     let send = |event: Event| -> bool {
+        let is_frame = matches!(event, Event::Frame { .. });
         let mut event = event;
         loop {
             match tx.send_timeout(event, Duration::from_millis(100)) {
-                Ok(()) => return true,
+                Ok(()) => {
+                    if is_frame {
+                        Counters::add(&counters.frames);
+                    }
+                    return true;
+                }
                 Err(SendTimeoutError::Timeout(e)) if !stop.load(Ordering::SeqCst) => event = e,
                 Err(_) => return false,
             }
@@ -301,6 +409,7 @@ fn too_many(replies: &mut Replies, options: &ServerOptions) -> bool {
             "{} errors; closing the connection",
             replies.errors
         ));
+        Counters::add(&replies.counters.closed_for_errors);
         return true;
     }
     false

@@ -1,0 +1,135 @@
+//! The socket server under load in CI: 100 clients on loopback for 2 s (well-behaved JSON and
+//! `.fap` senders at 60 Hz, slow readers, garbage, vanishers). Every well-behaved sender's
+//! frames are recorded exactly and in order, replies stay bounded, and resident memory stays
+//! under the stated bound. `faplay bench --socket-load` runs the 30 s version.
+mod common;
+
+use faplay::bench::{LoadOptions, Manner, rss_kib, socket_load};
+use faplay::player::{Event, ServerOptions, SocketServer};
+use std::io::{Read, Write};
+use std::net::{Shutdown, TcpStream};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+/// Both tests measure the whole process's RSS: they take turns.
+static RSS: Mutex<()> = Mutex::new(());
+
+#[test]
+fn a_hundred_mixed_clients_leave_every_well_behaved_sender_served_exactly() {
+    let _turn = RSS.lock().unwrap_or_else(|e| e.into_inner());
+    let options = LoadOptions::quick();
+    let report = socket_load(&options).unwrap();
+    println!("{report}");
+    let failures = report.failures();
+    assert!(failures.is_empty(), "{failures:#?}\n{report}");
+    // The run exercised what it claims to: senders of both protocols sent at about 60 Hz,
+    // and every kind of misbehaviour connected and was answered.
+    let senders = (0..options.clients)
+        .filter(|&i| Manner::of(i).is_sender())
+        .count();
+    assert_eq!(report.senders.len(), senders);
+    let expected = options.rate * options.duration.as_secs_f64();
+    for s in &report.senders {
+        assert!(
+            s.sent as f64 >= 0.5 * expected,
+            "{:?} sent only {} of about {expected}",
+            s.manner,
+            s.sent
+        );
+    }
+    for m in [Manner::SlowReader, Manner::Garbage, Manner::Vanisher] {
+        assert!(report.connections[&m] > 0, "{m:?} never connected");
+    }
+    assert!(report.garbage_replies > 0, "garbage got no error replies");
+    assert!(
+        report.stats.closed_for_errors > 0,
+        "no slow reader was closed"
+    );
+    assert!(report.rss_peak_kib.is_some(), "no /proc/self/status");
+}
+
+/// 48 MiB without a line end, in each protocol, then a good frame on the same connection:
+/// the server holds at most one capped line (64 KiB) of it, answers one error, and records
+/// the frame after it. Without the cap the buffer would grow by the whole 48 MiB.
+#[test]
+fn a_line_that_never_ends_holds_bounded_memory_and_the_connection_goes_on() {
+    let _turn = RSS.lock().unwrap_or_else(|e| e.into_inner());
+    const ENDLESS: usize = 48 << 20;
+    const BOUND_KIB: u64 = 16 * 1024;
+    let mask_jaw: String = (1..=68)
+        .map(|i| if i == 3 { "1" } else { "0" })
+        .collect::<Vec<_>>()
+        .join(" ");
+    let cases = [
+        (
+            "JSON",
+            b"{\"faps\": {\"".to_vec(),
+            "{\"faps\": {\"open_jaw\": 5}}\n".to_string(),
+        ),
+        (".fap", b"1 1 1 ".to_vec(), format!("{mask_jaw}\n0 5\n")),
+    ];
+    for (protocol, prefix, good) in cases {
+        let server =
+            SocketServer::bind("127.0.0.1:0".parse().unwrap(), ServerOptions::default()).unwrap();
+        let addr = server.local_addr();
+        let before = rss_kib().unwrap();
+        let peak = AtomicU64::new(before);
+        let done = AtomicBool::new(false);
+        let (replies, events) = std::thread::scope(|scope| {
+            scope.spawn(|| {
+                while !done.load(Ordering::SeqCst) {
+                    peak.fetch_max(rss_kib().unwrap(), Ordering::Relaxed);
+                    std::thread::sleep(Duration::from_millis(5));
+                }
+            });
+            let client = scope.spawn(|| {
+                let mut s = TcpStream::connect(addr).unwrap();
+                s.write_all(&prefix).unwrap();
+                let chunk = vec![b'7'; 1 << 20];
+                for _ in 0..ENDLESS >> 20 {
+                    s.write_all(&chunk).unwrap();
+                }
+                s.write_all(b"\n").unwrap();
+                s.write_all(good.as_bytes()).unwrap();
+                s.shutdown(Shutdown::Write).unwrap();
+                s.set_read_timeout(Some(Duration::from_secs(60))).unwrap();
+                let mut text = String::new();
+                let _ = s.read_to_string(&mut text);
+                text
+            });
+            let mut events = Vec::new();
+            let deadline = Instant::now() + Duration::from_secs(120);
+            while !events
+                .iter()
+                .any(|e| matches!(e, Event::Disconnected { .. }))
+                && Instant::now() < deadline
+            {
+                if let Ok(e) = server.events().recv_timeout(Duration::from_millis(50)) {
+                    events.push(e);
+                }
+            }
+            let replies = client.join().unwrap();
+            done.store(true, Ordering::SeqCst);
+            (replies, events)
+        });
+        let growth = peak.load(Ordering::Relaxed).saturating_sub(before);
+        assert!(
+            growth <= BOUND_KIB,
+            "{protocol}: RSS grew by {growth} KiB for an endless line (bound {BOUND_KIB} KiB)"
+        );
+        let errors: Vec<&str> = replies.lines().collect();
+        assert!(
+            errors.len() == 1 && errors[0].starts_with("error: ") && errors[0].contains("long"),
+            "{protocol}: {errors:?}"
+        );
+        let frames: Vec<_> = events
+            .iter()
+            .filter_map(|e| match e {
+                Event::Frame { frame, .. } => Some(frame.value(3)),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(frames, vec![Some(5.0)], "{protocol}");
+    }
+}
