@@ -133,3 +133,35 @@ fn a_line_that_never_ends_holds_bounded_memory_and_the_connection_goes_on() {
         assert_eq!(frames, vec![Some(5.0)], "{protocol}");
     }
 }
+
+/// `faplay bench --socket-load SECONDS` prints the table and exits 0 when the server held;
+/// a duration that is no duration is a usage error.
+#[test]
+fn bench_socket_load_prints_the_table() {
+    let out = common::faplay()
+        .args(["bench", "--socket-load", "1"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for want in [
+        "socket under load (100 clients",
+        "JsonSender (well-behaved)",
+        "FapSender (well-behaved)",
+        "p99",
+        "RSS",
+        "every requirement held",
+    ] {
+        assert!(text.contains(want), "{want:?} missing from\n{text}");
+    }
+    let out = common::faplay()
+        .args(["bench", "--socket-load", "0"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--socket-load 0"));
+}

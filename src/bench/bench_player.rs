@@ -39,6 +39,8 @@ pub struct BenchOptions {
     pub size: (u32, u32),
     /// The dense head is Song subdivided until it has at least this many vertices.
     pub dense_min_vertices: usize,
+    /// How long the socket load section runs (`--socket-load` alone runs 30 s).
+    pub socket_load: Duration,
 }
 
 impl Default for BenchOptions {
@@ -47,6 +49,7 @@ impl Default for BenchOptions {
             frames: 60,
             size: (512, 512),
             dense_min_vertices: 250_000,
+            socket_load: Duration::from_secs(10),
         }
     }
 }
@@ -58,6 +61,7 @@ impl BenchOptions {
             frames: 3,
             size: (128, 128),
             dense_min_vertices: 30_000,
+            socket_load: Duration::from_secs(2),
         }
     }
 }
@@ -76,6 +80,8 @@ pub enum BenchError {
     Options(String),
     #[error(transparent)]
     Live(#[from] crate::player::RenderError),
+    #[error("socket load: {0} requirements failed (see the table above)")]
+    SocketLoad(usize),
 }
 
 /// Measures the bundled Song head and a dense head made from it (see [`BenchReport`]).

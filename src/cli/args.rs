@@ -110,6 +110,11 @@ pub enum Command {
         /// Frames to time per head.
         #[arg(long, value_name = "N")]
         frames: Option<usize>,
+        /// Only the socket under load: 100 clients of mixed manners on loopback for SECONDS
+        /// (default 30); exits non-zero when a requirement fails.
+        #[arg(long, value_name = "SECONDS", num_args = 0..=1, default_missing_value = "30",
+              conflicts_with_all = ["quick", "frames"])]
+        socket_load: Option<f64>,
     },
     /// Clone FATs from a source head (default: the bundled Song) onto --head, written as FAT JSON.
     Clone {

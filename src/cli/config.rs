@@ -29,6 +29,8 @@ pub enum Config {
     Render(Box<RenderJob>),
     Listen(Box<ListenJob>, std::net::SocketAddr),
     Bench(crate::bench::BenchOptions),
+    /// `bench --socket-load`: only the socket load run.
+    BenchSocketLoad(crate::bench::LoadOptions),
     /// The window job, and for `--listen` the address with the masked policy and mirroring.
     Play(
         Box<crate::player::PlayJob>,
@@ -224,7 +226,21 @@ impl Config {
                     output,
                 })
             }
-            Command::Bench { quick, frames } => {
+            Command::Bench {
+                socket_load: Some(seconds),
+                ..
+            } => {
+                if !(seconds.is_finite() && seconds > 0.0 && seconds <= 3600.0) {
+                    return Err(CliError::Usage(format!(
+                        "--socket-load {seconds}: seconds must be in (0, 3600]"
+                    )));
+                }
+                Ok(Config::BenchSocketLoad(crate::bench::LoadOptions {
+                    duration: std::time::Duration::from_secs_f64(seconds),
+                    ..Default::default()
+                }))
+            }
+            Command::Bench { quick, frames, .. } => {
                 let mut options = if quick {
                     crate::bench::BenchOptions::quick()
                 } else {

@@ -41,7 +41,7 @@ impl CliError {
             CliError::Usage(_) => 2,
             CliError::Write { .. } | CliError::Render(crate::player::RenderError::Output(_)) => 4,
             CliError::Gpu(_) | CliError::Render(_) => 5,
-            CliError::Socket(_) => 6,
+            CliError::Socket(_) | CliError::Bench(crate::bench::BenchError::SocketLoad(_)) => 6,
             CliError::Bench(_) => 5,
             CliError::Play(crate::player::PlayError::NoDisplay { .. }) => 2,
             CliError::Play(_) => 5,

@@ -11,6 +11,17 @@ pub use error::CliError;
 pub use run_info::{describe_head, describe_stream};
 pub use run_pose::run_pose;
 
+/// Prints the socket load table; a failed requirement is an error after the table.
+fn bench_socket_load(options: &crate::bench::LoadOptions) -> Result<(), CliError> {
+    let report = crate::bench::socket_load(options)?;
+    println!("{report}");
+    let failed = report.failures().len();
+    if failed > 0 {
+        return Err(crate::bench::BenchError::SocketLoad(failed).into());
+    }
+    Ok(())
+}
+
 /// Runs a validated configuration; warnings go to `warn`.
 pub fn run(config: Config, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
     match config {
@@ -90,7 +101,12 @@ pub fn run(config: Config, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
             println!("{report}");
             let live = crate::bench::bench_socket(&gpu, options.frames.max(20), options.size)?;
             println!("{live}");
+            bench_socket_load(&crate::bench::LoadOptions {
+                duration: options.socket_load,
+                ..Default::default()
+            })?;
         }
+        Config::BenchSocketLoad(options) => bench_socket_load(&options)?,
         Config::Send {
             stream,
             path,
