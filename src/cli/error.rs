@@ -35,8 +35,13 @@ pub enum CliError {
 }
 
 impl CliError {
-    /// 2: the command line; 3: an input file; 4: writing output; 5: the GPU; 6: the network.
+    /// 2: the command line; 3: an input file; 4: writing output; 5: the GPU failed (device
+    /// lost, out of memory, a head too large for it); 6: the network; 7: no GPU adapter at
+    /// all, which installing Mesa's CPU driver fixes (a script can tell it from a real fault).
     pub fn exit_code(&self) -> i32 {
+        if self.is_no_adapter() {
+            return 7;
+        }
         match self {
             CliError::Usage(_) => 2,
             CliError::Write { .. } | CliError::Render(crate::player::RenderError::Output(_)) => 4,
@@ -47,5 +52,20 @@ impl CliError {
             CliError::Play(_) => 5,
             _ => 3,
         }
+    }
+
+    fn is_no_adapter(&self) -> bool {
+        use crate::bench::BenchError;
+        use crate::gpu::GpuError::NoAdapter;
+        use crate::player::{PlayError, RenderError};
+        matches!(
+            self,
+            CliError::Gpu(NoAdapter(_))
+                | CliError::Render(RenderError::Gpu(NoAdapter(_)))
+                | CliError::Bench(BenchError::Gpu(NoAdapter(_)))
+                | CliError::Bench(BenchError::Live(RenderError::Gpu(NoAdapter(_))))
+                | CliError::Play(PlayError::NoAdapter(_))
+                | CliError::Play(PlayError::Gpu(NoAdapter(_)))
+        )
     }
 }

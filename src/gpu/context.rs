@@ -1,12 +1,25 @@
 //! Getting a GPU: instance, adapter, device, queue. Kept apart from GPU work so tests and
 //! players pass their own.
 
+use std::sync::{Arc, Mutex};
+
 /// A device and its queue, with what the adapter said about itself.
 pub struct Gpu {
     pub instance: wgpu::Instance,
     pub adapter: wgpu::Adapter,
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
+    faults: Arc<Faults>,
+}
+
+/// What the device reported on its own: a loss, or an error no error scope caught. wgpu's
+/// default for the latter is a panic; here it is kept and [`Gpu::check`] turns it into a
+/// [`GpuError`] at the next wait, so a fault ends the run with a message and an exit code.
+#[derive(Default)]
+struct Faults {
+    lost: Mutex<Option<String>>,
+    /// The first uncaptured error (later ones follow from it), and whether it was memory.
+    uncaptured: Mutex<Option<(String, bool)>>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -25,6 +38,26 @@ pub enum GpuError {
         bytes: u64,
         limit: u64,
     },
+    #[error("{what} needs a buffer of {bytes} bytes; this GPU allows {limit} (max_buffer_size)")]
+    BufferTooLarge {
+        what: String,
+        bytes: u64,
+        limit: u64,
+    },
+    #[error(
+        "{what} is {size} pixels on a side; this GPU allows {limit} (max_texture_dimension_2d)"
+    )]
+    TextureTooLarge { what: String, size: u32, limit: u32 },
+    #[error(
+        "the GPU ran out of memory for {what}: try a smaller head or --size, or another adapter \
+         (WGPU_ADAPTER_NAME)"
+    )]
+    OutOfMemory { what: String },
+    #[error(
+        "the GPU device was lost ({0}): the driver reset or the GPU went away; nothing more can \
+         be drawn in this run"
+    )]
+    DeviceLost(String),
     #[error("GPU error: {0}")]
     Wgpu(String),
     #[error("reading back from the GPU failed: {0}")]
@@ -49,20 +82,94 @@ impl Gpu {
     /// A device on `adapter` with the adapter's own limits (wgpu's defaults cap buffers at
     /// 256 MiB and bindings at 128 MiB regardless of the hardware).
     pub fn from_adapter(instance: wgpu::Instance, adapter: wgpu::Adapter) -> Result<Gpu, GpuError> {
+        let limits = adapter.limits();
+        Self::with_limits(instance, adapter, limits)
+    }
+
+    /// A device on `adapter` with `limits` (at most the adapter's; tests ask for less to see
+    /// a head that does not fit).
+    pub fn with_limits(
+        instance: wgpu::Instance,
+        adapter: wgpu::Adapter,
+        limits: wgpu::Limits,
+    ) -> Result<Gpu, GpuError> {
         let wanted = wgpu::Features::TIMESTAMP_QUERY;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("Gpu::device"),
             required_features: adapter.features() & wanted,
-            required_limits: adapter.limits(),
+            required_limits: limits,
             ..Default::default()
         }))
         .map_err(|e| GpuError::Device(e.to_string()))?;
+        let faults = Arc::new(Faults::default());
+        let f = faults.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            if let Ok(mut lost) = f.lost.lock() {
+                lost.get_or_insert(format!("{reason:?}: {message}"));
+            }
+        });
+        let f = faults.clone();
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            if let Ok(mut slot) = f.uncaptured.lock() {
+                let oom = matches!(e, wgpu::Error::OutOfMemory { .. });
+                slot.get_or_insert((e.to_string(), oom));
+            }
+        }));
         Ok(Gpu {
             instance,
             adapter,
             device,
             queue,
+            faults,
         })
+    }
+
+    /// The device's loss or first uncaptured error since it was made, if any. Sticky: after a
+    /// fault every later check fails too.
+    pub fn check(&self) -> Result<(), GpuError> {
+        if let Some(reason) = self.faults.lost.lock().ok().and_then(|l| l.clone()) {
+            return Err(GpuError::DeviceLost(reason));
+        }
+        match self.faults.uncaptured.lock().ok().and_then(|u| u.clone()) {
+            Some((_, true)) => Err(GpuError::OutOfMemory {
+                what: "a GPU resource".into(),
+            }),
+            Some((message, false)) => Err(GpuError::Wgpu(message)),
+            None => Ok(()),
+        }
+    }
+
+    /// Runs `make` (resource creation) inside out-of-memory and validation error scopes, so
+    /// a failed allocation is an error naming `what` instead of a panic or a silent invalid
+    /// resource.
+    pub fn scoped<T>(&self, what: &str, make: impl FnOnce() -> T) -> Result<T, GpuError> {
+        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let made = make();
+        // Scopes pop innermost first; on native the futures are ready at once.
+        let invalid = pollster::block_on(validation.pop());
+        let out_of_memory = pollster::block_on(oom.pop());
+        self.check()?;
+        if out_of_memory.is_some() {
+            return Err(GpuError::OutOfMemory { what: what.into() });
+        }
+        if let Some(e) = invalid {
+            return Err(GpuError::Wgpu(format!("{what}: {e}")));
+        }
+        Ok(made)
+    }
+
+    /// `Err` when one buffer of `bytes` is more than this device allows.
+    pub fn check_buffer_size(&self, what: &str, bytes: u64) -> Result<(), GpuError> {
+        let limit = self.device.limits().max_buffer_size;
+        if bytes > limit {
+            return Err(GpuError::BufferTooLarge {
+                what: what.into(),
+                bytes,
+                limit,
+            });
+        }
+        Ok(())
     }
 
     /// "llvmpipe (LLVM 15.0.6, 256 bits) (Vulkan, Cpu)".
@@ -71,10 +178,12 @@ impl Gpu {
         format!("{} ({:?}, {:?})", i.name, i.backend, i.device_type)
     }
 
-    /// Blocks until the queue is idle.
+    /// Blocks until the queue is idle; then reports a fault the device had meanwhile.
     pub fn wait(&self) -> Result<(), GpuError> {
-        self.device
-            .poll(wgpu::PollType::wait_indefinitely())
+        self.check()?;
+        let polled = self.device.poll(wgpu::PollType::wait_indefinitely());
+        self.check()?;
+        polled
             .map(|_| ())
             .map_err(|e| GpuError::Wgpu(e.to_string()))
     }

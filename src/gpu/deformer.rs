@@ -176,6 +176,10 @@ impl Deformer {
             triangles.extend(mesh.triangles.iter().flat_map(|t| t.map(|v| v + base)));
         }
         whole("the head's triangles", triangles.len() as u64 * 4)?;
+        whole(
+            "the FAT's border table",
+            std::mem::size_of_val(&csr.borders[..]) as u64,
+        )?;
         // Vertex → incident triangles, for the normals gather.
         let mut incident_offsets = vec![0u32; rows + 1];
         for &v in &triangles {
@@ -193,43 +197,48 @@ impl Deformer {
 
         let storage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
         let init = |label: &str, contents: &[u8], usage: wgpu::BufferUsages| {
+            // Checked before wgpu sees it: past the limit wgpu reports only a validation error.
+            gpu.check_buffer_size(label, contents.len() as u64)?;
             // wgpu rejects zero-sized bindings: pad empty arrays to one element.
             let padded: &[u8] = if contents.is_empty() {
                 &[0u8; 16]
             } else {
                 contents
             };
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents: padded,
-                usage,
-            })
+            Ok::<_, GpuError>(
+                device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(label),
+                    contents: padded,
+                    usage,
+                }),
+            )
         };
-        let faps = init("Deformer::faps", bytemuck::cast_slice(&[0f32; 68]), storage);
+        let faps = init("Deformer::faps", bytemuck::cast_slice(&[0f32; 68]), storage)?;
         let transforms = init(
             "Deformer::transforms",
             bytemuck::cast_slice(&vec![Mat4::IDENTITY; head.meshes.len().max(1)]),
             storage,
-        );
-        let rest_buf = init("Deformer::rest", bytemuck::cast_slice(&rest), storage);
+        )?;
+        let rest_buf = init("Deformer::rest", bytemuck::cast_slice(&rest), storage)?;
         let vertex_mesh_buf = init(
             "Deformer::vertex_mesh",
             bytemuck::cast_slice(&vertex_mesh),
             storage,
-        );
+        )?;
         let borders = init(
             "Deformer::borders",
             bytemuck::cast_slice(&csr.borders),
             storage,
-        );
+        )?;
         let triangles_buf = init(
             "Deformer::triangles",
             bytemuck::cast_slice(&triangles),
             storage,
-        );
+        )?;
         let out_usage =
             wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::VERTEX;
-        let deformed = init("Deformer::deformed", bytemuck::cast_slice(&rest), out_usage);
+        let deformed = init("Deformer::deformed", bytemuck::cast_slice(&rest), out_usage)?;
+        gpu.check_buffer_size("Deformer::normals", (rows.max(1) * 16) as u64)?;
         let normals = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("Deformer::normals"),
             size: (rows.max(1) * 16) as u64,
@@ -335,18 +344,18 @@ impl Deformer {
                     "Deformer::chunk_params",
                     bytemuck::bytes_of(&params),
                     wgpu::BufferUsages::UNIFORM,
-                ),
+                )?,
                 init(
                     "Deformer::row_offsets",
                     bytemuck::cast_slice(&offsets),
                     storage,
-                ),
-                init("Deformer::entries", bytemuck::cast_slice(&entries), storage),
+                )?,
+                init("Deformer::entries", bytemuck::cast_slice(&entries), storage)?,
                 init(
                     "Deformer::displacements",
                     bytemuck::cast_slice(disp),
                     storage,
-                ),
+                )?,
             ];
             let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("Deformer::deform_bind_group"),
@@ -384,17 +393,17 @@ impl Deformer {
                     "Deformer::normal_params",
                     bytemuck::bytes_of(&params),
                     wgpu::BufferUsages::UNIFORM,
-                ),
+                )?,
                 init(
                     "Deformer::incident_offsets",
                     bytemuck::cast_slice(&offsets),
                     storage,
-                ),
+                )?,
                 init(
                     "Deformer::incident",
                     bytemuck::cast_slice(&incident[i0..i1]),
                     storage,
-                ),
+                )?,
             ];
             let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("Deformer::normals_bind_group"),

@@ -24,9 +24,14 @@ impl HeadPipeline {
         options: DeformerOptions,
     ) -> Result<HeadPipeline, GpuError> {
         let csr = FatCsr::build(head, fat);
-        let deformer = Deformer::new(gpu, head, &csr, options)?;
-        let renderer = Renderer::new(gpu, format);
-        let draw = renderer.prepare_head(gpu, head, &deformer);
+        // Sizes are checked against the device's limits before each buffer is made; the
+        // scopes catch what only the driver knows (memory) and anything the checks missed.
+        let (deformer, renderer, draw) = gpu.scoped("the head's GPU buffers", || {
+            let deformer = Deformer::new(gpu, head, &csr, options)?;
+            let renderer = Renderer::new(gpu, format);
+            let draw = renderer.prepare_head(gpu, head, &deformer)?;
+            Ok::<_, GpuError>((deformer, renderer, draw))
+        })??;
         Ok(HeadPipeline {
             deformer,
             renderer,

@@ -1,7 +1,7 @@
 //! The long-lived renderer (pipeline, layouts, sampler) and the per-head draw data.
 
 use super::camera::Camera;
-use super::context::Gpu;
+use super::context::{Gpu, GpuError};
 use super::deformer::Deformer;
 use crate::head::{Head, Image};
 use bytemuck::{Pod, Zeroable};
@@ -191,7 +191,12 @@ impl Renderer {
 
     /// Uploads `head`'s render vertices, indices and materials; positions and normals come
     /// from `deformer` every frame.
-    pub fn prepare_head(&self, gpu: &Gpu, head: &Head, deformer: &Deformer) -> HeadDraw {
+    pub fn prepare_head(
+        &self,
+        gpu: &Gpu,
+        head: &Head,
+        deformer: &Deformer,
+    ) -> Result<HeadDraw, GpuError> {
         let device = &gpu.device;
         let mut vertices: Vec<RenderVertex> = Vec::new();
         let mut indices: Vec<u32> = Vec::new();
@@ -208,12 +213,24 @@ impl Renderer {
             let mut mesh_material_index = Vec::new();
             for mat in &mesh.materials {
                 let image: &Image = mat.texture.as_ref().map_or(&white, |t| &t.image);
-                let t = *texture_of
-                    .entry(std::sync::Arc::as_ptr(image))
-                    .or_insert_with(|| {
+                let key = std::sync::Arc::as_ptr(image);
+                let t = match texture_of.get(&key) {
+                    Some(&t) => t,
+                    None => {
+                        let limit = device.limits().max_texture_dimension_2d;
+                        let side = image.width().max(image.height());
+                        if side > limit {
+                            return Err(GpuError::TextureTooLarge {
+                                what: format!("the texture of mesh {}", mesh.name),
+                                size: side,
+                                limit,
+                            });
+                        }
                         textures.push(upload_texture(gpu, image));
+                        texture_of.insert(key, textures.len() - 1);
                         textures.len() - 1
-                    });
+                    }
+                };
                 let uniforms = MaterialUniforms {
                     base_color: mat.base_color,
                     has_texture: mat.texture.is_some() as u32,
@@ -287,6 +304,14 @@ impl Renderer {
                 uv: [0.0; 2],
             });
         }
+        gpu.check_buffer_size(
+            "the head's render vertices",
+            size_of_val(&vertices[..]) as u64,
+        )?;
+        gpu.check_buffer_size(
+            "the head's triangle indices",
+            size_of_val(&indices[..]) as u64,
+        )?;
         let vertices_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("HeadDraw::vertices"),
             contents: bytemuck::cast_slice(&vertices),
@@ -322,7 +347,7 @@ impl Renderer {
                 },
             ],
         });
-        HeadDraw {
+        Ok(HeadDraw {
             vertices: vertices_buf,
             indices: indices_buf,
             frame_uniforms,
@@ -332,7 +357,7 @@ impl Renderer {
             order: std::sync::Mutex::new((0..draws.len()).collect()),
             draws,
             centres,
-        }
+        })
     }
 
     /// Writes the camera and lights for this frame.

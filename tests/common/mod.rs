@@ -71,6 +71,14 @@ pub fn gpu() -> faplay::gpu::Gpu {
     faplay::gpu::Gpu::headless().unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// A headless GPU whose device asks for `limits(adapter's limits)`: tests lower them to see
+/// a head that does not fit.
+pub fn gpu_with_limits(limits: impl FnOnce(wgpu::Limits) -> wgpu::Limits) -> faplay::gpu::Gpu {
+    let g = gpu();
+    let wanted = limits(g.adapter.limits());
+    faplay::gpu::Gpu::with_limits(g.instance, g.adapter, wanted).unwrap_or_else(|e| panic!("{e}"))
+}
+
 /// Compares `actual` with the golden PNG at `golden`: passes when at most `max_bad_fraction`
 /// of pixels differ by more than `channel_tolerance` in any channel. On failure writes
 /// `<golden>-actual.png` and `<golden>-difference.png` beside it. Set FAPLAY_BLESS=1 to
