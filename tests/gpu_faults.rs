@@ -81,6 +81,16 @@ fn a_texture_beyond_the_devices_limit_is_a_clear_error_not_a_panic() {
         matches!(err, GpuError::TextureTooLarge { limit: 64, .. }),
         "{err:?}"
     );
+    // The offscreen image too.
+    assert!(OffscreenTarget::try_new(&gpu, 64, 64).is_ok());
+    let err = OffscreenTarget::try_new(&gpu, 65, 8)
+        .err()
+        .expect("65 > 64");
+    assert!(
+        err.to_string().contains("the 65×8 offscreen image"),
+        "{err}"
+    );
+    gpu.check().expect("checked before wgpu saw it");
 }
 
 #[test]

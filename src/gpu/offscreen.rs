@@ -19,6 +19,25 @@ pub struct OffscreenTarget {
 }
 
 impl OffscreenTarget {
+    /// [`OffscreenTarget::new`] checked: the size against the device's limits, the
+    /// allocation (an MSAA colour and depth target of `--size` 8192×8192 is 2 GiB) inside
+    /// error scopes, so a GPU without the memory gives an error instead of a panic.
+    pub fn try_new(gpu: &Gpu, width: u32, height: u32) -> Result<OffscreenTarget, GpuError> {
+        let what = format!("the {width}×{height} offscreen image");
+        let limit = gpu.device.limits().max_texture_dimension_2d;
+        if width.max(height) > limit {
+            return Err(GpuError::TextureTooLarge {
+                what,
+                size: width.max(height),
+                limit,
+            });
+        }
+        let padded_row = (4 * width as u64).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT as u64)
+            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT as u64;
+        gpu.check_buffer_size(&format!("{what}'s readback"), padded_row * height as u64)?;
+        gpu.scoped(&what, || Self::new(gpu, width, height))
+    }
+
     pub fn new(gpu: &Gpu, width: u32, height: u32) -> OffscreenTarget {
         let size = wgpu::Extent3d {
             width,

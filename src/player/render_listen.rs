@@ -64,7 +64,7 @@ pub fn render_listen(
     stop: &AtomicBool,
 ) -> Result<ListenReport, RenderError> {
     let pipeline = HeadPipeline::offscreen(gpu, &job.rig.head, &job.rig.fat)?;
-    let target = OffscreenTarget::new(gpu, job.width, job.height);
+    let target = OffscreenTarget::try_new(gpu, job.width, job.height)?;
     std::fs::create_dir_all(&job.frames_dir)
         .map_err(|e| RenderError::Output(format!("{}: {e}", job.frames_dir.display())))?;
     let workers = std::thread::available_parallelism()

@@ -37,7 +37,7 @@ pub enum RenderError {
 /// Renders every scheduled frame; returns how many were written.
 pub fn render_offscreen(gpu: &Gpu, job: &RenderJob) -> Result<usize, RenderError> {
     let pipeline = HeadPipeline::offscreen(gpu, &job.rig.head, &job.rig.fat)?;
-    let target = OffscreenTarget::new(gpu, job.width, job.height);
+    let target = OffscreenTarget::try_new(gpu, job.width, job.height)?;
     if let Some(dir) = &job.frames_dir {
         std::fs::create_dir_all(dir)
             .map_err(|e| RenderError::Output(format!("{}: {e}", dir.display())))?;
