@@ -345,3 +345,44 @@ fn a_user_head_without_fats_is_cloned_from_the_bundled_head() {
     assert_eq!(code, 0, "{err}");
     assert_eq!(faplay::player::existing_frames(&frames), 7);
 }
+
+/// `--force` replaces an output by renaming a finished temporary file over it (a new inode),
+/// never by rewriting it in place, so an interrupted run cannot leave half a file where a
+/// good one was; and no temporary is left behind.
+#[test]
+fn outputs_are_replaced_by_rename_never_rewritten_in_place() {
+    use std::os::unix::fs::MetadataExt;
+    let dir = scratch("rename");
+    let inode = |p: &std::path::Path| std::fs::metadata(p).unwrap().ino();
+    let frames = dir.join("frames");
+    let (obj, json, glb) = (dir.join("o.obj"), dir.join("f.json"), dir.join("f.glb"));
+    let cases: Vec<(Vec<&str>, std::path::PathBuf)> = vec![
+        (vec!["pose", "-o", obj.to_str().unwrap()], obj.clone()),
+        (vec!["export", "-o", json.to_str().unwrap()], json.clone()),
+        (vec!["export", "-o", glb.to_str().unwrap()], glb.clone()),
+        (
+            vec!["render", "-o", frames.to_str().unwrap(), "--size", "16x16"],
+            frames.join("000000.png"),
+        ),
+    ];
+    for (args, file) in cases {
+        let (code, _, err) = run(&args);
+        assert_eq!(code, 0, "{args:?}: {err}");
+        let first = inode(&file);
+        let (code, _, err) = run(&[args.as_slice(), &["--force"]].concat());
+        assert_eq!(code, 0, "{args:?} --force: {err}");
+        assert_ne!(
+            inode(&file),
+            first,
+            "{args:?}: {} rewritten in place",
+            file.display()
+        );
+    }
+    let leftovers: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .chain(std::fs::read_dir(&frames).unwrap())
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains("partial"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}

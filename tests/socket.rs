@@ -333,3 +333,71 @@ fn a_reply_quoting_a_huge_fap_name_is_cut_to_max_reply() {
     }
     assert!(replies[0].contains("unknown FAP \"nnnn"));
 }
+
+/// Ctrl-C is SIGINT (the SIGTERM test above covers `kill`). The interrupt comes while most
+/// of the 120 frames are still queued for rendering: the server has read them all (it closed
+/// the connection after the last), so all 120 are written.
+#[test]
+fn ctrl_c_writes_every_frame_received_even_those_still_queued() {
+    let dir = common::scratch("socket-sigint");
+    let (child, addr) = start_listener(&dir, &[]);
+    let mut s = TcpStream::connect(addr).unwrap();
+    let lines: String = (0..120)
+        .map(|i| format!("{{\"faps\": {{\"open_jaw\": {}}}}}\n", 10 * i))
+        .collect();
+    s.write_all(lines.as_bytes()).unwrap();
+    s.shutdown(Shutdown::Write).unwrap();
+    // The server closes once it has read (and queued) every line.
+    s.set_read_timeout(Some(Duration::from_secs(60))).unwrap();
+    let mut replies = String::new();
+    s.read_to_string(&mut replies).unwrap();
+    assert_eq!(replies, "", "no errors");
+    let before = faplay::player::existing_frames(&dir);
+    println!("{before} of 120 frames on disk at the interrupt");
+    let ok = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(ok.success());
+    assert_eq!(
+        wait(child, Duration::from_secs(120)),
+        0,
+        "Ctrl-C is a clean stop"
+    );
+    assert_eq!(
+        faplay::player::existing_frames(&dir),
+        120,
+        "{before} were on disk at the interrupt"
+    );
+    let names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| !faplay::player::is_frame_name(n))
+        .collect();
+    assert!(names.is_empty(), "only frames in the folder: {names:?}");
+}
+
+#[test]
+fn render_listen_never_writes_into_a_folder_holding_frames_without_force() {
+    let dir = common::scratch("socket-refuse");
+    let frame = dir.join("000000.png");
+    std::fs::write(&frame, b"an earlier take").unwrap();
+    let out = common::faplay()
+        .args([
+            "render",
+            "--listen",
+            "127.0.0.1:0",
+            "-o",
+            dir.to_str().unwrap(),
+        ])
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("already holds 1 frames") && err.contains("--force"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(&frame).unwrap(), b"an earlier take");
+}
