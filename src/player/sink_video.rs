@@ -9,6 +9,7 @@ pub struct VideoSink {
     stdin: Option<ChildStdin>,
     partial: PathBuf,
     output: PathBuf,
+    finished: bool,
 }
 
 /// Is ffmpeg on PATH?
@@ -64,6 +65,7 @@ impl VideoSink {
             stdin: None,
             partial,
             output: output.to_path_buf(),
+            finished: false,
         };
         s.stdin = s.child.stdin.take();
         Ok(s)
@@ -78,6 +80,7 @@ impl VideoSink {
     }
 
     pub fn finish(mut self) -> Result<(), String> {
+        self.finished = true;
         drop(self.stdin.take());
         let status = self.child.wait().map_err(|e| e.to_string())?;
         if !status.success() {
@@ -89,5 +92,47 @@ impl VideoSink {
         }
         std::fs::rename(&self.partial, &self.output)
             .map_err(|e| format!("{}: {e}", self.output.display()))
+    }
+}
+
+/// A sink dropped before `finish` (the render failed): ffmpeg is stopped and its partial file
+/// removed, so neither a half video nor a stray temporary is left; `output` is untouched.
+impl Drop for VideoSink {
+    fn drop(&mut self) {
+        if self.finished {
+            return;
+        }
+        drop(self.stdin.take());
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+        let _ = std::fs::remove_file(&self.partial);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_video_abandoned_midway_leaves_the_old_file_and_no_partial() {
+        if !ffmpeg_available() {
+            eprintln!("skipped: no ffmpeg on PATH");
+            return;
+        }
+        let dir = std::env::temp_dir().join(format!("faplay-video-drop-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let out = dir.join("take.mp4");
+        std::fs::write(&out, b"the good take").unwrap();
+        let mut sink = VideoSink::start(&out, 16, 16, 25.0).unwrap();
+        sink.push(&image::RgbaImage::new(16, 16)).unwrap();
+        drop(sink);
+        assert_eq!(std::fs::read(&out).unwrap(), b"the good take");
+        assert_eq!(
+            std::fs::read_dir(&dir).unwrap().count(),
+            1,
+            "no partial left"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
