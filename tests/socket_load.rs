@@ -165,3 +165,64 @@ fn bench_socket_load_prints_the_table() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--socket-load 0"));
 }
+
+/// A client that never reads while its replies pile up: once the kernel's buffers are full
+/// the server's reply times out (200 ms), the client is muted (its later replies dropped, not
+/// queued), and the server keeps reading it and serving another client meanwhile. With the
+/// default 100-error limit this is out of reach on loopback (100 × 256 bytes fit the socket
+/// buffers), so the limit is lifted here.
+#[test]
+fn a_reader_that_never_reads_is_muted_once_its_buffers_fill() {
+    let _turn = RSS.lock().unwrap_or_else(|e| e.into_inner());
+    const LINES: u64 = 100_000;
+    let server = SocketServer::bind(
+        "127.0.0.1:0".parse().unwrap(),
+        ServerOptions {
+            max_errors: usize::MAX,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let addr = server.local_addr();
+    let before = rss_kib().unwrap();
+    let spammer = std::thread::spawn(move || {
+        let mut s = TcpStream::connect(addr).unwrap();
+        let line = format!("{{\"faps\": {{\"no_such_fap_{}\": 1}}}}\n", "z".repeat(200));
+        let burst = line.repeat(1000);
+        for _ in 0..LINES / 1000 {
+            s.write_all(burst.as_bytes()).unwrap();
+        }
+        s.shutdown(Shutdown::Write).unwrap();
+        // Only now read: the server closes after the last line.
+        let mut sink = Vec::new();
+        let _ = s.read_to_end(&mut sink);
+    });
+    // Meanwhile a well-behaved client is served.
+    let deadline = Instant::now() + Duration::from_secs(120);
+    let mut good = TcpStream::connect(addr).unwrap();
+    good.write_all(b"{\"faps\": {\"open_jaw\": 11}}\n").unwrap();
+    let sent = Instant::now();
+    let mut served = None;
+    while served.is_none() && Instant::now() < deadline {
+        if let Ok(Event::Frame { frame, .. }) =
+            server.events().recv_timeout(Duration::from_millis(50))
+        {
+            if frame.value(3) == Some(11.0) {
+                served = Some(sent.elapsed());
+            }
+        }
+    }
+    spammer.join().unwrap();
+    while server.stats().errors < LINES && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let stats = server.stats();
+    let growth = rss_kib().unwrap().saturating_sub(before);
+    println!("{stats:?}, RSS +{growth} KiB, good frame after {served:?}");
+    let served = served.expect("the good client's frame arrived");
+    assert!(served < Duration::from_secs(5), "served after {served:?}");
+    assert_eq!(stats.errors, LINES, "{stats:?}");
+    assert!(stats.replies_dropped > 0, "never muted: {stats:?}");
+    assert_eq!(stats.replies + stats.replies_dropped, LINES, "{stats:?}");
+    assert!(growth < 16 * 1024, "RSS grew by {growth} KiB");
+}
