@@ -5,6 +5,7 @@ mod bench_player;
 mod bench_socket;
 pub mod load_sfm;
 mod pose_threads;
+mod socket_load;
 mod subdivide_head;
 mod table;
 mod warp_head;
@@ -23,6 +24,10 @@ pub use load_sfm::{
     sfm_blendshapes_from_bytes, sfm_feature_points,
 };
 pub use pose_threads::pose_threads;
+pub use socket_load::{
+    LoadOptions, LoadReport, Manner, RSS_SLACK_KIB, SenderResult, per_client_bound_kib, rss_kib,
+    sender_frame, socket_load,
+};
 pub use subdivide_head::subdivide_rig;
 pub use table::{BenchReport, GpuTiming, HeadResult, TARGET_FPS, core_count, cpu_model};
 pub use warp_head::{Origin, Warp, WarpKind, WarpedHead, warp_head};
