@@ -205,3 +205,76 @@ fn upper_lip_faps_barely_move_ictfacekits_lower_lip() {
         }
     }
 }
+
+/// The fidelity benchmark's case (a1) at test size: Song cloned onto a re-triangulated,
+/// warped copy of itself, scored against the warp of its own motion.
+fn warped_song_scores(interpolator: Interpolator) -> faplay::bench::ComboScore {
+    use faplay::bench::*;
+    let song = song_with_nose_bottom().unwrap();
+    let faps = [4u8, 5, 19, 20, 21, 22, 31, 51, 52];
+    let case = warped_case(
+        "a1",
+        "Song",
+        song,
+        WarpKind::StretchBend,
+        &faps,
+        &|rig, fap| value_moving(rig, fap, 0.03),
+        false,
+    );
+    score_case(
+        &case,
+        &CloneOptions {
+            interpolator,
+            ..Default::default()
+        },
+    )
+}
+
+#[test]
+fn regression_songs_eyelid_meshes_stayed_still_when_cloned() {
+    // Cloning only the skin left Song's separate eyelid meshes still: FAPs 19-22 were 33 % off.
+    // Every mesh now takes the tables of the source mesh of its role.
+    let score = warped_song_scores(Interpolator::Wu);
+    for s in score.faps.iter().filter(|s| (19..=22).contains(&s.fap)) {
+        assert!(
+            s.relative < 0.1,
+            "FAP {}: {:.1} % off",
+            s.fap,
+            100.0 * s.relative
+        );
+    }
+}
+
+#[test]
+fn regression_lip_contact_vertices_took_the_other_lips_motion() {
+    // Vertices where Song's lips meet lay just below the straight lip line and took the lower
+    // lip's motion (13 % bleed for FAP 5, 46 % error for FAP 4); surface distance from 2.2 and
+    // 2.3 now decides their side.
+    for interpolator in [Interpolator::Wu, Interpolator::Bspline] {
+        let score = warped_song_scores(interpolator);
+        assert!(score.failed.is_none(), "{:?}", score.failed);
+        for s in &score.faps {
+            assert!(
+                s.bleed.is_none_or(|b| b < 0.01),
+                "{interpolator:?} FAP {}: bleed {:?}",
+                s.fap,
+                s.bleed
+            );
+            // Before the fix: FAP 4 46 %, FAP 5 31 % off.
+            if [4, 5].contains(&s.fap) {
+                assert!(
+                    s.relative < 0.1,
+                    "{interpolator:?} FAP {}: {:.1} % off",
+                    s.fap,
+                    100.0 * s.relative
+                );
+            }
+        }
+        // Goal of the benchmark: no vertex off by more than 2 % of the diagonal (these FAPs).
+        assert!(
+            score.max_pct() < 2.0,
+            "{interpolator:?}: max error {:.2} % of the diagonal",
+            score.max_pct()
+        );
+    }
+}

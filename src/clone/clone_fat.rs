@@ -430,11 +430,33 @@ pub fn clone_fat(
     tfp: &FeaturePoints,
     options: &CloneOptions,
 ) -> Result<(Fat, CloneReport), CloneError> {
+    clone_fat_with_progress(source, target, tfp, options, &|_, _| {})
+}
+
+/// The stages [`clone_fat_with_progress`] reports, in order.
+pub const CLONE_STAGES: [&str; 5] = [
+    "feature points",
+    "fit F and G",
+    "correspondence",
+    "displacements",
+    "rigid parts",
+];
+
+/// [`clone_fat`], calling `progress(stage, done)` as each of [`CLONE_STAGES`] ends (for a
+/// progress bar: correspondence dominates on dense heads).
+pub fn clone_fat_with_progress(
+    source: &Rig,
+    target: &Head,
+    tfp: &FeaturePoints,
+    options: &CloneOptions,
+    progress: &dyn Fn(&'static str, usize),
+) -> Result<(Fat, CloneReport), CloneError> {
     let mut report = CloneReport::default();
     let mut stage = Instant::now();
     let mut lap = |name: &'static str, report: &mut CloneReport| {
         report.stages.push((name, stage.elapsed()));
         stage = Instant::now();
+        progress(name, report.stages.len());
     };
     let target_skin = crate::rig::skin_mesh(tfp, target);
     if target.meshes[target_skin].triangles.is_empty() {
@@ -561,8 +583,9 @@ pub fn clone_fat(
                 true;
         }
     }
-    let skin_points: Vec<Option<SurfacePoint>> = (0..tmesh.positions.len() as u32)
-        .map(|v| {
+    let skin_points: Vec<Option<SurfacePoint>> = par_map(tmesh.positions.len(), |v| {
+        let v = v as u32;
+        {
             let sp = SurfacePoint::at_vertex(target_skin, tmesh, v)?;
             if !carries[component[v as usize] as usize] {
                 return None;
@@ -575,8 +598,8 @@ pub fn clone_fat(
                 _ => None,
             };
             by_side.unwrap_or(&closest).query(x).map(|(c, _)| c)
-        })
-        .collect();
+        }
+    });
     let mut parts = vec![Correspondence {
         target_mesh: target_skin,
         anchors: skin_points
@@ -633,8 +656,8 @@ pub fn clone_fat(
                 parts.last_mut().expect("just pushed")
             }
         };
-        for &v in &piece.vertices {
-            part.anchors[v as usize] = f_of(piece.target_mesh, v as usize)
+        let found = par_map(piece.vertices.len(), |i| {
+            f_of(piece.target_mesh, piece.vertices[i] as usize)
                 .and_then(|x| finder.query(x))
                 .and_then(|(point, _)| {
                     let p = point.position(&source.head);
@@ -646,7 +669,10 @@ pub fn clone_fat(
                         on_skin,
                         offset: p - on_skin.position(&source.head),
                     })
-                });
+                })
+        });
+        for (&v, a) in piece.vertices.iter().zip(found) {
+            part.anchors[v as usize] = a;
         }
     }
     lap("correspondence", &mut report);
@@ -700,7 +726,7 @@ struct PieceMatch {
 /// Pairs the target's other parts with the source parts whose tables they take, by role:
 /// every target mesh other than the skin, and every connected piece of the skin without
 /// feature points (`free`: eyeballs, teeth, gums, tongue in a one-mesh head such as
-/// ICT-FaceKit). A mesh of the same name (any case) matches first; else the source piece
+/// ICT-FaceKit; they match pieces of the source's skin mesh only). A mesh of the same name (any case) matches first; else the source piece
 /// nearest to where F maps the target piece (mean distance of a sample of its vertices under
 /// 2 % of the source's diagonal), unless that is the face itself. A match without tables, or
 /// none, takes no table motion (rigid parts may still move it).
@@ -767,33 +793,39 @@ fn match_pieces(
         }
     }
     let limit = 0.02 * source.head.diagonal();
-    let nearest = |tm: usize, vertices: &[u32]| -> Option<(&SourcePiece, f32)> {
-        // NOTE: 64 vertices spread over the piece tell its place well enough and keep
-        // matching cheap for dense meshes.
-        let step = (vertices.len() / 64).max(1);
-        let sample: Vec<Vec3> = vertices
-            .iter()
-            .step_by(step)
-            .filter_map(|&v| f_of(tm, v as usize))
-            .collect();
-        if sample.is_empty() {
-            return None;
-        }
-        pieces
-            .iter()
-            .map(|p| {
-                let d = sample
-                    .iter()
-                    .map(|&x| p.finder.query(x).map_or(f32::INFINITY, |(_, d)| d))
-                    .sum::<f32>()
-                    / sample.len() as f32;
-                (p, d)
-            })
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-    };
+    let nearest =
+        |tm: usize, vertices: &[u32], within: Option<usize>| -> Option<(&SourcePiece, f32)> {
+            // NOTE: 64 vertices spread over the piece tell its place well enough and keep
+            // matching cheap for dense meshes.
+            let step = (vertices.len() / 64).max(1);
+            let sample: Vec<Vec3> = vertices
+                .iter()
+                .step_by(step)
+                .filter_map(|&v| f_of(tm, v as usize))
+                .collect();
+            if sample.is_empty() {
+                return None;
+            }
+            pieces
+                .iter()
+                .filter(|p| within.is_none_or(|m| p.mesh == m))
+                .map(|p| {
+                    let d = sample
+                        .iter()
+                        .map(|&x| p.finder.query(x).map_or(f32::INFINITY, |(_, d)| d))
+                        .sum::<f32>()
+                        / sample.len() as f32;
+                    (p, d)
+                })
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+        };
     let mut out = Vec::new();
-    let mut take = |tm: usize, vertices: Vec<u32>, what: String, out: &mut Vec<PieceMatch>| {
-        if let Some((p, d)) = nearest(tm, &vertices) {
+    let mut take = |tm: usize,
+                    vertices: Vec<u32>,
+                    within: Option<usize>,
+                    what: String,
+                    out: &mut Vec<PieceMatch>| {
+        if let Some((p, d)) = nearest(tm, &vertices, within) {
             if d < limit && !p.face && p.tables {
                 report.warnings.push(format!(
                     "{what} takes the tables of a piece of source mesh {:?} (mean distance {d:.3} under F)",
@@ -825,7 +857,13 @@ fn match_pieces(
                 source_triangles: None,
             }),
             Some(_) => {}
-            None => take(tm, all, format!("target mesh {:?}", mesh.name), &mut out),
+            None => take(
+                tm,
+                all,
+                None,
+                format!("target mesh {:?}", mesh.name),
+                &mut out,
+            ),
         }
     }
     let mut by: std::collections::BTreeMap<u32, Vec<u32>> = Default::default();
@@ -834,9 +872,13 @@ fn match_pieces(
     }
     for (_, vertices) in by {
         let n = vertices.len();
+        // Pieces of the skin mesh match pieces of the source's skin mesh only: a head built
+        // like the target (ICT onto ICT). Song's mouth interior lies nearer to ICT's teeth
+        // than Song's teeth do and moves with the upper lip; it must not move them.
         take(
             target_skin,
             vertices,
+            Some(source.skin),
             format!("a {n}-vertex piece of the target skin without feature points"),
             &mut out,
         );
@@ -976,6 +1018,35 @@ fn clone_tables(
     meshes
 }
 
+/// `(0..n).map(f).collect()` over the machine's cores: correspondence is one independent
+/// BVH query and interpolant evaluation per vertex, the dominant cost on dense heads.
+fn par_map<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync) -> Vec<T> {
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |t| t.get())
+        .min(16);
+    // NOTE: below a few thousand items threads cost more than they save.
+    if threads < 2 || n < 4096 {
+        return (0..n).map(f).collect();
+    }
+    let chunk = n.div_ceil(threads);
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                let f = &f;
+                scope.spawn(move || {
+                    (t * chunk..((t + 1) * chunk).min(n))
+                        .map(f)
+                        .collect::<Vec<T>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().expect("a correspondence worker panicked"))
+            .collect()
+    })
+}
+
 /// Connected piece of each vertex (#V labels in 0..#V), joined through triangles.
 fn connected_components(vertices: usize, triangles: &[[u32; 3]]) -> Vec<u32> {
     fn find(parent: &mut [u32], mut v: u32) -> u32 {
@@ -1031,7 +1102,7 @@ impl LipLine {
     }
 
     /// The side of every vertex of mesh `m` (#V). Inside the band, the lip whose inner
-    /// midpoint (2.2 upper, 2.3 lower) is nearer along the surface: Vila Mani & Ostermann's
+    /// midpoint (2.2 upper, 2.3 lower) is clearly nearer along the surface: Vila Mani & Ostermann's
     /// reason for surface distance — paths do not cross the mouth's slit, while a straight
     /// line through the lips misjudges vertices at the contact. Where neither point is
     /// reachable (a closed mesh piece without them), the side of the line.
@@ -1058,13 +1129,11 @@ impl LipLine {
             .enumerate()
             .map(|(v, &g)| match g {
                 LipSide::Neither => LipSide::Neither,
-                _ if du[v].is_finite() || dl[v].is_finite() => {
-                    if du[v] <= dl[v] {
-                        LipSide::Upper
-                    } else {
-                        LipSide::Lower
-                    }
-                }
+                // NOTE: only a 2:1 decision counts. Where a mouth socket joins the lips'
+                // inner sides (ICT-FaceKit) paths from 2.2 reach the lower lip nearly as fast
+                // as from 2.3, and the line's side is the better guess.
+                _ if du[v] * 2.0 < dl[v] => LipSide::Upper,
+                _ if dl[v] * 2.0 < du[v] => LipSide::Lower,
                 _ => g,
             })
             .collect()

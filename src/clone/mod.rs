@@ -6,7 +6,8 @@ mod rbf;
 
 pub use bspline::BsplineFfd;
 pub use clone_fat::{
-    CloneError, CloneOptions, CloneReport, Distance, Interpolator, MIN_PAIRS, Motion, clone_fat,
+    CLONE_STAGES, CloneError, CloneOptions, CloneReport, Distance, Interpolator, MIN_PAIRS, Motion,
+    clone_fat, clone_fat_with_progress,
 };
 pub use geodesic::EdgeGraph;
 pub use rbf::{Kernel, Rbf, RbfError};

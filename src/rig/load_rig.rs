@@ -177,12 +177,24 @@ pub fn load_rig(request: &RigRequest) -> Result<Rig, RigError> {
         }
         (None, None) => {
             let source = load_source(request)?;
-            let (fat, report) = crate::clone::clone_fat(&source, &head, &points, &request.clone)
-                .map_err(|error| RigError::Clone {
-                    head: name,
-                    from: source.head.source.clone(),
-                    error,
-                })?;
+            let bar = clone_progress_bar(&source.head.source, &name);
+            let cloned = crate::clone::clone_fat_with_progress(
+                &source,
+                &head,
+                &points,
+                &request.clone,
+                &|stage, done| {
+                    bar.set_position(done as u64);
+                    let next = crate::clone::CLONE_STAGES.get(done).unwrap_or(&stage);
+                    bar.set_message(*next);
+                },
+            );
+            bar.finish_and_clear();
+            let (fat, report) = cloned.map_err(|error| RigError::Clone {
+                head: name,
+                from: source.head.source.clone(),
+                error,
+            })?;
             warnings.extend(report.dropped.iter().cloned());
             warnings.extend(report.warnings.iter().cloned());
             let origin = FatOrigin::Cloned(source.head.source.clone());
@@ -285,4 +297,20 @@ pub fn is_head_file(path: &Path) -> bool {
             .as_deref(),
         Some("wrl" | "obj" | "gltf" | "glb")
     )
+}
+
+/// A bar over the cloning stages on stderr (hidden when stderr is not a terminal), ticking
+/// while a stage runs.
+fn clone_progress_bar(from: &str, onto: &str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(crate::clone::CLONE_STAGES.len() as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} cloning FATs {prefix} [{bar:20}] {pos}/{len} {msg} ({elapsed})",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_prefix(format!("from {from} onto {onto}"));
+    bar.set_message(crate::clone::CLONE_STAGES[0]);
+    bar.enable_steady_tick(std::time::Duration::from_millis(120));
+    bar
 }
