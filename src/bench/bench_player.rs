@@ -132,6 +132,15 @@ pub fn run_bench(gpu: &Gpu, options: &BenchOptions) -> Result<BenchReport, Bench
             timing,
             threads,
         )?,
+        measure_head(
+            gpu,
+            "ICT-FaceKit cloned from Song, every FAP active",
+            &ict_cloned()?,
+            &every_fap_values(WARMUP_FRAMES + options.frames),
+            options,
+            timing,
+            threads,
+        )?,
     ];
     Ok(BenchReport {
         adapter: gpu.adapter_name(),
@@ -367,4 +376,38 @@ mod tests {
         assert!(changed > 150, "{changed} of 199 frames change");
         assert!(v.iter().any(|f| f.iter().any(|&x| x != 0.0)));
     }
+}
+
+/// The shipped ICT-FaceKit head (26,719 vertices) with FATs cloned from Song at load time, as
+/// a user's own head plays (read from the checkout faplay was built in).
+fn ict_cloned() -> Result<Rig, BenchError> {
+    let request = crate::rig::RigRequest {
+        head: Some(
+            concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/assets/ict-facekit/generic_neutral_mesh.obj"
+            )
+            .into(),
+        ),
+        ..Default::default()
+    };
+    Ok(crate::rig::load_rig(&request)?)
+}
+
+/// `n` frames in which every low-level FAP (3-68) is non-zero and changes every frame: each
+/// swings at its own rate through a quarter of its default coding range, so no table is
+/// skipped (the three.js comparison in the issue drives 66 morph targets at once).
+fn every_fap_values(n: usize) -> Vec<FapValues> {
+    (0..n)
+        .map(|k| {
+            let mut v: FapValues = [0.0; crate::mpeg4::NUM_FAPS];
+            for (i, x) in v.iter_mut().enumerate().skip(2) {
+                let range = crate::mpeg4::CODING_RANGE[i];
+                let phase = 0.37 * k as f32 + 0.61 * i as f32;
+                // NOTE: 0.1 keeps the swing off zero, so the evaluator skips no entry.
+                *x = 0.25 * range * (0.1 + 0.9 * phase.sin().abs());
+            }
+            v
+        })
+        .collect()
 }

@@ -532,6 +532,21 @@ pub fn clone_fat_with_progress(
     let smesh_skin = &source.head.meshes[source.skin];
     let closest =
         ClosestPoint::new(source.skin, smesh_skin).ok_or(CloneError::NoSkin { which: "source" })?;
+    // The face's own pieces of the source skin: a one-mesh source (ICT-FaceKit) also holds
+    // eyeballs and teeth there, and upper-lid vertices must not project onto the eyeball.
+    let s_component = connected_components(smesh_skin.positions.len(), &smesh_skin.triangles);
+    let mut s_carries = vec![false; smesh_skin.positions.len()];
+    for p in &pairs {
+        if !["3.5", "3.6"].contains(&p.label.as_str()) {
+            let v = smesh_skin.triangles[p.source.triangle as usize][0] as usize;
+            s_carries[s_component[v] as usize] = true;
+        }
+    }
+    let s_face: Vec<u32> = (0..smesh_skin.triangles.len() as u32)
+        .filter(|&t| s_carries[s_component[smesh_skin.triangles[t as usize][0] as usize] as usize])
+        .collect();
+    let face_closest = ClosestPoint::over(source.skin, smesh_skin, s_face.clone())
+        .ok_or(CloneError::NoSkin { which: "source" })?;
     let s_lips = LipLine::of(&source.feature_points, &source.head);
     let t_lips = LipLine::of(tfp, target);
     let t_sides = t_lips
@@ -553,7 +568,9 @@ pub fn clone_fat_with_progress(
                 }
             };
             let keep = |not: LipSide| -> Vec<u32> {
-                (0..smesh_skin.triangles.len() as u32)
+                s_face
+                    .iter()
+                    .copied()
                     .filter(|&t| side_of(&smesh_skin.triangles[t as usize]) != not)
                     .collect()
             };
@@ -583,10 +600,11 @@ pub fn clone_fat_with_progress(
                 true;
         }
     }
+    let at_vertex = SurfacePoint::at_vertices(target_skin, tmesh);
     let skin_points: Vec<Option<SurfacePoint>> = par_map(tmesh.positions.len(), |v| {
         let v = v as u32;
         {
-            let sp = SurfacePoint::at_vertex(target_skin, tmesh, v)?;
+            let sp = at_vertex[v as usize]?;
             if !carries[component[v as usize] as usize] {
                 return None;
             }
@@ -597,7 +615,7 @@ pub fn clone_fat_with_progress(
                 (Some((_, Some(lower))), LipSide::Lower) => Some(lower),
                 _ => None,
             };
-            by_side.unwrap_or(&closest).query(x).map(|(c, _)| c)
+            by_side.unwrap_or(&face_closest).query(x).map(|(c, _)| c)
         }
     });
     let mut parts = vec![Correspondence {
@@ -1124,6 +1142,7 @@ impl LipLine {
         let cutoff = 4.0 * self.band;
         let du = graph.distances_from(mesh, &positions, upper, cutoff);
         let dl = graph.distances_from(mesh, &positions, lower, cutoff);
+        let normals = vertex_normals(&positions, &mesh.triangles);
         geometric
             .iter()
             .enumerate()
@@ -1131,25 +1150,43 @@ impl LipLine {
                 LipSide::Neither => LipSide::Neither,
                 // NOTE: only a 2:1 decision counts. Where a mouth socket joins the lips'
                 // inner sides (ICT-FaceKit) paths from 2.2 reach the lower lip nearly as fast
-                // as from 2.3, and the line's side is the better guess.
+                // as from 2.3.
                 _ if du[v] * 2.0 < dl[v] => LipSide::Upper,
                 _ if dl[v] * 2.0 < du[v] => LipSide::Lower,
+                // Close to the contact the lips face each other: the upper lip's surface looks
+                // down, the lower lip's up, wherever the contact curves away from the line.
+                // NOTE: a third of the band and |n.y| > 0.5 keep this to the lips' inner
+                // rims; the outer lips face forward.
+                _ if self.offset(positions[v]).abs() < self.band / 3.0
+                    && normals[v].y.abs() > 0.5 =>
+                {
+                    if normals[v].y < 0.0 {
+                        LipSide::Upper
+                    } else {
+                        LipSide::Lower
+                    }
+                }
                 _ => g,
             })
             .collect()
     }
 
-    fn side(&self, p: Vec3) -> LipSide {
-        if p.x <= self.right.x || p.x >= self.left.x {
-            return LipSide::Neither;
-        }
+    /// Height of `p` above the line (face frame).
+    fn offset(&self, p: Vec3) -> f32 {
         let (a, b) = if p.x < self.middle.x {
             (self.right, self.middle)
         } else {
             (self.middle, self.left)
         };
         let t = ((p.x - a.x) / (b.x - a.x).max(f32::MIN_POSITIVE)).clamp(0.0, 1.0);
-        let dy = p.y - (a.y + (b.y - a.y) * t);
+        p.y - (a.y + (b.y - a.y) * t)
+    }
+
+    fn side(&self, p: Vec3) -> LipSide {
+        if p.x <= self.right.x || p.x >= self.left.x {
+            return LipSide::Neither;
+        }
+        let dy = self.offset(p);
         if dy.abs() > self.band {
             LipSide::Neither
         } else if dy >= 0.0 {
@@ -1158,6 +1195,19 @@ impl LipLine {
             LipSide::Lower
         }
     }
+}
+
+/// Area-weighted vertex normals (#V unit vectors; zero for unused vertices).
+fn vertex_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
+    let mut n = vec![Vec3::ZERO; positions.len()];
+    for t in triangles {
+        let [a, b, c] = t.map(|v| positions[v as usize]);
+        let area2 = (b - a).cross(c - a);
+        for &v in t {
+            n[v as usize] += area2;
+        }
+    }
+    n.iter().map(|v| v.normalize_or_zero()).collect()
 }
 
 /// Umbrella-operator curvature per vertex: |v − mean of its neighbours| / mean edge², a

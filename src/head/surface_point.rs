@@ -31,6 +31,26 @@ impl SurfacePoint {
         })
     }
 
+    /// [`SurfacePoint::at_vertex`] for every vertex at once (#V), in one pass over the
+    /// triangles: per-vertex calls cost O(#T) each, quadratic over a dense head.
+    pub fn at_vertices(mesh_index: usize, mesh: &Mesh) -> Vec<Option<SurfacePoint>> {
+        let mut out: Vec<Option<SurfacePoint>> = vec![None; mesh.positions.len()];
+        for (t, tri) in mesh.triangles.iter().enumerate() {
+            for (k, &v) in tri.iter().enumerate() {
+                if let Some(slot) = out.get_mut(v as usize).filter(|s| s.is_none()) {
+                    let mut barycentric = [0.0; 3];
+                    barycentric[k] = 1.0;
+                    *slot = Some(SurfacePoint {
+                        mesh: mesh_index,
+                        triangle: t as u32,
+                        barycentric,
+                    });
+                }
+            }
+        }
+        out
+    }
+
     /// Position in mesh-local coordinates, given the mesh's (possibly deformed) #V positions.
     pub fn locate(&self, positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec3 {
         let tri = triangles[self.triangle as usize];
@@ -83,6 +103,24 @@ pub fn barycentric(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> [f32; 3] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn at_vertices_is_at_vertex_for_every_vertex() {
+        // Vertex 4 is on no triangle; 5 is out of every triangle's range too.
+        let mesh = Mesh::new(
+            "m",
+            vec![Vec3::ZERO; 6],
+            vec![[0, 1, 2], [2, 1, 3], [3, 0, 2]],
+        );
+        let all = SurfacePoint::at_vertices(0, &mesh);
+        for v in 0..6u32 {
+            assert_eq!(
+                all[v as usize],
+                SurfacePoint::at_vertex(0, &mesh, v),
+                "vertex {v}"
+            );
+        }
+    }
 
     #[test]
     fn barycentric_reproduces_the_point() {
