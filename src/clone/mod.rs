@@ -1,6 +1,7 @@
 //! Cloning FATs from a source head onto a target head (Vila Mani & Ostermann).
 mod bspline;
 mod clone_fat;
+mod fast_marching;
 mod geodesic;
 mod rbf;
 
@@ -8,5 +9,6 @@ pub use bspline::BsplineFfd;
 pub use clone_fat::{
     CloneError, CloneOptions, CloneReport, Distance, Interpolator, MIN_PAIRS, Motion, clone_fat,
 };
+pub use fast_marching::FastMarching;
 pub use geodesic::EdgeGraph;
 pub use rbf::{Kernel, Rbf, RbfError};

@@ -1,0 +1,511 @@
+//! Surface distances from feature points by fast marching on the triangle mesh, truncated.
+//!
+//! Kimmel & Sethian 1998, "Computing geodesic paths on manifolds" (PNAS 95): Dijkstra's order
+//! of acceptance, but a vertex is reached across a triangle whose other two corners are known,
+//! not only along edges. Edge paths (`EdgeGraph`) overestimate by up to √2 − 1 across a
+//! missing diagonal and ~8 % on average on regular grids; across-triangle updates are first-
+//! order accurate, so the error shrinks with the edge length instead of staying a fixed ratio.
+//!
+//! The triangle update places the wave's source where it is at distances `dA`, `dB` from the
+//! two known corners (a "virtual source", Novotni & Klein 2002, "Computing geodesic distances on
+//! triangular meshes", WSCG) rather than fitting a plane wave: it is exact on a plane whenever
+//! the known values are, so the only error on flat patches comes from edge fallbacks, and on a
+//! curved surface from the curvature the unfolding ignores.
+//!
+//! Seeds are surface points: their triangle's corners start at their straight-line distance, so
+//! a point inside a triangle needs no inserted vertex (and the first ring is exact on a plane).
+
+use crate::head::{Mesh, SurfacePoint};
+use glam::Vec3;
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+use std::sync::atomic::{AtomicUsize, Ordering as AtomicOrdering};
+
+/// One triangle `v a b` seen from its corner `v`, with its edge lengths.
+#[derive(Clone, Copy)]
+struct Corner {
+    a: u32,
+    b: u32,
+    /// |v a|, |v b|, |a b|.
+    va: f32,
+    vb: f32,
+    ab: f32,
+}
+
+/// Triangle rings of a mesh for fast marching, built once per mesh and shared by all rows.
+pub struct FastMarching {
+    offsets: Vec<u32>,
+    corners: Vec<Corner>,
+}
+
+impl FastMarching {
+    /// Rings of `triangles` over `positions` (#V, any frame), lengths Euclidean. Degenerate
+    /// triangles (a repeated index) are skipped; zero-area ones with distinct corners stay and
+    /// only ever contribute edge updates.
+    pub fn new(positions: &[Vec3], triangles: &[[u32; 3]]) -> FastMarching {
+        let n = positions.len();
+        let proper = |t: &&[u32; 3]| t[0] != t[1] && t[1] != t[2] && t[2] != t[0];
+        let mut offsets = vec![0u32; n + 1];
+        for t in triangles.iter().filter(proper) {
+            for &v in t {
+                offsets[v as usize + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            offsets[i + 1] += offsets[i];
+        }
+        let mut fill = offsets.clone();
+        let blank = Corner {
+            a: 0,
+            b: 0,
+            va: 0.0,
+            vb: 0.0,
+            ab: 0.0,
+        };
+        let mut corners = vec![blank; offsets[n] as usize];
+        let len = |i: u32, j: u32| positions[i as usize].distance(positions[j as usize]);
+        for t in triangles.iter().filter(proper) {
+            for k in 0..3 {
+                let (v, a, b) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
+                corners[fill[v as usize] as usize] = Corner {
+                    a,
+                    b,
+                    va: len(v, a),
+                    vb: len(v, b),
+                    ab: len(a, b),
+                };
+                fill[v as usize] += 1;
+            }
+        }
+        FastMarching { offsets, corners }
+    }
+
+    fn ring(&self, v: u32) -> &[Corner] {
+        &self.corners[self.offsets[v as usize] as usize..self.offsets[v as usize + 1] as usize]
+    }
+
+    /// Distances (#V) from `seeds` (vertex, initial distance), `f32::INFINITY` beyond `cutoff`
+    /// or where the surface does not connect.
+    pub fn distances(&self, seeds: &[(u32, f32)], cutoff: f32) -> Vec<f32> {
+        let n = self.offsets.len() - 1;
+        let mut dist = vec![f32::INFINITY; n];
+        let mut done = vec![false; n];
+        let mut heap = BinaryHeap::new();
+        for &(v, d) in seeds {
+            if d < dist[v as usize] && d <= cutoff {
+                dist[v as usize] = d;
+                heap.push(Item(d, v));
+            }
+        }
+        while let Some(Item(d, v)) = heap.pop() {
+            if done[v as usize] || d > dist[v as usize] {
+                continue;
+            }
+            done[v as usize] = true;
+            for c in self.ring(v) {
+                // Each of the triangle's other corners, reached from v along the edge, or across
+                // the triangle when the third corner is known too.
+                for (target, other, to_target, to_other) in
+                    [(c.a, c.b, c.va, c.vb), (c.b, c.a, c.vb, c.va)]
+                {
+                    if done[target as usize] {
+                        continue;
+                    }
+                    let mut nd = d + to_target;
+                    if done[other as usize] {
+                        let across =
+                            across_triangle(d, dist[other as usize], to_other, to_target, c.ab);
+                        if let Some(t) = across {
+                            nd = nd.min(t);
+                        }
+                    }
+                    if nd < dist[target as usize] && nd <= cutoff {
+                        dist[target as usize] = nd;
+                        heap.push(Item(nd, target));
+                    }
+                }
+            }
+        }
+        dist
+    }
+
+    /// Distances from a surface point of `mesh` (its triangle's corners seed the march).
+    pub fn distances_from(
+        &self,
+        mesh: &Mesh,
+        positions: &[Vec3],
+        at: &SurfacePoint,
+        cutoff: f32,
+    ) -> Vec<f32> {
+        self.distances(&seeds_of(mesh, positions, at), cutoff)
+    }
+
+    /// One row of `distances_from` per point, on `threads` threads (rows are independent; each
+    /// thread takes the next unclaimed point, so uneven truncation still balances).
+    pub fn rows_from(
+        &self,
+        mesh: &Mesh,
+        positions: &[Vec3],
+        points: &[SurfacePoint],
+        cutoff: f32,
+        threads: usize,
+    ) -> Vec<Vec<f32>> {
+        let next = AtomicUsize::new(0);
+        let work = || {
+            let mut out = Vec::new();
+            loop {
+                let i = next.fetch_add(1, AtomicOrdering::Relaxed);
+                let Some(sp) = points.get(i) else { break };
+                out.push((i, self.distances_from(mesh, positions, sp, cutoff)));
+            }
+            out
+        };
+        let threads = threads.clamp(1, points.len().max(1));
+        let mut rows: Vec<Option<Vec<f32>>> = vec![None; points.len()];
+        std::thread::scope(|s| {
+            let handles: Vec<_> = (1..threads).map(|_| s.spawn(work)).collect();
+            let mine = work();
+            for (i, row) in mine
+                .into_iter()
+                .chain(handles.into_iter().flat_map(|h| h.join().unwrap()))
+            {
+                rows[i] = Some(row);
+            }
+        });
+        rows.into_iter().map(Option::unwrap).collect()
+    }
+}
+
+/// The corners of `at`'s triangle at their straight-line distance to it.
+fn seeds_of(mesh: &Mesh, positions: &[Vec3], at: &SurfacePoint) -> Vec<(u32, f32)> {
+    let tri = mesh.triangles[at.triangle as usize];
+    let p = at.locate(positions, &mesh.triangles);
+    tri.iter()
+        .map(|&v| (v, p.distance(positions[v as usize])))
+        .collect()
+}
+
+/// Distance at C across triangle A B C from known `da` at A and `db` at B, with |AB| = `c`,
+/// |AC| = `b`, |BC| = `a`; `None` when the wave does not enter C through edge AB (the caller
+/// then keeps the edge updates, Kimmel & Sethian 1998's fallback for the non-causal case).
+fn across_triangle(da: f32, db: f32, c: f32, b: f32, a: f32) -> Option<f32> {
+    // f64: the virtual source's height is a difference of squares of distances that can be
+    // hundreds of edges long; in f32 it would cancel to noise for sources nearly in line with AB.
+    let (da, db, c, b, a) = (da as f64, db as f64, c as f64, b as f64, a as f64);
+    if c <= 0.0 {
+        return None;
+    }
+    // A at the origin, B on +x, C above the x axis.
+    let cx = (b * b - a * a + c * c) / (2.0 * c);
+    let cy = (b * b - cx * cx).max(0.0).sqrt();
+    // The virtual source S, at distances da from A and db from B, unfolded below AB.
+    let sx = (da * da - db * db + c * c) / (2.0 * c);
+    let sy2 = da * da - sx * sx;
+    if sy2 < 0.0 {
+        // |da − db| > c: the known values contradict the triangle inequality along AB (edge-
+        // path overestimates upstream); no planar source fits them.
+        return None;
+    }
+    let sy = -sy2.sqrt();
+    // Where the straight path S → C crosses the line AB; it must cross within the edge.
+    let h = cy - sy;
+    if h <= 0.0 {
+        return None;
+    }
+    let x = sx + (cx - sx) * (-sy / h);
+    if !(0.0..=c).contains(&x) {
+        return None;
+    }
+    Some(((cx - sx).powi(2) + h * h).sqrt() as f32)
+}
+
+/// Min-heap entry (distance, vertex).
+#[derive(PartialEq)]
+struct Item(f32, u32);
+
+impl Eq for Item {}
+
+impl PartialOrd for Item {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Item {
+    fn cmp(&self, other: &Self) -> Ordering {
+        other.0.total_cmp(&self.0).then(other.1.cmp(&self.1))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f32::consts::PI;
+
+    /// A small deterministic generator (xorshift64*), so the meshes are the same on every run.
+    struct Rng(u64);
+
+    impl Rng {
+        fn unit(&mut self) -> f32 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 40) as f32 / (1u64 << 24) as f32
+        }
+    }
+
+    /// An n × n grid of spacing `h` in z = 0, each vertex moved by up to `jitter` × h in x and
+    /// y, each square split along a diagonal picked by `rng` (or always +x+y without one).
+    fn grid(n: u32, h: f32, jitter: f32, mut rng: Option<Rng>) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+        let mut p: Vec<Vec3> = (0..n * n)
+            .map(|i| Vec3::new((i % n) as f32 * h, (i / n) as f32 * h, 0.0))
+            .collect();
+        let mut t = Vec::new();
+        for y in 0..n - 1 {
+            for x in 0..n - 1 {
+                let i = y * n + x;
+                let flip = rng.as_mut().is_some_and(|r| r.unit() < 0.5);
+                if flip {
+                    t.push([i, i + 1, i + n]);
+                    t.push([i + 1, i + n + 1, i + n]);
+                } else {
+                    t.push([i, i + 1, i + n + 1]);
+                    t.push([i, i + n + 1, i + n]);
+                }
+            }
+        }
+        if let Some(r) = rng.as_mut() {
+            for q in &mut p {
+                *q += Vec3::new(r.unit() - 0.5, r.unit() - 0.5, 0.0) * 2.0 * jitter * h;
+            }
+        }
+        (p, t)
+    }
+
+    /// The icosahedron subdivided `levels` times, on the unit sphere.
+    fn icosphere(levels: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+        let g = (1.0 + 5f32.sqrt()) / 2.0;
+        let mut p: Vec<Vec3> = [
+            [-1.0, g, 0.0],
+            [1.0, g, 0.0],
+            [-1.0, -g, 0.0],
+            [1.0, -g, 0.0],
+            [0.0, -1.0, g],
+            [0.0, 1.0, g],
+            [0.0, -1.0, -g],
+            [0.0, 1.0, -g],
+            [g, 0.0, -1.0],
+            [g, 0.0, 1.0],
+            [-g, 0.0, -1.0],
+            [-g, 0.0, 1.0],
+        ]
+        .iter()
+        .map(|&a| Vec3::from_array(a).normalize())
+        .collect();
+        #[rustfmt::skip]
+        let mut t: Vec<[u32; 3]> = vec![
+            [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11],
+            [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
+            [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9],
+            [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+        ];
+        for _ in 0..levels {
+            let mut mid = std::collections::HashMap::new();
+            let mut at = |a: u32, b: u32, p: &mut Vec<Vec3>| {
+                *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                    p.push(((p[a as usize] + p[b as usize]) * 0.5).normalize());
+                    p.len() as u32 - 1
+                })
+            };
+            t = t
+                .iter()
+                .flat_map(|&[a, b, c]| {
+                    let (ab, bc, ca) = (at(a, b, &mut p), at(b, c, &mut p), at(c, a, &mut p));
+                    [[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]
+                })
+                .collect();
+        }
+        (p, t)
+    }
+
+    /// A unit UV sphere: `rings` latitude bands, `segments` longitudes, poles single vertices.
+    fn uv_sphere(rings: u32, segments: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+        let mut p = vec![Vec3::Z];
+        for r in 1..rings {
+            let theta = PI * r as f32 / rings as f32;
+            for s in 0..segments {
+                let phi = 2.0 * PI * s as f32 / segments as f32;
+                p.push(Vec3::new(
+                    theta.sin() * phi.cos(),
+                    theta.sin() * phi.sin(),
+                    theta.cos(),
+                ));
+            }
+        }
+        p.push(-Vec3::Z);
+        let south = p.len() as u32 - 1;
+        let at = |r: u32, s: u32| 1 + (r - 1) * segments + s % segments;
+        let mut t = Vec::new();
+        for s in 0..segments {
+            t.push([0, at(1, s), at(1, s + 1)]);
+            t.push([south, at(rings - 1, s + 1), at(rings - 1, s)]);
+            for r in 1..rings - 1 {
+                t.push([at(r, s), at(r + 1, s), at(r + 1, s + 1)]);
+                t.push([at(r, s), at(r + 1, s + 1), at(r, s + 1)]);
+            }
+        }
+        (p, t)
+    }
+
+    /// Max and mean |d − exact| over vertices with a finite result, in mean edge lengths, and
+    /// the worst relative error where the exact distance is over 5 edges.
+    fn errors(mesh: &Mesh, d: &[f32], exact: &impl Fn(Vec3) -> f32) -> (f32, f32, f32) {
+        let h = mesh.mean_edge_length();
+        let (mut max, mut sum, mut n, mut rel) = (0f32, 0f64, 0usize, 0f32);
+        for (p, &dv) in mesh.positions.iter().zip(d) {
+            assert!(dv.is_finite(), "every vertex is reachable here");
+            let e = exact(*p);
+            let err = (dv - e).abs();
+            max = max.max(err);
+            sum += err as f64;
+            n += 1;
+            if e > 5.0 * h {
+                rel = rel.max(err / e);
+            }
+        }
+        (max / h, (sum / n as f64) as f32 / h, rel)
+    }
+
+    /// Fast-marching errors (max, mean, relative) as `errors`, after printing them beside the
+    /// edge paths' for the same seed, and checking the march beats the edge paths.
+    fn compare(
+        name: &str,
+        mesh: &Mesh,
+        at: &SurfacePoint,
+        exact: impl Fn(Vec3) -> f32,
+    ) -> (f32, f32, f32) {
+        let fm = errors(mesh, &march(mesh, at, f32::INFINITY), &exact);
+        let graph = crate::clone::EdgeGraph::new(&mesh.positions, &mesh.triangles);
+        let edge = errors(
+            mesh,
+            &graph.distances_from(mesh, &mesh.positions, at, f32::INFINITY),
+            &exact,
+        );
+        eprintln!(
+            "{name}: fast marching max {:.3} mean {:.4} edges, relative {:.4}; \
+             edge paths max {:.3} mean {:.4} edges, relative {:.4}",
+            fm.0, fm.1, fm.2, edge.0, edge.1, edge.2
+        );
+        assert!(fm.1 < edge.1, "no better than edge paths");
+        fm
+    }
+
+    fn march(mesh: &Mesh, at: &SurfacePoint, cutoff: f32) -> Vec<f32> {
+        FastMarching::new(&mesh.positions, &mesh.triangles).distances_from(
+            mesh,
+            &mesh.positions,
+            at,
+            cutoff,
+        )
+    }
+
+    fn point(mesh: &Mesh, triangle: u32, barycentric: [f32; 3]) -> (SurfacePoint, Vec3) {
+        let sp = SurfacePoint {
+            mesh: 0,
+            triangle,
+            barycentric,
+        };
+        let p = sp.locate(&mesh.positions, &mesh.triangles);
+        (sp, p)
+    }
+
+    #[test]
+    fn plane_distances_match_euclidean_on_a_regular_grid() {
+        let (p, t) = grid(61, 0.1, 0.0, None);
+        let mesh = Mesh::new("grid", p, t);
+        let centre = 30 * 61 + 30;
+        let tri = mesh.triangles.iter().position(|t| t[0] == centre).unwrap() as u32;
+        let (sp, c) = point(&mesh, tri, [1.0, 0.0, 0.0]);
+        let (max, mean, rel) = compare("regular grid", &mesh, &sp, |q| q.distance(c));
+        assert!(max < 0.05 && rel < 0.01, "max {max} edges, relative {rel}");
+    }
+
+    #[test]
+    fn plane_distances_match_euclidean_on_a_jittered_grid() {
+        let (p, t) = grid(61, 0.1, 0.3, Some(Rng(0x9e37_79b9_7f4a_7c15)));
+        let mesh = Mesh::new("jittered", p, t);
+        let (sp, c) = point(&mesh, 3600, [0.2, 0.5, 0.3]);
+        let (max, mean, rel) = compare("jittered grid", &mesh, &sp, |q| q.distance(c));
+        assert!(max < 1.0 && mean < 0.15, "max {max} mean {mean} edges");
+    }
+
+    #[test]
+    fn sphere_distances_match_great_circles_on_an_icosphere() {
+        let (p, t) = icosphere(5);
+        let mesh = Mesh::new("icosphere", p, t);
+        let (sp, c) = point(&mesh, 7, [0.3, 0.3, 0.4]);
+        let c = c.normalize();
+        let great = |q: Vec3| q.normalize().dot(c).clamp(-1.0, 1.0).acos();
+        let (max, mean, rel) = compare("icosphere", &mesh, &sp, great);
+        assert!(
+            max < 1.0 && mean < 0.2 && rel < 0.02,
+            "max {max} mean {mean} edges, relative {rel}"
+        );
+    }
+
+    #[test]
+    fn sphere_distances_match_great_circles_on_a_uv_sphere() {
+        let (p, t) = uv_sphere(64, 128);
+        let mesh = Mesh::new("uv", p, t);
+        // On the equator, so paths cross the thin polar triangles and the long equatorial ones.
+        let tri = (0..mesh.triangles.len() as u32)
+            .find(|&i| {
+                let c = mesh.triangles[i as usize].map(|v| mesh.positions[v as usize]);
+                (c[0].z.abs() + c[1].z.abs() + c[2].z.abs()) < 0.08
+            })
+            .unwrap();
+        let (sp, c) = point(&mesh, tri, [0.3, 0.3, 0.4]);
+        let c = c.normalize();
+        let great = |q: Vec3| q.normalize().dot(c).clamp(-1.0, 1.0).acos();
+        let (max, mean, rel) = compare("uv sphere", &mesh, &sp, great);
+        assert!(
+            max < 1.5 && mean < 0.2 && rel < 0.03,
+            "max {max} mean {mean} edges, relative {rel}"
+        );
+    }
+
+    #[test]
+    fn a_seed_inside_a_triangle_starts_at_its_corners_distances() {
+        let (p, t) = grid(11, 1.0, 0.0, None);
+        let mesh = Mesh::new("grid", p, t);
+        let (sp, c) = point(&mesh, 50, [0.6, 0.3, 0.1]);
+        let d = march(&mesh, &sp, f32::INFINITY);
+        for v in mesh.triangles[50] {
+            assert_eq!(d[v as usize], c.distance(mesh.positions[v as usize]));
+        }
+        // A planar first ring is exact: the virtual source is the seed itself.
+        let (max, _, _) = errors(&mesh, &d, &|q| q.distance(c));
+        assert!(max < 0.05, "max {max} edges");
+    }
+
+    #[test]
+    fn cutoff_truncates_and_disconnected_parts_stay_infinite() {
+        let (mut p, mut t) = grid(21, 1.0, 0.0, None);
+        let (p2, t2) = grid(3, 1.0, 0.0, None);
+        let base = p.len() as u32;
+        p.extend(p2.iter().map(|q| *q + Vec3::new(100.0, 0.0, 0.0)));
+        t.extend(t2.iter().map(|tri| tri.map(|v| v + base)));
+        let fm = FastMarching::new(&p, &t);
+        let full = fm.distances(&[(0, 0.0)], f32::INFINITY);
+        let cut = fm.distances(&[(0, 0.0)], 7.5);
+        assert!(full[base as usize].is_infinite());
+        for (v, (&f, &c)) in full.iter().zip(&cut).enumerate().take(base as usize) {
+            if f <= 7.4 {
+                assert!((f - c).abs() < 1e-5, "vertex {v}: {c} truncated vs {f}");
+            } else if f > 7.6 {
+                assert!(c.is_infinite(), "vertex {v} at {f} is past the cutoff: {c}");
+            }
+        }
+        assert!(cut.iter().filter(|d| d.is_finite()).count() > 40);
+    }
+}
