@@ -36,6 +36,21 @@ struct Corner {
 pub struct FastMarching {
     offsets: Vec<u32>,
     corners: Vec<Corner>,
+    /// Per vertex, the virtual triangles it is a known corner of (CSR).
+    virtual_offsets: Vec<u32>,
+    virtuals: Vec<Virtual>,
+}
+
+/// A virtual triangle `v other target` that splits an obtuse angle at `target` (Kimmel &
+/// Sethian 1998, §"Obtuse triangles"); it only ever updates `target`.
+#[derive(Clone, Copy)]
+struct Virtual {
+    target: u32,
+    other: u32,
+    /// |v target|, |v other|, |other target|, measured in the unfolding.
+    to_target: f32,
+    to_other: f32,
+    across: f32,
 }
 
 impl FastMarching {
@@ -77,7 +92,21 @@ impl FastMarching {
                 fill[v as usize] += 1;
             }
         }
-        FastMarching { offsets, corners }
+        let (virtual_offsets, virtuals) = split_obtuse_angles(positions, triangles);
+        FastMarching {
+            offsets,
+            corners,
+            virtual_offsets,
+            virtuals,
+        }
+    }
+
+    fn virtuals_of(&self, v: u32) -> &[Virtual] {
+        let (i, j) = (
+            self.virtual_offsets[v as usize],
+            self.virtual_offsets[v as usize + 1],
+        );
+        &self.virtuals[i as usize..j as usize]
     }
 
     fn ring(&self, v: u32) -> &[Corner] {
@@ -123,6 +152,18 @@ impl FastMarching {
                         dist[target as usize] = nd;
                         heap.push(Item(nd, target));
                     }
+                }
+            }
+            for w in self.virtuals_of(v) {
+                let target = w.target as usize;
+                if done[target] || !done[w.other as usize] {
+                    continue;
+                }
+                let across =
+                    across_triangle(d, dist[w.other as usize], w.to_other, w.to_target, w.across);
+                if let Some(nd) = across.filter(|&nd| nd < dist[target] && nd <= cutoff) {
+                    dist[target] = nd;
+                    heap.push(Item(nd, w.target));
                 }
             }
         }
@@ -183,6 +224,131 @@ fn seeds_of(mesh: &Mesh, positions: &[Vec3], at: &SurfacePoint) -> Vec<(u32, f32
     tri.iter()
         .map(|&v| (v, p.distance(positions[v as usize])))
         .collect()
+}
+
+/// How many triangles the search for a vertex splitting an obtuse angle unfolds at most.
+// NOTE: Kimmel & Sethian bound the search by the angle; 12 steps find a splitting vertex for
+// angles up to ~170° on meshes of near-uniform edges, and a corner without one keeps its edge
+// updates, which are only less accurate.
+const UNFOLD_STEPS: usize = 12;
+
+/// Virtual triangles for every obtuse corner C of a triangle A B C: the triangles across AB
+/// are unfolded into the plane of A B C until a vertex D lands in the section of directions
+/// at C that make both A C D and D C B non-obtuse at C (Kimmel & Sethian 1998). There the
+/// wave's straight path to C can be followed across A D or D B, where the real triangles' edge
+/// fallback would bend it along C A or C B. Returned as CSR by known corner (A, D and B).
+fn split_obtuse_angles(positions: &[Vec3], triangles: &[[u32; 3]]) -> (Vec<u32>, Vec<Virtual>) {
+    // Each undirected edge's triangles, for walking across edges.
+    let key = |a: u32, b: u32| (a.min(b) as u64) << 32 | a.max(b) as u64;
+    let mut edges: Vec<(u64, u32)> = Vec::with_capacity(triangles.len() * 3);
+    for (i, t) in triangles.iter().enumerate() {
+        for k in 0..3 {
+            if t[k] != t[(k + 1) % 3] {
+                edges.push((key(t[k], t[(k + 1) % 3]), i as u32));
+            }
+        }
+    }
+    edges.sort_unstable();
+    // The third corner of a triangle on edge p q other than triangle `from`.
+    let across = |p: u32, q: u32, from: u32| -> Option<(u32, u32)> {
+        let k = key(p, q);
+        let start = edges.partition_point(|e| e.0 < k);
+        edges[start..]
+            .iter()
+            .take_while(|e| e.0 == k)
+            .find(|e| e.1 != from)
+            .and_then(|e| {
+                let t = triangles[e.1 as usize];
+                let r = *t.iter().find(|&&v| v != p && v != q)?;
+                Some((e.1, r))
+            })
+    };
+    let at = |v: u32| positions[v as usize].as_dvec3();
+    let mut found: Vec<(u32, Virtual)> = Vec::new();
+    for (ti, t) in triangles.iter().enumerate() {
+        if t[0] == t[1] || t[1] == t[2] || t[2] == t[0] {
+            continue;
+        }
+        for k in 0..3 {
+            let (c, a, b) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
+            let (ca, cb) = (at(a) - at(c), at(b) - at(c));
+            if ca.dot(cb) >= 0.0 {
+                continue;
+            }
+            // The plane of A B C with C at the origin and A on +x.
+            let (la, lb) = (ca.length(), cb.length());
+            if la == 0.0 || lb == 0.0 {
+                continue;
+            }
+            let ex = ca / la;
+            let bx = cb.dot(ex);
+            let by = (lb * lb - bx * bx).max(0.0).sqrt();
+            let a2 = glam::DVec2::new(la, 0.0);
+            let b2 = glam::DVec2::new(bx, by);
+            let (ua, ub) = (a2 / la, b2 / lb);
+            // Walk across p q (p on A's side), away from the apex `away` of the last triangle.
+            let (mut p, mut q, mut p2, mut q2) = (a, b, a2, b2);
+            let (mut from, mut away) = (ti as u32, glam::DVec2::ZERO);
+            for _ in 0..UNFOLD_STEPS {
+                let Some((tri, r)) = across(p, q, from) else {
+                    break;
+                };
+                let pq = q2 - p2;
+                let lpq = pq.length();
+                if lpq == 0.0 {
+                    break;
+                }
+                let e = pq / lpq;
+                let mut n = e.perp();
+                if n.dot(away - p2) > 0.0 {
+                    n = -n;
+                }
+                let (lpr, lqr) = (at(p).distance(at(r)), at(q).distance(at(r)));
+                let x = (lpr * lpr - lqr * lqr + lpq * lpq) / (2.0 * lpq);
+                let r2 = p2 + e * x + n * (lpr * lpr - x * x).max(0.0).sqrt();
+                let (sa, sb) = (r2.dot(ua), r2.dot(ub));
+                if sa >= 0.0 && sb >= 0.0 {
+                    let cd = r2.length() as f32;
+                    let (ad, db) = (r2.distance(a2) as f32, r2.distance(b2) as f32);
+                    let (la, lb) = (la as f32, lb as f32);
+                    let triangle = |known: u32, other: u32, to_target, to_other, across| {
+                        (
+                            known,
+                            Virtual {
+                                target: c,
+                                other,
+                                to_target,
+                                to_other,
+                                across,
+                            },
+                        )
+                    };
+                    found.push(triangle(a, r, la, ad, cd));
+                    found.push(triangle(r, a, cd, ad, la));
+                    found.push(triangle(r, b, cd, db, lb));
+                    found.push(triangle(b, r, lb, db, cd));
+                    break;
+                }
+                // Keep the section between the new vertex and the side it fell short of.
+                away = if sa < 0.0 { q2 } else { p2 };
+                if sa < 0.0 {
+                    (q, q2) = (r, r2);
+                } else {
+                    (p, p2) = (r, r2);
+                }
+                from = tri;
+            }
+        }
+    }
+    found.sort_unstable_by_key(|f| f.0);
+    let mut offsets = vec![0u32; positions.len() + 1];
+    for f in &found {
+        offsets[f.0 as usize + 1] += 1;
+    }
+    for i in 0..positions.len() {
+        offsets[i + 1] += offsets[i];
+    }
+    (offsets, found.into_iter().map(|f| f.1).collect())
 }
 
 /// Distance at C across triangle A B C from known `da` at A and `db` at B, with |AB| = `c`,
@@ -427,7 +593,10 @@ mod tests {
         let tri = mesh.triangles.iter().position(|t| t[0] == centre).unwrap() as u32;
         let (sp, c) = point(&mesh, tri, [1.0, 0.0, 0.0]);
         let (max, mean, rel) = compare("regular grid", &mesh, &sp, |q| q.distance(c));
-        assert!(max < 0.05 && rel < 0.01, "max {max} edges, relative {rel}");
+        assert!(
+            max < 0.05 && mean < 0.01 && rel < 0.01,
+            "max {max} mean {mean} edges, relative {rel}"
+        );
     }
 
     #[test]
@@ -436,7 +605,52 @@ mod tests {
         let mesh = Mesh::new("jittered", p, t);
         let (sp, c) = point(&mesh, 3600, [0.2, 0.5, 0.3]);
         let (max, mean, rel) = compare("jittered grid", &mesh, &sp, |q| q.distance(c));
-        assert!(max < 1.0 && mean < 0.15, "max {max} mean {mean} edges");
+        assert!(
+            max < 0.5 && mean < 0.05 && rel < 0.03,
+            "max {max} mean {mean} edges, relative {rel}"
+        );
+    }
+
+    /// Rows of `n` points, each row shifted by half a spacing and only `squash` × h above the
+    /// last: every triangle is an isoceles cap, obtuse at its apex (127° for squash 0.25).
+    fn caps(n: u32, h: f32, squash: f32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+        let rows = (n as f32 / squash) as u32;
+        let p = (0..rows * n)
+            .map(|i| {
+                let (x, y) = (i % n, i / n);
+                Vec3::new(
+                    (x as f32 + 0.5 * (y % 2) as f32) * h,
+                    y as f32 * squash * h,
+                    0.0,
+                )
+            })
+            .collect();
+        let mut t = Vec::new();
+        for y in 0..rows - 1 {
+            for x in 0..n - 1 {
+                let (i, j) = (y * n + x, (y + 1) * n + x);
+                if y % 2 == 0 {
+                    t.push([i, i + 1, j]);
+                    t.push([i + 1, j + 1, j]);
+                } else {
+                    t.push([i, j + 1, j]);
+                    t.push([i, i + 1, j + 1]);
+                }
+            }
+        }
+        (p, t)
+    }
+
+    #[test]
+    fn plane_distances_stay_close_on_obtuse_triangles() {
+        let (p, t) = caps(41, 0.1, 0.25);
+        let mesh = Mesh::new("caps", p, t);
+        let (sp, c) = point(&mesh, 6000, [0.3, 0.3, 0.4]);
+        let (max, mean, rel) = compare("obtuse caps", &mesh, &sp, |q| q.distance(c));
+        assert!(
+            max < 2.0 && mean < 1.0,
+            "max {max} mean {mean} edges, relative {rel}"
+        );
     }
 
     #[test]
@@ -507,5 +721,90 @@ mod tests {
             }
         }
         assert!(cut.iter().filter(|d| d.is_finite()).count() > 40);
+    }
+}
+
+/// Speed on a dense head: `cargo test --release --lib fast_marching_speed -- --ignored --nocapture`.
+#[cfg(test)]
+mod speed {
+    use super::*;
+    use crate::clone::{CloneOptions, Distance, EdgeGraph, clone_fat};
+    use crate::head::Head;
+    use std::time::Instant;
+
+    #[test]
+    #[ignore = "a benchmark: seconds in release mode"]
+    fn fast_marching_speed_on_a_250k_vertex_head() {
+        let song = crate::rig::song(Default::default()).unwrap();
+        let dense = crate::bench::subdivide_rig(&song, 250_000);
+        let skin = &dense.head.meshes[dense.skin];
+        let positions = skin.head_positions();
+        // The skin's feature points, then points spread over the skin up to 80 rows.
+        let mut points: Vec<SurfacePoint> = dense
+            .feature_points
+            .points
+            .values()
+            .filter(|sp| sp.mesh == dense.skin)
+            .copied()
+            .collect();
+        let step = skin.triangles.len() / 80;
+        let mut t = 0;
+        while points.len() < 80 {
+            points.push(SurfacePoint {
+                mesh: dense.skin,
+                triangle: t as u32,
+                barycentric: [0.2, 0.3, 0.5],
+            });
+            t += step;
+        }
+        eprintln!(
+            "skin: {} vertices, {} triangles; {} rows, no cutoff",
+            skin.positions.len(),
+            skin.triangles.len(),
+            points.len()
+        );
+        let clock = Instant::now();
+        let fm = FastMarching::new(&positions, &skin.triangles);
+        eprintln!("  rings: {:.3} s", clock.elapsed().as_secs_f64());
+        for threads in [1, 2] {
+            let clock = Instant::now();
+            let rows = fm.rows_from(skin, &positions, &points, f32::INFINITY, threads);
+            eprintln!(
+                "  fast marching, {threads} thread(s): {:.3} s",
+                clock.elapsed().as_secs_f64()
+            );
+            assert!(rows.iter().all(|r| r.len() == positions.len()));
+        }
+        let clock = Instant::now();
+        let graph = EdgeGraph::new(&positions, &skin.triangles);
+        for sp in &points {
+            std::hint::black_box(graph.distances_from(skin, &positions, sp, f32::INFINITY));
+        }
+        eprintln!(
+            "  edge paths (before), 1 thread: {:.3} s",
+            clock.elapsed().as_secs_f64()
+        );
+
+        // The whole clone, Song's dense skin onto itself: both skins need rows.
+        let mut fp = dense.feature_points.clone();
+        fp.points.retain(|_, sp| sp.mesh == dense.skin);
+        fp.points.values_mut().for_each(|sp| sp.mesh = 0);
+        fp.anchors.clear();
+        fp.declared_fapu = Some(dense.fat.fapu);
+        let target = Head {
+            source: "dense target".into(),
+            meshes: vec![skin.clone()],
+        };
+        let options = CloneOptions {
+            distance: Distance::Surface,
+            ..Default::default()
+        };
+        let clock = Instant::now();
+        let (_, report) = clone_fat(&dense, &target, &fp, &options).unwrap();
+        eprintln!(
+            "  clone_fat with surface distance ({} pairs): {:.3} s",
+            report.pairs.len(),
+            clock.elapsed().as_secs_f64()
+        );
     }
 }
