@@ -17,7 +17,7 @@
 
 use crate::head::{Mesh, SurfacePoint};
 use glam::Vec3;
-use std::cmp::Ordering;
+use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::sync::atomic::{AtomicUsize, Ordering as AtomicOrdering};
 
@@ -39,6 +39,8 @@ pub struct FastMarching {
     /// Per vertex, the virtual triangles it is a known corner of (CSR).
     virtual_offsets: Vec<u32>,
     virtuals: Vec<Virtual>,
+    /// The march's own index of each mesh vertex (a spatial order, see `spatial_order`).
+    inner_of: Vec<u32>,
 }
 
 /// A virtual triangle `v other target` that splits an obtuse angle at `target` (Kimmel &
@@ -59,6 +61,16 @@ impl FastMarching {
     /// only ever contribute edge updates.
     pub fn new(positions: &[Vec3], triangles: &[[u32; 3]]) -> FastMarching {
         let n = positions.len();
+        let inner_of = spatial_order(positions);
+        let mut inner_positions = vec![Vec3::ZERO; n];
+        for (p, &i) in positions.iter().zip(&inner_of) {
+            inner_positions[i as usize] = *p;
+        }
+        let positions = &inner_positions[..];
+        let triangles: Vec<[u32; 3]> = triangles
+            .iter()
+            .map(|t| t.map(|v| inner_of[v as usize]))
+            .collect();
         let proper = |t: &&[u32; 3]| t[0] != t[1] && t[1] != t[2] && t[2] != t[0];
         let mut offsets = vec![0u32; n + 1];
         for t in triangles.iter().filter(proper) {
@@ -92,12 +104,13 @@ impl FastMarching {
                 fill[v as usize] += 1;
             }
         }
-        let (virtual_offsets, virtuals) = split_obtuse_angles(positions, triangles);
+        let (virtual_offsets, virtuals) = split_obtuse_angles(positions, &triangles);
         FastMarching {
             offsets,
             corners,
             virtual_offsets,
             virtuals,
+            inner_of,
         }
     }
 
@@ -117,57 +130,63 @@ impl FastMarching {
     /// or where the surface does not connect.
     pub fn distances(&self, seeds: &[(u32, f32)], cutoff: f32) -> Vec<f32> {
         let n = self.offsets.len() - 1;
+        // A known (accepted) vertex keeps its distance negated: one array read per neighbour
+        // instead of two, which is most of the march's memory traffic.
         let mut dist = vec![f32::INFINITY; n];
-        let mut done = vec![false; n];
+        let known = |x: f32| x.is_sign_negative();
         let mut heap = BinaryHeap::new();
         for &(v, d) in seeds {
+            let v = self.inner_of[v as usize];
             if d < dist[v as usize] && d <= cutoff {
                 dist[v as usize] = d;
-                heap.push(Item(d, v));
+                heap.push(key(d, v));
             }
         }
-        while let Some(Item(d, v)) = heap.pop() {
-            if done[v as usize] || d > dist[v as usize] {
+        while let Some(Reverse(k)) = heap.pop() {
+            let (d, v) = (f32::from_bits((k >> 32) as u32), k as u32);
+            if known(dist[v as usize]) || d > dist[v as usize] {
                 continue;
             }
-            done[v as usize] = true;
+            dist[v as usize] = -d;
             for c in self.ring(v) {
                 // Each of the triangle's other corners, reached from v along the edge, or across
                 // the triangle when the third corner is known too.
                 for (target, other, to_target, to_other) in
                     [(c.a, c.b, c.va, c.vb), (c.b, c.a, c.vb, c.va)]
                 {
-                    if done[target as usize] {
+                    let now = dist[target as usize];
+                    if known(now) {
                         continue;
                     }
                     let mut nd = d + to_target;
-                    if done[other as usize] {
-                        let across =
-                            across_triangle(d, dist[other as usize], to_other, to_target, c.ab);
-                        if let Some(t) = across {
+                    let at_other = dist[other as usize];
+                    if known(at_other) {
+                        if let Some(t) = across_triangle(d, -at_other, to_other, to_target, c.ab) {
                             nd = nd.min(t);
                         }
                     }
-                    if nd < dist[target as usize] && nd <= cutoff {
+                    if nd < now && nd <= cutoff {
                         dist[target as usize] = nd;
-                        heap.push(Item(nd, target));
+                        heap.push(key(nd, target));
                     }
                 }
             }
             for w in self.virtuals_of(v) {
-                let target = w.target as usize;
-                if done[target] || !done[w.other as usize] {
+                let (now, at_other) = (dist[w.target as usize], dist[w.other as usize]);
+                if known(now) || !known(at_other) {
                     continue;
                 }
-                let across =
-                    across_triangle(d, dist[w.other as usize], w.to_other, w.to_target, w.across);
-                if let Some(nd) = across.filter(|&nd| nd < dist[target] && nd <= cutoff) {
-                    dist[target] = nd;
-                    heap.push(Item(nd, w.target));
+                let across = across_triangle(d, -at_other, w.to_other, w.to_target, w.across);
+                if let Some(nd) = across.filter(|&nd| nd < now && nd <= cutoff) {
+                    dist[w.target as usize] = nd;
+                    heap.push(key(nd, w.target));
                 }
             }
         }
-        dist
+        self.inner_of
+            .iter()
+            .map(|&i| dist[i as usize].abs())
+            .collect()
     }
 
     /// Distances from a surface point of `mesh` (its triangle's corners seed the march).
@@ -226,6 +245,51 @@ fn seeds_of(mesh: &Mesh, positions: &[Vec3], at: &SurfacePoint) -> Vec<(u32, f32
         .collect()
 }
 
+/// Each vertex's index in a Morton (Z-order) sort of the positions. The march visits vertices
+/// in the order the front sweeps the surface and reads each one's ring; with rings stored in
+/// mesh order (a subdivided head appends midpoints far from their corners) nearly every ring
+/// is a cache miss, which was the largest cost of a row on a 183k-vertex head.
+fn spatial_order(positions: &[Vec3]) -> Vec<u32> {
+    let lo = positions
+        .iter()
+        .fold(Vec3::splat(f32::MAX), |a, p| a.min(*p));
+    let hi = positions
+        .iter()
+        .fold(Vec3::splat(f32::MIN), |a, p| a.max(*p));
+    let scale = (hi - lo).max_element().max(f32::MIN_POSITIVE);
+    // 21 bits per axis interleaved into 63.
+    let spread = |x: f32| -> u64 {
+        let mut v = ((x.clamp(0.0, 1.0) * ((1 << 21) - 1) as f32) as u64) & 0x1f_ffff;
+        v = (v | v << 32) & 0x1f_0000_0000_ffff;
+        v = (v | v << 16) & 0x1f_0000_ff00_00ff;
+        v = (v | v << 8) & 0x100f_00f0_0f00_f00f;
+        v = (v | v << 4) & 0x10c3_0c30_c30c_30c3;
+        (v | v << 2) & 0x1249_2492_4924_9249
+    };
+    let code = |p: &Vec3| {
+        let q = (*p - lo) / scale;
+        spread(q.x) | spread(q.y) << 1 | spread(q.z) << 2
+    };
+    let mut by_code: Vec<(u64, u32)> = positions
+        .iter()
+        .enumerate()
+        .map(|(i, p)| (if p.is_finite() { code(p) } else { u64::MAX }, i as u32))
+        .collect();
+    by_code.sort_unstable();
+    let mut inner_of = vec![0u32; positions.len()];
+    for (rank, &(_, i)) in by_code.iter().enumerate() {
+        inner_of[i as usize] = rank as u32;
+    }
+    inner_of
+}
+
+/// −cos of the smallest angle split: 100°.
+// NOTE: an angle of 90° + δ left unsplit only costs the wave arriving within δ of one of its
+// edges the edge fallback along that edge, at most 1 − cos δ of it (1.5 % at 100°); on Song's
+// subdivided skin 44 % of the obtuse angles are under 100°, and their virtual triangles took
+// a sixth of a row's time.
+const SPLIT_ABOVE_COS: f64 = 0.173_648_18;
+
 /// How many triangles the search for a vertex splitting an obtuse angle unfolds at most.
 // NOTE: Kimmel & Sethian bound the search by the angle; 12 steps find a splitting vertex for
 // angles up to ~170° on meshes of near-uniform edges, and a corner without one keeps its edge
@@ -272,9 +336,10 @@ fn split_obtuse_angles(positions: &[Vec3], triangles: &[[u32; 3]]) -> (Vec<u32>,
         for k in 0..3 {
             let (c, a, b) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
             let (ca, cb) = (at(a) - at(c), at(b) - at(c));
-            if ca.dot(cb) >= 0.0 {
+            if ca.dot(cb) >= -SPLIT_ABOVE_COS * ca.length() * cb.length() {
                 continue;
             }
+
             // The plane of A B C with C at the origin and A on +x.
             let (la, lb) = (ca.length(), cb.length());
             if la == 0.0 || lb == 0.0 {
@@ -385,22 +450,11 @@ fn across_triangle(da: f32, db: f32, c: f32, b: f32, a: f32) -> Option<f32> {
     Some(((cx - sx).powi(2) + h * h).sqrt() as f32)
 }
 
-/// Min-heap entry (distance, vertex).
-#[derive(PartialEq)]
-struct Item(f32, u32);
-
-impl Eq for Item {}
-
-impl PartialOrd for Item {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-
-impl Ord for Item {
-    fn cmp(&self, other: &Self) -> Ordering {
-        other.0.total_cmp(&self.0).then(other.1.cmp(&self.1))
-    }
+/// Min-heap key of (distance, vertex): non-negative floats order as their bits, so one
+/// integer comparison replaces `total_cmp` and a tie-break (the heap's pops are a third of the
+/// march's time).
+fn key(d: f32, v: u32) -> Reverse<u64> {
+    Reverse(((d.to_bits() as u64) << 32) | v as u64)
 }
 
 #[cfg(test)]
@@ -721,90 +775,5 @@ mod tests {
             }
         }
         assert!(cut.iter().filter(|d| d.is_finite()).count() > 40);
-    }
-}
-
-/// Speed on a dense head: `cargo test --release --lib fast_marching_speed -- --ignored --nocapture`.
-#[cfg(test)]
-mod speed {
-    use super::*;
-    use crate::clone::{CloneOptions, Distance, EdgeGraph, clone_fat};
-    use crate::head::Head;
-    use std::time::Instant;
-
-    #[test]
-    #[ignore = "a benchmark: seconds in release mode"]
-    fn fast_marching_speed_on_a_250k_vertex_head() {
-        let song = crate::rig::song(Default::default()).unwrap();
-        let dense = crate::bench::subdivide_rig(&song, 250_000);
-        let skin = &dense.head.meshes[dense.skin];
-        let positions = skin.head_positions();
-        // The skin's feature points, then points spread over the skin up to 80 rows.
-        let mut points: Vec<SurfacePoint> = dense
-            .feature_points
-            .points
-            .values()
-            .filter(|sp| sp.mesh == dense.skin)
-            .copied()
-            .collect();
-        let step = skin.triangles.len() / 80;
-        let mut t = 0;
-        while points.len() < 80 {
-            points.push(SurfacePoint {
-                mesh: dense.skin,
-                triangle: t as u32,
-                barycentric: [0.2, 0.3, 0.5],
-            });
-            t += step;
-        }
-        eprintln!(
-            "skin: {} vertices, {} triangles; {} rows, no cutoff",
-            skin.positions.len(),
-            skin.triangles.len(),
-            points.len()
-        );
-        let clock = Instant::now();
-        let fm = FastMarching::new(&positions, &skin.triangles);
-        eprintln!("  rings: {:.3} s", clock.elapsed().as_secs_f64());
-        for threads in [1, 2] {
-            let clock = Instant::now();
-            let rows = fm.rows_from(skin, &positions, &points, f32::INFINITY, threads);
-            eprintln!(
-                "  fast marching, {threads} thread(s): {:.3} s",
-                clock.elapsed().as_secs_f64()
-            );
-            assert!(rows.iter().all(|r| r.len() == positions.len()));
-        }
-        let clock = Instant::now();
-        let graph = EdgeGraph::new(&positions, &skin.triangles);
-        for sp in &points {
-            std::hint::black_box(graph.distances_from(skin, &positions, sp, f32::INFINITY));
-        }
-        eprintln!(
-            "  edge paths (before), 1 thread: {:.3} s",
-            clock.elapsed().as_secs_f64()
-        );
-
-        // The whole clone, Song's dense skin onto itself: both skins need rows.
-        let mut fp = dense.feature_points.clone();
-        fp.points.retain(|_, sp| sp.mesh == dense.skin);
-        fp.points.values_mut().for_each(|sp| sp.mesh = 0);
-        fp.anchors.clear();
-        fp.declared_fapu = Some(dense.fat.fapu);
-        let target = Head {
-            source: "dense target".into(),
-            meshes: vec![skin.clone()],
-        };
-        let options = CloneOptions {
-            distance: Distance::Surface,
-            ..Default::default()
-        };
-        let clock = Instant::now();
-        let (_, report) = clone_fat(&dense, &target, &fp, &options).unwrap();
-        eprintln!(
-            "  clone_fat with surface distance ({} pairs): {:.3} s",
-            report.pairs.len(),
-            clock.elapsed().as_secs_f64()
-        );
     }
 }
