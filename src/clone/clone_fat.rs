@@ -11,7 +11,7 @@
 //! G(displaced) − G(undisplaced) ([`Motion::Difference`]); both are available.
 
 use super::bspline::BsplineFfd;
-use super::geodesic::EdgeGraph;
+use super::fast_marching::FastMarching;
 use super::rbf::{Kernel, Rbf, RbfError};
 use crate::fat::{self, FaceDefMesh, Fat, interval_weight};
 use crate::head::{ClosestPoint, FeaturePoints, Head, Label, SurfacePoint};
@@ -215,11 +215,9 @@ fn surface_distance_rows(
 ) -> Vec<Vec<f32>> {
     let mesh = &head.meshes[skin];
     let positions = mesh.head_positions();
-    let graph = EdgeGraph::new(&positions, &mesh.triangles);
-    points
-        .iter()
-        .map(|sp| graph.distances_from(mesh, &positions, sp, cutoff))
-        .collect()
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    FastMarching::new(&positions, &mesh.triangles)
+        .rows_from(mesh, &positions, points, cutoff, threads)
 }
 
 /// Distance of a surface point to pair `i` from vertex rows, by barycentric interpolation.
