@@ -2,9 +2,9 @@
 //!
 //! Kimmel & Sethian 1998, "Computing geodesic paths on manifolds" (PNAS 95): Dijkstra's order
 //! of acceptance, but a vertex is reached across a triangle whose other two corners are known,
-//! not only along edges. Edge paths (`EdgeGraph`) overestimate by up to √2 − 1 across a
-//! missing diagonal and ~8 % on average on regular grids; across-triangle updates are first-
-//! order accurate, so the error shrinks with the edge length instead of staying a fixed ratio.
+//! not only along edges. Edge paths (`EdgeGraph`) overestimate by up to 8 % where a grid has
+//! the diagonal and by √2 − 1 where it does not, whatever the edge length; across-triangle
+//! updates are first-order accurate, so the error shrinks with the edges.
 //!
 //! The triangle update places the wave's source where it is at distances `dA`, `dB` from the
 //! two known corners (a "virtual source", Novotni & Klein 2002, "Computing geodesic distances on
@@ -44,7 +44,7 @@ pub struct FastMarching {
 }
 
 /// A virtual triangle `v other target` that splits an obtuse angle at `target` (Kimmel &
-/// Sethian 1998, §"Obtuse triangles"); it only ever updates `target`.
+/// Sethian 1998's treatment of obtuse triangles); it only ever updates `target`.
 #[derive(Clone, Copy)]
 struct Virtual {
     target: u32,
@@ -160,10 +160,10 @@ impl FastMarching {
                     }
                     let mut nd = d + to_target;
                     let at_other = dist[other as usize];
-                    if known(at_other) {
-                        if let Some(t) = across_triangle(d, -at_other, to_other, to_target, c.ab) {
-                            nd = nd.min(t);
-                        }
+                    if known(at_other)
+                        && let Some(t) = across_triangle(d, -at_other, to_other, to_target, c.ab)
+                    {
+                        nd = nd.min(t);
                     }
                     if nd < now && nd <= cutoff {
                         dist[target as usize] = nd;
@@ -291,9 +291,9 @@ fn spatial_order(positions: &[Vec3]) -> Vec<u32> {
 const SPLIT_ABOVE_COS: f64 = 0.173_648_18;
 
 /// How many triangles the search for a vertex splitting an obtuse angle unfolds at most.
-// NOTE: Kimmel & Sethian bound the search by the angle; 12 steps find a splitting vertex for
-// angles up to ~170° on meshes of near-uniform edges, and a corner without one keeps its edge
-// updates, which are only less accurate.
+// NOTE: not tuned. The section to land in is 180° − θ wide, so wider angles need longer walks;
+// 12 bounds the cost per corner, and a corner whose walk finds nothing keeps its edge updates,
+// which are only less accurate.
 const UNFOLD_STEPS: usize = 12;
 
 /// Virtual triangles for every obtuse corner C of a triangle A B C: the triangles across AB
@@ -775,5 +775,19 @@ mod tests {
             }
         }
         assert!(cut.iter().filter(|d| d.is_finite()).count() > 40);
+    }
+
+    #[test]
+    fn rows_on_several_threads_are_the_rows_of_one() {
+        let (p, t) = icosphere(3);
+        let mesh = Mesh::new("icosphere", p, t);
+        let fm = FastMarching::new(&mesh.positions, &mesh.triangles);
+        let points: Vec<SurfacePoint> = (0..7)
+            .map(|i| point(&mesh, 97 * i, [0.5, 0.25, 0.25]).0)
+            .collect();
+        let rows = fm.rows_from(&mesh, &mesh.positions, &points, 1.0, 3);
+        for (sp, row) in points.iter().zip(&rows) {
+            assert_eq!(*row, fm.distances_from(&mesh, &mesh.positions, sp, 1.0));
+        }
     }
 }

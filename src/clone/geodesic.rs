@@ -5,6 +5,9 @@
 //! true geodesics by a few percent on irregular meshes, consistently on both heads. Seeds are
 //! surface points: the three corners of the point's triangle start at their straight-line
 //! distance to it, so a point inside a triangle is handled without inserting a vertex.
+//!
+//! Cloning now uses `FastMarching` (fast_marching.rs), which follows straight paths across
+//! triangles; edge paths stay as the cheaper upper bound and the accuracy tests' baseline.
 
 use crate::head::{Mesh, SurfacePoint};
 use glam::Vec3;
