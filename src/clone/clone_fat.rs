@@ -1134,7 +1134,7 @@ impl LipLine {
         let (Some(upper), Some(lower)) = (at("2.2"), at("2.3")) else {
             return geometric;
         };
-        let graph = EdgeGraph::new(&positions, &mesh.triangles);
+        let graph = FastMarching::new(&positions, &mesh.triangles);
         // NOTE: 4 bands reach every vertex of the band from the lips' midpoints on any
         // plausible mouth, while keeping the searches local.
         let cutoff = 4.0 * self.band;
