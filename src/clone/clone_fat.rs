@@ -552,24 +552,22 @@ pub fn clone_fat_with_progress(
         .map(|l| l.vertex_sides(tfp, target, target_skin));
     let sided = match (&s_lips, &t_lips) {
         (Some(sl), Some(_)) => {
-            let spos = smesh_skin.head_positions();
             let s_sides = sl.vertex_sides(&source.feature_points, &source.head, source.skin);
-            let side_of = |t: &[u32; 3]| {
-                let s = t.map(|v| s_sides[v as usize]);
-                let (up, low) = (s.contains(&LipSide::Upper), s.contains(&LipSide::Lower));
-                match (up, low) {
-                    (true, false) => LipSide::Upper,
-                    (false, true) => LipSide::Lower,
-                    _ => sl.side(
-                        (spos[t[0] as usize] + spos[t[1] as usize] + spos[t[2] as usize]) / 3.0,
-                    ),
-                }
-            };
+            // A triangle belongs to a lip when a corner does and no corner is on the other:
+            // triangles across the line serve both, so every vertex keeps its own triangles.
             let keep = |not: LipSide| -> Vec<u32> {
                 s_face
                     .iter()
                     .copied()
-                    .filter(|&t| side_of(&smesh_skin.triangles[t as usize]) != not)
+                    .filter(|&t| {
+                        let s = smesh_skin.triangles[t as usize].map(|v| s_sides[v as usize]);
+                        let own = if not == LipSide::Lower {
+                            LipSide::Upper
+                        } else {
+                            LipSide::Lower
+                        };
+                        !(s.contains(&not) && !s.contains(&own))
+                    })
                     .collect()
             };
             Some((
