@@ -1138,7 +1138,6 @@ impl LipLine {
         let cutoff = 4.0 * self.band;
         let du = graph.distances_from(mesh, &positions, upper, cutoff);
         let dl = graph.distances_from(mesh, &positions, lower, cutoff);
-        let normals = vertex_normals(&positions, &mesh.triangles);
         geometric
             .iter()
             .enumerate()
@@ -1149,19 +1148,6 @@ impl LipLine {
                 // as from 2.3.
                 _ if du[v] * 2.0 < dl[v] => LipSide::Upper,
                 _ if dl[v] * 2.0 < du[v] => LipSide::Lower,
-                // Close to the contact the lips face each other: the upper lip's surface looks
-                // down, the lower lip's up, wherever the contact curves away from the line.
-                // NOTE: a third of the band and |n.y| > 0.5 keep this to the lips' inner
-                // rims; the outer lips face forward.
-                _ if self.offset(positions[v]).abs() < self.band / 3.0
-                    && normals[v].y.abs() > 0.5 =>
-                {
-                    if normals[v].y < 0.0 {
-                        LipSide::Upper
-                    } else {
-                        LipSide::Lower
-                    }
-                }
                 _ => g,
             })
             .collect()
@@ -1191,19 +1177,6 @@ impl LipLine {
             LipSide::Lower
         }
     }
-}
-
-/// Area-weighted vertex normals (#V unit vectors; zero for unused vertices).
-fn vertex_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
-    let mut n = vec![Vec3::ZERO; positions.len()];
-    for t in triangles {
-        let [a, b, c] = t.map(|v| positions[v as usize]);
-        let area2 = (b - a).cross(c - a);
-        for &v in t {
-            n[v as usize] += area2;
-        }
-    }
-    n.iter().map(|v| v.normalize_or_zero()).collect()
 }
 
 /// Umbrella-operator curvature per vertex: |v − mean of its neighbours| / mean edge², a
