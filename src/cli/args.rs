@@ -113,6 +113,9 @@ pub enum Command {
         /// Frames to time per head.
         #[arg(long, value_name = "N")]
         frames: Option<usize>,
+        /// `bench clone`: support radius of Wu/Wendland (fraction of the feature points' extent).
+        #[arg(long, value_name = "R", value_parser = positive_f32)]
+        support: Option<f32>,
         /// Only the socket under load: 100 clients of mixed manners on loopback for SECONDS
         /// (default 30); exits non-zero when a requirement fails.
         #[arg(long, value_name = "SECONDS", num_args = 0..=1, default_missing_value = "30",
@@ -207,7 +210,7 @@ pub struct HeadArgs {
     #[arg(long, value_name = "F")]
     pub source_fp: Option<PathBuf>,
     /// Cloning interpolator.
-    #[arg(long, value_enum, default_value_t = Interp::Wu)]
+    #[arg(long, value_enum, default_value_t = Interp::Wendland)]
     pub interp: Interp,
     /// Distance the interpolator measures.
     #[arg(long, value_enum, default_value_t = DistanceArg::Euclidean)]

@@ -245,6 +245,7 @@ impl Config {
                 suite: BenchSuite::Clone,
                 quick,
                 frames,
+                support,
                 ..
             } => {
                 if frames.is_some() {
@@ -252,12 +253,24 @@ impl Config {
                         "--frames times the player; `bench clone` takes --quick only".into(),
                     ));
                 }
+                let defaults = crate::bench::CloneBenchOptions::default();
                 Ok(Config::BenchClone(crate::bench::CloneBenchOptions {
                     quick,
-                    ..Default::default()
+                    support: support.unwrap_or(defaults.support),
+                    ..defaults
                 }))
             }
-            Command::Bench { quick, frames, .. } => {
+            Command::Bench {
+                quick,
+                frames,
+                support,
+                ..
+            } => {
+                if support.is_some() {
+                    return Err(CliError::Usage(
+                        "--support tunes `bench clone`; the player bench does not clone".into(),
+                    ));
+                }
                 let mut options = if quick {
                     crate::bench::BenchOptions::quick()
                 } else {

@@ -59,10 +59,14 @@ pub struct CloneOptions {
     pub motion: Motion,
 }
 
+/// The defaults are what `faplay bench clone` measured best: Wendland + Euclidean with support
+/// 1.0 has the lowest mean of the cases' median errors (5.7 % over warped Song, a Surrey
+/// identity and warped ICT; Wu 6.0 %, r³ 5.9 %, B-spline 11 %, every RBF worse with surface
+/// distance) with bleed under 1 % on Song and ICT; supports 0.5 and 2.0 differ by < 0.2 points.
 impl Default for CloneOptions {
     fn default() -> Self {
         CloneOptions {
-            interpolator: Interpolator::Wu,
+            interpolator: Interpolator::Wendland,
             distance: Distance::Euclidean,
             support: 1.0,
             motion: Motion::Difference,
