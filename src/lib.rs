@@ -7,6 +7,8 @@ pub mod cli;
 pub mod clone;
 pub mod fap;
 pub mod fat;
+#[doc(hidden)]
+pub mod fuzz_entry;
 pub mod geometry;
 pub mod gpu;
 pub mod head;
