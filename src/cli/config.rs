@@ -18,7 +18,8 @@ pub enum Config {
     InfoHead {
         path: Option<PathBuf>,
         rig: Result<Rig, CliError>,
-        head: Option<crate::head::Head>,
+        /// The bare head (and its load warnings) when the rig could not be built.
+        head: Option<crate::head::LoadedHead>,
     },
     Pose {
         rig: Rig,
@@ -69,7 +70,7 @@ impl Config {
                     let rig = rig::load_rig(&request).map_err(CliError::from);
                     let head = match &rig {
                         Ok(_) => None,
-                        Err(_) => Some(crate::head::load_head(&path)?.head),
+                        Err(_) => Some(crate::head::load_head(&path)?),
                     };
                     Ok(Config::InfoHead {
                         path: Some(path),

@@ -16,10 +16,15 @@ pub fn run(config: Config, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
     match config {
         Config::InfoStream { path, stream } => print!("{}", describe_stream(&path, &stream)),
         Config::InfoHead { path, rig, head } => {
-            if let Ok(r) = &rig {
-                r.warnings.iter().for_each(|w| warn(w));
-            }
-            print!("{}", describe_head(path.as_deref(), &rig, head.as_ref()))
+            // A head that loads but cannot animate still reports what its loading repaired.
+            let warnings = match (&rig, &head) {
+                (Ok(r), _) => &r.warnings,
+                (Err(_), Some(h)) => &h.warnings,
+                (Err(_), None) => &Vec::new(),
+            };
+            warnings.iter().for_each(|w| warn(w));
+            let bare = head.as_ref().map(|h| &h.head);
+            print!("{}", describe_head(path.as_deref(), &rig, bare))
         }
         Config::Pose {
             rig,

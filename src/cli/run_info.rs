@@ -74,6 +74,35 @@ pub fn describe_stream(path: &Path, s: &FapStream) -> String {
     o
 }
 
+/// What the loaders keep as it is but a reader may want to know (README "Hostile files").
+fn oddities(m: &crate::head::Mesh) -> String {
+    let s = crate::head::MeshStats::of(m);
+    let parts: Vec<String> = [
+        (s.pieces > 1, s.pieces, "pieces"),
+        (
+            s.non_manifold_edges > 0,
+            s.non_manifold_edges,
+            "non-manifold edges",
+        ),
+        (
+            s.duplicate_vertices > 0,
+            s.duplicate_vertices,
+            "duplicate vertices",
+        ),
+        (s.zero_area > 0, s.zero_area, "zero-area triangles"),
+        (s.unused_vertices > 0, s.unused_vertices, "unused vertices"),
+    ]
+    .into_iter()
+    .filter(|(show, _, _)| *show)
+    .map(|(_, n, what)| format!("{n} {what}"))
+    .collect();
+    if parts.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", parts.join(", "))
+    }
+}
+
 pub fn describe_head(
     path: Option<&Path>,
     rig: &Result<Rig, CliError>,
@@ -118,11 +147,12 @@ pub fn describe_head(
             });
         let _ = writeln!(
             o,
-            "  mesh {:<28} {:>6} v {:>6} t{}",
+            "  mesh {:<28} {:>6} v {:>6} t{}{}",
             m.name,
             m.positions.len(),
             m.triangles.len(),
-            tex
+            tex,
+            oddities(m)
         );
     }
     let rig = match rig {

@@ -4,6 +4,7 @@
 //! by its node's world transform. Buffers and images are fetched through the caller's
 //! resource closure so embedded heads work without files.
 
+use super::check_mesh::Budget;
 use super::load_head::{HeadError, LoadedHead, Resources, TextureCache};
 use super::mesh::{Head, Material, MaterialRange, Mesh, Texture};
 use glam::{Mat4, Vec2, Vec3};
@@ -12,6 +13,11 @@ use std::collections::HashMap;
 
 /// Node hierarchy depth accepted; the gltf crate does not reject cycles, so this ends them.
 const MAX_DEPTH: usize = 64;
+/// Node instances visited at most (instancing can share a node between parents).
+const MAX_NODE_VISITS: usize = 100_000;
+/// Largest element count accepted for an accessor that no buffer view backs (16 Mi, far
+/// beyond any head): its elements would be allocated from the count alone.
+const MAX_IMPLIED_COUNT: usize = 1 << 24;
 
 /// Loads a `.gltf` (JSON) or `.glb` (binary) head from memory. `resources` maps external
 /// buffer and image URIs (relative to the file) to bytes; data URIs and the GLB chunk are
@@ -45,6 +51,8 @@ struct Loader<'a> {
     /// `featurePoints` entries from every mesh's extras, `mesh` filled in.
     feature_points: serde_json::Map<String, serde_json::Value>,
     declared_fapu: Option<crate::mpeg4::Fapu>,
+    visits: usize,
+    budget: Budget,
 }
 
 /// What faplay reads from `mesh.extras`: FAP-named morph targets and feature points.
@@ -146,6 +154,8 @@ fn load(bytes: &[u8], source: &str, resources: Resources) -> Result<LoadedHead, 
         morphs: Vec::new(),
         feature_points: serde_json::Map::new(),
         declared_fapu: None,
+        visits: 0,
+        budget: Budget::default(),
     };
     let roots: Vec<gltf::Node> = match doc.default_scene().or_else(|| doc.scenes().next()) {
         Some(s) => s.nodes().collect(),
@@ -163,7 +173,7 @@ fn load(bytes: &[u8], source: &str, resources: Resources) -> Result<LoadedHead, 
     for n in roots {
         l.node(&n, Mat4::IDENTITY, 0)?;
     }
-    Ok(LoadedHead {
+    LoadedHead {
         head: Head {
             source: source.to_string(),
             meshes: l.meshes,
@@ -173,7 +183,8 @@ fn load(bytes: &[u8], source: &str, resources: Resources) -> Result<LoadedHead, 
         declared_fapu: l.declared_fapu,
         feature_points: (!l.feature_points.is_empty())
             .then(|| serde_json::json!({ "feature_points": l.feature_points })),
-    })
+    }
+    .checked()
 }
 
 impl Loader<'_> {
@@ -182,6 +193,14 @@ impl Loader<'_> {
     }
 
     fn node(&mut self, node: &gltf::Node, parent: Mat4, depth: usize) -> Result<(), HeadError> {
+        // A node listed as a child twice at each of 64 levels would be visited 2^64 times.
+        self.visits += 1;
+        if self.visits > MAX_NODE_VISITS {
+            return Err(self.err(format!(
+                "node {}: more than {MAX_NODE_VISITS} node instances (nodes shared between parents?)",
+                node.index()
+            )));
+        }
         if depth > MAX_DEPTH {
             return Err(self.err(format!(
                 "node {}: hierarchy deeper than {MAX_DEPTH} (a cycle?)",
@@ -230,6 +249,7 @@ impl Loader<'_> {
                 }
                 if let Some(mut out) = self.primitive(&prim, &name, &extras)? {
                     out.head_from_mesh = m;
+                    self.budget.add(self.file, &out)?;
                     self.meshes.push(out);
                 }
             }
@@ -252,6 +272,13 @@ impl Loader<'_> {
             return Err(bad("sparse count is 0"));
         }
         let Some(view) = acc.view() else {
+            // No view means implied zeros: nothing in the file backs the count, so cap it.
+            if acc.count() > MAX_IMPLIED_COUNT {
+                return Err(bad(&format!(
+                    "count {} without a buffer view (implied zeros) exceeds {MAX_IMPLIED_COUNT}",
+                    acc.count()
+                )));
+            }
             return Ok(());
         };
         let buf = self.buffers.get(view.buffer().index()).map_or(0, Vec::len);

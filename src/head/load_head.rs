@@ -20,6 +20,14 @@ pub struct LoadedHead {
     pub declared_fapu: Option<crate::mpeg4::Fapu>,
 }
 
+impl LoadedHead {
+    /// The loaders' common last step: see [`super::check_mesh`].
+    pub(crate) fn checked(mut self) -> Result<LoadedHead, HeadError> {
+        super::check_mesh::finish_head(&mut self.head, &mut self.warnings)?;
+        Ok(self)
+    }
+}
+
 /// One morph target of one mesh: the displacement of every vertex, mesh-local model units, at
 /// FAP value `amplitude` when `name` names a FAP.
 #[derive(Debug, Clone, PartialEq)]
@@ -53,6 +61,9 @@ pub enum HeadError {
         line: usize,
         what: String,
     },
+    /// Nothing to draw: no mesh has a triangle (after dropping those with a repeated corner).
+    #[error("{file}: the head has no triangles ({vertices} vertices, nothing to draw)")]
+    NoTriangles { file: String, vertices: usize },
     /// A binary or JSON format (glTF) is malformed; `what` names the element.
     #[error("{file}: {what}")]
     Invalid { file: String, what: String },

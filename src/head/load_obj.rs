@@ -4,6 +4,7 @@
 //! order must survive. Each `o` owns the `v` lines between it and the next `o`; faces index
 //! the file-global vertex list and are converted to the owning mesh's local indices.
 
+use super::check_mesh::UniqueNames;
 use super::load_head::{HeadError, LoadedHead, Resources, TextureCache, file_stem};
 use super::mesh::{Head, Material, MaterialRange, Mesh};
 use glam::{Vec2, Vec3};
@@ -155,6 +156,7 @@ pub fn load_obj_str(
     let stem = file_stem(source);
     let mut meshes: Vec<Mesh> = Vec::new();
     let mut anonymous = 0;
+    let mut names = UniqueNames::default();
     for (k, obj) in objects.iter().enumerate() {
         if obj.v_start == obj.v_end && obj.faces.is_empty() {
             continue;
@@ -168,12 +170,7 @@ pub fn load_obj_str(
                 format!("{stem}_{}", anonymous - 1)
             }
         };
-        let mut unique = name.clone();
-        let mut dup = 1;
-        while meshes.iter().any(|m| m.name == unique) {
-            dup += 1;
-            unique = format!("{name}@{dup}");
-        }
+        let unique = names.make(&name);
         meshes.push(build_mesh(
             obj,
             unique,
@@ -185,7 +182,7 @@ pub fn load_obj_str(
             &mut warnings,
         )?);
     }
-    Ok(LoadedHead {
+    LoadedHead {
         head: Head {
             source: source.to_string(),
             meshes,
@@ -194,7 +191,8 @@ pub fn load_obj_str(
         morphs: Vec::new(),
         feature_points: None,
         declared_fapu: None,
-    })
+    }
+    .checked()
 }
 
 #[allow(clippy::too_many_arguments)]

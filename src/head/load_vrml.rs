@@ -4,6 +4,7 @@
 //! to geometry keep their fields; everything else is skipped by balanced brackets), then the
 //! tree is walked with the Transform stack to build one [`Mesh`] per IndexedFaceSet.
 
+use super::check_mesh::{Budget, UniqueNames};
 use super::load_head::{HeadError, LoadedHead, Resources, TextureCache, file_stem};
 use super::mesh::{Head, Material, MaterialRange, Mesh};
 use glam::{Mat4, Quat, Vec2, Vec3};
@@ -64,11 +65,13 @@ pub fn load_vrml_str(
         meshes: Vec::new(),
         anonymous: 0,
         visits: 0,
+        names: UniqueNames::default(),
+        budget: Budget::default(),
     };
     for r in &roots {
         w.walk(r, Mat4::IDENTITY, None, 0)?;
     }
-    Ok(LoadedHead {
+    LoadedHead {
         head: Head {
             source: source.to_string(),
             meshes: w.meshes,
@@ -77,7 +80,8 @@ pub fn load_vrml_str(
         morphs: Vec::new(),
         feature_points: None,
         declared_fapu: None,
-    })
+    }
+    .checked()
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -536,6 +540,8 @@ struct Walker<'a> {
     /// Anonymous geometries so far, for `<stem>_<k>` names.
     anonymous: usize,
     visits: usize,
+    names: UniqueNames,
+    budget: Budget,
 }
 
 impl Walker<'_> {
@@ -712,12 +718,7 @@ impl Walker<'_> {
             }
         };
         // Names are how callers find meshes, so a USE'd geometry must not shadow the first.
-        let mut unique = name.clone();
-        let mut k = 1;
-        while self.meshes.iter().any(|x| x.name == unique) {
-            k += 1;
-            unique = format!("{name}@{k}");
-        }
+        let unique = self.names.make(&name);
         let material = self.material(shape, &unique)?;
         let mut mesh = self.faces(geo, unique)?;
         mesh.materials = vec![material];
@@ -727,6 +728,7 @@ impl Walker<'_> {
             material: 0,
         }];
         mesh.head_from_mesh = m;
+        self.budget.add(self.file, &mesh)?;
         self.meshes.push(mesh);
         Ok(())
     }

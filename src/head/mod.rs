@@ -1,4 +1,5 @@
 //! Heads: meshes loaded from glTF, OBJ and VRML97, and their feature points.
+mod check_mesh;
 mod closest_point;
 mod feature_points;
 mod load_gltf;
@@ -9,6 +10,7 @@ mod mesh;
 mod surface_point;
 mod write_obj;
 
+pub use check_mesh::{MAX_COORDINATE, MeshStats};
 pub use closest_point::{ClosestPoint, closest_point_on_head};
 pub use feature_points::{
     FeaturePointError, FeaturePoints, Label, LoadedFeaturePoints, feature_points_from_fdp,

@@ -49,6 +49,20 @@ pub fn faplay() -> std::process::Command {
     std::process::Command::new(env!("CARGO_BIN_EXE_faplay"))
 }
 
+/// Runs `faplay args…` and returns (exit code, stdout, stderr), whatever the outcome.
+pub fn faplay_output(args: &[&str]) -> (i32, String, String) {
+    let out = faplay()
+        .args(args)
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
 /// Runs `faplay args…` (lavapipe's runtime-dir warning silenced), asserts it succeeded, and
 /// returns its standard error.
 pub fn faplay_ok(args: &[&str]) -> String {
