@@ -436,7 +436,12 @@ fn errors_name_file_line_and_field() {
         &no_files,
     ));
     assert!(e.starts_with("x.obj:7:") && e.contains("object a"), "{e}");
-    let l = load_obj_str("v 0 0 0\no\nv 1 1 1\n", "anon.obj", &no_files).unwrap();
+    let l = load_obj_str(
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\no\nv 1 1 1\nv 2 1 1\nv 1 2 1\nf 4 5 6\n",
+        "anon.obj",
+        &no_files,
+    )
+    .unwrap();
     let names: Vec<&str> = l.head.meshes.iter().map(|m| m.name.as_str()).collect();
     assert_eq!(names, ["anon", "anon_0"]);
     let e = err_text(load_obj_str("v 0 0 x\n", "c.obj", &no_files));
