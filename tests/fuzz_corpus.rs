@@ -22,6 +22,9 @@ fn allocation_bound(input_len: usize) -> usize {
     32 * 1024 * 1024 + 64 * input_len
 }
 
+/// Mutated runs per target, shared among its corpus files.
+const MUTATIONS_PER_TARGET: usize = 400;
+
 /// Deterministic variants of one seed, each with a label for the failure message.
 fn mutations(seed: &[u8]) -> Vec<(String, Vec<u8>)> {
     let n = seed.len();
@@ -109,13 +112,23 @@ fn every_corpus_file_and_its_mutations_load_without_panic_or_huge_allocation() {
             .collect();
         files.sort();
         assert!(!files.is_empty(), "{}: empty corpus", dir.display());
-        for file in files {
-            let seed = std::fs::read(&file).unwrap();
-            for (what, input) in mutations(&seed) {
+        // Every file as saved, and mutations spread over the files up to a budget, so the
+        // test stays a few seconds however large `cargo fuzz cmin` leaves a corpus.
+        let per_file = (MUTATIONS_PER_TARGET / files.len()).max(1);
+        for (i, file) in files.iter().enumerate() {
+            let seed = std::fs::read(file).unwrap();
+            let all = mutations(&seed);
+            let step = (all.len() / per_file).max(1);
+            let chosen = all
+                .into_iter()
+                .enumerate()
+                .filter(|(j, _)| *j == 0 || (j + i) % step == 0)
+                .map(|(_, m)| m);
+            for (what, input) in chosen {
                 runs += 1;
                 let (result, peak) =
                     counting_alloc::peak_during(|| catch_unwind(AssertUnwindSafe(|| run(&input))));
-                let at = format!("{name}: {} ({what})", short(&file));
+                let at = format!("{name}: {} ({what})", short(file));
                 if let Err(p) = result {
                     let msg = p
                         .downcast_ref::<String>()

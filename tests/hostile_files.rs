@@ -178,7 +178,7 @@ fn ifs_body() -> &'static str {
 }
 
 #[test]
-fn vrml_use_doubling_is_stopped() {
+fn regression_vrml_use_doubling_built_a_million_meshes() {
     // Each level USEs the previous one twice: 2^40 instances from a few lines.
     let mut text = format!("DEF n0 Group {{ children [ {} ] }}\n", ifs_body());
     for k in 1..40 {
@@ -299,7 +299,7 @@ fn base64(data: &[u8]) -> String {
 }
 
 #[test]
-fn gltf_claiming_4_billion_vertices_is_an_error_without_allocating_them() {
+fn regression_sparse_gltf_accessor_sized_4_billion_zeros_from_its_count() {
     let tri = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0];
     let (r, peak) = peak_during(|| {
         load_gltf_slice(
@@ -337,6 +337,22 @@ fn gltf_claiming_4_billion_vertices_is_an_error_without_allocating_them() {
     ));
     assert!(
         e.contains("mesh skin: index 3 out of range (3 positions)"),
+        "{e}"
+    );
+}
+
+#[test]
+fn regression_same_named_objects_took_cubic_time_to_name() {
+    // 5000 `o a` sections: naming each by scanning all earlier names for a@2, a@3, … took
+    // n³ steps (hours); one more than the mesh cap is an error.
+    let section = "o a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n";
+    let start = std::time::Instant::now();
+    let l = obj(&section.repeat(5000)).unwrap();
+    assert_eq!(l.head.meshes[4999].name, "a@5000");
+    assert!(start.elapsed().as_secs() < 20, "{:?}", start.elapsed());
+    let e = err(obj(&section.repeat(10_001)));
+    assert!(
+        e.contains("mesh a@10001: the head has more than 10000 meshes"),
         "{e}"
     );
 }
@@ -423,10 +439,14 @@ fn a_texture_that_is_not_an_image_warns_and_draws_untextured() {
     .unwrap();
     std::fs::write(dir.join("face.png"), "this is not a PNG").unwrap();
     // A PNG header claiming 60000 × 60000 pixels: 14 GB if believed.
-    let mut huge = b"\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR".to_vec();
-    huge.extend(60000u32.to_be_bytes());
-    huge.extend(60000u32.to_be_bytes());
-    huge.extend([8, 6, 0, 0, 0, 0, 0, 0, 0]);
+    // A well-formed signature and IHDR chunk (CRC included), so only the size can stop it.
+    let mut ihdr = b"IHDR".to_vec();
+    ihdr.extend(60000u32.to_be_bytes());
+    ihdr.extend(60000u32.to_be_bytes());
+    ihdr.extend([8, 6, 0, 0, 0]);
+    let mut huge = b"\x89PNG\r\n\x1a\n\0\0\0\x0d".to_vec();
+    huge.extend(&ihdr);
+    huge.extend(crc32(&ihdr).to_be_bytes());
     std::fs::write(dir.join("huge.png"), &huge).unwrap();
     std::fs::write(dir.join("h2.mtl"), "newmtl skin\nmap_Kd huge.png\n").unwrap();
     let obj_text =
@@ -462,6 +482,22 @@ fn a_texture_that_is_not_an_image_warns_and_draws_untextured() {
         assert!(err.contains(&format!("warning: {name}: {want}")), "{err}");
         assert!(out.contains("not animatable"), "{out}");
     }
+}
+
+/// The CRC-32 of PNG chunks (IEEE, reflected).
+fn crc32(data: &[u8]) -> u32 {
+    let mut c = !0u32;
+    for &b in data {
+        c ^= b as u32;
+        for _ in 0..8 {
+            c = if c & 1 != 0 {
+                0xedb8_8320 ^ (c >> 1)
+            } else {
+                c >> 1
+            };
+        }
+    }
+    !c
 }
 
 #[test]

@@ -4,7 +4,7 @@
 //! order must survive. Each `o` owns the `v` lines between it and the next `o`; faces index
 //! the file-global vertex list and are converted to the owning mesh's local indices.
 
-use super::check_mesh::UniqueNames;
+use super::check_mesh::{Budget, UniqueNames};
 use super::load_head::{HeadError, LoadedHead, Resources, TextureCache, file_stem};
 use super::mesh::{Head, Material, MaterialRange, Mesh};
 use glam::{Vec2, Vec3};
@@ -157,6 +157,7 @@ pub fn load_obj_str(
     let mut meshes: Vec<Mesh> = Vec::new();
     let mut anonymous = 0;
     let mut names = UniqueNames::default();
+    let mut budget = Budget::default();
     for (k, obj) in objects.iter().enumerate() {
         if obj.v_start == obj.v_end && obj.faces.is_empty() {
             continue;
@@ -171,7 +172,7 @@ pub fn load_obj_str(
             }
         };
         let unique = names.make(&name);
-        meshes.push(build_mesh(
+        let mesh = build_mesh(
             obj,
             unique,
             &positions,
@@ -180,7 +181,9 @@ pub fn load_obj_str(
             &objects,
             source,
             &mut warnings,
-        )?);
+        )?;
+        budget.add(source, &mesh)?;
+        meshes.push(mesh);
     }
     LoadedHead {
         head: Head {
