@@ -358,6 +358,25 @@ fn regression_same_named_objects_took_cubic_time_to_name() {
 }
 
 #[test]
+fn regression_gltf_dangling_position_accessor_panicked_in_validation() {
+    // Found by `cargo fuzz run gltf`: gltf-json indexes the accessors with POSITION unchecked.
+    let tri = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+    let doc = String::from_utf8(gltf(&tri, &[0, 1, 2], None)).unwrap();
+    let dangling = doc.replacen(r#""POSITION":0"#, r#""POSITION":7"#, 1);
+    assert_ne!(doc, dangling);
+    let e = err(load_gltf_slice(dangling.as_bytes(), "h.gltf", &no_files));
+    assert_eq!(
+        e,
+        "h.gltf: meshes[0].primitives[0].attributes.POSITION: accessor 7 does not exist (2 accessors)"
+    );
+    let crash = std::fs::read(repo(
+        "fuzz/corpus/gltf/regression_dangling_position_accessor.glb",
+    ));
+    let e = err(load_gltf_slice(&crash.unwrap(), "crash.glb", &no_files));
+    assert!(e.contains("accessor 0 does not exist (0 accessors)"), "{e}");
+}
+
+#[test]
 fn triangles_with_a_repeated_corner_are_dropped_with_a_warning_keeping_every_vertex() {
     let text = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 1 4\nf 2 2 2\nf 1 3 4\n";
     let l = obj(text).unwrap();

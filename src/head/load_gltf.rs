@@ -112,8 +112,33 @@ fn mesh_extras(mesh: &gltf::Mesh) -> MeshExtras {
 }
 
 fn load(bytes: &[u8], source: &str, resources: Resources) -> Result<LoadedHead, HeadError> {
-    let gltf = gltf::Gltf::from_slice(bytes)
-        .map_err(|e| HeadError::invalid(source, format!("not valid glTF: {e}")))?;
+    let invalid = |e: gltf::Error| HeadError::invalid(source, format!("not valid glTF: {e}"));
+    let gltf::Gltf { document, blob } =
+        gltf::Gltf::from_slice_without_validation(bytes).map_err(invalid)?;
+    // gltf-json's validation indexes `accessors` with a primitive's POSITION unchecked (a
+    // panic on a dangling index), so that one reference is checked first.
+    let json = document.into_json();
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for (k, prim) in mesh.primitives.iter().enumerate() {
+            let pos = prim.attributes.get(&gltf::json::validation::Checked::Valid(
+                gltf::Semantic::Positions,
+            ));
+            if let Some(i) = pos.filter(|i| i.value() >= json.accessors.len()) {
+                return Err(HeadError::invalid(
+                    source,
+                    format!(
+                        "meshes[{m}].primitives[{k}].attributes.POSITION: accessor {} does not exist ({} accessors)",
+                        i.value(),
+                        json.accessors.len()
+                    ),
+                ));
+            }
+        }
+    }
+    let gltf = gltf::Gltf {
+        document: gltf::Document::from_json(json).map_err(invalid)?,
+        blob,
+    };
     let doc = &gltf.document;
     let mut buffers = Vec::new();
     for b in doc.buffers() {
