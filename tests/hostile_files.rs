@@ -377,6 +377,37 @@ fn regression_gltf_dangling_position_accessor_panicked_in_validation() {
 }
 
 #[test]
+fn regression_gltf_accessor_of_the_wrong_type_tripped_the_reader() {
+    // Found by `cargo fuzz run gltf`: TEXCOORD_0 naming the VEC3 POSITION accessor made the
+    // gltf reader assert (debug) or misread the bytes as UVs (release).
+    let crash = std::fs::read(repo(
+        "fuzz/corpus/gltf/regression_texcoord_of_type_vec3.glb",
+    ));
+    let l = load_gltf_slice(&crash.unwrap(), "crash.glb", &no_files).unwrap();
+    assert!(
+        l.warnings
+            .iter()
+            .any(|w| w
+                == "crash.glb: mesh skin: TEXCOORD_0 is not a float or normalized VEC2; dropped"),
+        "{:?}",
+        l.warnings
+    );
+    assert!(l.head.meshes[0].uvs.is_empty());
+    let tri = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+    let doc = String::from_utf8(gltf(&tri, &[0, 1, 2], None)).unwrap();
+    let float_indices = doc.replacen(r#""componentType":5125"#, r#""componentType":5126"#, 1);
+    let e = err(load_gltf_slice(
+        float_indices.as_bytes(),
+        "h.gltf",
+        &no_files,
+    ));
+    assert!(
+        e.contains("indices accessor 1: must be unsigned integer SCALAR"),
+        "{e}"
+    );
+}
+
+#[test]
 fn triangles_with_a_repeated_corner_are_dropped_with_a_warning_keeping_every_vertex() {
     let text = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 1 4\nf 2 2 2\nf 1 3 4\n";
     let l = obj(text).unwrap();

@@ -293,8 +293,51 @@ impl Loader<'_> {
                 acc.index()
             ))
         };
-        if acc.sparse().is_some_and(|s| s.count() == 0) {
-            return Err(bad("sparse count is 0"));
+        if let Some(sp) = acc.sparse() {
+            if sp.count() == 0 {
+                return Err(bad("sparse count is 0"));
+            }
+            // The reader computes sparse extents unchecked: keep them far from overflow.
+            if sp.count() > acc.count() || sp.count() > MAX_IMPLIED_COUNT {
+                return Err(bad(&format!(
+                    "sparse count {} exceeds the accessor's count {}",
+                    sp.count(),
+                    acc.count()
+                )));
+            }
+            let index_size = match sp.indices().index_type() {
+                gltf::accessor::sparse::IndexType::U8 => 1,
+                gltf::accessor::sparse::IndexType::U16 => 2,
+                gltf::accessor::sparse::IndexType::U32 => 4,
+            };
+            for (view, offset, elem, what) in [
+                (
+                    sp.indices().view(),
+                    sp.indices().offset(),
+                    index_size,
+                    "sparse indices",
+                ),
+                (
+                    sp.values().view(),
+                    sp.values().offset(),
+                    acc.size(),
+                    "sparse values",
+                ),
+            ] {
+                let buf = self.buffers.get(view.buffer().index()).map_or(0, Vec::len);
+                let end = view
+                    .stride()
+                    .unwrap_or(elem)
+                    .checked_mul(sp.count() - 1)
+                    .and_then(|x| x.checked_add(offset))
+                    .and_then(|x| x.checked_add(elem));
+                let view_end = view.offset().checked_add(view.length());
+                if end.is_none_or(|e| e > view.length()) || view_end.is_none_or(|e| e > buf) {
+                    return Err(bad(&format!(
+                        "{what} run past the end of their buffer view"
+                    )));
+                }
+            }
         }
         let Some(view) = acc.view() else {
             // No view means implied zeros: nothing in the file backs the count, so cap it.
@@ -313,6 +356,11 @@ impl Loader<'_> {
         }
         let elem = acc.size();
         let stride = view.stride().unwrap_or(elem);
+        if stride < elem {
+            return Err(bad(&format!(
+                "byteStride {stride} is less than its element size {elem}"
+            )));
+        }
         let end = acc
             .count()
             .checked_sub(1)
@@ -356,12 +404,51 @@ impl Loader<'_> {
             return Err(self.err(format!("mesh {name}: POSITION must be float VEC3")));
         }
         self.check(&pos_acc, "POSITION", name)?;
+        use gltf::accessor::{DataType as D, Dimensions};
         if let Some(i) = prim.indices() {
             self.check(&i, "indices", name)?;
+            if i.dimensions() != Dimensions::Scalar
+                || !matches!(i.data_type(), D::U8 | D::U16 | D::U32)
+            {
+                return Err(self.err(format!(
+                    "mesh {name}: indices accessor {}: must be unsigned integer SCALAR",
+                    i.index()
+                )));
+            }
         }
         let uv_acc = prim.get(&gltf::Semantic::TexCoords(0));
         if let Some(a) = &uv_acc {
             self.check(a, "TEXCOORD_0", name)?;
+        }
+        // The gltf reader trusts each accessor's type (it asserts, or misreads, otherwise), so
+        // accessors of the wrong type are not read at all.
+        let uv_ok = uv_acc.as_ref().is_none_or(|a| {
+            a.dimensions() == Dimensions::Vec2 && matches!(a.data_type(), D::F32 | D::U8 | D::U16)
+        });
+        let mut morphs_ok = true;
+        for t in prim.morph_targets() {
+            for (a, what) in [
+                (t.positions(), "POSITION"),
+                (t.normals(), "NORMAL"),
+                (t.tangents(), "TANGENT"),
+            ] {
+                if let Some(a) = a {
+                    self.check(&a, &format!("morph target {what}"), name)?;
+                    morphs_ok &= a.dimensions() == Dimensions::Vec3 && a.data_type() == D::F32;
+                }
+            }
+        }
+        if !uv_ok {
+            self.warnings.push(format!(
+                "{}: mesh {name}: TEXCOORD_0 is not a float or normalized VEC2; dropped",
+                self.file
+            ));
+        }
+        if !morphs_ok {
+            self.warnings.push(format!(
+                "{}: mesh {name}: a morph target accessor is not float VEC3; morph targets skipped",
+                self.file
+            ));
         }
         let buffers = &self.buffers;
         let reader = prim.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
@@ -417,7 +504,7 @@ impl Loader<'_> {
             }
         }
         let mut uvs = Vec::new();
-        if let Some(it) = reader.read_tex_coords(0) {
+        if let Some(it) = uv_ok.then(|| reader.read_tex_coords(0)).flatten() {
             // glTF's v runs top-down; the Mesh convention is bottom-up.
             uvs = it.into_f32().map(|[u, v]| Vec2::new(u, 1.0 - v)).collect();
             if uvs.len() != positions.len() || uvs.iter().any(|t| !t.is_finite()) {
@@ -431,7 +518,11 @@ impl Loader<'_> {
         let positions_len = positions.len();
         // Morph targets are read before `self.material` borrows the loader mutably.
         let mut morphs = Vec::new();
-        for (k, (target, _, _)) in reader.read_morph_targets().enumerate() {
+        for (k, (target, _, _)) in reader
+            .read_morph_targets()
+            .take(if morphs_ok { usize::MAX } else { 0 })
+            .enumerate()
+        {
             let Some(it) = target else { continue };
             let displacements: Vec<Vec3> = it.map(Vec3::from).collect();
             if displacements.len() != positions_len || displacements.iter().any(|d| !d.is_finite())
