@@ -408,6 +408,19 @@ fn regression_gltf_accessor_of_the_wrong_type_tripped_the_reader() {
 }
 
 #[test]
+fn regression_glb_length_below_its_header_overflowed() {
+    // Found by `cargo fuzz run gltf`: a GLB header declaring length 0.
+    let crash = std::fs::read(repo(
+        "fuzz/corpus/gltf/regression_glb_length_below_header.glb",
+    ));
+    let e = err(load_gltf_slice(&crash.unwrap(), "crash.glb", &no_files));
+    assert_eq!(
+        e,
+        "crash.glb: GLB header: length 0 is shorter than the 12-byte header itself"
+    );
+}
+
+#[test]
 fn triangles_with_a_repeated_corner_are_dropped_with_a_warning_keeping_every_vertex() {
     let text = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 1 4\nf 2 2 2\nf 1 3 4\n";
     let l = obj(text).unwrap();

@@ -112,6 +112,18 @@ fn mesh_extras(mesh: &gltf::Mesh) -> MeshExtras {
 }
 
 fn load(bytes: &[u8], source: &str, resources: Resources) -> Result<LoadedHead, HeadError> {
+    // The gltf crate subtracts the 12-byte header from the GLB's declared length unchecked.
+    if let Some(len) = bytes
+        .strip_prefix(b"glTF")
+        .and_then(|b| b.get(4..8))
+        .map(|l| u32::from_le_bytes([l[0], l[1], l[2], l[3]]))
+        .filter(|&l| l < 12)
+    {
+        return Err(HeadError::invalid(
+            source,
+            format!("GLB header: length {len} is shorter than the 12-byte header itself"),
+        ));
+    }
     let invalid = |e: gltf::Error| HeadError::invalid(source, format!("not valid glTF: {e}"));
     let gltf::Gltf { document, blob } =
         gltf::Gltf::from_slice_without_validation(bytes).map_err(invalid)?;
