@@ -421,6 +421,17 @@ fn regression_glb_length_below_its_header_overflowed() {
 }
 
 #[test]
+fn regression_gltf_accessor_count_zero_underflowed_in_the_reader() {
+    // Found by `cargo fuzz run gltf`: POSITION with "count": 0.
+    let crash = std::fs::read(repo("fuzz/corpus/gltf/regression_position_count_zero.gltf"));
+    let e = err(load_gltf_slice(&crash.unwrap(), "crash.gltf", &no_files));
+    assert_eq!(
+        e,
+        "crash.gltf: mesh skin: POSITION accessor 0: count is 0 (glTF requires at least 1)"
+    );
+}
+
+#[test]
 fn triangles_with_a_repeated_corner_are_dropped_with_a_warning_keeping_every_vertex() {
     let text = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 1 4\nf 2 2 2\nf 1 3 4\n";
     let l = obj(text).unwrap();

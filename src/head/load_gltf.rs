@@ -305,6 +305,10 @@ impl Loader<'_> {
                 acc.index()
             ))
         };
+        // glTF requires count ≥ 1, and the reader computes `count - 1` unchecked.
+        if acc.count() == 0 {
+            return Err(bad("count is 0 (glTF requires at least 1)"));
+        }
         if let Some(sp) = acc.sparse() {
             if sp.count() == 0 {
                 return Err(bad("sparse count is 0"));
