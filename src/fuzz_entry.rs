@@ -308,8 +308,9 @@ pub fn fat_json(data: &[u8]) {
     }
 }
 
-/// Finite tables can still overflow f32 when posed (1e38 × 100); that is the table's
-/// doing, not a decoding bug.
+/// Finite tables can still overflow f32 when posed (1e38 × 100), and a transform's scale or
+/// rotation can push any point far out; neither is a decoding bug, so only moderate
+/// displacement-only tables must pose to finite positions.
 fn fat_is_extreme(fat: &crate::fat::Fat) -> bool {
     fat.meshes
         .iter()
