@@ -4,6 +4,7 @@
 //! by its node's world transform. Buffers and images are fetched through the caller's
 //! resource closure so embedded heads work without files.
 
+use super::check_mesh::Budget;
 use super::load_head::{HeadError, LoadedHead, Resources, TextureCache};
 use super::mesh::{Head, Material, MaterialRange, Mesh, Texture};
 use glam::{Mat4, Vec2, Vec3};
@@ -12,6 +13,11 @@ use std::collections::HashMap;
 
 /// Node hierarchy depth accepted; the gltf crate does not reject cycles, so this ends them.
 const MAX_DEPTH: usize = 64;
+/// Node instances visited at most (instancing can share a node between parents).
+const MAX_NODE_VISITS: usize = 100_000;
+/// Largest element count accepted for an accessor that no buffer view backs (16 Mi, far
+/// beyond any head): its elements would be allocated from the count alone.
+const MAX_IMPLIED_COUNT: usize = 1 << 24;
 
 /// Loads a `.gltf` (JSON) or `.glb` (binary) head from memory. `resources` maps external
 /// buffer and image URIs (relative to the file) to bytes; data URIs and the GLB chunk are
@@ -45,6 +51,8 @@ struct Loader<'a> {
     /// `featurePoints` entries from every mesh's extras, `mesh` filled in.
     feature_points: serde_json::Map<String, serde_json::Value>,
     declared_fapu: Option<crate::mpeg4::Fapu>,
+    visits: usize,
+    budget: Budget,
 }
 
 /// What faplay reads from `mesh.extras`: FAP-named morph targets and feature points.
@@ -104,8 +112,45 @@ fn mesh_extras(mesh: &gltf::Mesh) -> MeshExtras {
 }
 
 fn load(bytes: &[u8], source: &str, resources: Resources) -> Result<LoadedHead, HeadError> {
-    let gltf = gltf::Gltf::from_slice(bytes)
-        .map_err(|e| HeadError::invalid(source, format!("not valid glTF: {e}")))?;
+    // The gltf crate subtracts the 12-byte header from the GLB's declared length unchecked.
+    if let Some(len) = bytes
+        .strip_prefix(b"glTF")
+        .and_then(|b| b.get(4..8))
+        .map(|l| u32::from_le_bytes([l[0], l[1], l[2], l[3]]))
+        .filter(|&l| l < 12)
+    {
+        return Err(HeadError::invalid(
+            source,
+            format!("GLB header: length {len} is shorter than the 12-byte header itself"),
+        ));
+    }
+    let invalid = |e: gltf::Error| HeadError::invalid(source, format!("not valid glTF: {e}"));
+    let gltf::Gltf { document, blob } =
+        gltf::Gltf::from_slice_without_validation(bytes).map_err(invalid)?;
+    // gltf-json's validation indexes `accessors` with a primitive's POSITION unchecked (a
+    // panic on a dangling index), so that one reference is checked first.
+    let json = document.into_json();
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for (k, prim) in mesh.primitives.iter().enumerate() {
+            let pos = prim.attributes.get(&gltf::json::validation::Checked::Valid(
+                gltf::Semantic::Positions,
+            ));
+            if let Some(i) = pos.filter(|i| i.value() >= json.accessors.len()) {
+                return Err(HeadError::invalid(
+                    source,
+                    format!(
+                        "meshes[{m}].primitives[{k}].attributes.POSITION: accessor {} does not exist ({} accessors)",
+                        i.value(),
+                        json.accessors.len()
+                    ),
+                ));
+            }
+        }
+    }
+    let gltf = gltf::Gltf {
+        document: gltf::Document::from_json(json).map_err(invalid)?,
+        blob,
+    };
     let doc = &gltf.document;
     let mut buffers = Vec::new();
     for b in doc.buffers() {
@@ -146,6 +191,8 @@ fn load(bytes: &[u8], source: &str, resources: Resources) -> Result<LoadedHead, 
         morphs: Vec::new(),
         feature_points: serde_json::Map::new(),
         declared_fapu: None,
+        visits: 0,
+        budget: Budget::default(),
     };
     let roots: Vec<gltf::Node> = match doc.default_scene().or_else(|| doc.scenes().next()) {
         Some(s) => s.nodes().collect(),
@@ -163,7 +210,7 @@ fn load(bytes: &[u8], source: &str, resources: Resources) -> Result<LoadedHead, 
     for n in roots {
         l.node(&n, Mat4::IDENTITY, 0)?;
     }
-    Ok(LoadedHead {
+    LoadedHead {
         head: Head {
             source: source.to_string(),
             meshes: l.meshes,
@@ -173,7 +220,8 @@ fn load(bytes: &[u8], source: &str, resources: Resources) -> Result<LoadedHead, 
         declared_fapu: l.declared_fapu,
         feature_points: (!l.feature_points.is_empty())
             .then(|| serde_json::json!({ "feature_points": l.feature_points })),
-    })
+    }
+    .checked()
 }
 
 impl Loader<'_> {
@@ -182,6 +230,14 @@ impl Loader<'_> {
     }
 
     fn node(&mut self, node: &gltf::Node, parent: Mat4, depth: usize) -> Result<(), HeadError> {
+        // A node listed as a child twice at each of 64 levels would be visited 2^64 times.
+        self.visits += 1;
+        if self.visits > MAX_NODE_VISITS {
+            return Err(self.err(format!(
+                "node {}: more than {MAX_NODE_VISITS} node instances (nodes shared between parents?)",
+                node.index()
+            )));
+        }
         if depth > MAX_DEPTH {
             return Err(self.err(format!(
                 "node {}: hierarchy deeper than {MAX_DEPTH} (a cycle?)",
@@ -230,6 +286,7 @@ impl Loader<'_> {
                 }
                 if let Some(mut out) = self.primitive(&prim, &name, &extras)? {
                     out.head_from_mesh = m;
+                    self.budget.add(self.file, &out)?;
                     self.meshes.push(out);
                 }
             }
@@ -248,10 +305,64 @@ impl Loader<'_> {
                 acc.index()
             ))
         };
-        if acc.sparse().is_some_and(|s| s.count() == 0) {
-            return Err(bad("sparse count is 0"));
+        // glTF requires count ≥ 1, and the reader computes `count - 1` unchecked.
+        if acc.count() == 0 {
+            return Err(bad("count is 0 (glTF requires at least 1)"));
+        }
+        if let Some(sp) = acc.sparse() {
+            if sp.count() == 0 {
+                return Err(bad("sparse count is 0"));
+            }
+            // The reader computes sparse extents unchecked: keep them far from overflow.
+            if sp.count() > acc.count() || sp.count() > MAX_IMPLIED_COUNT {
+                return Err(bad(&format!(
+                    "sparse count {} exceeds the accessor's count {}",
+                    sp.count(),
+                    acc.count()
+                )));
+            }
+            let index_size = match sp.indices().index_type() {
+                gltf::accessor::sparse::IndexType::U8 => 1,
+                gltf::accessor::sparse::IndexType::U16 => 2,
+                gltf::accessor::sparse::IndexType::U32 => 4,
+            };
+            for (view, offset, elem, what) in [
+                (
+                    sp.indices().view(),
+                    sp.indices().offset(),
+                    index_size,
+                    "sparse indices",
+                ),
+                (
+                    sp.values().view(),
+                    sp.values().offset(),
+                    acc.size(),
+                    "sparse values",
+                ),
+            ] {
+                let buf = self.buffers.get(view.buffer().index()).map_or(0, Vec::len);
+                let end = view
+                    .stride()
+                    .unwrap_or(elem)
+                    .checked_mul(sp.count() - 1)
+                    .and_then(|x| x.checked_add(offset))
+                    .and_then(|x| x.checked_add(elem));
+                let view_end = view.offset().checked_add(view.length());
+                if end.is_none_or(|e| e > view.length()) || view_end.is_none_or(|e| e > buf) {
+                    return Err(bad(&format!(
+                        "{what} run past the end of their buffer view"
+                    )));
+                }
+            }
         }
         let Some(view) = acc.view() else {
+            // No view means implied zeros: nothing in the file backs the count, so cap it.
+            if acc.count() > MAX_IMPLIED_COUNT {
+                return Err(bad(&format!(
+                    "count {} without a buffer view (implied zeros) exceeds {MAX_IMPLIED_COUNT}",
+                    acc.count()
+                )));
+            }
             return Ok(());
         };
         let buf = self.buffers.get(view.buffer().index()).map_or(0, Vec::len);
@@ -261,6 +372,11 @@ impl Loader<'_> {
         }
         let elem = acc.size();
         let stride = view.stride().unwrap_or(elem);
+        if stride < elem {
+            return Err(bad(&format!(
+                "byteStride {stride} is less than its element size {elem}"
+            )));
+        }
         let end = acc
             .count()
             .checked_sub(1)
@@ -304,12 +420,51 @@ impl Loader<'_> {
             return Err(self.err(format!("mesh {name}: POSITION must be float VEC3")));
         }
         self.check(&pos_acc, "POSITION", name)?;
+        use gltf::accessor::{DataType as D, Dimensions};
         if let Some(i) = prim.indices() {
             self.check(&i, "indices", name)?;
+            if i.dimensions() != Dimensions::Scalar
+                || !matches!(i.data_type(), D::U8 | D::U16 | D::U32)
+            {
+                return Err(self.err(format!(
+                    "mesh {name}: indices accessor {}: must be unsigned integer SCALAR",
+                    i.index()
+                )));
+            }
         }
         let uv_acc = prim.get(&gltf::Semantic::TexCoords(0));
         if let Some(a) = &uv_acc {
             self.check(a, "TEXCOORD_0", name)?;
+        }
+        // The gltf reader trusts each accessor's type (it asserts, or misreads, otherwise), so
+        // accessors of the wrong type are not read at all.
+        let uv_ok = uv_acc.as_ref().is_none_or(|a| {
+            a.dimensions() == Dimensions::Vec2 && matches!(a.data_type(), D::F32 | D::U8 | D::U16)
+        });
+        let mut morphs_ok = true;
+        for t in prim.morph_targets() {
+            for (a, what) in [
+                (t.positions(), "POSITION"),
+                (t.normals(), "NORMAL"),
+                (t.tangents(), "TANGENT"),
+            ] {
+                if let Some(a) = a {
+                    self.check(&a, &format!("morph target {what}"), name)?;
+                    morphs_ok &= a.dimensions() == Dimensions::Vec3 && a.data_type() == D::F32;
+                }
+            }
+        }
+        if !uv_ok {
+            self.warnings.push(format!(
+                "{}: mesh {name}: TEXCOORD_0 is not a float or normalized VEC2; dropped",
+                self.file
+            ));
+        }
+        if !morphs_ok {
+            self.warnings.push(format!(
+                "{}: mesh {name}: a morph target accessor is not float VEC3; morph targets skipped",
+                self.file
+            ));
         }
         let buffers = &self.buffers;
         let reader = prim.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
@@ -365,7 +520,7 @@ impl Loader<'_> {
             }
         }
         let mut uvs = Vec::new();
-        if let Some(it) = reader.read_tex_coords(0) {
+        if let Some(it) = uv_ok.then(|| reader.read_tex_coords(0)).flatten() {
             // glTF's v runs top-down; the Mesh convention is bottom-up.
             uvs = it.into_f32().map(|[u, v]| Vec2::new(u, 1.0 - v)).collect();
             if uvs.len() != positions.len() || uvs.iter().any(|t| !t.is_finite()) {
@@ -379,7 +534,11 @@ impl Loader<'_> {
         let positions_len = positions.len();
         // Morph targets are read before `self.material` borrows the loader mutably.
         let mut morphs = Vec::new();
-        for (k, (target, _, _)) in reader.read_morph_targets().enumerate() {
+        for (k, (target, _, _)) in reader
+            .read_morph_targets()
+            .take(if morphs_ok { usize::MAX } else { 0 })
+            .enumerate()
+        {
             let Some(it) = target else { continue };
             let displacements: Vec<Vec3> = it.map(Vec3::from).collect();
             if displacements.len() != positions_len || displacements.iter().any(|d| !d.is_finite())
