@@ -215,6 +215,7 @@ fn warped_song_scores(interpolator: Interpolator) -> faplay::bench::ComboScore {
     let case = warped_case(
         "a1",
         "Song",
+        "Song",
         song,
         WarpKind::StretchBend,
         &faps,

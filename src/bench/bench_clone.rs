@@ -94,6 +94,7 @@ pub fn value_moving(rig: &Rig, fap: u8, fraction: f32) -> f32 {
 pub fn warped_case(
     name: &str,
     source_name: &str,
+    target_base: &str,
     source: Rig,
     kind: WarpKind,
     faps: &[u8],
@@ -138,7 +139,7 @@ pub fn warped_case(
         name: name.into(),
         source_name: source_name.into(),
         target_name: format!(
-            "{source_name} re-triangulated (1→4, no vertex kept), {}",
+            "{target_base} re-triangulated (1→4, no vertex kept), {}",
             kind.name()
         ),
         truth_name: "the warp of the displaced source at the new vertices".into(),
@@ -690,6 +691,7 @@ pub fn run_clone_bench(options: &CloneBenchOptions) -> Result<CloneBenchReport, 
         let case = warped_case(
             &format!("(a{}) Song → Song warped ({})", k + 1, kind.name()),
             "Song (bundled, Xface FDP tables)",
+            "Song",
             song.clone(),
             kind,
             &song_faps,
@@ -707,6 +709,7 @@ pub fn run_clone_bench(options: &CloneBenchOptions) -> Result<CloneBenchReport, 
     let case = warped_case(
         "(c) ICT-FaceKit → ICT-FaceKit warped (stretch + bend)",
         "ICT-FaceKit neutral with its five authored shapes as FATs (assets/ict-facekit/ict_shapes.fat.json)",
+        "ICT-FaceKit neutral",
         ict_source,
         WarpKind::StretchBend,
         &ict_faps,
