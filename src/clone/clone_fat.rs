@@ -60,9 +60,9 @@ pub struct CloneOptions {
 }
 
 /// The defaults are what `faplay bench clone` measured best: Wendland + Euclidean with support
-/// 1.0 has the lowest mean of the cases' median errors (5.7 % over warped Song, a Surrey
-/// identity and warped ICT; Wu 6.0 %, r³ 5.9 %, B-spline 11 %, every RBF worse with surface
-/// distance) with bleed under 1 % on Song and ICT; supports 0.5 and 2.0 differ by < 0.2 points.
+/// 1.0 has the lowest mean of the six cases' median errors (7.5 %; Wu 7.9 %, r³ 8.0 %,
+/// multiquadric 9.2 %, B-spline 17 %, every RBF worse with surface distance) with bleed under
+/// 1 % on Song and ICT; supports 0.5 and 2.0 differ by < 0.2 points (README, Cloning).
 impl Default for CloneOptions {
     fn default() -> Self {
         CloneOptions {
