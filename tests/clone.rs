@@ -149,44 +149,6 @@ fn ict(distance: Distance, interpolator: Interpolator) -> faplay::rig::Rig {
     faplay::rig::load_rig(&request).unwrap()
 }
 
-/// Largest motion of ICT's lower-lip vertices for an upper-lip FAP, relative to the motion of
-/// that FAP's own point. Lower lip: the face's vertices clearly below the line where the lips
-/// meet (through 2.5, the middle of 2.2/2.3, and 2.4; margin 2 % of the mouth width) and above
-/// the outer lower lip 8.2, inside 80 % of the corners' span, in front of the corners.
-fn lower_lip_bleed(rig: &faplay::rig::Rig, fap: u8) -> f32 {
-    let at = |l: &str| rig.feature_points.position(l, &rig.head).unwrap();
-    let (lower_out, left, right) = (at("8.2"), at("2.4"), at("2.5"));
-    let middle = (at("2.2") + at("2.3")) * 0.5;
-    let width = left.x - right.x;
-    let line_y = |x: f32| {
-        let (a, b) = if x < middle.x {
-            (right, middle)
-        } else {
-            (middle, left)
-        };
-        a.y + (b.y - a.y) * ((x - a.x) / (b.x - a.x)).clamp(0.0, 1.0)
-    };
-    let mut v = [0.0; 68];
-    v[fap as usize - 1] = 300.0;
-    let posed = faplay::fat::pose_once(&rig.head, &rig.fat, &v);
-    let mesh = &rig.head.meshes[0];
-    // The upper-lip point this FAP moves (2.2 for FAP 4, 2.6 for 8, 8.1 for 51, ...).
-    let fp = faplay::mpeg4::fap(fap).unwrap().feature_points[0];
-    let up_sp = rig.feature_points.points[&faplay::head::Label::parse(fp).unwrap()];
-    let up_motion = up_sp.locate(&posed[0], &mesh.triangles).distance(at(fp));
-    let mut worst = 0f32;
-    for (i, p) in mesh.positions.iter().enumerate() {
-        let lower = p.x.abs() < 0.4 * width
-            && p.y < line_y(p.x) - 0.02 * width
-            && p.y > lower_out.y
-            && p.z > left.z;
-        if lower {
-            worst = worst.max(posed[0][i].distance(*p));
-        }
-    }
-    worst / up_motion
-}
-
 #[test]
 fn upper_lip_faps_barely_move_ictfacekits_lower_lip() {
     // Regression: plain closest-point correspondence let FAP 8 move ICT's lower lip by 74 % of
@@ -196,7 +158,7 @@ fn upper_lip_faps_barely_move_ictfacekits_lower_lip() {
     for interpolator in [Interpolator::Wu, Interpolator::Bspline] {
         let rig = ict(Distance::Euclidean, interpolator);
         for fap in [4u8, 8, 9, 51, 55, 56] {
-            let bleed = lower_lip_bleed(&rig, fap);
+            let (bleed, _) = common::lower_lip_bleed(&rig.head, &rig.feature_points, &rig.fat, fap);
             assert!(
                 bleed < 0.01,
                 "{interpolator:?} FAP {fap}: the lower lip moves {:.2} % of the upper lip's",

@@ -155,3 +155,51 @@ pub fn assert_golden(
         );
     }
 }
+
+/// Largest motion of a one-mesh head's lower-lip vertices (mesh 0) for an upper-lip FAP at
+/// value 300, relative to the motion of that FAP's own point, and that motion. Lower lip: vertices clearly
+/// below the line where the lips meet (through 2.5, the middle of 2.2/2.3, and 2.4; margin 2 %
+/// of the mouth width) and above the outer lower lip 8.2, inside 80 % of the corners' span, in
+/// front of the corners.
+pub fn lower_lip_bleed(
+    head: &faplay::head::Head,
+    fp: &faplay::head::FeaturePoints,
+    fat: &faplay::fat::Fat,
+    fap: u8,
+) -> (f32, f32) {
+    let at = |l: &str| fp.position(l, head).unwrap();
+    let (lower_out, left, right) = (at("8.2"), at("2.4"), at("2.5"));
+    let middle = (at("2.2") + at("2.3")) * 0.5;
+    let width = left.x - right.x;
+    let line_y = |x: f32| {
+        let (a, b) = if x < middle.x {
+            (right, middle)
+        } else {
+            (middle, left)
+        };
+        a.y + (b.y - a.y) * ((x - a.x) / (b.x - a.x)).clamp(0.0, 1.0)
+    };
+    let mut v = [0.0; 68];
+    v[fap as usize - 1] = 300.0;
+    let posed = faplay::fat::pose_once(head, fat, &v);
+    let mesh = &head.meshes[0];
+    // The upper-lip point this FAP moves (2.2 for FAP 4, 2.6 for 8, 8.1 for 51, ...).
+    let label = faplay::mpeg4::fap(fap).unwrap().feature_points[0];
+    let up_sp = fp.points[&faplay::head::Label::parse(label).unwrap()];
+    let up_motion = up_sp.locate(&posed[0], &mesh.triangles).distance(at(label));
+    let mut worst = 0f32;
+    let mut count = 0;
+    for (i, p) in mesh.positions.iter().enumerate() {
+        let lower = (p.x - middle.x).abs() < 0.4 * width
+            && p.y < line_y(p.x) - 0.02 * width
+            && p.y > lower_out.y
+            && p.z > left.z;
+        if lower {
+            count += 1;
+            worst = worst.max(posed[0][i].distance(*p));
+        }
+    }
+    // Surrey's mean has about 60 vertices in this box, ICT-FaceKit more.
+    assert!(count > 20, "only {count} lower-lip vertices found");
+    (worst / up_motion, up_motion)
+}
