@@ -1,16 +1,19 @@
-//! `faplay bench` on lavapipe: the quick preset runs end to end and reports both heads with
-//! positive numbers. No timing thresholds: CI machines vary. The full benchmark is `--ignored`.
+//! `faplay bench` on lavapipe: the quick preset runs end to end and reports its three heads
+//! (Song, Song subdivided, ICT-FaceKit cloned with every FAP active) with positive numbers. No timing thresholds: CI machines vary. The full benchmark is `--ignored`.
 mod common;
 
 use faplay::bench::{BenchOptions, run_bench};
 
 #[test]
-fn quick_bench_reports_both_heads_with_positive_numbers() {
+fn quick_bench_reports_every_head_with_positive_numbers() {
     let gpu = common::gpu();
     let options = BenchOptions::quick();
     let report = run_bench(&gpu, &options).unwrap();
-    assert_eq!(report.heads.len(), 2);
-    let (song, dense) = (&report.heads[0], &report.heads[1]);
+    assert_eq!(report.heads.len(), 3);
+    let (song, dense, ict) = (&report.heads[0], &report.heads[1], &report.heads[2]);
+    // The cloned ICT head carries tables for its face (every FAP active in its frames).
+    assert_eq!(ict.vertices, 26_719);
+    assert!(ict.fat_entries > song.fat_entries, "{}", ict.fat_entries);
     assert_eq!(song.vertices, 6379);
     assert!(
         dense.vertices >= options.dense_min_vertices,
@@ -42,6 +45,7 @@ fn quick_bench_reports_both_heads_with_positive_numbers() {
         report.cpu_model.as_str(),
         &song.name,
         &dense.name,
+        &ict.name,
         &dense.vertices.to_string(),
     ] {
         assert!(text.contains(s), "{s:?} missing from\n{text}");
