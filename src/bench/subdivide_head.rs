@@ -30,12 +30,12 @@ pub fn subdivide_rig(rig: &Rig, min_vertices: usize) -> Rig {
 
 /// The unique undirected edges of one mesh's index triangles, in first-seen order, and the
 /// index of each triangle's edges `[ab, bc, ca]` into that list.
-struct Edges {
-    ends: Vec<[u32; 2]>,
-    of_triangle: Vec<[u32; 3]>,
+pub(super) struct Edges {
+    pub(super) ends: Vec<[u32; 2]>,
+    pub(super) of_triangle: Vec<[u32; 3]>,
 }
 
-fn edges(triangles: &[[u32; 3]]) -> Edges {
+pub(super) fn edges(triangles: &[[u32; 3]]) -> Edges {
     let mut index: HashMap<(u32, u32), u32> = HashMap::with_capacity(triangles.len() * 2);
     let mut ends = Vec::with_capacity(triangles.len() * 3 / 2 + 1);
     let of_triangle = triangles
@@ -54,7 +54,7 @@ fn edges(triangles: &[[u32; 3]]) -> Edges {
 }
 
 /// The four children of a triangle with corners `[a, b, c]` and edge midpoints `[ab, bc, ca]`.
-fn children(c: [u32; 3], m: [u32; 3]) -> [[u32; 3]; 4] {
+pub(super) fn children(c: [u32; 3], m: [u32; 3]) -> [[u32; 3]; 4] {
     [
         [c[0], m[0], m[2]],
         [m[0], c[1], m[1]],
@@ -122,15 +122,7 @@ fn subdivide_mesh(mesh: &Mesh) -> (Mesh, Edges) {
             // No (usable) per-corner UVs: the renderer ignores them either way.
             (mesh.uvs.clone(), Vec::new())
         };
-    let material_ranges = mesh
-        .material_ranges
-        .iter()
-        .map(|r| MaterialRange {
-            start: 4 * r.start,
-            end: 4 * r.end,
-            material: r.material,
-        })
-        .collect();
+    let material_ranges = split_ranges(&mesh.material_ranges);
     let out = Mesh {
         name: mesh.name.clone(),
         positions,
@@ -142,6 +134,18 @@ fn subdivide_mesh(mesh: &Mesh) -> (Mesh, Edges) {
         head_from_mesh: mesh.head_from_mesh,
     };
     (out, e)
+}
+
+/// Material ranges after every triangle split into its four children.
+pub(super) fn split_ranges(ranges: &[MaterialRange]) -> Vec<MaterialRange> {
+    ranges
+        .iter()
+        .map(|r| MaterialRange {
+            start: 4 * r.start,
+            end: 4 * r.end,
+            material: r.material,
+        })
+        .collect()
 }
 
 /// Vertex → incident edges of one mesh, as CSR.

@@ -6,9 +6,9 @@
 //! coincides with a source vertex: a correspondence has to find points inside triangles, the
 //! case where nearest-vertex correspondence loses motion.
 
-use crate::head::{ClosestPoint, FeaturePoints, Head, Label, MaterialRange, Mesh};
+use super::subdivide_head::{children, edges, split_ranges};
+use crate::head::{ClosestPoint, FeaturePoints, Head, Label, Mesh};
 use glam::{Mat4, Vec3};
-use std::collections::HashMap;
 
 /// Where a re-triangulated vertex came from: `Σ weights[k] · old vertex corners[k]` of the
 /// same mesh.
@@ -109,15 +109,7 @@ pub fn warp_head(head: &Head, points: &FeaturePoints, warp: &Warp) -> WarpedHead
         let (triangles, origin) = retriangulate(mesh.positions.len(), &mesh.triangles);
         let old = mesh.head_positions();
         let positions = origin.iter().map(|o| warp.apply(o.locate(&old))).collect();
-        let material_ranges = mesh
-            .material_ranges
-            .iter()
-            .map(|r| MaterialRange {
-                start: 4 * r.start,
-                end: 4 * r.end,
-                material: r.material,
-            })
-            .collect();
+        let material_ranges = split_ranges(&mesh.material_ranges);
         meshes.push(Mesh {
             name: mesh.name.clone(),
             positions,
@@ -170,8 +162,9 @@ pub fn warp_head(head: &Head, points: &FeaturePoints, warp: &Warp) -> WarpedHead
 }
 
 /// Triangles and vertex origins of one re-triangulated mesh (`vertices` old vertices, #T old
-/// triangles): old vertices keep their indices (moved into their first triangle), edge
-/// midpoints follow in first-seen order, each triangle splits into four.
+/// triangles with indices in range): the children of `subdivide_head.rs`, old vertices keeping
+/// their indices but moved into their first triangle, edge midpoints after them in first-seen
+/// order.
 fn retriangulate(vertices: usize, triangles: &[[u32; 3]]) -> (Vec<[u32; 3]>, Vec<Origin>) {
     let mut origin: Vec<Origin> = (0..vertices as u32)
         .map(|v| Origin {
@@ -180,12 +173,7 @@ fn retriangulate(vertices: usize, triangles: &[[u32; 3]]) -> (Vec<[u32; 3]>, Vec
         })
         .collect();
     let mut moved = vec![false; vertices];
-    let mut midpoint: HashMap<(u32, u32), u32> = HashMap::with_capacity(triangles.len() * 2);
-    let mut out = Vec::with_capacity(triangles.len() * 4);
     for t in triangles {
-        if t.iter().any(|&v| v as usize >= vertices) {
-            continue;
-        }
         for k in 0..3 {
             let v = t[k] as usize;
             if !moved[v] {
@@ -198,23 +186,18 @@ fn retriangulate(vertices: usize, triangles: &[[u32; 3]]) -> (Vec<[u32; 3]>, Vec
                 };
             }
         }
-        let m: [u32; 3] = std::array::from_fn(|k| {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            *midpoint.entry((a.min(b), a.max(b))).or_insert_with(|| {
-                origin.push(Origin {
-                    corners: [a, b, b],
-                    weights: [0.5, 0.5, 0.0],
-                });
-                origin.len() as u32 - 1
-            })
-        });
-        out.extend([
-            [t[0], m[0], m[2]],
-            [m[0], t[1], m[1]],
-            [m[2], m[1], t[2]],
-            [m[0], m[1], m[2]],
-        ]);
     }
+    let e = edges(triangles);
+    origin.extend(e.ends.iter().map(|&[a, b]| Origin {
+        corners: [a, b, b],
+        weights: [0.5, 0.5, 0.0],
+    }));
+    let base = vertices as u32;
+    let out = triangles
+        .iter()
+        .zip(&e.of_triangle)
+        .flat_map(|(&t, m)| children(t, m.map(|i| base + i)))
+        .collect();
     (out, origin)
 }
 
