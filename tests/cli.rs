@@ -1,20 +1,7 @@
 //! The `faplay` binary end to end: info, pose, and clear one-line errors.
 mod common;
 
-use common::{faplay, repo, scratch};
-
-fn run(args: &[&str]) -> (i32, String, String) {
-    let out = faplay()
-        .args(args)
-        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
+use common::{repo, scratch};
 
 /// `v` lines of an OBJ grouped by `o`.
 fn obj_vertices(text: &str) -> Vec<(String, Vec<[f32; 3]>)> {
@@ -32,7 +19,7 @@ fn obj_vertices(text: &str) -> Vec<(String, Vec<[f32; 3]>)> {
 
 #[test]
 fn info_describes_the_bundled_head() {
-    let (code, out, err) = run(&["info"]);
+    let (code, out, err) = common::faplay_output(&["info"]);
     assert_eq!(code, 0, "{err}");
     for want in [
         "10 meshes, 6379 vertices",
@@ -53,7 +40,7 @@ fn info_describes_every_shipped_stream() {
         for e in std::fs::read_dir(repo(dir)).unwrap() {
             let p = e.unwrap().path();
             if p.extension().is_some_and(|x| x == "fap") {
-                let (code, out, err) = run(&["info", p.to_str().unwrap()]);
+                let (code, out, err) = common::faplay_output(&["info", p.to_str().unwrap()]);
                 assert_eq!(code, 0, "{}: {err}", p.display());
                 assert!(
                     out.contains("fps         25") && out.contains("FAPs used"),
@@ -62,7 +49,7 @@ fn info_describes_every_shipped_stream() {
             }
         }
     }
-    let (_, out, _) = run(&[
+    let (_, out, _) = common::faplay_output(&[
         "info",
         repo("fap_streams/song/basic_emotion.fap").to_str().unwrap(),
     ]);
@@ -77,7 +64,7 @@ fn info_describes_every_shipped_stream() {
 fn neutral_pose_writes_every_vertex_of_the_file_in_order() {
     let dir = scratch("neutral");
     let out = dir.join("n.obj");
-    let (code, _, err) = run(&["pose", "-o", out.to_str().unwrap()]);
+    let (code, _, err) = common::faplay_output(&["pose", "-o", out.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     let got = obj_vertices(&std::fs::read_to_string(&out).unwrap());
     let head = faplay::rig::song(Default::default()).unwrap().head;
@@ -109,7 +96,7 @@ fn pose_takes_a_stream_frame_with_masked_faps_held_and_overrides() {
             out.to_str().unwrap(),
         ];
         args.extend_from_slice(extra);
-        let (code, _, err) = run(&args);
+        let (code, _, err) = common::faplay_output(&args);
         assert_eq!(code, 0, "{err}");
         obj_vertices(&std::fs::read_to_string(out).unwrap())
     };
@@ -183,7 +170,7 @@ fn errors_are_one_line_with_a_nonzero_exit_and_never_a_panic() {
         ),
     ];
     for (args, code, want) in cases {
-        let (c, _, err) = run(&args);
+        let (c, _, err) = common::faplay_output(&args);
         assert_eq!(c, code, "{args:?}: {err}");
         assert!(
             err.starts_with("error: ") && err.contains(want),
@@ -206,7 +193,7 @@ fn pose_jaw_open(
     fat: &std::path::Path,
 ) -> Vec<(String, Vec<[f32; 3]>)> {
     let out = dir.join("posed.obj");
-    let (code, _, err) = run(&[
+    let (code, _, err) = common::faplay_output(&[
         "pose",
         "--head",
         head.to_str().unwrap(),
@@ -273,7 +260,7 @@ fn a_user_head_with_a_sidecar_and_a_fat_json_poses() {
     let got = pose_jaw_open(&dir, &head_path, &fat_path);
     let drop = 0.6 * 500.0 * 13.9485 / 1024.0;
     assert!((got[0].1[23][1] - (skin.positions[23].y - drop)).abs() < 1e-3);
-    let (code, info, _) = run(&["info", head_path.to_str().unwrap()]);
+    let (code, info, _) = common::faplay_output(&["info", head_path.to_str().unwrap()]);
     assert_eq!(code, 0);
     // Without --fat the head would be cloned from Song, which needs the FAPU points: this
     // sidecar (Song's own points) lacks 9.15, and info says so.
@@ -311,7 +298,7 @@ fn a_user_head_without_fats_is_cloned_from_the_bundled_head() {
     )
     .unwrap();
     let fat_path = dir.join("face.fat.json");
-    let (code, _, err) = run(&[
+    let (code, _, err) = common::faplay_output(&[
         "clone",
         "--head",
         head_path.to_str().unwrap(),
@@ -332,7 +319,7 @@ fn a_user_head_without_fats_is_cloned_from_the_bundled_head() {
     // Load-time cloning: render straight from the head.
     let frames = dir.join("frames");
     let stream = repo("fap_streams/song/7_basic_emotion.fap");
-    let (code, _, err) = run(&[
+    let (code, _, err) = common::faplay_output(&[
         "render",
         stream.to_str().unwrap(),
         "--head",
@@ -366,10 +353,10 @@ fn outputs_are_replaced_by_rename_never_rewritten_in_place() {
         ),
     ];
     for (args, file) in cases {
-        let (code, _, err) = run(&args);
+        let (code, _, err) = common::faplay_output(&args);
         assert_eq!(code, 0, "{args:?}: {err}");
         let first = inode(&file);
-        let (code, _, err) = run(&[args.as_slice(), &["--force"]].concat());
+        let (code, _, err) = common::faplay_output(&[args.as_slice(), &["--force"]].concat());
         assert_eq!(code, 0, "{args:?} --force: {err}");
         assert_ne!(
             inode(&file),

@@ -1,5 +1,7 @@
 //! Head loaders against the shipped Song head, small fixtures, and hostile input.
 
+mod common;
+
 use faplay::head::{
     HeadError, LoadedHead, load_gltf_slice, load_head, load_head_bytes, load_obj_str, load_vrml_str,
 };
@@ -241,25 +243,6 @@ fn obj_texture_through_resources() {
     assert!(l.warnings.is_empty(), "{:?}", l.warnings);
 }
 
-fn base64(data: &[u8]) -> String {
-    const A: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut s = String::new();
-    for c in data.chunks(3) {
-        let n = c
-            .iter()
-            .enumerate()
-            .fold(0u32, |n, (k, &b)| n | (b as u32) << (16 - 8 * k));
-        for k in 0..4 {
-            s.push(if k <= c.len() {
-                A[(n >> (18 - 6 * k)) as usize & 63] as char
-            } else {
-                '='
-            });
-        }
-    }
-    s
-}
-
 /// A glTF with one two-primitive mesh (indexed triangles + a non-indexed strip), placed by a
 /// translated parent node and instanced twice; the first primitive has UVs and a texture.
 fn gltf_fixture(index: u16) -> Vec<u8> {
@@ -305,7 +288,7 @@ fn gltf_parts(index: u16, glb: bool) -> (Vec<u8>, Vec<u8>) {
     for i in [0u16, 1, 2, 2, 1, index] {
         bin.extend_from_slice(&i.to_le_bytes());
     }
-    let image = format!("data:image/png;base64,{}", base64(&png(2, 8)));
+    let image = format!("data:image/png;base64,{}", common::base64(&png(2, 8)));
     let mut json = serde_json::json!({
         "asset": {"version": "2.0"},
         "scene": 0,
@@ -323,7 +306,7 @@ fn gltf_parts(index: u16, glb: bool) -> (Vec<u8>, Vec<u8>) {
             "baseColorFactor": [1.0, 0.5, 0.5, 1.0], "baseColorTexture": {"index": 0}}}],
         "textures": [{"source": 0}],
         "images": [{"uri": image}],
-        "buffers": [{"byteLength": bin.len(), "uri": format!("data:application/octet-stream;base64,{}", base64(&bin))}],
+        "buffers": [{"byteLength": bin.len(), "uri": format!("data:application/octet-stream;base64,{}", common::base64(&bin))}],
         "bufferViews": [
             {"buffer": 0, "byteOffset": 0, "byteLength": 48},
             {"buffer": 0, "byteOffset": 48, "byteLength": 32},

@@ -256,7 +256,7 @@ fn gltf(positions: &[f32], indices: &[u32], count: Option<u64>) -> Vec<u8> {
     let mut bin: Vec<u8> = positions.iter().flat_map(|f| f.to_le_bytes()).collect();
     let pos_len = bin.len();
     bin.extend(indices.iter().flat_map(|i| i.to_le_bytes()));
-    let b64 = base64(&bin);
+    let b64 = common::base64(&bin);
     serde_json::json!({
         "asset": {"version": "2.0"},
         "scenes": [{"nodes": [0]}],
@@ -277,25 +277,6 @@ fn gltf(positions: &[f32], indices: &[u32], count: Option<u64>) -> Vec<u8> {
     })
     .to_string()
     .into_bytes()
-}
-
-fn base64(data: &[u8]) -> String {
-    const A: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut s = String::new();
-    for c in data.chunks(3) {
-        let n = c
-            .iter()
-            .enumerate()
-            .fold(0u32, |n, (i, &b)| n | (b as u32) << (16 - 8 * i));
-        for i in 0..4 {
-            s.push(if i <= c.len() {
-                A[(n >> (18 - 6 * i)) as usize & 63] as char
-            } else {
-                '='
-            });
-        }
-    }
-    s
 }
 
 #[test]
