@@ -13,6 +13,7 @@
 use super::bspline::BsplineFfd;
 use super::fast_marching::FastMarching;
 use super::rbf::{Kernel, Rbf, RbfError};
+use super::slit_side::{Slit, SlitSide};
 use crate::fat::{self, FaceDefMesh, Fat, interval_weight};
 use crate::head::{ClosestPoint, FeaturePoints, Head, Label, SurfacePoint};
 use crate::mpeg4::{Fapu, FapuError};
@@ -260,8 +261,6 @@ struct Mapping {
     fit: Fit,
     /// Surface-distance rows on the domain head's skin, one per center.
     rows: Option<Vec<Vec<f32>>>,
-    /// Centers, domain head frame (#centers).
-    centers: Vec<Vec3>,
     /// The distance that stands for "unreachable along the surface" (another piece of the
     /// skin, or beyond the cutoff): beyond the support for compact kernels, so they vanish;
     /// `None` for global kernels (multiquadric, r³), which take the Euclidean distance there
@@ -312,7 +311,7 @@ impl Mapping {
                 if r >= UNREACHABLE {
                     return self
                         .far
-                        .unwrap_or_else(|| x.as_dvec3().distance(self.centers[i].as_dvec3()));
+                        .unwrap_or_else(|| x.as_dvec3().distance(rbf.centers[i]));
                 }
                 let grad: Vec3 = (0..3).map(|k| rows[i][tri[k] as usize] * rot[k]).sum();
                 let along = (r + grad.dot(m_t) as f64).max(0.0);
@@ -355,7 +354,6 @@ fn fit_mapping(
         return Ok(Mapping {
             fit: Fit::Ffd(ffd),
             rows: None,
-            centers: from_pos.to_vec(),
             far: None,
         });
     }
@@ -411,7 +409,6 @@ fn fit_mapping(
                 return Ok(Mapping {
                     fit: Fit::Rbf(rbf),
                     rows,
-                    centers: from_pos.to_vec(),
                     far,
                 });
             }
@@ -549,8 +546,8 @@ pub fn clone_fat_with_progress(
         .collect();
     let face_closest = ClosestPoint::over(source.skin, smesh_skin, s_face.clone())
         .ok_or(CloneError::NoSkin { which: "source" })?;
-    let s_lips = LipLine::of(&source.feature_points, &source.head);
-    let t_lips = LipLine::of(tfp, target);
+    let s_lips = Slit::lips(&source.feature_points, &source.head);
+    let t_lips = Slit::lips(tfp, target);
     let t_sides = t_lips
         .as_ref()
         .map(|l| l.vertex_sides(tfp, target, target_skin));
@@ -559,24 +556,24 @@ pub fn clone_fat_with_progress(
             let s_sides = sl.vertex_sides(&source.feature_points, &source.head, source.skin);
             // A triangle belongs to a lip when a corner does and no corner is on the other:
             // triangles across the line serve both, so every vertex keeps its own triangles.
-            let keep = |not: LipSide| -> Vec<u32> {
+            let keep = |not: SlitSide| -> Vec<u32> {
                 s_face
                     .iter()
                     .copied()
                     .filter(|&t| {
                         let s = smesh_skin.triangles[t as usize].map(|v| s_sides[v as usize]);
-                        let own = if not == LipSide::Lower {
-                            LipSide::Upper
+                        let own = if not == SlitSide::Lower {
+                            SlitSide::Upper
                         } else {
-                            LipSide::Lower
+                            SlitSide::Lower
                         };
                         !(s.contains(&not) && !s.contains(&own))
                     })
                     .collect()
             };
             Some((
-                ClosestPoint::over(source.skin, smesh_skin, keep(LipSide::Lower)),
-                ClosestPoint::over(source.skin, smesh_skin, keep(LipSide::Upper)),
+                ClosestPoint::over(source.skin, smesh_skin, keep(SlitSide::Lower)),
+                ClosestPoint::over(source.skin, smesh_skin, keep(SlitSide::Upper)),
             ))
         }
         _ => {
@@ -609,10 +606,12 @@ pub fn clone_fat_with_progress(
                 return None;
             }
             let x = f.eval(target, &sp, Vec3::ZERO);
-            let side = t_sides.as_ref().map_or(LipSide::Neither, |s| s[v as usize]);
+            let side = t_sides
+                .as_ref()
+                .map_or(SlitSide::Neither, |s| s[v as usize]);
             let by_side = match (&sided, side) {
-                (Some((Some(upper), _)), LipSide::Upper) => Some(upper),
-                (Some((_, Some(lower))), LipSide::Lower) => Some(lower),
+                (Some((Some(upper), _)), SlitSide::Upper) => Some(upper),
+                (Some((_, Some(lower))), SlitSide::Lower) => Some(lower),
                 _ => None,
             };
             by_side.unwrap_or(&face_closest).query(x).map(|(c, _)| c)
@@ -954,13 +953,13 @@ fn clone_tables(
     let target_rest = tmesh.head_positions();
     let mut g_rest: Vec<Option<Vec3>> = vec![None; tmesh.positions.len()];
     let mut meshes = Vec::new();
+    // Which source meshes the anchors lie on, found once rather than per table.
+    let mut anchored = vec![false; source.head.meshes.len()];
+    for a in part.anchors.iter().flatten() {
+        anchored[a.point.mesh] = true;
+    }
     for def in &source.fat.meshes {
-        if !part
-            .anchors
-            .iter()
-            .flatten()
-            .any(|a| a.point.mesh == def.mesh)
-        {
+        if !anchored[def.mesh] {
             continue;
         }
         let smesh = &source.head.meshes[def.mesh];
@@ -1086,48 +1085,16 @@ fn connected_components(vertices: usize, triangles: &[[u32; 3]]) -> Vec<u32> {
     (0..vertices as u32).map(|v| find(&mut parent, v)).collect()
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum LipSide {
-    Upper,
-    Lower,
-    Neither,
-}
-
-/// The line where the lips meet, through the inner corners 2.5 and 2.4 and the midpoint of
-/// 2.2 and 2.3, in the face frame (+x the face's left, +y up).
-struct LipLine {
-    right: Vec3,
-    middle: Vec3,
-    left: Vec3,
-    /// Half-height of the band around the line that counts as lips (and mouth inside).
-    band: f32,
-}
-
-impl LipLine {
-    fn of(points: &FeaturePoints, head: &Head) -> Option<LipLine> {
-        let at = |l: &str| points.position(l, head);
-        let (right, left) = (at("2.5")?, at("2.4")?);
-        let middle = (at("2.2")? + at("2.3")?) * 0.5;
-        // NOTE: 40 % of the mouth width reaches past the outer lip contour (8.1, 8.2) on typical
-        // faces, without reaching the nose or the chin.
-        let band = 0.4 * (left.x - right.x);
-        (band > 0.0).then_some(LipLine {
-            right,
-            middle,
-            left,
-            band,
-        })
-    }
-
+impl Slit {
     /// The side of every vertex of mesh `m` (#V). Inside the band, the lip whose inner
     /// midpoint (2.2 upper, 2.3 lower) is clearly nearer along the surface: Vila Mani & Ostermann's
     /// reason for surface distance — paths do not cross the mouth's slit, while a straight
     /// line through the lips misjudges vertices at the contact. Where neither point is
     /// reachable (a closed mesh piece without them), the side of the line.
-    fn vertex_sides(&self, points: &FeaturePoints, head: &Head, m: usize) -> Vec<LipSide> {
+    fn vertex_sides(&self, points: &FeaturePoints, head: &Head, m: usize) -> Vec<SlitSide> {
         let mesh = &head.meshes[m];
         let positions = mesh.head_positions();
-        let geometric: Vec<LipSide> = positions.iter().map(|&p| self.side(p)).collect();
+        let geometric: Vec<SlitSide> = positions.iter().map(|&p| self.side(p)).collect();
         let at = |l: &str| {
             Label::parse(l)
                 .and_then(|l| points.points.get(&l))
@@ -1146,40 +1113,15 @@ impl LipLine {
             .iter()
             .enumerate()
             .map(|(v, &g)| match g {
-                LipSide::Neither => LipSide::Neither,
+                SlitSide::Neither => SlitSide::Neither,
                 // NOTE: only a 2:1 decision counts. Where a mouth socket joins the lips'
                 // inner sides (ICT-FaceKit) paths from 2.2 reach the lower lip nearly as fast
                 // as from 2.3.
-                _ if du[v] * 2.0 < dl[v] => LipSide::Upper,
-                _ if dl[v] * 2.0 < du[v] => LipSide::Lower,
+                _ if du[v] * 2.0 < dl[v] => SlitSide::Upper,
+                _ if dl[v] * 2.0 < du[v] => SlitSide::Lower,
                 _ => g,
             })
             .collect()
-    }
-
-    /// Height of `p` above the line (face frame).
-    fn offset(&self, p: Vec3) -> f32 {
-        let (a, b) = if p.x < self.middle.x {
-            (self.right, self.middle)
-        } else {
-            (self.middle, self.left)
-        };
-        let t = ((p.x - a.x) / (b.x - a.x).max(f32::MIN_POSITIVE)).clamp(0.0, 1.0);
-        p.y - (a.y + (b.y - a.y) * t)
-    }
-
-    fn side(&self, p: Vec3) -> LipSide {
-        if p.x <= self.right.x || p.x >= self.left.x {
-            return LipSide::Neither;
-        }
-        let dy = self.offset(p);
-        if dy.abs() > self.band {
-            LipSide::Neither
-        } else if dy >= 0.0 {
-            LipSide::Upper
-        } else {
-            LipSide::Lower
-        }
     }
 }
 
