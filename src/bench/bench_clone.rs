@@ -6,7 +6,9 @@
 //! The cloned FAT is posed by the CPU evaluator at the same value and compared vertex by vertex.
 
 use super::warp_head::{Warp, WarpKind, warp_head};
-use crate::clone::{CloneError, CloneOptions, Distance, Interpolator, clone_fat};
+use crate::clone::{
+    CloneError, CloneOptions, Distance, Interpolator, Slit, SlitSide as Side, clone_fat,
+};
 use crate::fat::{FapValues, Fat, pose_once};
 use crate::head::{FeaturePoints, Head};
 use crate::mpeg4::NUM_FAPS;
@@ -256,10 +258,9 @@ fn score_fat(case: &FidelityCase, fat: &Fat) -> Vec<FapScore> {
     let diagonal = head.diagonal().max(f32::MIN_POSITIVE);
     let rest: Vec<Vec<Vec3>> = head.meshes.iter().map(|m| m.head_positions()).collect();
     let skin = crate::rig::skin_mesh(&case.target_points, head);
-    let slits = Slit::all(&case.target_points, head);
-    let sides: Vec<Vec<Side>> = slits
+    let sides: Vec<Vec<Side>> = slits(&case.target_points, head)
         .iter()
-        .map(|s| rest[skin].iter().map(|&p| s.side(p)).collect())
+        .map(|s| rest[skin].iter().map(|&p| front_side(s, p)).collect())
         .collect();
     case.truths
         .iter()
@@ -351,69 +352,26 @@ fn bleed_of(side: &[Side], cloned: &[Vec3], truth: &[Vec3], scale: f32) -> Optio
     Some((wrong / moving) as f32)
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Side {
-    Upper,
-    Lower,
-    Neither,
+/// The lips (corners 2.5/2.4, centre 2.2/2.3) and each eye (corners 3.11/3.7 and 3.12/3.8,
+/// lids 3.1/3.3 and 3.2/3.4), those the head has points for.
+fn slits(points: &FeaturePoints, head: &Head) -> Vec<Slit> {
+    [
+        (["2.5", "2.4"], ["2.2", "2.3"]),
+        (["3.11", "3.7"], ["3.1", "3.3"]),
+        (["3.12", "3.8"], ["3.2", "3.4"]),
+    ]
+    .into_iter()
+    .filter_map(|(corners, centres)| Slit::through(points, head, corners, centres))
+    .collect()
 }
 
-/// A slit of the face (lips, eyelids): a polyline through its two corners and the midpoint of
-/// its two centre points, in the face frame (+x the face's left, +y up, +z forward), and a
-/// band around it that counts as its upper and lower side.
-struct Slit {
-    right: Vec3,
-    middle: Vec3,
-    left: Vec3,
-    band: f32,
-}
-
-impl Slit {
-    /// The lips (corners 2.5/2.4, centre 2.2/2.3) and each eye (corners 3.12/3.8 and
-    /// 3.11/3.7, lids 3.2/3.4 and 3.1/3.3), those the head has points for.
-    fn all(points: &FeaturePoints, head: &Head) -> Vec<Slit> {
-        [
-            ("2.5", "2.4", "2.2", "2.3"),
-            ("3.11", "3.7", "3.1", "3.3"),
-            ("3.12", "3.8", "3.2", "3.4"),
-        ]
-        .iter()
-        .filter_map(|(r, l, u, d)| {
-            let at = |x: &str| points.position(x, head);
-            let (a, b) = (at(r)?, at(l)?);
-            let (right, left) = if a.x < b.x { (a, b) } else { (b, a) };
-            let middle = (at(u)? + at(d)?) * 0.5;
-            // NOTE: 40 % of the slit's width reaches past the lip contour (or the lids) on
-            // typical faces without reaching the nose, the chin or the brows.
-            let band = 0.4 * (left.x - right.x);
-            (band > 0.0).then_some(Slit {
-                right,
-                middle,
-                left,
-                band,
-            })
-        })
-        .collect()
-    }
-
-    fn side(&self, p: Vec3) -> Side {
-        if p.x <= self.right.x || p.x >= self.left.x || p.z < self.middle.z - 2.0 * self.band {
-            return Side::Neither;
-        }
-        let (a, b) = if p.x < self.middle.x {
-            (self.right, self.middle)
-        } else {
-            (self.middle, self.left)
-        };
-        let t = ((p.x - a.x) / (b.x - a.x).max(f32::MIN_POSITIVE)).clamp(0.0, 1.0);
-        let dy = p.y - (a.y + (b.y - a.y) * t);
-        if dy.abs() > self.band {
-            Side::Neither
-        } else if dy >= 0.0 {
-            Side::Upper
-        } else {
-            Side::Lower
-        }
+/// [`Slit::side`], but only in front of the slit: the back of the head lies inside the band's
+/// x and y range too.
+fn front_side(slit: &Slit, p: Vec3) -> Side {
+    if p.z < slit.middle.z - 2.0 * slit.band {
+        Side::Neither
+    } else {
+        slit.side(p)
     }
 }
 

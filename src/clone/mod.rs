@@ -4,6 +4,7 @@ mod clone_fat;
 mod fast_marching;
 mod geodesic;
 mod rbf;
+mod slit_side;
 
 pub use bspline::BsplineFfd;
 pub use clone_fat::{
@@ -13,3 +14,4 @@ pub use clone_fat::{
 pub use fast_marching::FastMarching;
 pub use geodesic::EdgeGraph;
 pub use rbf::{Kernel, Rbf, RbfError};
+pub use slit_side::{Slit, SlitSide};
