@@ -5,6 +5,7 @@
 pub mod bench;
 pub mod cli;
 pub mod clone;
+pub mod exit;
 pub mod fap;
 pub mod fat;
 #[doc(hidden)]
@@ -15,5 +16,6 @@ pub mod head;
 pub mod io_atomic;
 pub mod mpeg4;
 pub mod player;
+pub mod progress;
 pub mod rig;
 pub mod xface;
