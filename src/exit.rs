@@ -18,3 +18,10 @@ pub const NO_ADAPTER: i32 = 7;
 pub trait ExitCode {
     fn exit_code(&self) -> i32;
 }
+
+// NOTE: until the rig and clone rooms carry their own impls (they are being split).
+impl ExitCode for crate::rig::RigError {
+    fn exit_code(&self) -> i32 {
+        INPUT
+    }
+}

@@ -65,3 +65,10 @@ impl Error for FapError {
         }
     }
 }
+
+impl crate::exit::ExitCode for FapError {
+    /// Always a problem with an input file.
+    fn exit_code(&self) -> i32 {
+        crate::exit::INPUT
+    }
+}

@@ -41,6 +41,13 @@ pub enum FatJsonError {
     },
 }
 
+impl crate::exit::ExitCode for FatJsonError {
+    /// Reading FATs; a failed write is reported by the writer's caller as output.
+    fn exit_code(&self) -> i32 {
+        crate::exit::INPUT
+    }
+}
+
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct FatFile {

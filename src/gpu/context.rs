@@ -64,6 +64,15 @@ pub enum GpuError {
     Readback(String),
 }
 
+impl crate::exit::ExitCode for GpuError {
+    fn exit_code(&self) -> i32 {
+        match self {
+            GpuError::NoAdapter(_) => crate::exit::NO_ADAPTER,
+            _ => crate::exit::GPU,
+        }
+    }
+}
+
 impl Gpu {
     /// A headless device on the best adapter (`WGPU_BACKEND`, `WGPU_ADAPTER_NAME` respected).
     pub fn headless() -> Result<Gpu, GpuError> {

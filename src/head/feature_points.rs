@@ -83,6 +83,13 @@ pub enum FeaturePointError {
     Format { file: String },
 }
 
+impl crate::exit::ExitCode for FeaturePointError {
+    /// Always a problem with an input file.
+    fn exit_code(&self) -> i32 {
+        crate::exit::INPUT
+    }
+}
+
 /// `head.glb` → `head.glb.fp.json`: the sidecar named after the head's whole file name.
 pub fn sidecar_path(head_path: &Path) -> PathBuf {
     let mut name = head_path.as_os_str().to_owned();

@@ -69,6 +69,13 @@ pub enum HeadError {
     Invalid { file: String, what: String },
 }
 
+impl crate::exit::ExitCode for HeadError {
+    /// Always a problem with an input file.
+    fn exit_code(&self) -> i32 {
+        crate::exit::INPUT
+    }
+}
+
 impl HeadError {
     pub(crate) fn syntax(file: &str, line: usize, what: impl Into<String>) -> HeadError {
         HeadError::Syntax {

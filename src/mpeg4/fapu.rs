@@ -85,6 +85,13 @@ pub enum FapuError {
     },
 }
 
+impl crate::exit::ExitCode for FapuError {
+    /// Feature points that give no FAPU: an input problem.
+    fn exit_code(&self) -> i32 {
+        crate::exit::INPUT
+    }
+}
+
 impl Fapu {
     /// From the five distances (IRISD0, ES0, ENS0, MNS0, MW0) in model units, as an Xface FDP
     /// header declares them.

@@ -132,6 +132,16 @@ pub enum SocketError {
     Io { addr: SocketAddr, source: io::Error },
 }
 
+impl crate::exit::ExitCode for SocketError {
+    fn exit_code(&self) -> i32 {
+        match self {
+            // A malformed address is a bad argument, not a network failure.
+            SocketError::Address { .. } => crate::exit::USAGE,
+            _ => crate::exit::NETWORK,
+        }
+    }
+}
+
 /// `5000` → 127.0.0.1:5000; `HOST:PORT` as given (listening beyond loopback is explicit).
 pub fn parse_listen_addr(text: &str) -> Result<SocketAddr, SocketError> {
     let err = |message: String| SocketError::Address {

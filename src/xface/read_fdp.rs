@@ -81,6 +81,13 @@ pub enum FdpError {
     NotFdp { file: String },
 }
 
+impl crate::exit::ExitCode for FdpError {
+    /// Always a problem with an input file.
+    fn exit_code(&self) -> i32 {
+        crate::exit::INPUT
+    }
+}
+
 /// Reads an FDP file.
 pub fn read_fdp(path: &Path) -> Result<Fdp, FdpError> {
     let file = path.display().to_string();
