@@ -29,3 +29,16 @@ pub fn frame_schedule(
         }
     }
 }
+
+/// When the player takes an image.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Schedule {
+    /// Offline, fixed step: exactly these stream times (seconds), as fast as the sinks take
+    /// them ([`frame_schedule`]).
+    Fixed(Vec<f64>),
+    /// One image for every frame live input delivers, showing the face right after it.
+    EveryInput,
+    /// Real time: image k when `k / fps` seconds of the monotonic clock have passed since the
+    /// start (the first frame received, for live input), showing the state at that moment.
+    Wall { fps: f32 },
+}

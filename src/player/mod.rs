@@ -1,24 +1,32 @@
-//! The player: the only room with threads. Schedules, sinks, the offscreen and window loops.
+//! The player: frame sources on a schedule into sinks, in one loop (see `run_player.rs`).
 mod clock;
 mod face_state;
 mod frame_schedule;
-mod play_window;
-mod render_listen;
+mod frame_sink;
+mod frame_source;
+#[cfg(feature = "gpu")]
 mod render_offscreen;
+mod run_player;
 mod send_stream;
 mod sink_png;
 mod sink_video;
+#[cfg(feature = "window")]
+mod sink_window;
 mod source_socket;
 
 pub use clock::{Clock, RateMeter};
 pub use face_state::FaceState;
-pub use frame_schedule::frame_schedule;
-pub use play_window::{LiveInput, PlayError, PlayJob, PlayStats, play_window, play_window_stats};
-pub use render_listen::{ListenJob, ListenReport, interrupt_flag, render_listen};
-pub use render_offscreen::{RenderError, RenderJob, render_offscreen};
+pub use frame_schedule::{Schedule, frame_schedule};
+pub use frame_sink::{FrameSink, SinkError};
+pub use frame_source::{FrameSource, LiveSource, LiveStats, Received};
+#[cfg(feature = "gpu")]
+pub use render_offscreen::{OffscreenRenderer, RenderSettings};
+pub use run_player::{Due, Next, Player, PlayerError, PlayerReport, StopReason, run_player};
 pub use send_stream::{SendReport, send_stream};
 pub use sink_png::{PngSink, existing_frames, frame_path, is_frame_name};
 pub use sink_video::{VideoSink, ffmpeg_available};
+#[cfg(feature = "window")]
+pub use sink_window::{PlayError, PlayJob, PlayStats, play_window, play_window_stats};
 pub use source_socket::{
     Event, MAX_REPLY, ServerOptions, ServerStats, SocketError, SocketServer, parse_listen_addr,
 };

@@ -1,7 +1,10 @@
 //! Numbered PNG frames in a folder, encoded on worker threads so the GPU keeps rendering.
 
+use super::frame_sink::{FrameSink, SinkError};
 use crossbeam_channel::{Receiver, Sender, bounded};
+use image::RgbaImage;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::thread::JoinHandle;
 
 /// Is `name` one of our frame files (`000123.png`)?
@@ -27,14 +30,31 @@ pub fn frame_path(dir: &Path, index: usize) -> PathBuf {
 /// Writes frames `dir/000000.png`, … through a bounded queue (at most `2 × workers` images
 /// wait, so memory stays bounded when encoding is slower than rendering).
 pub struct PngSink {
-    tx: Option<Sender<(usize, image::RgbaImage)>>,
-    workers: Vec<JoinHandle<Result<(), String>>>,
+    dir: PathBuf,
+    tx: Option<Sender<(usize, Arc<RgbaImage>)>>,
+    workers: Vec<JoinHandle<Result<(), SinkError>>>,
 }
 
 impl PngSink {
-    pub fn new(dir: &Path, workers: usize) -> PngSink {
+    /// Creates `dir` if needed; `workers` encoder threads.
+    pub fn create(dir: &Path, workers: usize) -> Result<PngSink, SinkError> {
+        std::fs::create_dir_all(dir).map_err(|e| SinkError::Write {
+            path: dir.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Ok(Self::new(dir, workers))
+    }
+
+    /// Encoder threads: as many as the machine has cores, up to 4.
+    pub fn default_workers() -> usize {
+        std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .clamp(1, 4)
+    }
+
+    fn new(dir: &Path, workers: usize) -> PngSink {
         let workers = workers.max(1);
-        let (tx, rx): (Sender<(usize, image::RgbaImage)>, Receiver<_>) = bounded(2 * workers);
+        let (tx, rx): (Sender<(usize, Arc<RgbaImage>)>, Receiver<_>) = bounded(2 * workers);
         let handles = (0..workers)
             .map(|_| {
                 let rx = rx.clone();
@@ -46,34 +66,55 @@ impl PngSink {
                             img.write_to(w, image::ImageFormat::Png)
                                 .map_err(std::io::Error::other)
                         })
-                        .map_err(|e| format!("{}: {e}", path.display()))?;
+                        .map_err(|e| SinkError::Write {
+                            path: path.display().to_string(),
+                            message: e.to_string(),
+                        })?;
                     }
                     Ok(())
                 })
             })
             .collect();
         PngSink {
+            dir: dir.to_path_buf(),
             tx: Some(tx),
             workers: handles,
         }
     }
 
-    /// Queues frame `index`; blocks while the queue is full.
-    pub fn push(&self, index: usize, image: image::RgbaImage) -> Result<(), String> {
-        self.tx
-            .as_ref()
-            .expect("open")
-            .send((index, image))
-            .map_err(|_| "a PNG writer stopped".to_string())
+    fn stopped(&self, why: &str) -> SinkError {
+        SinkError::Write {
+            path: self.dir.display().to_string(),
+            message: why.into(),
+        }
+    }
+}
+
+impl FrameSink for PngSink {
+    /// Queues frame `index`; blocks while the queue is full. A writer that failed reports
+    /// its own error at `finish`.
+    fn push(&mut self, index: usize, image: &Arc<RgbaImage>) -> Result<(), SinkError> {
+        let sent = self.tx.as_ref().map(|tx| tx.send((index, image.clone())));
+        match sent {
+            Some(Ok(())) => Ok(()),
+            _ => Err(self.stopped("a PNG writer stopped")),
+        }
     }
 
-    /// Waits for every queued frame to be written.
-    pub fn finish(mut self) -> Result<(), String> {
+    /// Waits for every queued frame to be written, whether or not the run completed: frames
+    /// already rendered are kept.
+    fn finish(mut self: Box<Self>, _complete: bool) -> Result<(), SinkError> {
         self.tx.take();
-        for h in self.workers.drain(..) {
-            h.join()
-                .map_err(|_| "a PNG writer panicked".to_string())??;
+        let mut first = Ok(());
+        let workers = std::mem::take(&mut self.workers);
+        for h in workers {
+            let r = h
+                .join()
+                .unwrap_or_else(|_| Err(self.stopped("a PNG writer panicked")));
+            if first.is_ok() {
+                first = r;
+            }
         }
-        Ok(())
+        first
     }
 }

@@ -1,7 +1,10 @@
 //! Video through ffmpeg: raw RGBA frames piped to its standard input.
 
+use super::frame_sink::{FrameSink, SinkError};
+use image::RgbaImage;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::process::{Child, ChildStdin, Command, Stdio};
 
 pub struct VideoSink {
@@ -24,9 +27,12 @@ pub fn ffmpeg_available() -> bool {
 
 impl VideoSink {
     /// Starts ffmpeg writing H.264 to a temporary name beside `output` (renamed on `finish`).
-    pub fn start(output: &Path, width: u32, height: u32, fps: f32) -> Result<VideoSink, String> {
+    pub fn start(output: &Path, width: u32, height: u32, fps: f32) -> Result<VideoSink, SinkError> {
         if !ffmpeg_available() {
-            return Err("--video needs ffmpeg on PATH (Debian: sudo apt-get install ffmpeg); no frames were rendered".into());
+            return Err(SinkError::Missing(format!(
+                "{}: a video needs ffmpeg on PATH (Debian: sudo apt-get install ffmpeg); no frames were rendered",
+                output.display()
+            )));
         }
         let ext = output
             .extension()
@@ -59,7 +65,10 @@ impl VideoSink {
             .arg(&partial)
             .stdin(Stdio::piped())
             .spawn()
-            .map_err(|e| format!("cannot start ffmpeg: {e}"))?;
+            .map_err(|e| SinkError::Write {
+                path: output.display().to_string(),
+                message: format!("cannot start ffmpeg: {e}"),
+            })?;
         let mut s = VideoSink {
             child,
             stdin: None,
@@ -71,27 +80,38 @@ impl VideoSink {
         Ok(s)
     }
 
-    pub fn push(&mut self, image: &image::RgbaImage) -> Result<(), String> {
-        self.stdin
-            .as_mut()
-            .expect("open")
-            .write_all(image.as_raw())
-            .map_err(|e| format!("ffmpeg stopped taking frames: {e}"))
+    fn error(&self, message: String) -> SinkError {
+        SinkError::Write {
+            path: self.output.display().to_string(),
+            message,
+        }
+    }
+}
+
+impl FrameSink for VideoSink {
+    /// Frames are consecutive at the video's rate; `index` only orders them.
+    fn push(&mut self, _index: usize, image: &Arc<RgbaImage>) -> Result<(), SinkError> {
+        let written = match self.stdin.as_mut() {
+            Some(stdin) => stdin.write_all(image.as_raw()),
+            None => Err(std::io::Error::other("closed")),
+        };
+        written.map_err(|e| self.error(format!("ffmpeg stopped taking frames: {e}")))
     }
 
-    pub fn finish(mut self) -> Result<(), String> {
+    /// A complete run is encoded and renamed into place; an incomplete one is abandoned
+    /// (see `Drop`), so no half video replaces anything.
+    fn finish(mut self: Box<Self>, complete: bool) -> Result<(), SinkError> {
+        if !complete {
+            return Ok(());
+        }
         self.finished = true;
         drop(self.stdin.take());
-        let status = self.child.wait().map_err(|e| e.to_string())?;
+        let status = self.child.wait().map_err(|e| self.error(e.to_string()))?;
         if !status.success() {
             let _ = std::fs::remove_file(&self.partial);
-            return Err(format!(
-                "ffmpeg failed ({status}) writing {}",
-                self.output.display()
-            ));
+            return Err(self.error(format!("ffmpeg failed ({status})")));
         }
-        std::fs::rename(&self.partial, &self.output)
-            .map_err(|e| format!("{}: {e}", self.output.display()))
+        std::fs::rename(&self.partial, &self.output).map_err(|e| self.error(e.to_string()))
     }
 }
 
@@ -125,7 +145,7 @@ mod tests {
         let out = dir.join("take.mp4");
         std::fs::write(&out, b"the good take").unwrap();
         let mut sink = VideoSink::start(&out, 16, 16, 25.0).unwrap();
-        sink.push(&image::RgbaImage::new(16, 16)).unwrap();
+        sink.push(0, &Arc::new(RgbaImage::new(16, 16))).unwrap();
         drop(sink);
         assert_eq!(std::fs::read(&out).unwrap(), b"the good take");
         assert_eq!(

@@ -75,8 +75,11 @@ pub enum RigError {
     },
 }
 
-/// Loads the rig `request` describes.
-pub fn load_rig(request: &RigRequest) -> Result<Rig, RigError> {
+/// Loads the rig `request` describes; cloning reports its stages to `progress`.
+pub fn load_rig(
+    request: &RigRequest,
+    progress: &dyn Fn(crate::progress::Progress),
+) -> Result<Rig, RigError> {
     let Some(head_path) = &request.head else {
         let mut rig = super::bundled_song::song(request.variant)?;
         if let Some(fat_path) = &request.fat {
@@ -176,20 +179,22 @@ pub fn load_rig(request: &RigRequest) -> Result<Rig, RigError> {
             ))
         }
         (None, None) => {
-            let source = load_source(request)?;
-            let bar = clone_progress_bar(&source.head.source, &name);
+            let source = load_source(request, progress)?;
+            let stages = crate::clone::CLONE_STAGES;
             let cloned = crate::clone::clone_fat_with_progress(
                 &source,
                 &head,
                 &points,
                 &request.clone,
                 &|stage, done| {
-                    bar.set_position(done as u64);
-                    let next = crate::clone::CLONE_STAGES.get(done).unwrap_or(&stage);
-                    bar.set_message(*next);
+                    progress(crate::progress::Progress {
+                        task: "cloning FATs",
+                        stage: stages.get(done).unwrap_or(&stage),
+                        done: done as u64,
+                        total: stages.len() as u64,
+                    })
                 },
             );
-            bar.finish_and_clear();
             let (fat, report) = cloned.map_err(|error| RigError::Clone {
                 head: name,
                 from: source.head.source.clone(),
@@ -204,7 +209,10 @@ pub fn load_rig(request: &RigRequest) -> Result<Rig, RigError> {
 }
 
 /// The head FATs are cloned from: `--source` (with `--source-fp` or its sidecar), else Song.
-pub fn load_source(request: &RigRequest) -> Result<Rig, RigError> {
+pub fn load_source(
+    request: &RigRequest,
+    progress: &dyn Fn(crate::progress::Progress),
+) -> Result<Rig, RigError> {
     match &request.source {
         None => super::bundled_song::song(request.variant),
         Some(path) => load_rig(&RigRequest {
@@ -215,7 +223,7 @@ pub fn load_source(request: &RigRequest) -> Result<Rig, RigError> {
             source_fp: None,
             variant: request.variant,
             clone: request.clone,
-        })
+        }, progress)
         .and_then(|rig| match rig.fat_origin {
             // A source must carry its own tables; cloning from a clone is not offered.
             FatOrigin::Cloned(_) => Err(RigError::NoSourceFat {
@@ -297,20 +305,4 @@ pub fn is_head_file(path: &Path) -> bool {
             .as_deref(),
         Some("wrl" | "obj" | "gltf" | "glb")
     )
-}
-
-/// A bar over the cloning stages on stderr (hidden when stderr is not a terminal), ticking
-/// while a stage runs.
-fn clone_progress_bar(from: &str, onto: &str) -> indicatif::ProgressBar {
-    let bar = indicatif::ProgressBar::new(crate::clone::CLONE_STAGES.len() as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} cloning FATs {prefix} [{bar:20}] {pos}/{len} {msg} ({elapsed})",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    bar.set_prefix(format!("from {from} onto {onto}"));
-    bar.set_message(crate::clone::CLONE_STAGES[0]);
-    bar.enable_steady_tick(std::time::Duration::from_millis(120));
-    bar
 }

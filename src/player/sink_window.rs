@@ -1,11 +1,17 @@
-//! `faplay play`: the real-time window. A winit event loop drives one wgpu surface; every
-//! frame samples the timeline at the clock's stream time and draws the head with MSAA.
+//! The window sink (`faplay play`): a winit event loop drives one wgpu surface and the player.
+//! Every redraw shows the source at the display clock's stream time (monotonic, looping,
+//! pausable) or the newest live state, and hands the frames the player's schedule makes due
+//! to the other sinks (a video of what the window shows), rendered offscreen at the window's
+//! first size.
 //!
 //! Keys: Space pauses, Left/Right step one stream frame (pausing), Up/Down or +/− zoom,
 //! Escape or Q quit. Left-drag orbits, the wheel zooms.
 
 use super::clock::{Clock, RateMeter};
-use crate::fap::Timeline;
+use super::frame_sink::{FrameSink, SinkError};
+use super::frame_source::FrameSource;
+use super::frame_schedule::Schedule;
+use super::run_player::{Next, Player};
 use crate::fat::FapValues;
 use crate::gpu::{
     Camera, DeformerOptions, Gpu, GpuError, HeadPipeline, OffscreenTarget, read_buffer,
@@ -13,8 +19,9 @@ use crate::gpu::{
 use crate::mpeg4::NUM_FAPS;
 use crate::rig::Rig;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 use winit::application::ApplicationHandler;
 use winit::dpi::{PhysicalPosition, PhysicalSize};
 use winit::event::{ElementState, KeyEvent, MouseButton, MouseScrollDelta, WindowEvent};
@@ -35,8 +42,12 @@ const MAX_SURFACE_FAILURES: u32 = 200;
 /// Everything the window needs, already validated.
 pub struct PlayJob {
     pub rig: Rig,
-    /// `None`: the neutral face.
-    pub timeline: Option<Timeline>,
+    /// What the window shows, and when the other sinks take a frame (a wall-clock schedule).
+    pub player: Player,
+    /// Sinks fed while the window plays (a video of what it shows); finished when it closes.
+    pub sinks: Vec<Box<dyn FrameSink>>,
+    /// Set from outside (Ctrl-C) to close the window as if asked to.
+    pub stop: Arc<AtomicBool>,
     pub camera: Camera,
     /// sRGB, like `--background`.
     pub background: [f32; 3],
@@ -47,31 +58,23 @@ pub struct PlayJob {
     pub exit_after_frames: Option<u32>,
     /// On closing, save the last presented frame here (PNG).
     pub screenshot: Option<PathBuf>,
-    /// Live FAP frames from the socket server instead of the timeline: every redraw drains
-    /// what arrived and shows the newest merged state.
-    pub live: Option<LiveInput>,
-}
-
-/// The window's live source (`faplay play --listen`).
-pub struct LiveInput {
-    pub server: super::SocketServer,
-    pub state: super::FaceState,
-    pub mirror_lips: bool,
 }
 
 impl PlayJob {
-    /// A job with no automatic exit and no screenshot.
-    pub fn new(rig: Rig, timeline: Option<Timeline>, camera: Camera) -> PlayJob {
+    /// A job showing `source`, with no sinks, no automatic exit and no screenshot.
+    pub fn new(rig: Rig, source: FrameSource, camera: Camera) -> PlayJob {
+        let fps = source.fps().unwrap_or(25.0);
         PlayJob {
             rig,
-            timeline,
+            player: Player::new(source, Schedule::Wall { fps }),
+            sinks: Vec::new(),
+            stop: Arc::default(),
             camera,
             background: [0.19, 0.2, 0.23],
             width: 800,
             height: 800,
             exit_after_frames: None,
             screenshot: None,
-            live: None,
         }
     }
 }
@@ -89,6 +92,8 @@ pub struct PlayStats {
     pub adapter: String,
     /// Format of the window surface's views.
     pub surface_format: String,
+    /// Frames handed to the other sinks.
+    pub recorded: usize,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -111,6 +116,23 @@ pub enum PlayError {
     Gpu(#[from] GpuError),
     #[error("--screenshot {path}: {message}")]
     Screenshot { path: String, message: String },
+    #[error(transparent)]
+    Sink(#[from] SinkError),
+}
+
+impl crate::exit::ExitCode for PlayError {
+    fn exit_code(&self) -> i32 {
+        match self {
+            PlayError::NoDisplay(_) => crate::exit::USAGE,
+            PlayError::NoAdapter(_) => crate::exit::NO_ADAPTER,
+            PlayError::Gpu(e) => e.exit_code(),
+            PlayError::Screenshot { .. } => crate::exit::OUTPUT,
+            PlayError::Sink(e) => e.exit_code(),
+            PlayError::Window(_) | PlayError::Surface(_) | PlayError::DeviceLost(_) => {
+                crate::exit::GPU
+            }
+        }
+    }
 }
 
 /// Opens the window and plays until it is closed (or `exit_after_frames`). One per process:
@@ -128,16 +150,24 @@ pub fn play_window_stats(job: PlayJob) -> Result<PlayStats, PlayError> {
     }
     let event_loop = build_event_loop()?;
     let mut app = App::new(job);
-    event_loop
+    let ran = event_loop
         .run_app(&mut app)
-        .map_err(|e| PlayError::Window(e.to_string()))?;
+        .map_err(|e| PlayError::Window(e.to_string()));
     // Drop the GPU objects before the window they draw into.
     let window = app.window.take();
     app.screen = None;
     drop(window);
-    match app.error.take() {
+    let error = app.error.take().or(ran.err());
+    let mut finished = Ok(());
+    for sink in app.job.sinks.drain(..) {
+        let r = sink.finish(error.is_none());
+        if finished.is_ok() {
+            finished = r;
+        }
+    }
+    match error {
         Some(e) => Err(e),
-        None => Ok(app.stats),
+        None => finished.map(|()| app.stats).map_err(PlayError::from),
     }
 }
 
@@ -170,6 +200,8 @@ struct Screen {
     /// Set from wgpu's callbacks; read every frame.
     gpu_failure: Arc<Mutex<Option<PlayError>>>,
     copy_src: bool,
+    /// Draws the frames for the other sinks, at the window's first size.
+    recorder: Option<(HeadPipeline, OffscreenTarget)>,
 }
 
 #[derive(Default)]
@@ -201,7 +233,7 @@ struct App {
 impl App {
     fn new(job: PlayJob) -> App {
         let now = Instant::now();
-        let period = job.timeline.as_ref().map_or(0.0, |t| t.duration());
+        let period = job.player.source.duration();
         let name = std::path::Path::new(&job.rig.head.source)
             .file_name()
             .map_or_else(
@@ -235,7 +267,7 @@ impl App {
     }
 
     fn fps(&self) -> f32 {
-        self.job.timeline.as_ref().map_or(25.0, |t| t.fps())
+        self.job.player.source.fps().unwrap_or(25.0)
     }
 
     fn set_title(&mut self) {
@@ -350,6 +382,13 @@ impl App {
             DeformerOptions::default(),
         )?;
         let (msaa, depth) = attachments(&gpu, view_format, config.width, config.height);
+        let recorder = if self.job.sinks.is_empty() {
+            None
+        } else {
+            let pipeline = HeadPipeline::offscreen(&gpu, &self.job.rig.head, &self.job.rig.fat)?;
+            let target = OffscreenTarget::try_new(&gpu, self.job.width, self.job.height)?;
+            Some((pipeline, target))
+        };
         self.stats.adapter = gpu.adapter_name();
         self.stats.surface_format = format!("{view_format:?}");
         self.screen = Some(Screen {
@@ -362,6 +401,7 @@ impl App {
             depth,
             gpu_failure,
             copy_src,
+            recorder,
         });
         self.set_title();
         window.request_redraw();
@@ -385,25 +425,13 @@ impl App {
     fn redraw(&mut self) -> Result<(), PlayError> {
         let now = Instant::now();
         let t = self.clock.time(now);
-        let values = match self.job.live.as_mut() {
+        let values = match self.job.player.source.live_mut() {
             Some(live) => {
                 // Never waits: takes what has arrived, so a frame is on screen by the next present.
-                while let Ok(event) = live.server.events().try_recv() {
-                    if let super::Event::Frame { frame, .. } = event {
-                        live.state.apply(&frame);
-                    }
-                }
-                let mut v = live.state.values;
-                if live.mirror_lips {
-                    crate::fap::mirror_lips(&mut v);
-                }
-                v
+                live.drain();
+                live.values()
             }
-            None => self
-                .job
-                .timeline
-                .as_ref()
-                .map_or([0.0; NUM_FAPS], |tl| tl.sample(t)),
+            None => self.job.player.source.values(t),
         };
         let last = self
             .job
@@ -494,6 +522,7 @@ impl App {
             save_png(&image, path)?;
             self.saved = true;
         }
+        self.record(now, &values)?;
         self.last_values = values;
         self.stats.frames += 1;
         let first = *self.first_frame.get_or_insert(now);
@@ -501,6 +530,32 @@ impl App {
         if let Some(rate) = self.meter.frame(now) {
             self.rate = Some(rate);
             self.set_title();
+        }
+        Ok(())
+    }
+
+    /// Hands the frames the player's schedule makes due by `now` to the other sinks, each
+    /// showing what the window shows now.
+    fn record(&mut self, now: Instant, values: &FapValues) -> Result<(), PlayError> {
+        let Some((pipeline, target)) = self.screen.as_ref().and_then(|s| s.recorder.as_ref())
+        else {
+            return Ok(());
+        };
+        let gpu = &self.screen.as_ref().expect("recorder implies a screen").gpu;
+        let never = AtomicBool::new(false);
+        while let Next::Frame(due) = self.job.player.next(now, Duration::ZERO, &never) {
+            let image = Arc::new(pipeline.render_image(
+                gpu,
+                target,
+                &self.job.rig.fat,
+                values,
+                &self.camera,
+                self.job.background,
+            )?);
+            for sink in self.job.sinks.iter_mut() {
+                sink.push(due.index, &image)?;
+            }
+            self.stats.recorded += 1;
         }
         Ok(())
     }
@@ -617,6 +672,9 @@ impl ApplicationHandler for App {
                 self.zoom_by(ZOOM_STEP.powf(-lines));
             }
             WindowEvent::RedrawRequested => {
+                if self.job.stop.load(Ordering::SeqCst) {
+                    return event_loop.exit();
+                }
                 if let Err(e) = self.redraw() {
                     return self.fail(event_loop, e);
                 }
