@@ -6,7 +6,9 @@
 //! Points are stored as surface points (triangle + barycentric) so that they follow every
 //! identity: the SFM's topology is fixed.
 
-use faplay::bench::{SFM_MESH, SfmModel};
+#[path = "../testkit/mod.rs"]
+mod testkit;
+use testkit::{SFM_MESH, SfmModel};
 use faplay::head::{SurfacePoint, closest_point_on_head};
 use glam::Vec3;
 use std::collections::{BTreeMap, HashMap};

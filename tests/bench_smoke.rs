@@ -1,8 +1,10 @@
-//! `faplay bench` on lavapipe: the quick preset runs end to end and reports its three heads
+//! `faplay bench player` on lavapipe: the quick preset runs end to end and reports its three heads
 //! (Song, Song subdivided, ICT-FaceKit cloned with every FAP active) with positive numbers. No timing thresholds: CI machines vary. The full benchmark is `--ignored`.
+#[path = "../testkit/mod.rs"]
+mod testkit;
 mod common;
 
-use faplay::bench::{BenchOptions, run_bench};
+use testkit::{BenchOptions, run_bench};
 
 #[test]
 fn quick_bench_reports_every_head_with_positive_numbers() {

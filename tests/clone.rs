@@ -1,4 +1,6 @@
 //! Cloning FATs (Vila Mani & Ostermann): identity and similarity invariance on Song.
+#[path = "../testkit/mod.rs"]
+mod testkit;
 mod common;
 
 use faplay::clone::{CloneOptions, Distance, Interpolator, clone_fat};
@@ -146,7 +148,7 @@ fn ict(distance: Distance, interpolator: Interpolator) -> faplay::rig::Rig {
         },
         ..Default::default()
     };
-    faplay::rig::load_rig(&request).unwrap()
+    faplay::rig::load_rig(&request, &faplay::progress::no_progress).unwrap()
 }
 
 #[test]
@@ -170,8 +172,8 @@ fn upper_lip_faps_barely_move_ictfacekits_lower_lip() {
 
 /// The fidelity benchmark's case (a1) at test size: Song cloned onto a re-triangulated,
 /// warped copy of itself, scored against the warp of its own motion.
-fn warped_song_scores(interpolator: Interpolator) -> faplay::bench::ComboScore {
-    use faplay::bench::*;
+fn warped_song_scores(interpolator: Interpolator) -> testkit::ComboScore {
+    use testkit::*;
     let song = song_with_nose_bottom().unwrap();
     let faps = [4u8, 5, 19, 20, 21, 22, 31, 51, 52];
     let case = warped_case(

@@ -1,8 +1,10 @@
 //! Cloning the bundled head (Song) onto Surrey Face Model identities: upper-lip FAPs must not
 //! drag the lower lip along.
+#[path = "../testkit/mod.rs"]
+mod testkit;
 mod common;
 
-use faplay::bench::{SfmModel, sfm_feature_points};
+use testkit::{SfmModel, sfm_feature_points};
 use faplay::clone::{CloneOptions, Distance, Interpolator, clone_fat};
 
 fn model() -> SfmModel {

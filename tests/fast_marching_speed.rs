@@ -1,6 +1,8 @@
 //! Speed of surface distances on a dense head, in release mode:
 //! `cargo test --release --test fast_marching_speed -- --ignored --nocapture`.
 
+#[path = "../testkit/mod.rs"]
+mod testkit;
 use faplay::clone::{CloneOptions, Distance, EdgeGraph, FastMarching, clone_fat};
 use faplay::head::{Head, SurfacePoint};
 use std::time::Instant;
@@ -28,7 +30,7 @@ fn timed<T>(f: impl FnOnce() -> T) -> (T, String) {
 
 fn dense_song() -> faplay::rig::Rig {
     let song = faplay::rig::song(Default::default()).unwrap();
-    faplay::bench::subdivide_rig(&song, 250_000)
+    testkit::subdivide_rig(&song, 250_000)
 }
 
 #[test]

@@ -33,7 +33,7 @@ fn export_then_import_poses_the_same() {
         let back = load_rig(&RigRequest {
             head: Some(path.clone()),
             ..Default::default()
-        })
+        }, &faplay::progress::no_progress)
         .unwrap();
         assert!(
             matches!(back.fat_origin, FatOrigin::Morphs(_)),
@@ -95,7 +95,7 @@ fn morph_names_may_be_aliases_or_numbers_in_any_case() {
     let back = load_rig(&RigRequest {
         head: Some(path),
         ..Default::default()
-    })
+    }, &faplay::progress::no_progress)
     .unwrap();
     let faps = back.fat.faps();
     for f in [3u8, 6, 31] {

@@ -317,21 +317,8 @@ fn render_video_pipes_every_frame_through_ffmpeg() {
         "--size",
         "64x64",
     ]);
-    let probe = std::process::Command::new("ffprobe")
-        .args([
-            "-v",
-            "error",
-            "-count_frames",
-            "-show_entries",
-            "stream=width,height,nb_read_frames,r_frame_rate",
-            "-of",
-            "csv=p=0",
-        ])
-        .arg(&video)
-        .output()
-        .expect("ffprobe (installed with ffmpeg by scripts/setup)");
-    let text = String::from_utf8_lossy(&probe.stdout);
-    assert_eq!(text.trim(), "64,64,25/1,13", "ffprobe says {text}");
+    let text = common::probe_video(&video);
+    assert_eq!(text, "64,64,25/1,13", "ffprobe says {text}");
     assert_eq!(
         std::fs::read_dir(&dir).unwrap().count(),
         1,

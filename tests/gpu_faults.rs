@@ -30,7 +30,7 @@ fn no_adapter_exits_7_with_the_mesa_install_hint() {
     let frames = dir.join("frames");
     for args in [
         vec!["render", "-o", frames.to_str().unwrap(), "--size", "32x32"],
-        vec!["bench", "--quick"],
+        vec!["bench", "player", "--quick"],
     ] {
         let (code, err) = without_adapter(&args);
         assert_eq!(code, Some(7), "{args:?}: {err}");

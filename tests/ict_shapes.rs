@@ -22,7 +22,7 @@ fn rig() -> Rig {
         head: Some(common::repo("assets/ict-facekit/generic_neutral_mesh.obj")),
         fat: Some(common::repo("assets/ict-facekit/ict_shapes.fat.json")),
         ..Default::default()
-    })
+    }, &faplay::progress::no_progress)
     .unwrap()
 }
 

@@ -4,7 +4,7 @@
 
 use faplay::fap::{FapFrame, FapHeader, FapStream, MaskedPolicy, Timeline};
 use faplay::gpu::Camera;
-use faplay::player::{PlayError, PlayJob, play_window, play_window_stats};
+use faplay::player::{FrameSource, PlayError, PlayJob, play_window, play_window_stats};
 use faplay::rig::song;
 use std::path::PathBuf;
 use std::process::Command;
@@ -120,7 +120,7 @@ fn the_window_plays_and_shows_the_face() {
         height: 320,
         exit_after_frames: Some(frames),
         screenshot: Some(shot.clone()),
-        ..PlayJob::new(rig, Some(jaw_timeline()), camera)
+        ..PlayJob::new(rig, FrameSource::File(jaw_timeline()), camera)
     };
     let stats = play_window_stats(job).unwrap();
     println!(
@@ -180,7 +180,7 @@ fn without_a_display_the_error_says_what_to_do() {
     }
     let rig = song(Default::default()).unwrap();
     let camera = Camera::framing(&rig.head, None);
-    let err = play_window(PlayJob::new(rig, None, camera)).unwrap_err();
+    let err = play_window(PlayJob::new(rig, FrameSource::Neutral, camera)).unwrap_err();
     assert!(matches!(err, PlayError::NoDisplay(_)), "{err:?}");
     let msg = err.to_string();
     assert!(

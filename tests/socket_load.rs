@@ -1,10 +1,12 @@
 //! The socket server under load in CI: 100 clients on loopback for 2 s (well-behaved JSON and
 //! `.fap` senders at 60 Hz, slow readers, garbage, vanishers). Every well-behaved sender's
 //! frames are recorded exactly and in order, replies stay bounded, and resident memory stays
-//! under the stated bound. `faplay bench --socket-load` runs the 30 s version.
+//! under the stated bound. `faplay bench socket-load` runs the 30 s version.
+#[path = "../testkit/mod.rs"]
+mod testkit;
 mod common;
 
-use faplay::bench::{LoadOptions, Manner, rss_kib, socket_load};
+use testkit::{LoadOptions, Manner, rss_kib, socket_load};
 use faplay::player::{Event, ServerOptions, SocketServer};
 use std::io::{Read, Write};
 use std::net::{Shutdown, TcpStream};
@@ -134,12 +136,12 @@ fn a_line_that_never_ends_holds_bounded_memory_and_the_connection_goes_on() {
     }
 }
 
-/// `faplay bench --socket-load SECONDS` prints the table and exits 0 when the server held;
+/// `faplay bench socket-load SECONDS` prints the table and exits 0 when the server held;
 /// a duration that is no duration is a usage error.
 #[test]
 fn bench_socket_load_prints_the_table() {
     let out = common::faplay()
-        .args(["bench", "--socket-load", "1"])
+        .args(["bench", "socket-load", "1"])
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
@@ -159,11 +161,11 @@ fn bench_socket_load_prints_the_table() {
         assert!(text.contains(want), "{want:?} missing from\n{text}");
     }
     let out = common::faplay()
-        .args(["bench", "--socket-load", "0"])
+        .args(["bench", "socket-load", "0"])
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--socket-load 0"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("seconds must be in [1, 3600]"));
 }
 
 /// A client that never reads while its replies pile up: once the kernel's buffers are full

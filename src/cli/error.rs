@@ -1,71 +1,89 @@
-//! Errors of the command line, each with the exit code `main` maps it to.
+//! The command line's error: a usage problem, a failed write, or a library error with the
+//! exit code that error carries (so no wrapper can lose one).
 
-use crate::{fap, fat, head, rig, xface};
+use faplay::exit::{self, ExitCode};
 
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {
     /// Arguments that parse but make no sense together.
     #[error("{0}")]
     Usage(String),
-    #[error(transparent)]
-    Rig(#[from] rig::RigError),
-    #[error(transparent)]
-    Head(#[from] head::HeadError),
-    #[error(transparent)]
-    Stream(#[from] fap::FapError),
-    #[error(transparent)]
-    Fdp(#[from] xface::FdpError),
-    #[error(transparent)]
-    Fat(#[from] fat::FatJsonError),
-    #[error(transparent)]
-    Gpu(#[from] crate::gpu::GpuError),
-    #[error(transparent)]
-    Socket(#[from] crate::player::SocketError),
-    #[error(transparent)]
-    Bench(#[from] crate::bench::BenchError),
-    #[error(transparent)]
-    Play(#[from] crate::player::PlayError),
-    #[error(transparent)]
-    Render(#[from] crate::player::RenderError),
     #[error("{file}: {source}")]
     Write {
         file: String,
         source: std::io::Error,
     },
+    /// Any library error, as it displays, with its exit code.
+    #[error("{message}")]
+    Failed { message: String, code: i32 },
 }
 
 impl CliError {
-    /// 2: the command line; 3: an input file; 4: writing output; 5: the GPU failed (device
-    /// lost, out of memory, a head too large for it); 6: the network; 7: no GPU adapter at
-    /// all, which installing Mesa's CPU driver fixes (a script can tell it from a real fault).
-    pub fn exit_code(&self) -> i32 {
-        if self.is_no_adapter() {
-            return 7;
-        }
-        match self {
-            CliError::Usage(_) => 2,
-            CliError::Write { .. } | CliError::Render(crate::player::RenderError::Output(_)) => 4,
-            CliError::Gpu(_) | CliError::Render(_) => 5,
-            CliError::Socket(_) | CliError::Bench(crate::bench::BenchError::SocketLoad(_)) => 6,
-            CliError::Bench(_) => 5,
-            CliError::Play(crate::player::PlayError::NoDisplay { .. }) => 2,
-            CliError::Play(_) => 5,
-            _ => 3,
+    pub fn failed<E: ExitCode + std::fmt::Display>(e: E) -> CliError {
+        CliError::Failed {
+            code: e.exit_code(),
+            message: e.to_string(),
         }
     }
 
-    fn is_no_adapter(&self) -> bool {
-        use crate::bench::BenchError;
-        use crate::gpu::GpuError::NoAdapter;
-        use crate::player::{PlayError, RenderError};
-        matches!(
-            self,
-            CliError::Gpu(NoAdapter(_))
-                | CliError::Render(RenderError::Gpu(NoAdapter(_)))
-                | CliError::Bench(BenchError::Gpu(NoAdapter(_)))
-                | CliError::Bench(BenchError::Live(RenderError::Gpu(NoAdapter(_))))
-                | CliError::Play(PlayError::NoAdapter(_))
-                | CliError::Play(PlayError::Gpu(NoAdapter(_)))
-        )
+    pub fn write(file: &std::path::Path, source: std::io::Error) -> CliError {
+        CliError::Write {
+            file: file.display().to_string(),
+            source,
+        }
+    }
+}
+
+impl ExitCode for CliError {
+    fn exit_code(&self) -> i32 {
+        match self {
+            CliError::Usage(_) => exit::USAGE,
+            CliError::Write { .. } => exit::OUTPUT,
+            CliError::Failed { code, .. } => *code,
+        }
+    }
+}
+
+macro_rules! from_library_errors {
+    ($($t:ty),* $(,)?) => {
+        $(impl From<$t> for CliError {
+            fn from(e: $t) -> CliError {
+                CliError::failed(e)
+            }
+        })*
+    };
+}
+
+from_library_errors!(
+    faplay::rig::RigError,
+    faplay::head::HeadError,
+    faplay::fap::FapError,
+    faplay::xface::FdpError,
+    faplay::fat::FatJsonError,
+    faplay::gpu::GpuError,
+    faplay::player::SocketError,
+    faplay::player::SinkError,
+    faplay::player::PlayerError,
+    faplay::player::PlayError,
+    crate::testkit::BenchError,
+);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_wrapped_no_adapter_error_keeps_exit_code_7() {
+        let gpu = faplay::gpu::GpuError::NoAdapter("none".into());
+        let player = faplay::player::PlayerError::render(gpu);
+        assert_eq!(CliError::from(player).exit_code(), exit::NO_ADAPTER);
+        let bench = crate::testkit::BenchError::Gpu(faplay::gpu::GpuError::NoAdapter("x".into()));
+        assert_eq!(CliError::from(bench).exit_code(), exit::NO_ADAPTER);
+    }
+
+    #[test]
+    fn a_bench_input_error_exits_3() {
+        let e = crate::testkit::BenchError::Options("missing model".into());
+        assert_eq!(CliError::from(e).exit_code(), exit::INPUT);
     }
 }

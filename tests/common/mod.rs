@@ -223,3 +223,27 @@ pub fn base64(data: &[u8]) -> String {
     }
     s
 }
+
+/// `width,height,rate,frames` of the first video stream of `video`, as ffprobe counts them.
+pub fn probe_video(video: &Path) -> String {
+    let probe = std::process::Command::new("ffprobe")
+        .args([
+            "-v",
+            "error",
+            "-count_frames",
+            "-show_entries",
+            "stream=width,height,r_frame_rate,nb_read_frames",
+            "-of",
+            "csv=p=0",
+        ])
+        .arg(video)
+        .output()
+        .expect("ffprobe (installed with ffmpeg by scripts/setup)");
+    String::from_utf8_lossy(&probe.stdout).trim().to_string()
+}
+
+/// Is `program` on PATH?
+pub fn have(program: &str) -> bool {
+    std::env::var_os("PATH")
+        .is_some_and(|path| std::env::split_paths(&path).any(|dir| dir.join(program).is_file()))
+}

@@ -1,10 +1,10 @@
-//! `faplay info`: what a stream or a head holds.
+//! What a stream or a head holds, as `faplay info` prints it.
 
 use super::error::CliError;
-use crate::fap::FapStream;
-use crate::head::Head;
-use crate::mpeg4::{self, FapuKind, NUM_FAPS};
-use crate::rig::{FatOrigin, Rig};
+use faplay::fap::FapStream;
+use faplay::head::Head;
+use faplay::mpeg4::{self, FapuKind, NUM_FAPS};
+use faplay::rig::{FatOrigin, Rig};
 use std::fmt::Write;
 use std::path::Path;
 
@@ -75,8 +75,8 @@ pub fn describe_stream(path: &Path, s: &FapStream) -> String {
 }
 
 /// What the loaders keep as it is but a reader may want to know (README "Hostile files").
-fn oddities(m: &crate::head::Mesh) -> String {
-    let s = crate::head::MeshStats::of(m);
+fn oddities(m: &faplay::head::Mesh) -> String {
+    let s = faplay::head::MeshStats::of(m);
     let parts: Vec<String> = [
         (s.pieces > 1, s.pieces, "pieces"),
         (
@@ -115,7 +115,7 @@ pub fn describe_head(
         (Err(e), None) => return format!("{e}\n"),
     };
     let name = path.map_or_else(
-        || crate::rig::SONG_NAME.to_string(),
+        || faplay::rig::SONG_NAME.to_string(),
         |p| p.display().to_string(),
     );
     let _ = writeln!(

@@ -1,0 +1,303 @@
+//! `faplay render`: offscreen frames of a stream (PNG folder and/or video), or of live input
+//! with `--listen`. Both are the player loop: a source on a schedule into sinks.
+
+use super::error::CliError;
+use super::interrupt::interrupt_flag;
+use super::load::load_rig;
+use super::parse_value;
+use super::progress_bar::ProgressBar;
+use super::shared_args::{HeadArgs, StreamArgs, ViewArgs};
+use clap::Args;
+use faplay::fap;
+use faplay::gpu::Gpu;
+use faplay::player::{
+    self, FrameSink, FrameSource, LiveSource, OffscreenRenderer, Player, PlayerError, PngSink,
+    RenderSettings, Schedule, ServerOptions, SocketServer, VideoSink,
+};
+use faplay::rig::Rig;
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// FAP stream to render; none: one neutral frame.
+    #[arg(value_name = "STREAM.fap")]
+    pub stream: Option<PathBuf>,
+    #[command(flatten)]
+    pub head: HeadArgs,
+    /// Folder for 000000.png, 000001.png, ...
+    #[arg(short, long, value_name = "DIR")]
+    pub output: Option<PathBuf>,
+    /// Also (or only) write a video through ffmpeg.
+    #[arg(long, value_name = "OUT.mp4")]
+    pub video: Option<PathBuf>,
+    #[command(flatten)]
+    pub view: ViewArgs,
+    /// Output frame rate; frame k shows stream time k / fps (default: the stream's rate).
+    /// With --listen: one image every 1/fps s of wall-clock time from the first frame.
+    #[arg(long, value_name = "N", value_parser = parse_value::fps)]
+    pub fps: Option<f32>,
+    /// Stop after N images.
+    #[arg(long, value_name = "N", value_parser = parse_value::count)]
+    pub frames: Option<usize>,
+    /// Begin at the stream's N-th frame (0-based).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub start: usize,
+    /// Write into a folder that already holds frames (or replace the video).
+    #[arg(long)]
+    pub force: bool,
+    /// Record FAP frames received over TCP instead of a file: PORT or HOST:PORT
+    /// (host 127.0.0.1 unless given). One image per frame received, or at --fps
+    /// (with --video: at --fps, default 25).
+    #[arg(long, value_name = "ADDR", value_parser = parse_value::address,
+          conflicts_with_all = ["stream", "start"])]
+    pub listen: Option<SocketAddr>,
+    /// With --listen: stop after this many seconds with no client connected.
+    #[arg(long, value_name = "SECONDS", requires = "listen", value_parser = parse_value::seconds)]
+    pub idle: Option<Duration>,
+    #[command(flatten)]
+    pub live: LiveArgs,
+    #[command(flatten)]
+    pub stream_args: StreamArgs,
+}
+
+/// Options of live input (`--listen`).
+#[derive(Debug, Args, Clone)]
+pub struct LiveArgs {
+    /// With --listen: close a client that has not completed a line or a .fap frame for this
+    /// many seconds, so silent connections cannot hold every slot.
+    #[arg(long, value_name = "SECONDS", requires = "listen", value_parser = parse_value::seconds)]
+    pub client_timeout: Option<Duration>,
+}
+
+impl LiveArgs {
+    pub fn server_options(&self) -> ServerOptions {
+        let options = ServerOptions::default();
+        if let Some(_t) = self.client_timeout {
+            // MERGE: options.idle_timeout = t; (socket-tests branch)
+        }
+        options
+    }
+}
+
+/// A validated `render`: the rig, the player and where its frames go.
+struct RenderConfig {
+    rig: Rig,
+    source: Source,
+    schedule: Schedule,
+    max_frames: Option<usize>,
+    idle: Option<Duration>,
+    settings: RenderSettings,
+    frames_dir: Option<PathBuf>,
+    video: Option<(PathBuf, f32)>,
+    /// Images per second of the output (stream time for files, wall clock for live input).
+    rate: f32,
+}
+
+enum Source {
+    Still,
+    File(fap::Timeline),
+    Listen {
+        addr: SocketAddr,
+        options: ServerOptions,
+        policy: fap::MaskedPolicy,
+        mirror_lips: bool,
+    },
+}
+
+pub fn run(args: RenderArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
+    let config = configure(args)?;
+    config.rig.warnings.iter().for_each(|w| warn(w));
+    let gpu = Gpu::headless()?;
+    let renderer = OffscreenRenderer::new(&gpu, &config.rig.head, &config.rig.fat, config.settings)?;
+    // Sinks are made only after the GPU and the head are ready, so nothing is created for a
+    // run that cannot draw.
+    let mut sinks: Vec<Box<dyn FrameSink>> = Vec::new();
+    if let Some(dir) = &config.frames_dir {
+        sinks.push(Box::new(PngSink::create(dir, PngSink::default_workers())?));
+    }
+    if let Some((path, fps)) = &config.video {
+        let s = &config.settings;
+        sinks.push(Box::new(VideoSink::start(path, s.width, s.height, *fps)?));
+    }
+    let live = matches!(config.source, Source::Listen { .. });
+    let source = match config.source {
+        Source::Still => FrameSource::Neutral,
+        Source::File(timeline) => FrameSource::File(timeline),
+        Source::Listen {
+            addr,
+            options,
+            policy,
+            mirror_lips,
+        } => {
+            let server = SocketServer::bind(addr, options)?;
+            eprintln!(
+                "listening on {} (Ctrl-C to stop); recording to {}",
+                server.local_addr(),
+                destinations(&config.frames_dir, &config.video)
+            );
+            FrameSource::Live(LiveSource::new(server, policy, mirror_lips))
+        }
+    };
+    let mut player = Player::new(source, config.schedule);
+    player.max_frames = config.max_frames;
+    player.idle = config.idle;
+    let stop = interrupt_flag();
+    let bar = ProgressBar::new("render");
+    let report = player::run_player(
+        &mut player,
+        &mut |values| renderer.render(values).map_err(PlayerError::render),
+        sinks,
+        &stop,
+        &|p| {
+            if !live {
+                bar.update(p)
+            }
+        },
+    );
+    bar.finish();
+    let report = report?;
+    let to = destinations(&config.frames_dir, &config.video);
+    if live {
+        eprintln!(
+            "recorded {} frames ({} received from {} clients) → {to}; stopped by {}",
+            report.frames, report.received, report.clients, report.stopped_by
+        );
+    } else {
+        eprintln!(
+            "rendered {} frames at {} fps, {}x{}, on {} → {to}",
+            report.frames,
+            config.rate,
+            config.settings.width,
+            config.settings.height,
+            gpu.adapter_name(),
+        );
+    }
+    Ok(())
+}
+
+fn destinations(frames_dir: &Option<PathBuf>, video: &Option<(PathBuf, f32)>) -> String {
+    frames_dir
+        .iter()
+        .map(|d| format!("{}/", d.display()))
+        .chain(video.iter().map(|(v, _)| v.display().to_string()))
+        .collect::<Vec<_>>()
+        .join(" and ")
+}
+
+fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
+    if args.output.is_none() && args.video.is_none() {
+        return Err(CliError::Usage(
+            "render needs -o DIR (PNG frames) and/or --video OUT.mp4".into(),
+        ));
+    }
+    if let Some(dir) = &args.output {
+        check_frames_dir(dir, args.force)?;
+    }
+    if let Some(v) = &args.video {
+        check_video(v, args.force)?;
+    }
+    let rig = load_rig(&args.head.rig_request())?;
+    let settings = args.view.settings(&rig);
+    let mut rig = rig;
+    let (source, schedule, video_fps) = match (&args.listen, &args.stream) {
+        (Some(addr), _) => {
+            let addr = *addr;
+            // A video needs a constant rate: live input is then taken on the wall clock.
+            let schedule = match (args.fps, &args.video) {
+                (Some(fps), _) => Schedule::Wall { fps },
+                (None, Some(_)) => Schedule::Wall { fps: 25.0 },
+                (None, None) => Schedule::EveryInput,
+            };
+            let fps = match schedule {
+                Schedule::Wall { fps } => fps,
+                _ => 25.0,
+            };
+            let source = Source::Listen {
+                addr,
+                options: args.live.server_options(),
+                policy: args.stream_args.policy(),
+                mirror_lips: args.stream_args.mirror_lips,
+            };
+            (source, schedule, fps)
+        }
+        (None, Some(path)) => {
+            let s = fap::read_fap_file(path)?;
+            if args.start >= s.frames.len().max(1) {
+                return Err(CliError::Usage(format!(
+                    "--start {}: {} has {} frames (0-based)",
+                    args.start,
+                    path.display(),
+                    s.frames.len()
+                )));
+            }
+            rig.warnings.extend(s.warnings.iter().cloned());
+            if s.frames
+                .iter()
+                .any(|f| f.mask.is_set(1) || f.mask.is_set(2))
+            {
+                rig.warnings.push(format!(
+                    "{}: uses FAP 1 (viseme) or 2 (expression); these are decoded but not animated yet",
+                    path.display()
+                ));
+            }
+            let tl = fap::Timeline::new(
+                &s,
+                args.stream_args.policy(),
+                args.stream_args.mirror_lips,
+                None,
+            );
+            let times = player::frame_schedule(&tl, args.fps, args.start, args.frames);
+            let fps = args.fps.unwrap_or(tl.fps());
+            (Source::File(tl), Schedule::Fixed(times), fps)
+        }
+        (None, None) => (Source::Still, Schedule::Fixed(vec![0.0]), args.fps.unwrap_or(25.0)),
+    };
+    Ok(RenderConfig {
+        rig,
+        source,
+        schedule,
+        max_frames: args.frames,
+        idle: args.idle,
+        settings,
+        frames_dir: args.output,
+        video: args.video.map(|v| (v, video_fps)),
+        rate: video_fps,
+    })
+}
+
+/// A frames folder must be a folder, and hold no frames unless `--force`.
+pub fn check_frames_dir(dir: &Path, force: bool) -> Result<(), CliError> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(CliError::Usage(format!(
+            "-o {}: not a folder",
+            dir.display()
+        )));
+    }
+    let n = player::existing_frames(dir);
+    if n > 0 && !force {
+        return Err(CliError::Usage(format!(
+            "-o {}: the folder already holds {n} frames; pass --force to overwrite them",
+            dir.display()
+        )));
+    }
+    Ok(())
+}
+
+/// A video is not replaced without `--force`, and needs ffmpeg (said before any work).
+pub fn check_video(v: &Path, force: bool) -> Result<(), CliError> {
+    if v.exists() && !force {
+        return Err(CliError::Usage(format!(
+            "--video {}: the file exists; pass --force to replace it",
+            v.display()
+        )));
+    }
+    if !player::ffmpeg_available() {
+        return Err(CliError::Usage(format!(
+            "--video {}: ffmpeg is not on PATH (Debian: sudo apt-get install ffmpeg)",
+            v.display()
+        )));
+    }
+    Ok(())
+}

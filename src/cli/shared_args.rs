@@ -1,0 +1,185 @@
+//! Argument groups several commands share: the head, the view, the stream options.
+
+use super::parse_value::{self, Size};
+use clap::{Args, ValueEnum};
+use faplay::clone::{CloneOptions, Distance, Interpolator, Motion};
+use faplay::fap::MaskedPolicy;
+use faplay::fat::XfaceVariant;
+use faplay::gpu::{Camera, View};
+use faplay::rig::{Rig, RigRequest};
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Args, Clone)]
+pub struct HeadArgs {
+    /// Head file (.wrl, .obj, .gltf, .glb); default: the bundled Song head.
+    #[arg(long, value_name = "H")]
+    pub head: Option<PathBuf>,
+    /// Feature points: .json (sidecar form) or Xface .fdp/.xml; default: H.fp.json.
+    #[arg(long, value_name = "F")]
+    pub fp: Option<PathBuf>,
+    /// Face Animation Tables (faplay FAT JSON).
+    #[arg(long, value_name = "T")]
+    pub fat: Option<PathBuf>,
+    /// Which Xface the FDP tables reproduce (FAP 19/20 differ).
+    #[arg(long, value_enum, default_value_t = Variant::Crystal)]
+    pub xface: Variant,
+    /// Head to clone FATs from when --head has none (default: the bundled Song).
+    #[arg(long, value_name = "SOURCE")]
+    pub source: Option<PathBuf>,
+    /// Feature points of --source (.json or Xface .fdp); default: SOURCE.fp.json.
+    #[arg(long, value_name = "F")]
+    pub source_fp: Option<PathBuf>,
+    /// Cloning interpolator.
+    #[arg(long, value_enum, default_value_t = Interp::Wendland)]
+    pub interp: Interp,
+    /// Distance the interpolator measures.
+    #[arg(long, value_enum, default_value_t = DistanceArg::Euclidean)]
+    pub distance: DistanceArg,
+    /// Support radius of Wu/Wendland, as a fraction of the feature points' extent.
+    #[arg(long, value_name = "R", default_value_t = 1.0, value_parser = parse_value::positive)]
+    pub support: f32,
+}
+
+impl HeadArgs {
+    pub fn rig_request(&self) -> RigRequest {
+        let clone = CloneOptions {
+            interpolator: match self.interp {
+                Interp::Wu => Interpolator::Wu,
+                Interp::Wendland => Interpolator::Wendland,
+                Interp::Multiquadric => Interpolator::Multiquadric,
+                Interp::Cubic => Interpolator::Cubic,
+                Interp::Bspline => Interpolator::Bspline,
+            },
+            distance: match self.distance {
+                DistanceArg::Euclidean => Distance::Euclidean,
+                DistanceArg::Surface => Distance::Surface,
+            },
+            support: self.support,
+            motion: Motion::Difference,
+        };
+        RigRequest {
+            source: self.source.clone(),
+            source_fp: self.source_fp.clone(),
+            clone,
+            head: self.head.clone(),
+            feature_points: self.fp.clone(),
+            fat: self.fat.clone(),
+            variant: match self.xface {
+                Variant::Crystal => XfaceVariant::Crystal,
+                Variant::Xface10 => XfaceVariant::Xface10,
+            },
+        }
+    }
+
+    /// Is `output` one of the files this head is read from?
+    pub fn is_input(&self, output: &Path) -> bool {
+        let same = |p: &Option<PathBuf>| {
+            p.as_ref().is_some_and(|p| {
+                p == output
+                    || std::fs::canonicalize(p).ok().is_some_and(|c| {
+                        std::fs::canonicalize(output).ok().is_some_and(|o| o == c)
+                    })
+            })
+        };
+        same(&self.head) || same(&self.fp) || same(&self.fat)
+    }
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum Interp {
+    Wu,
+    Wendland,
+    Multiquadric,
+    Cubic,
+    /// Weighted cubic B-spline free-form deformation (Euclidean only).
+    Bspline,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum DistanceArg {
+    Euclidean,
+    Surface,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum Variant {
+    /// Crystal.TTVS's Xface, which authored Song.
+    Crystal,
+    /// Xface 1.0 (FBK-irst).
+    Xface10,
+}
+
+#[derive(Debug, Args, Clone)]
+pub struct ViewArgs {
+    /// Image size.
+    #[arg(long, value_name = "WxH", default_value = "512x512", value_parser = parse_value::size)]
+    pub size: Size,
+    /// Camera view of the face.
+    #[arg(long, value_enum, default_value_t = ViewName::Front)]
+    pub view: ViewName,
+    /// Camera yaw in degrees (positive shows the face's left side); overrides --view.
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub yaw: Option<f32>,
+    /// Camera pitch in degrees (positive looks from above).
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub pitch: Option<f32>,
+    /// Background colour, sRGB hex.
+    #[arg(long, value_name = "RRGGBB", default_value = "30343b", value_parser = parse_value::rgb)]
+    pub background: [f32; 3],
+}
+
+impl ViewArgs {
+    /// The camera this view asks for, framed on the rig's face.
+    pub fn camera(&self, rig: &Rig) -> Camera {
+        let mut camera = Camera::framing(&rig.head, Some(&rig.feature_points));
+        let named = match self.view {
+            ViewName::Front => View::Front,
+            ViewName::ThreeQuarter => View::ThreeQuarter,
+            ViewName::Profile => View::Profile,
+        };
+        camera.yaw_deg = self.yaw.unwrap_or(named.yaw_deg());
+        camera.pitch_deg = self.pitch.unwrap_or(0.0);
+        camera
+    }
+
+    pub fn settings(&self, rig: &Rig) -> faplay::player::RenderSettings {
+        faplay::player::RenderSettings {
+            width: self.size.width,
+            height: self.size.height,
+            camera: self.camera(rig),
+            background: self.background,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum ViewName {
+    Front,
+    ThreeQuarter,
+    Profile,
+}
+
+#[derive(Debug, Args, Clone)]
+pub struct StreamArgs {
+    /// What a FAP masked off in a frame does: keep its previous value, or return to 0.
+    #[arg(long, value_enum, default_value_t = Masked::Hold)]
+    pub masked: Masked,
+    /// Xface's inner/outer lip mirroring (4↔51 … 11↔58, 12→59, 13→60 when one is 0).
+    #[arg(long)]
+    pub mirror_lips: bool,
+}
+
+impl StreamArgs {
+    pub fn policy(&self) -> MaskedPolicy {
+        match self.masked {
+            Masked::Hold => MaskedPolicy::Hold,
+            Masked::Zero => MaskedPolicy::Zero,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum Masked {
+    Hold,
+    Zero,
+}

@@ -1,0 +1,867 @@
+//! `faplay bench clone`: how faithfully cloning reproduces known motion (ground truth), and how
+//! fast it is, per interpolator × distance.
+//!
+//! A case names its source (a head with FATs), its target and its truth: the displacement the
+//! target should show for each FAP at a stated value (head frame, model units, #meshes × #V).
+//! The cloned FAT is posed by the CPU evaluator at the same value and compared vertex by vertex.
+
+use super::warp_head::{Warp, WarpKind, warp_head};
+use faplay::clone::{
+    CloneError, CloneOptions, Distance, Interpolator, Slit, SlitSide as Side, clone_fat,
+};
+use faplay::fat::{FapValues, Fat, pose_once};
+use faplay::head::{FeaturePoints, Head};
+use faplay::mpeg4::NUM_FAPS;
+use faplay::rig::Rig;
+use glam::Vec3;
+use std::fmt;
+use std::time::{Duration, Instant};
+
+/// The true displacement of one FAP at `value` (FAP units).
+#[derive(Debug, Clone)]
+pub struct Truth {
+    pub fap: u8,
+    pub value: f32,
+    /// #meshes × #V of the target, head frame, model units.
+    pub displacement: Vec<Vec<Vec3>>,
+}
+
+/// One ground-truth benchmark case.
+pub struct FidelityCase {
+    pub name: String,
+    pub source_name: String,
+    pub target_name: String,
+    pub truth_name: String,
+    pub source: Rig,
+    pub target: Head,
+    pub target_points: FeaturePoints,
+    pub truths: Vec<Truth>,
+    /// Linear models (Surrey, ICT): an expression adds the same displacement to every
+    /// identity while cloning scales it with the target's proportions, so errors are taken
+    /// after the best single scale per FAP (reported).
+    pub best_scale: bool,
+}
+
+/// The source's FAPs with tables on its skin, in FAP order.
+pub fn skin_faps(rig: &Rig) -> Vec<u8> {
+    let mut f: Vec<u8> = rig
+        .fat
+        .meshes
+        .iter()
+        .filter(|d| d.mesh == rig.skin && d.fap > 2)
+        .map(|d| d.fap)
+        .collect();
+    f.sort_unstable();
+    f.dedup();
+    f
+}
+
+/// Source displacement of every vertex for one FAP at `value` (#meshes × #V, head frame).
+pub fn source_motion(rig: &Rig, fap: u8, value: f32) -> Vec<Vec<Vec3>> {
+    let mut values: FapValues = [0.0; NUM_FAPS];
+    values[fap as usize - 1] = value;
+    let posed = pose_once(&rig.head, &rig.fat, &values);
+    rig.head
+        .meshes
+        .iter()
+        .zip(posed)
+        .map(|(m, p)| {
+            m.head_positions()
+                .iter()
+                .zip(p)
+                .map(|(a, b)| b - *a)
+                .collect()
+        })
+        .collect()
+}
+
+/// The value at which the source's most-moved vertex moves `fraction` of its head's diagonal:
+/// a strong but plausible expression for every FAP alike.
+pub fn value_moving(rig: &Rig, fap: u8, fraction: f32) -> f32 {
+    let probe = 256.0;
+    let m = source_motion(rig, fap, probe)
+        .iter()
+        .flatten()
+        .map(|d| d.length())
+        .fold(0.0f32, f32::max);
+    if m <= 0.0 {
+        return probe;
+    }
+    probe * fraction * rig.head.diagonal() / m
+}
+
+/// Case (a): the source re-triangulated and warped; truth = the warp of the displaced source,
+/// interpolated at the new vertices. Every FAP the source has on its skin, at the value that
+/// moves it 3 % of the head's diagonal.
+pub fn warped_case(
+    name: &str,
+    source_name: &str,
+    target_base: &str,
+    source: Rig,
+    kind: WarpKind,
+    faps: &[u8],
+    value_of: &dyn Fn(&Rig, u8) -> f32,
+    best_scale: bool,
+) -> FidelityCase {
+    let warp = Warp::for_head(kind, &source.head);
+    let warped = warp_head(&source.head, &source.feature_points, &warp);
+    let rest: Vec<Vec<Vec3>> = source
+        .head
+        .meshes
+        .iter()
+        .map(|m| m.head_positions())
+        .collect();
+    let truths = faps
+        .iter()
+        .map(|&fap| {
+            let value = value_of(&source, fap);
+            let motion = source_motion(&source, fap, value);
+            let displacement = warped
+                .origins
+                .iter()
+                .enumerate()
+                .map(|(m, origins)| {
+                    origins
+                        .iter()
+                        .map(|o| {
+                            let q = o.locate(&rest[m]);
+                            warp.apply(q + o.locate(&motion[m])) - warp.apply(q)
+                        })
+                        .collect()
+                })
+                .collect();
+            Truth {
+                fap,
+                value,
+                displacement,
+            }
+        })
+        .collect();
+    FidelityCase {
+        name: name.into(),
+        source_name: source_name.into(),
+        target_name: format!(
+            "{target_base} re-triangulated (1→4, no vertex kept), {}",
+            kind.name()
+        ),
+        truth_name: "the warp of the displaced source at the new vertices".into(),
+        source,
+        target: warped.head,
+        target_points: warped.feature_points,
+        truths,
+        best_scale,
+    }
+}
+
+/// The scores of one FAP.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FapScore {
+    pub fap: u8,
+    /// Σ|error| / Σ|true displacement| over all target vertices.
+    pub relative: f32,
+    /// Mean |error| over the vertices that move (truth or clone), % of the target's diagonal.
+    pub mean_pct: f32,
+    /// Largest |error|, % of the target's diagonal.
+    pub max_pct: f32,
+    /// Error on the side of the lip line or eyelid slit that should stay still, as a share of
+    /// the true motion of the side that moves; `None` when the FAP moves both sides.
+    pub bleed: Option<f32>,
+    /// The applied scale (cases with [`FidelityCase::best_scale`]).
+    pub scale: Option<f32>,
+}
+
+/// One interpolator × distance on one case.
+#[derive(Debug, Clone)]
+pub struct ComboScore {
+    pub interpolator: Interpolator,
+    pub distance: Distance,
+    pub faps: Vec<FapScore>,
+    pub seconds: f64,
+    /// Cloning failed: why.
+    pub failed: Option<String>,
+}
+
+impl ComboScore {
+    pub fn median_relative(&self) -> f32 {
+        let mut r: Vec<f32> = self.faps.iter().map(|f| f.relative).collect();
+        r.sort_by(f32::total_cmp);
+        if r.is_empty() {
+            return f32::NAN;
+        }
+        let n = r.len();
+        if n % 2 == 1 {
+            r[n / 2]
+        } else {
+            0.5 * (r[n / 2 - 1] + r[n / 2])
+        }
+    }
+    pub fn mean_pct(&self) -> f32 {
+        self.faps.iter().map(|f| f.mean_pct).sum::<f32>() / self.faps.len().max(1) as f32
+    }
+    pub fn max_pct(&self) -> f32 {
+        self.faps.iter().map(|f| f.max_pct).fold(0.0, f32::max)
+    }
+    pub fn max_bleed(&self) -> Option<(u8, f32)> {
+        self.faps
+            .iter()
+            .filter_map(|f| f.bleed.map(|b| (f.fap, b)))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+    }
+    /// Meets the goal: median relative error < 5 %, no vertex off by more than 2 % of
+    /// the diagonal, bleed < 1 %.
+    pub fn meets_goal(&self) -> bool {
+        self.failed.is_none()
+            && self.median_relative() < 0.05
+            && self.max_pct() <= 2.0
+            && self.max_bleed().is_none_or(|(_, b)| b < 0.01)
+    }
+}
+
+/// Every combination the benchmark compares: the four RBFs with both distances, then the
+/// B-spline (a lattice in space: Euclidean only).
+pub fn combinations() -> Vec<(Interpolator, Distance)> {
+    let mut v = Vec::new();
+    for i in [
+        Interpolator::Wu,
+        Interpolator::Wendland,
+        Interpolator::Multiquadric,
+        Interpolator::Cubic,
+    ] {
+        v.push((i, Distance::Euclidean));
+        v.push((i, Distance::Surface));
+    }
+    v.push((Interpolator::Bspline, Distance::Euclidean));
+    v
+}
+
+/// Clones `case` with `options` and scores every FAP.
+pub fn score_case(case: &FidelityCase, options: &CloneOptions) -> ComboScore {
+    let start = Instant::now();
+    let cloned = clone_fat(&case.source, &case.target, &case.target_points, options);
+    let seconds = start.elapsed().as_secs_f64();
+    let mut score = ComboScore {
+        interpolator: options.interpolator,
+        distance: options.distance,
+        faps: Vec::new(),
+        seconds,
+        failed: None,
+    };
+    match cloned {
+        Ok((fat, _)) => score.faps = score_fat(case, &fat),
+        Err(e) => score.failed = Some(e.to_string()),
+    }
+    score
+}
+
+fn score_fat(case: &FidelityCase, fat: &Fat) -> Vec<FapScore> {
+    let head = &case.target;
+    let diagonal = head.diagonal().max(f32::MIN_POSITIVE);
+    let rest: Vec<Vec<Vec3>> = head.meshes.iter().map(|m| m.head_positions()).collect();
+    let skin = faplay::rig::skin_mesh(&case.target_points, head);
+    let sides: Vec<Vec<Side>> = slits(&case.target_points, head)
+        .iter()
+        .map(|s| rest[skin].iter().map(|&p| front_side(s, p)).collect())
+        .collect();
+    case.truths
+        .iter()
+        .map(|truth| {
+            let mut values: FapValues = [0.0; NUM_FAPS];
+            values[truth.fap as usize - 1] = truth.value;
+            let posed = pose_once(head, fat, &values);
+            let cloned: Vec<Vec<Vec3>> = posed
+                .iter()
+                .zip(&rest)
+                .map(|(p, r)| p.iter().zip(r).map(|(a, b)| *a - *b).collect())
+                .collect();
+            let pairs = || {
+                cloned
+                    .iter()
+                    .flatten()
+                    .zip(truth.displacement.iter().flatten())
+            };
+            let scale = case.best_scale.then(|| {
+                let (ct, cc) = pairs().fold((0.0f64, 0.0f64), |(ct, cc), (c, t)| {
+                    (ct + c.dot(*t) as f64, cc + c.dot(*c) as f64)
+                });
+                if cc > 0.0 { (ct / cc) as f32 } else { 1.0 }
+            });
+            let s = scale.unwrap_or(1.0);
+            let moving = 1e-4 * diagonal;
+            let (mut err, mut true_sum, mut moved_err, mut moved, mut max) =
+                (0.0f64, 0.0f64, 0.0f64, 0usize, 0.0f32);
+            for (c, t) in pairs() {
+                let e = (s * *c - *t).length();
+                err += e as f64;
+                true_sum += t.length() as f64;
+                if t.length() > moving || (s * *c).length() > moving {
+                    moved_err += e as f64;
+                    moved += 1;
+                }
+                max = max.max(e);
+            }
+            let bleed = sides
+                .iter()
+                .filter_map(|side| bleed_of(side, &cloned[skin], &truth.displacement[skin], s))
+                .fold(None, |a: Option<f32>, b| Some(a.map_or(b, |a| a.max(b))));
+            FapScore {
+                fap: truth.fap,
+                relative: if true_sum > 0.0 {
+                    (err / true_sum) as f32
+                } else {
+                    0.0
+                },
+                mean_pct: 100.0 * (moved_err / moved.max(1) as f64) as f32 / diagonal,
+                max_pct: 100.0 * max / diagonal,
+                bleed,
+                scale,
+            }
+        })
+        .collect()
+}
+
+/// Error on the still side of one slit over the true motion of the moving side, for a FAP
+/// whose true motion is one-sided (one side moves at least 4× the other).
+fn bleed_of(side: &[Side], cloned: &[Vec3], truth: &[Vec3], scale: f32) -> Option<f32> {
+    let (mut up, mut low) = (0.0f64, 0.0f64);
+    for (s, t) in side.iter().zip(truth) {
+        match s {
+            Side::Upper => up += t.length() as f64,
+            Side::Lower => low += t.length() as f64,
+            Side::Neither => {}
+        }
+    }
+    // NOTE: 4:1 separates FAPs of one lip or lid (Song's upper-lip FAPs move the lower lip
+    // less than 5 % as much) from jaw and corner FAPs that move both.
+    let still = if up > 4.0 * low {
+        Side::Lower
+    } else if low > 4.0 * up {
+        Side::Upper
+    } else {
+        return None;
+    };
+    let moving = up.max(low);
+    if moving <= 0.0 {
+        return None;
+    }
+    let wrong: f64 = side
+        .iter()
+        .zip(cloned.iter().zip(truth))
+        .filter(|(s, _)| **s == still)
+        .map(|(_, (c, t))| (scale * *c - *t).length() as f64)
+        .sum();
+    Some((wrong / moving) as f32)
+}
+
+/// The lips (corners 2.5/2.4, centre 2.2/2.3) and each eye (corners 3.11/3.7 and 3.12/3.8,
+/// lids 3.1/3.3 and 3.2/3.4), those the head has points for.
+fn slits(points: &FeaturePoints, head: &Head) -> Vec<Slit> {
+    [
+        (["2.5", "2.4"], ["2.2", "2.3"]),
+        (["3.11", "3.7"], ["3.1", "3.3"]),
+        (["3.12", "3.8"], ["3.2", "3.4"]),
+    ]
+    .into_iter()
+    .filter_map(|(corners, centres)| Slit::through(points, head, corners, centres))
+    .collect()
+}
+
+/// [`Slit::side`], but only in front of the slit: the back of the head lies inside the band's
+/// x and y range too.
+fn front_side(slit: &Slit, p: Vec3) -> Side {
+    if p.z < slit.middle.z - 2.0 * slit.band {
+        Side::Neither
+    } else {
+        slit.side(p)
+    }
+}
+
+/// One case's results.
+pub struct CaseReport {
+    pub name: String,
+    pub source_name: String,
+    pub target_name: String,
+    pub truth_name: String,
+    pub target_vertices: usize,
+    pub combos: Vec<ComboScore>,
+    /// Per-FAP rows of this combination are printed.
+    pub detail: (Interpolator, Distance),
+}
+
+/// Runs every combination on a case.
+pub fn run_case(case: &FidelityCase, support: f32, detail: CloneOptions) -> CaseReport {
+    let combos = combinations()
+        .into_iter()
+        .map(|(interpolator, distance)| {
+            score_case(
+                case,
+                &CloneOptions {
+                    interpolator,
+                    distance,
+                    support,
+                    ..detail
+                },
+            )
+        })
+        .collect();
+    CaseReport {
+        name: case.name.clone(),
+        source_name: case.source_name.clone(),
+        target_name: case.target_name.clone(),
+        truth_name: case.truth_name.clone(),
+        target_vertices: case.target.vertex_count(),
+        combos,
+        detail: (detail.interpolator, detail.distance),
+    }
+}
+
+fn interp_name(i: Interpolator) -> &'static str {
+    match i {
+        Interpolator::Wu => "wu",
+        Interpolator::Wendland => "wendland",
+        Interpolator::Multiquadric => "multiquadric",
+        Interpolator::Cubic => "cubic",
+        Interpolator::Bspline => "bspline",
+    }
+}
+
+fn distance_name(d: Distance) -> &'static str {
+    match d {
+        Distance::Euclidean => "euclidean",
+        Distance::Surface => "surface",
+    }
+}
+
+impl fmt::Display for CaseReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "### {}", self.name)?;
+        writeln!(f, "source: {}", self.source_name)?;
+        writeln!(
+            f,
+            "target: {} ({} vertices)",
+            self.target_name, self.target_vertices
+        )?;
+        writeln!(f, "truth:  {}", self.truth_name)?;
+        writeln!(f)?;
+        writeln!(
+            f,
+            "| interpolator | distance | median rel. error | mean error (% diag) | max error (% diag) | worst bleed | clone time | goal |"
+        )?;
+        writeln!(f, "|---|---|---:|---:|---:|---:|---:|---|")?;
+        for c in &self.combos {
+            if let Some(why) = &c.failed {
+                writeln!(
+                    f,
+                    "| {} | {} | failed: {why} | | | | {:.2} s | no |",
+                    interp_name(c.interpolator),
+                    distance_name(c.distance),
+                    c.seconds
+                )?;
+                continue;
+            }
+            let bleed = c.max_bleed().map_or("—".to_string(), |(fap, b)| {
+                format!("{:.2} % (FAP {fap})", 100.0 * b)
+            });
+            writeln!(
+                f,
+                "| {} | {} | {:.1} % | {:.3} | {:.2} | {bleed} | {:.2} s | {} |",
+                interp_name(c.interpolator),
+                distance_name(c.distance),
+                100.0 * c.median_relative(),
+                c.mean_pct(),
+                c.max_pct(),
+                c.seconds,
+                if c.meets_goal() { "yes" } else { "no" }
+            )?;
+        }
+        if let Some(c) = self
+            .combos
+            .iter()
+            .find(|c| (c.interpolator, c.distance) == self.detail && c.failed.is_none())
+        {
+            writeln!(f)?;
+            writeln!(
+                f,
+                "Per FAP, {} + {}:",
+                interp_name(c.interpolator),
+                distance_name(c.distance)
+            )?;
+            writeln!(f)?;
+            writeln!(
+                f,
+                "| FAP | name | rel. error | mean (% diag) | max (% diag) | bleed | scale |"
+            )?;
+            writeln!(f, "|---:|---|---:|---:|---:|---:|---:|")?;
+            for s in &c.faps {
+                let name = faplay::mpeg4::fap(s.fap).map_or("?", |i| i.name);
+                writeln!(
+                    f,
+                    "| {} | {name} | {:.1} % | {:.3} | {:.2} | {} | {} |",
+                    s.fap,
+                    100.0 * s.relative,
+                    s.mean_pct,
+                    s.max_pct,
+                    s.bleed
+                        .map_or("—".into(), |b| format!("{:.2} %", 100.0 * b)),
+                    s.scale.map_or("—".into(), |x| format!("{x:.3}"))
+                )?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Time per stage of one clone.
+pub struct SpeedRow {
+    pub target: String,
+    pub vertices: usize,
+    pub interpolator: Interpolator,
+    pub distance: Distance,
+    pub stages: Vec<(&'static str, Duration)>,
+    pub total: Duration,
+}
+
+/// Clones every source FAT onto `target` and reports the time of each stage.
+pub fn time_clone(
+    source: &Rig,
+    name: &str,
+    target: &Head,
+    points: &FeaturePoints,
+    options: &CloneOptions,
+) -> Result<SpeedRow, CloneError> {
+    let start = Instant::now();
+    let (_, report) = clone_fat(source, target, points, options)?;
+    Ok(SpeedRow {
+        target: name.into(),
+        vertices: target.vertex_count(),
+        interpolator: options.interpolator,
+        distance: options.distance,
+        stages: report.stages,
+        total: start.elapsed(),
+    })
+}
+
+impl fmt::Display for SpeedRow {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let stages: Vec<String> = self
+            .stages
+            .iter()
+            .map(|(s, d)| format!("{s} {:.2}", d.as_secs_f64()))
+            .collect();
+        write!(
+            f,
+            "| {} | {} | {} + {} | {} | {:.2} s |",
+            self.target,
+            self.vertices,
+            interp_name(self.interpolator),
+            distance_name(self.distance),
+            stages.join(", "),
+            self.total.as_secs_f64()
+        )
+    }
+}
+
+/// What `faplay bench clone` runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CloneBenchOptions {
+    /// Fewer cases and combinations, no dense heads (smoke tests).
+    pub quick: bool,
+    /// The dense speed case: ICT-FaceKit subdivided until it has this many vertices.
+    pub dense_min_vertices: usize,
+    /// Support of Wu and Wendland (fraction of the feature-point extent).
+    pub support: f32,
+}
+
+impl Default for CloneBenchOptions {
+    fn default() -> Self {
+        CloneBenchOptions {
+            quick: false,
+            dense_min_vertices: 250_000,
+            support: CloneOptions::default().support,
+        }
+    }
+}
+
+/// Everything `faplay bench clone` measured; `Display` gives the tables.
+pub struct CloneBenchReport {
+    pub machine: String,
+    pub cases: Vec<CaseReport>,
+    pub speed: Vec<SpeedRow>,
+}
+
+impl fmt::Display for CloneBenchReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "## faplay bench clone — {}", self.machine)?;
+        writeln!(f)?;
+        writeln!(
+            f,
+            "Errors after cloning, posed by the CPU evaluator at each FAP's stated value. rel. error = Σ|error| / Σ|true displacement| over all target vertices; median over the case's FAPs. Goal: median < 5 %, max ≤ 2 % of the diagonal, bleed < 1 %."
+        )?;
+        for c in &self.cases {
+            writeln!(f)?;
+            write!(f, "{c}")?;
+        }
+        writeln!(f)?;
+        writeln!(f, "### Speed (every source FAT, seconds per stage)")?;
+        writeln!(f)?;
+        writeln!(f, "| target | vertices | method | stages (s) | total |")?;
+        writeln!(f, "|---|---:|---|---|---:|")?;
+        for s in &self.speed {
+            writeln!(f, "{s}")?;
+        }
+        Ok(())
+    }
+}
+
+/// The bundled Song with a nose bottom 9.15 (which its FDP lacks) at the skin point nearest
+/// the nostrils' midpoint, so a warped copy can measure its own FAPU.
+pub fn song_with_nose_bottom() -> Result<Rig, super::BenchError> {
+    let mut rig = faplay::rig::song(Default::default())?;
+    let fp = &rig.feature_points;
+    if let (Some(a), Some(b), Some(label)) = (
+        fp.position("9.1", &rig.head),
+        fp.position("9.2", &rig.head),
+        faplay::head::Label::parse("9.15"),
+    ) {
+        if let Some((sp, _)) = faplay::head::ClosestPoint::new(rig.skin, &rig.head.meshes[rig.skin])
+            .and_then(|c| c.query((a + b) * 0.5))
+        {
+            rig.feature_points.points.entry(label).or_insert(sp);
+        }
+    }
+    Ok(rig)
+}
+
+/// Runs the fidelity cases and the speed cases.
+pub fn run_clone_bench(options: &CloneBenchOptions) -> Result<CloneBenchReport, super::BenchError> {
+    let detail = CloneOptions {
+        support: options.support,
+        ..CloneOptions::default()
+    };
+    let mut cases = Vec::new();
+    let song = song_with_nose_bottom()?;
+    let song_faps = skin_faps(&song);
+    let warps: &[WarpKind] = if options.quick {
+        &[WarpKind::StretchBend]
+    } else {
+        &[WarpKind::StretchBend, WarpKind::Twist]
+    };
+    for (k, &kind) in warps.iter().enumerate() {
+        let case = warped_case(
+            &format!("(a{}) Song → Song warped ({})", k + 1, kind.name()),
+            "Song (bundled, Xface FDP tables)",
+            "Song",
+            song.clone(),
+            kind,
+            &song_faps,
+            &|rig, fap| value_moving(rig, fap, 0.03),
+            false,
+        );
+        cases.push(run_case(&case, options.support, detail));
+    }
+    for (k, coefficients) in sfm_identities(options.quick).iter().enumerate() {
+        let case = sfm_case(k + 1, coefficients)?;
+        cases.push(run_case(&case, options.support, detail));
+    }
+    let ict_source = ict_with_shapes()?;
+    let ict_faps = skin_faps(&ict_source);
+    let case = warped_case(
+        "(c) ICT-FaceKit → ICT-FaceKit warped (stretch + bend)",
+        "ICT-FaceKit neutral with its five authored shapes as FATs (assets/ict-facekit/ict_shapes.fat.json)",
+        "ICT-FaceKit neutral",
+        ict_source,
+        WarpKind::StretchBend,
+        &ict_faps,
+        &|_, fap| ict_amplitude(fap),
+        true,
+    );
+    cases.push(run_case(&case, options.support, detail));
+    drop(case);
+    let mut speed = Vec::new();
+    let ict = ict_target()?;
+    for distance in [Distance::Euclidean, Distance::Surface] {
+        let o = CloneOptions { distance, ..detail };
+        speed.push(
+            time_clone(
+                &song,
+                "ICT-FaceKit neutral",
+                &ict.head,
+                &ict.feature_points,
+                &o,
+            )
+            .map_err(|e| super::BenchError::Options(e.to_string()))?,
+        );
+    }
+    if !options.quick {
+        let dense = super::subdivide_rig(&ict, options.dense_min_vertices);
+        for distance in [Distance::Euclidean, Distance::Surface] {
+            let o = CloneOptions { distance, ..detail };
+            speed.push(
+                time_clone(
+                    &song,
+                    "ICT-FaceKit subdivided",
+                    &dense.head,
+                    &dense.feature_points,
+                    &o,
+                )
+                .map_err(|e| super::BenchError::Options(e.to_string()))?,
+            );
+        }
+    }
+    Ok(CloneBenchReport {
+        machine: format!("{}, {} cores", super::cpu_model(), super::core_count()),
+        cases,
+        speed,
+    })
+}
+
+/// The shipped ICT-FaceKit neutral head with its feature points, as a rig without FATs.
+fn ict_target() -> Result<Rig, super::BenchError> {
+    let request = faplay::rig::RigRequest {
+        head: Some(ICT_HEAD.into()),
+        ..Default::default()
+    };
+    Ok(faplay::rig::load_rig(&request, &faplay::progress::no_progress)?)
+}
+
+/// Bench data is read from the checkout faplay was built in.
+const ICT_HEAD: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/assets/ict-facekit/generic_neutral_mesh.obj"
+);
+
+const ICT_SHAPES: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/assets/ict-facekit/ict_shapes.fat.json"
+);
+
+/// The ICT neutral with its authored shapes as FATs.
+fn ict_with_shapes() -> Result<Rig, super::BenchError> {
+    let request = faplay::rig::RigRequest {
+        head: Some(ICT_HEAD.into()),
+        fat: Some(ICT_SHAPES.into()),
+        ..Default::default()
+    };
+    Ok(faplay::rig::load_rig(&request, &faplay::progress::no_progress)?)
+}
+
+/// The FAP value at which each ICT table reproduces its authored shape
+/// (assets/ict-facekit/README.md).
+fn ict_amplitude(fap: u8) -> f32 {
+    match fap {
+        3 => 1360.0,
+        12 => 474.0,
+        16 => 320.0,
+        31 => 99.0,
+        _ => 1024.0,
+    }
+}
+
+/// The FAP each Surrey expression blendshape stands for. The blendshapes are whole-face
+/// expressions, not single FAPs; each is carried by the FAP nearest its dominant motion, in
+/// that FAP's FAPU.
+pub const SFM_EXPRESSION_FAPS: [(&str, &str); 6] = [
+    ("anger", "squeeze_l_eyebrow"),
+    ("disgust", "raise_nose"),
+    ("fear", "raise_l_m_eyebrow"),
+    ("happiness", "raise_l_cornerlip"),
+    ("sadness", "raise_l_i_eyebrow"),
+    ("surprise", "open_jaw"),
+];
+
+const SFM_MODEL: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/assets/eos-sfm/sfm_shape_3448.bin"
+);
+const SFM_BLENDSHAPES: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/assets/eos-sfm/expression_blendshapes_3448.bin"
+);
+
+/// Identities drawn from the SFM's PCA modes: every mode ~ N(0, 1) standard deviations, from a
+/// fixed seed per identity (reproducible).
+fn sfm_identities(quick: bool) -> Vec<Vec<f32>> {
+    let n = if quick { 1 } else { 3 };
+    (0..n)
+        .map(|k| {
+            let mut state =
+                0x9E37_79B9_7F4A_7C15u64 ^ (k as u64 + 1).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            let mut uniform = move || {
+                // SplitMix64.
+                state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+                let mut z = state;
+                z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+                z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+                ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+            };
+            (0..63)
+                .map(|_| {
+                    // Box-Muller.
+                    let (u, v) = (uniform().max(1e-12), uniform());
+                    ((-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()) as f32
+                })
+                .collect()
+        })
+        .collect()
+}
+
+fn sfm_error(e: impl std::fmt::Display) -> super::BenchError {
+    super::BenchError::Options(format!("Surrey Face Model: {e}"))
+}
+
+/// Case (b): source = the SFM mean with its expression blendshapes as FATs; target = an
+/// identity drawn from the PCA modes; truth = the same blendshape (the model is linear).
+fn sfm_case(k: usize, coefficients: &[f32]) -> Result<FidelityCase, super::BenchError> {
+    let model = super::SfmModel::read(std::path::Path::new(SFM_MODEL)).map_err(sfm_error)?;
+    let shapes =
+        super::read_sfm_blendshapes(std::path::Path::new(SFM_BLENDSHAPES)).map_err(sfm_error)?;
+    let head = model.head(&model.mean).map_err(sfm_error)?;
+    let points = super::sfm_feature_points(&head).map_err(sfm_error)?;
+    let fapu = points.fapu(&head).map_err(sfm_error)?;
+    let morphs: Vec<faplay::head::Morph> = shapes
+        .iter()
+        .filter_map(|(name, d)| {
+            let fap = SFM_EXPRESSION_FAPS.iter().find(|(n, _)| n == name)?.1;
+            Some(faplay::head::Morph {
+                mesh: 0,
+                name: fap.into(),
+                amplitude: 1024.0,
+                displacements: d.clone(),
+            })
+        })
+        .collect();
+    let (fat, _) = faplay::fat::fat_from_morphs(&head, &morphs, fapu);
+    let source = Rig {
+        skin: faplay::rig::skin_mesh(&points, &head),
+        head,
+        feature_points: points,
+        fat,
+        fat_origin: faplay::rig::FatOrigin::Morphs("expression_blendshapes_3448.bin".into()),
+        parts: None,
+        warnings: Vec::new(),
+    };
+    let target = model
+        .head(&model.identity(coefficients))
+        .map_err(sfm_error)?;
+    let target_points = super::sfm_feature_points(&target).map_err(sfm_error)?;
+    let truths = morphs
+        .iter()
+        .filter_map(|m| {
+            Some(Truth {
+                fap: faplay::mpeg4::fap_by_name(&m.name)?.number,
+                value: 1024.0,
+                displacement: vec![m.displacements.clone()],
+            })
+        })
+        .collect();
+    Ok(FidelityCase {
+        name: format!("(b{k}) Surrey mean → Surrey identity {k}"),
+        source_name: "Surrey Face Model mean, its 6 expression blendshapes as FATs (anger → 37, disgust → 63, fear → 33, happiness → 12, sadness → 31, surprise → 3)".into(),
+        target_name: format!("identity {k}: all 63 PCA modes drawn ~ N(0, 1) s.d., fixed seed"),
+        truth_name: "the identity plus the same blendshape (best single scale per FAP)".into(),
+        source,
+        target,
+        target_points,
+        truths,
+        best_scale: true,
+    })
+}

@@ -1,0 +1,431 @@
+//! `faplay bench player`: GPU deformation, render + readback, PNG encoding and the CPU pose, timed for
+//! the bundled Song head and a subdivided dense copy of it.
+
+use super::pose_threads::pose_threads;
+use super::subdivide_head::subdivide_rig;
+use super::table::{BenchReport, GpuTiming, HeadResult, core_count, cpu_model};
+use faplay::fap::{FapError, MaskedPolicy, Timeline, decode_all};
+use faplay::fat::{FapValues, FatCsr, mesh_transforms, pose};
+use faplay::gpu::{Camera, Gpu, GpuError, HeadPipeline, OffscreenTarget, read_buffer};
+use faplay::rig::{Rig, RigError, song};
+use std::time::{Duration, Instant};
+
+/// The stream that drives the frames, shipped with faplay (fap_streams/xface, zlib licence).
+const STREAM_NAME: &str = "fap_streams/xface/joy.fap";
+const STREAM: &[u8] = include_bytes!("../fap_streams/xface/joy.fap");
+
+/// Frames rendered before timing starts (pipelines, caches, lazy allocations).
+pub const WARMUP_FRAMES: usize = 5;
+
+/// A head's render + readback loop stops early once it has run this long (warm-up included)
+/// and timed at least [`MIN_RENDER_FRAMES`]: the dense head takes seconds per frame on
+/// lavapipe, and the whole bench should stay near a minute there.
+pub const RENDER_BUDGET: Duration = Duration::from_secs(30);
+pub const MIN_RENDER_FRAMES: usize = 3;
+
+/// Background of the rendered frames (the CLI's default, `30343b`).
+const BACKGROUND: [f32; 3] = [
+    0x30 as f32 / 255.0,
+    0x34 as f32 / 255.0,
+    0x3b as f32 / 255.0,
+];
+
+/// What to measure.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct BenchOptions {
+    /// Timed frames per head (after [`WARMUP_FRAMES`]).
+    pub frames: usize,
+    /// Image size of the render + readback measurement.
+    pub size: (u32, u32),
+    /// The dense head is Song subdivided until it has at least this many vertices.
+    pub dense_min_vertices: usize,
+    /// How long the socket load section runs (`--socket-load` alone runs 30 s).
+    pub socket_load: Duration,
+}
+
+impl Default for BenchOptions {
+    fn default() -> Self {
+        BenchOptions {
+            frames: 60,
+            size: (512, 512),
+            dense_min_vertices: 250_000,
+            socket_load: Duration::from_secs(10),
+        }
+    }
+}
+
+impl BenchOptions {
+    /// A smoke test for CI: a few small frames and a lighter dense head.
+    pub fn quick() -> Self {
+        BenchOptions {
+            frames: 3,
+            size: (128, 128),
+            dense_min_vertices: 30_000,
+            socket_load: Duration::from_secs(2),
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    #[error(transparent)]
+    Rig(#[from] RigError),
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
+    #[error(transparent)]
+    Stream(#[from] FapError),
+    #[error("PNG encoding failed: {0}")]
+    Png(String),
+    #[error("bench options: {0}")]
+    Options(String),
+    #[error(transparent)]
+    Live(#[from] faplay::player::PlayerError),
+    #[error(transparent)]
+    Socket(#[from] faplay::player::SocketError),
+    #[error("socket load: {0} requirements failed (see the table above)")]
+    SocketLoad(usize),
+}
+
+impl faplay::exit::ExitCode for BenchError {
+    fn exit_code(&self) -> i32 {
+        use faplay::exit;
+        match self {
+            BenchError::Rig(e) => e.exit_code(),
+            BenchError::Gpu(e) => e.exit_code(),
+            BenchError::Live(e) => e.exit_code(),
+            BenchError::Socket(e) => e.exit_code(),
+            // A benchmark's inputs: its streams, models and options.
+            BenchError::Stream(_) | BenchError::Options(_) => exit::INPUT,
+            BenchError::Png(_) => exit::OUTPUT,
+            BenchError::SocketLoad(_) => exit::NETWORK,
+        }
+    }
+}
+
+/// Measures the bundled Song head and a dense head made from it (see [`BenchReport`]).
+pub fn run_bench(gpu: &Gpu, options: &BenchOptions) -> Result<BenchReport, BenchError> {
+    let (w, h) = options.size;
+    let max = gpu.device.limits().max_texture_dimension_2d;
+    if options.frames == 0 {
+        return Err(BenchError::Options("frames must be at least 1".into()));
+    }
+    if w == 0 || h == 0 || w > max || h > max {
+        return Err(BenchError::Options(format!(
+            "size {w}×{h}: each side must be 1..={max} on this GPU"
+        )));
+    }
+    let stream = decode_all(STREAM, STREAM_NAME)?;
+    let timeline = Timeline::new(&stream, MaskedPolicy::Hold, true, None);
+    let values = frame_values(&timeline, WARMUP_FRAMES + options.frames);
+
+    let song = song(Default::default())?;
+    let dense = subdivide_rig(&song, options.dense_min_vertices);
+    let levels = levels(&song, &dense);
+    let threads = core_count();
+    let timing = if gpu
+        .device
+        .features()
+        .contains(wgpu::Features::TIMESTAMP_QUERY)
+    {
+        GpuTiming::TimestampQueries
+    } else {
+        GpuTiming::WallClock
+    };
+    let heads = vec![
+        measure_head(
+            gpu,
+            "Song (bundled)",
+            &song,
+            &values,
+            options,
+            timing,
+            threads,
+        )?,
+        measure_head(
+            gpu,
+            &format!("Song subdivided {levels}×"),
+            &dense,
+            &values,
+            options,
+            timing,
+            threads,
+        )?,
+        measure_head(
+            gpu,
+            "ICT-FaceKit cloned from Song, every FAP active",
+            &ict_cloned()?,
+            &every_fap_values(WARMUP_FRAMES + options.frames),
+            options,
+            timing,
+            threads,
+        )?,
+    ];
+    Ok(BenchReport {
+        adapter: gpu.adapter_name(),
+        cpu_model: cpu_model(),
+        cores: core_count(),
+        threads,
+        gpu_timing: timing,
+        size: options.size,
+        frames: options.frames,
+        warmup: WARMUP_FRAMES,
+        stream: STREAM_NAME.rsplit('/').next().unwrap_or(STREAM_NAME).into(),
+        heads,
+    })
+}
+
+/// Subdivision levels between `a` and its subdivided copy `b` (triangles × 4 per level).
+fn levels(a: &Rig, b: &Rig) -> u32 {
+    let (t0, t1) = (a.head.triangle_count().max(1), b.head.triangle_count());
+    (0..16).find(|&l| t0 << (2 * l) >= t1).unwrap_or(16)
+}
+
+/// `n` frames of the stream at its own rate, looping, so every frame's values differ from the
+/// last one's.
+fn frame_values(timeline: &Timeline, n: usize) -> Vec<FapValues> {
+    let fps = timeline.fps() as f64;
+    let duration = timeline.duration();
+    (0..n)
+        .map(|k| {
+            let t = k as f64 / fps;
+            timeline.sample(if duration > 0.0 { t % duration } else { 0.0 })
+        })
+        .collect()
+}
+
+fn ms(d: Duration) -> f64 {
+    d.as_secs_f64() * 1e3
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+fn measure_head(
+    gpu: &Gpu,
+    name: &str,
+    rig: &Rig,
+    values: &[FapValues],
+    options: &BenchOptions,
+    timing: GpuTiming,
+    threads: usize,
+) -> Result<HeadResult, BenchError> {
+    let (head, fat) = (&rig.head, &rig.fat);
+    let csr = FatCsr::build(head, fat);
+    let fat_entries = csr
+        .entries
+        .iter()
+        .filter(|e| {
+            let d0 = e.displacement_start as usize;
+            csr.displacements[d0..=d0 + e.border_count as usize]
+                .iter()
+                .any(|d| d.iter().any(|&x| x != 0.0))
+        })
+        .count();
+    let pipeline = HeadPipeline::offscreen(gpu, head, fat)?;
+    let (timed, warm) = (&values[WARMUP_FRAMES..], &values[..WARMUP_FRAMES]);
+
+    // GPU deformation alone.
+    let (gpu_deform_ms, gpu_deform_pass_ms) = match timing {
+        GpuTiming::TimestampQueries => {
+            let (both, pass) = deform_timestamps(gpu, &pipeline, rig, values)?;
+            (both, Some(pass))
+        }
+        GpuTiming::WallClock => (deform_wall_clock(gpu, &pipeline, rig, warm, timed)?, None),
+    };
+    let gpu_deform_wall_ms = match timing {
+        GpuTiming::WallClock => gpu_deform_ms,
+        GpuTiming::TimestampQueries => deform_wall_clock(gpu, &pipeline, rig, warm, timed)?,
+    };
+
+    // Whole frames: upload, deform, draw, resolve, copy, map back; then PNG, timed apart.
+    let target = OffscreenTarget::new(gpu, options.size.0, options.size.1);
+    let camera = Camera::framing(head, Some(&rig.feature_points));
+    let (mut frame, mut png) = (Vec::new(), Vec::new());
+    let began = Instant::now();
+    for (k, v) in values.iter().enumerate() {
+        if frame.len() >= MIN_RENDER_FRAMES.min(timed.len()) && began.elapsed() >= RENDER_BUDGET {
+            break;
+        }
+        let start = Instant::now();
+        let image = pipeline.render_image(gpu, &target, fat, v, &camera, BACKGROUND)?;
+        let rendered = start.elapsed();
+        let start = Instant::now();
+        let mut bytes = std::io::Cursor::new(Vec::new());
+        image
+            .write_to(&mut bytes, image::ImageFormat::Png)
+            .map_err(|e| BenchError::Png(e.to_string()))?;
+        let encoded = start.elapsed();
+        if k >= WARMUP_FRAMES {
+            frame.push(ms(rendered));
+            png.push(ms(encoded));
+        }
+    }
+
+    // The CPU reference, one thread and all of them.
+    let cpu = |f: &dyn Fn(&FapValues)| {
+        warm.iter().for_each(f);
+        let start = Instant::now();
+        timed.iter().for_each(f);
+        ms(start.elapsed()) / timed.len() as f64
+    };
+    let cpu_deform_ms = cpu(&|v| {
+        std::hint::black_box(pose(head, fat, &csr, v));
+    });
+    let cpu_deform_threads_ms = cpu(&|v| {
+        std::hint::black_box(pose_threads(head, fat, &csr, v, threads));
+    });
+
+    Ok(HeadResult {
+        name: name.to_string(),
+        vertices: head.vertex_count(),
+        triangles: head.triangle_count(),
+        fat_entries,
+        gpu_deform_ms,
+        gpu_deform_pass_ms,
+        gpu_deform_wall_ms,
+        render_frames: frame.len(),
+        frame_ms: mean(&frame),
+        png_ms: mean(&png),
+        cpu_deform_ms,
+        cpu_deform_threads_ms,
+    })
+}
+
+/// Mean GPU time of (deformation + normals, deformation pass alone) over the timed frames:
+/// timestamps 0 and 1 around the deformation pass (the deformer writes them), 2 at the end of
+/// an empty pass recorded after the normals pass.
+fn deform_timestamps(
+    gpu: &Gpu,
+    pipeline: &HeadPipeline,
+    rig: &Rig,
+    values: &[FapValues],
+) -> Result<(f64, f64), BenchError> {
+    let device = &gpu.device;
+    let queries = device.create_query_set(&wgpu::QuerySetDescriptor {
+        label: Some("bench::timestamps"),
+        ty: wgpu::QueryType::Timestamp,
+        count: 3,
+    });
+    let bytes = 3 * size_of::<u64>() as u64;
+    let resolve = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("bench::timestamp_resolve"),
+        size: bytes,
+        usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let staging = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("bench::timestamp_staging"),
+        size: bytes,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let period_ns = gpu.queue.get_timestamp_period() as f64;
+    let (mut both, mut pass) = (Vec::new(), Vec::new());
+    for (k, v) in values.iter().enumerate() {
+        let transforms = mesh_transforms(&rig.fat, rig.head.meshes.len(), v);
+        pipeline.deformer.set_frame(gpu, v, &transforms);
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("bench::deform_timestamps"),
+        });
+        pipeline
+            .deformer
+            .encode_passes(&mut encoder, Some(&queries));
+        drop(encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("bench::end_timestamp"),
+            timestamp_writes: Some(wgpu::ComputePassTimestampWrites {
+                query_set: &queries,
+                beginning_of_pass_write_index: None,
+                end_of_pass_write_index: Some(2),
+            }),
+        }));
+        encoder.resolve_query_set(&queries, 0..3, &resolve, 0);
+        encoder.copy_buffer_to_buffer(&resolve, 0, &staging, 0, bytes);
+        gpu.queue.submit([encoder.finish()]);
+        let data = read_buffer(gpu, &staging)?;
+        let t: &[u64] = bytemuck::cast_slice(&data);
+        if k >= WARMUP_FRAMES {
+            let span = |a: u64, b: u64| b.saturating_sub(a) as f64 * period_ns * 1e-6;
+            both.push(span(t[0], t[2]));
+            pass.push(span(t[0], t[1]));
+        }
+    }
+    Ok((mean(&both), mean(&pass)))
+}
+
+/// Mean wall-clock time of deformation + normals: every timed frame submitted, then one wait.
+fn deform_wall_clock(
+    gpu: &Gpu,
+    pipeline: &HeadPipeline,
+    rig: &Rig,
+    warm: &[FapValues],
+    timed: &[FapValues],
+) -> Result<f64, BenchError> {
+    let submit = |v: &FapValues| {
+        let transforms = mesh_transforms(&rig.fat, rig.head.meshes.len(), v);
+        pipeline.deformer.set_frame(gpu, v, &transforms);
+        let mut encoder = gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("bench::deform_wall_clock"),
+            });
+        pipeline.deformer.encode(&mut encoder);
+        gpu.queue.submit([encoder.finish()]);
+    };
+    warm.iter().for_each(submit);
+    gpu.wait()?;
+    let start = Instant::now();
+    timed.iter().for_each(submit);
+    gpu.wait()?;
+    Ok(ms(start.elapsed()) / timed.len() as f64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_bundled_stream_gives_changing_values_for_every_frame() {
+        let stream = decode_all(STREAM, STREAM_NAME).unwrap();
+        let timeline = Timeline::new(&stream, MaskedPolicy::Hold, true, None);
+        let v = frame_values(&timeline, 200);
+        assert_eq!(v.len(), 200);
+        let changed = v.windows(2).filter(|w| w[0] != w[1]).count();
+        assert!(changed > 150, "{changed} of 199 frames change");
+        assert!(v.iter().any(|f| f.iter().any(|&x| x != 0.0)));
+    }
+}
+
+/// The shipped ICT-FaceKit head (26,719 vertices) with FATs cloned from Song at load time, as
+/// a user's own head plays (read from the checkout faplay was built in).
+fn ict_cloned() -> Result<Rig, BenchError> {
+    let request = faplay::rig::RigRequest {
+        head: Some(
+            concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/assets/ict-facekit/generic_neutral_mesh.obj"
+            )
+            .into(),
+        ),
+        ..Default::default()
+    };
+    Ok(faplay::rig::load_rig(&request, &faplay::progress::no_progress)?)
+}
+
+/// `n` frames in which every low-level FAP (3-68) is non-zero and changes every frame: each
+/// swings at its own rate through a quarter of its default coding range, so no table is
+/// skipped (the three.js comparison in the issue drives 66 morph targets at once).
+fn every_fap_values(n: usize) -> Vec<FapValues> {
+    (0..n)
+        .map(|k| {
+            let mut v: FapValues = [0.0; faplay::mpeg4::NUM_FAPS];
+            for (i, x) in v.iter_mut().enumerate().skip(2) {
+                let range = faplay::mpeg4::CODING_RANGE[i];
+                let phase = 0.37 * k as f32 + 0.61 * i as f32;
+                // NOTE: 0.1 keeps the swing off zero, so the evaluator skips no entry.
+                *x = 0.25 * range * (0.1 + 0.9 * phase.sin().abs());
+            }
+            v
+        })
+        .collect()
+}

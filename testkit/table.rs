@@ -1,0 +1,274 @@
+//! The benchmark's results and their plain-text table.
+
+use std::fmt;
+
+/// Frames per second the bundled head must reach (render + readback) to pass.
+pub const TARGET_FPS: f64 = 60.0;
+
+/// How the GPU deformation was timed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GpuTiming {
+    /// `Features::TIMESTAMP_QUERY`: GPU time between timestamps around the passes.
+    TimestampQueries,
+    /// No timestamps: wall clock over many submits and one `device.poll(wait)`.
+    WallClock,
+}
+
+/// The measurements of one head.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeadResult {
+    pub name: String,
+    pub vertices: usize,
+    pub triangles: usize,
+    /// (vertex, FAP) entries of the sparse FAT with a non-zero displacement.
+    pub fat_entries: usize,
+    /// Deformation + normals passes, ms per frame, as [`BenchReport::gpu_timing`] says.
+    pub gpu_deform_ms: f64,
+    /// The deformation pass alone (timestamp queries only), ms per frame.
+    pub gpu_deform_pass_ms: Option<f64>,
+    /// Deformation + normals by wall clock (submits, then one `poll(wait)`), ms per frame.
+    pub gpu_deform_wall_ms: f64,
+    /// Frames the render + readback mean is over (fewer than asked when the time budget ran
+    /// out).
+    pub render_frames: usize,
+    /// One whole frame: FAP upload, deformation, draw, resolve, copy and map back, ms (wall).
+    pub frame_ms: f64,
+    /// PNG encoding of the read-back image, in memory, ms per frame.
+    pub png_ms: f64,
+    /// `fat::pose` on one thread, ms per frame.
+    pub cpu_deform_ms: f64,
+    /// The same pose over [`BenchReport::threads`] threads, ms per frame.
+    pub cpu_deform_threads_ms: f64,
+}
+
+impl HeadResult {
+    /// Frames per second from [`frame_ms`](Self::frame_ms) (PNG encoding excluded).
+    pub fn fps(&self) -> f64 {
+        1000.0 / self.frame_ms
+    }
+
+    /// Single-thread CPU time over the GPU's for the same work: the deformation pass alone
+    /// when timestamps measured it, else deformation + normals.
+    pub fn cpu_gpu_ratio(&self) -> f64 {
+        self.cpu_deform_ms / self.gpu_deform_pass_ms.unwrap_or(self.gpu_deform_ms)
+    }
+}
+
+/// What [`super::run_bench`] measured; `Display` gives the table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchReport {
+    /// `Gpu::adapter_name()`.
+    pub adapter: String,
+    /// `/proc/cpuinfo` "model name" (or "unknown CPU").
+    pub cpu_model: String,
+    /// Logical CPUs available to this process.
+    pub cores: usize,
+    /// Threads used for the multi-thread CPU column.
+    pub threads: usize,
+    pub gpu_timing: GpuTiming,
+    pub size: (u32, u32),
+    /// Measured frames per head (after the warm-up).
+    pub frames: usize,
+    pub warmup: usize,
+    /// The stream whose values drive the frames.
+    pub stream: String,
+    /// Bundled head first, then the dense one.
+    pub heads: Vec<HeadResult>,
+}
+
+impl BenchReport {
+    /// The 60 fps target: the bundled head's render + readback at 512×512 reaches 60 frames/s.
+    /// `None` when this run was not at 512×512 (the target is not measured).
+    pub fn meets_target(&self) -> Option<bool> {
+        let head = self.heads.first()?;
+        (self.size == (512, 512)).then(|| head.fps() >= TARGET_FPS)
+    }
+}
+
+/// The model name of the first CPU in /proc/cpuinfo.
+pub fn cpu_model() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|text| {
+            text.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split_once(':'))
+                .map(|(_, v)| v.trim().to_string())
+        })
+        .filter(|s| !s.is_empty())
+        .unwrap_or_else(|| format!("unknown CPU ({})", std::env::consts::ARCH))
+}
+
+/// Logical CPUs available to this process.
+pub fn core_count() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+impl fmt::Display for BenchReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let timing = match self.gpu_timing {
+            GpuTiming::TimestampQueries => "timestamp queries",
+            GpuTiming::WallClock => "wall clock (submits + poll(wait); no TIMESTAMP_QUERY)",
+        };
+        writeln!(f, "faplay bench")?;
+        writeln!(f, "GPU: {}", self.adapter)?;
+        writeln!(f, "CPU: {}, {} cores", self.cpu_model, self.cores)?;
+        writeln!(
+            f,
+            "{}×{} MSAA 4×, {} frames after {} warm-up (render: fewer past a {} s budget), FAP values from {}",
+            self.size.0,
+            self.size.1,
+            self.frames,
+            self.warmup,
+            super::bench_player::RENDER_BUDGET.as_secs(),
+            self.stream
+        )?;
+        writeln!(f, "GPU deformation timed by {timing}")?;
+        writeln!(f)?;
+        let ms = |v: f64| format!("{v:.3}");
+        let mut rows: Vec<(String, Vec<String>)> = vec![
+            (
+                "".into(),
+                self.heads.iter().map(|h| h.name.clone()).collect(),
+            ),
+            row(&self.heads, "vertices", |h| h.vertices.to_string()),
+            row(&self.heads, "triangles", |h| h.triangles.to_string()),
+            row(&self.heads, "FAT entries (non-zero)", |h| {
+                h.fat_entries.to_string()
+            }),
+            row(&self.heads, "GPU deform + normals, ms/frame", |h| {
+                ms(h.gpu_deform_ms)
+            }),
+        ];
+        if self.heads.iter().any(|h| h.gpu_deform_pass_ms.is_some()) {
+            rows.push(row(&self.heads, "GPU deform pass alone, ms/frame", |h| {
+                h.gpu_deform_pass_ms.map_or("n/a".into(), ms)
+            }));
+        }
+        if self.gpu_timing == GpuTiming::TimestampQueries {
+            rows.push(row(&self.heads, "GPU deform + normals, wall clock", |h| {
+                ms(h.gpu_deform_wall_ms)
+            }));
+        }
+        rows.extend([
+            row(&self.heads, "frames timed (render + readback)", |h| {
+                h.render_frames.to_string()
+            }),
+            row(&self.heads, "render + readback, ms/frame", |h| {
+                ms(h.frame_ms)
+            }),
+            row(&self.heads, "frames/s (render + readback)", |h| {
+                format!("{:.1}", h.fps())
+            }),
+            row(&self.heads, "PNG encode, ms/frame", |h| ms(h.png_ms)),
+            row(&self.heads, "CPU deform 1 thread, ms/frame", |h| {
+                ms(h.cpu_deform_ms)
+            }),
+            row(
+                &self.heads,
+                &format!("CPU deform {} threads, ms/frame", self.threads),
+                |h| ms(h.cpu_deform_threads_ms),
+            ),
+            row(&self.heads, "CPU/GPU deform (1 thread)", |h| {
+                format!("{:.2}×", h.cpu_gpu_ratio())
+            }),
+        ]);
+        let label_w = rows.iter().map(|r| r.0.chars().count()).max().unwrap_or(0);
+        let col_w = rows
+            .iter()
+            .flat_map(|r| r.1.iter().map(|c| c.chars().count()))
+            .max()
+            .unwrap_or(0);
+        for (label, cells) in &rows {
+            write!(f, "{label:<label_w$}")?;
+            for c in cells {
+                write!(f, "  {c:>col_w$}")?;
+            }
+            writeln!(f)?;
+        }
+        writeln!(f)?;
+        let first = self.heads.first().map_or(0.0, |h| h.fps());
+        match self.meets_target() {
+            Some(pass) => writeln!(
+                f,
+                "60 fps target (bundled head, render + readback at 512×512): {} ({first:.1} frames/s)",
+                if pass { "PASS" } else { "FAIL" }
+            )?,
+            None => writeln!(
+                f,
+                "60 fps target (bundled head, render + readback at 512×512): not measured at {}×{}",
+                self.size.0, self.size.1
+            )?,
+        }
+        writeln!(
+            f,
+            "(render + readback is a whole frame incl. deformation, PNG excluded; the CPU pose \
+             computes positions only, no normals, and the ratio compares it with the GPU's \
+             deformation pass alone when timestamps give it)"
+        )
+    }
+}
+
+fn row(
+    heads: &[HeadResult],
+    label: &str,
+    cell: impl Fn(&HeadResult) -> String,
+) -> (String, Vec<String>) {
+    (label.to_string(), heads.iter().map(cell).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn head(name: &str, frame_ms: f64) -> HeadResult {
+        HeadResult {
+            name: name.into(),
+            vertices: 10,
+            triangles: 20,
+            fat_entries: 5,
+            gpu_deform_ms: 0.5,
+            gpu_deform_pass_ms: Some(0.25),
+            gpu_deform_wall_ms: 0.7,
+            render_frames: 60,
+            frame_ms,
+            png_ms: 3.0,
+            cpu_deform_ms: 1.0,
+            cpu_deform_threads_ms: 0.6,
+        }
+    }
+
+    #[test]
+    fn the_table_names_the_machine_and_both_heads_and_judges_the_target() {
+        let mut r = BenchReport {
+            adapter: "llvmpipe (Vulkan, Cpu)".into(),
+            cpu_model: "Some CPU".into(),
+            cores: 2,
+            threads: 2,
+            gpu_timing: GpuTiming::TimestampQueries,
+            size: (512, 512),
+            frames: 60,
+            warmup: 5,
+            stream: "joy.fap".into(),
+            heads: vec![head("Song", 20.0), head("dense", 100.0)],
+        };
+        let text = r.to_string();
+        for s in [
+            "llvmpipe",
+            "Some CPU, 2 cores",
+            "Song",
+            "dense",
+            "FAIL",
+            "4.00×",
+            "50.0",
+        ] {
+            assert!(text.contains(s), "{s:?} missing from\n{text}");
+        }
+        assert_eq!(r.meets_target(), Some(false));
+        r.heads[0].frame_ms = 16.0;
+        assert_eq!(r.meets_target(), Some(true));
+        r.size = (256, 256);
+        assert_eq!(r.meets_target(), None);
+        assert!(!cpu_model().is_empty() && core_count() >= 1);
+    }
+}
