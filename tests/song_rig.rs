@@ -278,8 +278,9 @@ fn xface10_variant_moves_the_upper_eyelid_differently() {
         .zip(&x10.head.meshes[skin].positions)
         .map(|(p, r)| p.distance(*r))
         .fold(0.0, f32::max);
-    // Notes §12: 1.660 (Crystal, IRISD) vs 4.569 (Xface 1.0, MNS + z term); Song's declared
-    // FAPU differ slightly from the notes' run, hence the tolerance.
+    // Xface's model run on Song at FAP 19 = 500 (an independent reimplementation): 1.660
+    // (Crystal, IRISD) vs 4.569 (Xface 1.0, MNS + z term); Song's declared FAPU differ slightly
+    // from that run's, hence the tolerance.
     assert!((max_a - 1.660).abs() < 0.05, "{max_a}");
     assert!((max_b - 4.569).abs() < 0.15, "{max_b}");
 }

@@ -41,7 +41,8 @@ pub fn add_rigid_parts(
     let off_skin = |label: &str| placements(label).into_iter().find(|sp| sp.mesh != skin);
 
     // Eyeballs: MPEG-4 yaw/pitch are rotations (AU = 1e-5 rad); Xface only translates the front
-    // of the eyeball by a negligible amount (notes §9). The centre is the fitted sphere's, not
+    // of the eyeball by a negligible amount (Song's FDP items 3.5/3.6: 0.001 units at FAP 500;
+    // Crystal.TTVS's Xface has no eye-rotation code). The centre is the fitted sphere's, not
     // the pupil, which lies on the sphere's surface. Pitch first, then yaw: M = R_yaw · R_pitch.
     for (label, pitch, yaw) in [("3.5", 25u8, 23u8), ("3.6", 26, 24)] {
         let Some(sp) = off_skin(label) else {
@@ -126,8 +127,9 @@ pub fn add_rigid_parts(
         };
         Vec3::new(x, y, z)
     });
-    // MPEG-4 signs (notes §8): positive pitch turns the nose down, yaw to the face's left, roll
-    // tilts the top to the face's right: M = Rx(pitch) · Ry(yaw) · Rz(roll), roll applied first.
+    // MPEG-4 signs, the same as Crystal.TTVS's Xface turns Song (`RendererGL::render`): positive
+    // pitch turns the nose down, yaw to the face's left, roll tilts the top to the face's right:
+    // M = Rx(pitch) · Ry(yaw) · Rz(roll), roll applied first.
     let all: Vec<usize> = (0..head.meshes.len()).collect();
     for (fap, axis) in [(50u8, Vec3::Z), (49, Vec3::Y), (48, Vec3::X)] {
         fat.transforms.push(FaceDefTransform {

@@ -1,7 +1,8 @@
 //! Face Animation Tables from an Xface FDP: the raised-cosine influence model.
 //!
-//! As documented in the steering notes `xface_fdp_deformation.md` (§4 weights, §5 slots, §7
-//! directions), read from Xface's `RaisedCosInfluence.cpp` and `DeformableGeometry.cpp`:
+//! As Xface computes them (Xface 1.0, github bestdpf/xface-new, and the older Xface inside
+//! thuhcsi/Crystal.TTVS): weights in `RaisedCosInfluence.cpp`, per-vertex slots and per-FAP
+//! directions in `DeformableGeometry.cpp` (`addInfluence`, `update`, `prepareFAPLookup`):
 //! for an item with pivot `p` and area of influence `A`, influence `(c, fap, type)` gives AOI
 //! vertex `i` the weight `w_i = c · (1 + cos(π · d_i / d_max))`, `d` Euclidean (Sph) or one
 //! coordinate (WaveX/Y/Z) from the pivot, `d_max` the largest `d` over `A`. Weights of all
@@ -15,7 +16,7 @@ use crate::xface::{Fdp, InfluenceKind};
 use glam::Vec3;
 use std::collections::BTreeMap;
 
-/// Which Xface the tables should reproduce (they differ in FAP 19/20, §10 of the notes).
+/// Which Xface the tables should reproduce (they differ in FAP 19's unit and 19/20's direction).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum XfaceVariant {
     /// Crystal.TTVS's Xface, which authored Song: FAP 19 in IRISD (as MPEG-4), direction
@@ -124,8 +125,8 @@ pub fn fat_from_fdp(
     )
 }
 
-/// Xface's direction of `fap` (§7) and a factor that re-expresses Xface 1.0's FAP 19 MNS scaling
-/// in the IRISD unit the FAT is counted in.
+/// Xface's direction of `fap` (`prepareFAPLookup`) and a factor that re-expresses Xface 1.0's
+/// FAP 19 MNS scaling in the IRISD unit the FAT is counted in.
 fn direction_and_scale(fap: u8, fapu: Fapu, variant: XfaceVariant) -> (Vec3, f32) {
     let info = mpeg4::fap(fap).expect("FAP 3..=68");
     let dir = Vec3::from(info.direction);

@@ -1,9 +1,10 @@
 //! The 68 MPEG-4 Facial Animation Parameters (ISO/IEC 14496-2 Annex C, FAP table).
 //!
-//! Generated once from `assets/mpeg4/fap_table.csv` (a copy of the steering notes' table, which
-//! cross-checks visage|SDK `FBAPs.h`, the Cal3D `Mpeg4FDP.cpp` table, Xface 1.0 `FapFile.cpp` /
-//! `DeformableGeometry.cpp`, Greta `Face.java` and GPAC's BIFS node fields; see
-//! `assets/mpeg4/README.md`). The test `fap_table_agrees_with_csv` keeps the two in step.
+//! Generated once from `assets/mpeg4/fap_table.csv` (the Annex C table as public implementations
+//! copy it, the ISO text not being at hand; it cross-checks visage|SDK `FBAPs.h`, the Cal3D
+//! `Mpeg4FDP.cpp` table, Xface 1.0 `FapFile.cpp` / `DeformableGeometry.cpp`, Greta `Face.java`
+//! and GPAC's BIFS node fields; see `assets/mpeg4/README.md`). The test
+//! `fap_table_agrees_with_csv` keeps the two in step.
 
 use super::fapu::FapuKind;
 

@@ -1,7 +1,7 @@
 //! Xface FDP files (XML v0.2): declared FAPU, feature points and raised-cosine influences.
 //!
-//! Schema as documented in the steering notes `xface_fdp_deformation.md` §2 (read from Xface
-//! 1.0 `FDPLoader.cpp` and Crystal.TTVS `FDPFile.cpp`).
+//! Schema as Xface's own readers take it: Xface 1.0 `FDPLoader.cpp` (github bestdpf/xface-new,
+//! FBK-irst, MPL 1.1) and the older Xface in Crystal.TTVS, `FDPFile.cpp` (thuhcsi/Crystal.TTVS).
 
 use std::path::Path;
 
