@@ -62,7 +62,14 @@ fn cloning_a_head_onto_itself_gives_its_own_tables() {
             distance,
             ..Default::default()
         };
-        let (fat, report) = clone_fat(&source, &head, &fp, &options).unwrap();
+        let (fat, report) = clone_fat(
+            &source.clone_source(),
+            &head,
+            &fp,
+            &options,
+            &faplay::progress::no_progress,
+        )
+        .unwrap();
         // 45 labels less the eyeballs (3.5, 3.6), the tongue (6.1-6.4) and 8.3/8.4, merged into 2.4/2.5.
         assert_eq!(report.pairs.len(), 37, "{:?}", report.pairs);
         assert!(
@@ -95,7 +102,14 @@ fn a_similar_head_gets_exactly_transformed_displacements() {
             interpolator,
             ..Default::default()
         };
-        let (fat, _) = clone_fat(&source, &head, &fp, &options).unwrap();
+        let (fat, _) = clone_fat(
+            &source.clone_source(),
+            &head,
+            &fp,
+            &options,
+            &faplay::progress::no_progress,
+        )
+        .unwrap();
         let e = worst_relative_error(&source, &fat, r);
         assert!(e < 2e-3, "{interpolator:?}: off by {e}");
         assert_eq!(fat.fapu.mns, source.fat.fapu.mns * scale);
@@ -107,16 +121,28 @@ fn too_few_or_missing_points_are_named() {
     let source = song(Default::default()).unwrap();
     let (head, mut fp) = target(&source, Mat3::IDENTITY, Vec3::ZERO, 1.0);
     fp.declared_fapu = None;
-    let e = clone_fat(&source, &head, &fp, &CloneOptions::default())
-        .unwrap_err()
-        .to_string();
+    let e = clone_fat(
+        &source.clone_source(),
+        &head,
+        &fp,
+        &CloneOptions::default(),
+        &faplay::progress::no_progress,
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("9.15"), "{e}");
     let (head, mut fp) = target(&source, Mat3::IDENTITY, Vec3::ZERO, 1.0);
     let keep: Vec<_> = fp.points.keys().copied().take(6).collect();
     fp.points.retain(|l, _| keep.contains(l));
-    let e = clone_fat(&source, &head, &fp, &CloneOptions::default())
-        .unwrap_err()
-        .to_string();
+    let e = clone_fat(
+        &source.clone_source(),
+        &head,
+        &fp,
+        &CloneOptions::default(),
+        &faplay::progress::no_progress,
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("only 6 feature points"), "{e}");
 }
 
@@ -129,9 +155,15 @@ fn a_mirrored_target_is_an_error_naming_the_points() {
         Vec3::ZERO,
         1.0,
     );
-    let e = clone_fat(&source, &head, &fp, &CloneOptions::default())
-        .unwrap_err()
-        .to_string();
+    let e = clone_fat(
+        &source.clone_source(),
+        &head,
+        &fp,
+        &CloneOptions::default(),
+        &faplay::progress::no_progress,
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("misplaced") && e.contains("2.4/2.5"), "{e}");
 }
 
@@ -146,7 +178,7 @@ fn ict(distance: Distance, interpolator: Interpolator) -> faplay::rig::Rig {
         },
         ..Default::default()
     };
-    faplay::rig::load_rig(&request).unwrap()
+    faplay::rig::load_rig(&request, &faplay::progress::no_progress).unwrap()
 }
 
 #[test]

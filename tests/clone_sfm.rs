@@ -29,7 +29,14 @@ fn upper_lip_faps_barely_move_an_sfm_lower_lip() {
                 interpolator,
                 ..Default::default()
             };
-            let (fat, _) = clone_fat(&source, &head, &fp, &options).unwrap();
+            let (fat, _) = clone_fat(
+                &source.clone_source(),
+                &head,
+                &fp,
+                &options,
+                &faplay::progress::no_progress,
+            )
+            .unwrap();
             // Control: the region is the lower lip, which FAP 5 (raise_b_midlip) does move.
             let (own, _) = common::lower_lip_bleed(&head, &fp, &fat, 5);
             assert!(

@@ -1,7 +1,8 @@
 //! Speed of surface distances on a dense head, in release mode:
 //! `cargo test --release --test fast_marching_speed -- --ignored --nocapture`.
 
-use faplay::clone::{CloneOptions, Distance, EdgeGraph, FastMarching, clone_fat};
+use faplay::clone::{CloneOptions, Distance, clone_fat};
+use faplay::geometry::{EdgeGraph, FastMarching};
 use faplay::head::{Head, SurfacePoint};
 use std::time::Instant;
 
@@ -98,7 +99,17 @@ fn clone_fat_on_a_dense_head() {
             distance,
             ..Default::default()
         };
-        let (report, took) = timed(|| clone_fat(&dense, &target, &fp, &options).unwrap().1);
+        let (report, took) = timed(|| {
+            clone_fat(
+                &dense.clone_source(),
+                &target,
+                &fp,
+                &options,
+                &faplay::progress::no_progress,
+            )
+            .unwrap()
+            .1
+        });
         eprintln!(
             "  clone_fat, {distance:?} distance ({} pairs, {} skin vertices): {took}",
             report.pairs.len(),

@@ -30,10 +30,13 @@ fn export_then_import_poses_the_same() {
     for name in ["song.gltf", "song.glb"] {
         let path = dir.join(name);
         write_gltf(&path, &song.fat, &song.head, &song.feature_points).unwrap();
-        let back = load_rig(&RigRequest {
-            head: Some(path.clone()),
-            ..Default::default()
-        })
+        let back = load_rig(
+            &RigRequest {
+                head: Some(path.clone()),
+                ..Default::default()
+            },
+            &faplay::progress::no_progress,
+        )
         .unwrap();
         assert!(
             matches!(back.fat_origin, FatOrigin::Morphs(_)),
@@ -92,10 +95,13 @@ fn morph_names_may_be_aliases_or_numbers_in_any_case() {
     let path = dir.join("renamed.glb");
     let out = faplay::fat::glb_bytes(&doc, &bin).unwrap();
     std::fs::write(&path, out).unwrap();
-    let back = load_rig(&RigRequest {
-        head: Some(path),
-        ..Default::default()
-    })
+    let back = load_rig(
+        &RigRequest {
+            head: Some(path),
+            ..Default::default()
+        },
+        &faplay::progress::no_progress,
+    )
     .unwrap();
     let faps = back.fat.faps();
     for f in [3u8, 6, 31] {

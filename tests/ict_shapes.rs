@@ -18,11 +18,14 @@ const SHAPES: [(u8, f32, usize, [f32; 3]); 5] = [
 ];
 
 fn rig() -> Rig {
-    load_rig(&RigRequest {
-        head: Some(common::repo("assets/ict-facekit/generic_neutral_mesh.obj")),
-        fat: Some(common::repo("assets/ict-facekit/ict_shapes.fat.json")),
-        ..Default::default()
-    })
+    load_rig(
+        &RigRequest {
+            head: Some(common::repo("assets/ict-facekit/generic_neutral_mesh.obj")),
+            fat: Some(common::repo("assets/ict-facekit/ict_shapes.fat.json")),
+            ..Default::default()
+        },
+        &faplay::progress::no_progress,
+    )
     .unwrap()
 }
 

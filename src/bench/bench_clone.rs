@@ -237,7 +237,13 @@ pub fn combinations() -> Vec<(Interpolator, Distance)> {
 /// Clones `case` with `options` and scores every FAP.
 pub fn score_case(case: &FidelityCase, options: &CloneOptions) -> ComboScore {
     let start = Instant::now();
-    let cloned = clone_fat(&case.source, &case.target, &case.target_points, options);
+    let cloned = clone_fat(
+        &case.source.clone_source(),
+        &case.target,
+        &case.target_points,
+        options,
+        &crate::progress::no_progress,
+    );
     let seconds = start.elapsed().as_secs_f64();
     let mut score = ComboScore {
         interpolator: options.interpolator,
@@ -257,7 +263,7 @@ fn score_fat(case: &FidelityCase, fat: &Fat) -> Vec<FapScore> {
     let head = &case.target;
     let diagonal = head.diagonal().max(f32::MIN_POSITIVE);
     let rest: Vec<Vec<Vec3>> = head.meshes.iter().map(|m| m.head_positions()).collect();
-    let skin = crate::rig::skin_mesh(&case.target_points, head);
+    let skin = case.target_points.skin_mesh(head);
     let sides: Vec<Vec<Side>> = slits(&case.target_points, head)
         .iter()
         .map(|s| rest[skin].iter().map(|&p| front_side(s, p)).collect())
@@ -529,7 +535,13 @@ pub fn time_clone(
     options: &CloneOptions,
 ) -> Result<SpeedRow, CloneError> {
     let start = Instant::now();
-    let (_, report) = clone_fat(source, target, points, options)?;
+    let (_, report) = clone_fat(
+        &source.clone_source(),
+        target,
+        points,
+        options,
+        &crate::progress::no_progress,
+    )?;
     Ok(SpeedRow {
         target: name.into(),
         vertices: target.vertex_count(),
@@ -720,7 +732,10 @@ fn ict_target() -> Result<Rig, super::BenchError> {
         head: Some(ICT_HEAD.into()),
         ..Default::default()
     };
-    Ok(crate::rig::load_rig(&request)?)
+    Ok(crate::rig::load_rig(
+        &request,
+        &crate::progress::no_progress,
+    )?)
 }
 
 /// Bench data is read from the checkout faplay was built in.
@@ -741,7 +756,10 @@ fn ict_with_shapes() -> Result<Rig, super::BenchError> {
         fat: Some(ICT_SHAPES.into()),
         ..Default::default()
     };
-    Ok(crate::rig::load_rig(&request)?)
+    Ok(crate::rig::load_rig(
+        &request,
+        &crate::progress::no_progress,
+    )?)
 }
 
 /// The FAP value at which each ICT table reproduces its authored shape
@@ -831,7 +849,7 @@ fn sfm_case(k: usize, coefficients: &[f32]) -> Result<FidelityCase, super::Bench
         .collect();
     let (fat, _) = crate::fat::fat_from_morphs(&head, &morphs, fapu);
     let source = Rig {
-        skin: crate::rig::skin_mesh(&points, &head),
+        skin: points.skin_mesh(&head),
         head,
         feature_points: points,
         fat,

@@ -391,7 +391,10 @@ fn ict_cloned() -> Result<Rig, BenchError> {
         ),
         ..Default::default()
     };
-    Ok(crate::rig::load_rig(&request)?)
+    Ok(crate::rig::load_rig(
+        &request,
+        &crate::progress::no_progress,
+    )?)
 }
 
 /// `n` frames in which every low-level FAP (3-68) is non-zero and changes every frame: each

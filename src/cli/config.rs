@@ -70,7 +70,7 @@ impl Config {
                         ..Default::default()
                     };
                     // A head without feature points or FATs is still worth describing.
-                    let rig = rig::load_rig(&request).map_err(CliError::from);
+                    let rig = super::clone_bar::load_rig(&request).map_err(CliError::from);
                     let head = match &rig {
                         Ok(_) => None,
                         Err(_) => Some(crate::head::load_head(&path)?),
@@ -87,7 +87,7 @@ impl Config {
                 ))),
                 None => Ok(Config::InfoHead {
                     path: None,
-                    rig: rig::load_rig(&RigRequest::default()).map_err(CliError::from),
+                    rig: super::clone_bar::load_rig(&RigRequest::default()).map_err(CliError::from),
                     head: None,
                 }),
             },
@@ -101,7 +101,7 @@ impl Config {
                 force,
             } => {
                 check_output(&output, force, &head)?;
-                let rig = rig::load_rig(&rig_request(&head))?;
+                let rig = super::clone_bar::load_rig(&rig_request(&head))?;
                 let mut values = [0.0; NUM_FAPS];
                 let mut label = String::from("neutral");
                 if let Some(path) = &fap_file {
@@ -154,7 +154,7 @@ impl Config {
                     args::MotionArg::Difference => crate::clone::Motion::Difference,
                     args::MotionArg::Literal => crate::clone::Motion::Literal,
                 };
-                let rig = rig::load_rig(&request)?;
+                let rig = super::clone_bar::load_rig(&request)?;
                 if !matches!(rig.fat_origin, rig::FatOrigin::Cloned(_)) {
                     return Err(CliError::Usage(format!(
                         "--head {}: the head already has FATs (from its FDP); nothing to clone",
@@ -193,7 +193,7 @@ impl Config {
                     )),
                     None => None,
                 };
-                let mut rig = rig::load_rig(&rig_request(&head))?;
+                let mut rig = super::clone_bar::load_rig(&rig_request(&head))?;
                 let timeline = match &stream {
                     Some(path) => {
                         let s = fap::read_fap_file(path)?;
@@ -222,7 +222,7 @@ impl Config {
                 force,
             } => {
                 check_fat_output(&output, force, &head)?;
-                let rig = rig::load_rig(&rig_request(&head))?;
+                let rig = super::clone_bar::load_rig(&rig_request(&head))?;
                 Ok(Config::Clone {
                     rig: Box::new(rig),
                     output,
@@ -330,7 +330,7 @@ impl Config {
                     player::parse_listen_addr(&addr).map_err(|e| CliError::Usage(e.to_string()))?;
                 let (width, height) = parse_size(&view.size)?;
                 let background = parse_color(&view.background)?;
-                let rig = rig::load_rig(&rig_request(&head))?;
+                let rig = super::clone_bar::load_rig(&rig_request(&head))?;
                 let camera = camera_for(&rig, &view);
                 let job = ListenJob {
                     rig,
@@ -388,7 +388,7 @@ impl Config {
                 }
                 let (width, height) = parse_size(&view.size)?;
                 let background = parse_color(&view.background)?;
-                let rig = rig::load_rig(&rig_request(&head))?;
+                let rig = super::clone_bar::load_rig(&rig_request(&head))?;
                 let (timeline, schedule, rate, warnings) = match &stream {
                     Some(path) => {
                         let s = fap::read_fap_file(path)?;

@@ -1,5 +1,6 @@
 //! The command line: raw clap arguments, a validated configuration, one runner per command.
 mod args;
+mod clone_bar;
 mod config;
 mod error;
 mod run_info;

@@ -1,17 +1,22 @@
 //! Cloning FATs from a source head onto a target head (Vila Mani & Ostermann).
 mod bspline;
+mod clone_error;
 mod clone_fat;
-mod fast_marching;
-mod geodesic;
+mod clone_tables;
+mod correspond;
+mod feature_pairs;
+mod fit_mapping;
+mod match_pieces;
+mod options;
 mod rbf;
 mod slit_side;
+#[cfg(test)]
+mod test_face;
 
 pub use bspline::BsplineFfd;
-pub use clone_fat::{
-    CLONE_STAGES, CloneError, CloneOptions, CloneReport, Distance, Interpolator, MIN_PAIRS, Motion,
-    clone_fat, clone_fat_with_progress,
-};
-pub use fast_marching::FastMarching;
-pub use geodesic::EdgeGraph;
+pub use clone_error::CloneError;
+pub use clone_fat::{CLONE_STAGES, CloneReport, CloneSource, clone_fat};
+pub use feature_pairs::MIN_PAIRS;
+pub use options::{CloneOptions, Distance, Interpolator, Motion};
 pub use rbf::{Kernel, Rbf, RbfError};
 pub use slit_side::{Slit, SlitSide};

@@ -1,7 +1,8 @@
 //! Which side of a slit of the face — the lips, an eyelid — a point lies on, in the face frame
 //! (+x the face's left, +y up).
 
-use crate::head::{FeaturePoints, Head};
+use crate::geometry::FastMarching;
+use crate::head::{FeaturePoints, Head, Label};
 use glam::Vec3;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -75,5 +76,73 @@ impl Slit {
         } else {
             SlitSide::Lower
         }
+    }
+}
+
+impl Slit {
+    /// The side of every vertex of mesh `m` (#V). Inside the band, the lip whose inner
+    /// midpoint (2.2 upper, 2.3 lower) is clearly nearer along the surface: Vila Mani & Ostermann's
+    /// reason for surface distance — paths do not cross the mouth's slit, while a straight
+    /// line through the lips misjudges vertices at the contact. Where neither point is
+    /// reachable (a closed mesh piece without them), the side of the line.
+    pub fn vertex_sides(&self, points: &FeaturePoints, head: &Head, m: usize) -> Vec<SlitSide> {
+        let mesh = &head.meshes[m];
+        let positions = mesh.head_positions();
+        let geometric: Vec<SlitSide> = positions.iter().map(|&p| self.side(p)).collect();
+        let at = |l: &str| {
+            Label::parse(l)
+                .and_then(|l| points.points.get(&l))
+                .filter(|sp| sp.mesh == m)
+        };
+        let (Some(upper), Some(lower)) = (at("2.2"), at("2.3")) else {
+            return geometric;
+        };
+        let graph = FastMarching::new(&positions, &mesh.triangles);
+        // NOTE: 4 bands reach every vertex of the band from the lips' midpoints on any
+        // plausible mouth, while keeping the searches local.
+        let cutoff = 4.0 * self.band;
+        let du = graph.distances_from(mesh, &positions, upper, cutoff);
+        let dl = graph.distances_from(mesh, &positions, lower, cutoff);
+        geometric
+            .iter()
+            .enumerate()
+            .map(|(v, &g)| match g {
+                SlitSide::Neither => SlitSide::Neither,
+                // NOTE: only a 2:1 decision counts. Where a mouth socket joins the lips'
+                // inner sides (ICT-FaceKit) paths from 2.2 reach the lower lip nearly as fast
+                // as from 2.3.
+                _ if du[v] * 2.0 < dl[v] => SlitSide::Upper,
+                _ if dl[v] * 2.0 < du[v] => SlitSide::Lower,
+                _ => g,
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_face::face;
+    use super::*;
+
+    #[test]
+    fn vertices_take_the_side_of_the_nearer_lip_midpoint_inside_the_band() {
+        // Lips 2.2 at (0, 1), 2.3 at (0, −1), corners (±1, 0): the band is 0.8 high.
+        let (head, fp) = face(&[]);
+        let lips = Slit::lips(&fp, &head).unwrap();
+        let sides = lips.vertex_sides(&fp, &head, 0);
+        let at = |x: i32, y: i32| sides[((y + 4) * 9 + x + 4) as usize];
+        assert_eq!(at(0, 0), SlitSide::Upper, "on the line counts as upper");
+        assert_eq!(at(0, 1), SlitSide::Neither, "beyond the band");
+        assert_eq!(at(3, 0), SlitSide::Neither, "beyond the corners");
+    }
+
+    #[test]
+    fn without_the_lip_midpoints_the_side_of_the_line() {
+        let (head, mut fp) = face(&[]);
+        let lips = Slit::lips(&fp, &head).unwrap();
+        fp.points.remove(&Label::parse("2.3").unwrap());
+        let p = head.meshes[0].head_positions();
+        let sides = lips.vertex_sides(&fp, &head, 0);
+        assert!(p.iter().zip(&sides).all(|(&p, &s)| s == lips.side(p)));
     }
 }

@@ -1,4 +1,14 @@
-//! Geometry helpers shared by the rig builder and the cloner.
+//! General mesh geometry: fitting, connectivity, curvature, surface distances, parallel maps.
+mod connected_components;
+mod edge_paths;
+mod fast_marching;
 mod fit_sphere;
+mod par_map;
+mod umbrella_curvature;
 
+pub use connected_components::connected_components;
+pub use edge_paths::EdgeGraph;
+pub use fast_marching::FastMarching;
 pub use fit_sphere::fit_sphere;
+pub use par_map::par_map;
+pub use umbrella_curvature::umbrella_curvature;

@@ -397,6 +397,17 @@ impl FeaturePoints {
         }
     }
 
+    /// The skin: the mesh most feature points lie on (ties: the earlier mesh).
+    pub fn skin_mesh(&self, head: &Head) -> usize {
+        let mut count = vec![0usize; head.meshes.len()];
+        for sp in self.points.values() {
+            count[sp.mesh] += 1;
+        }
+        (0..count.len())
+            .max_by_key(|&m| (count[m], std::cmp::Reverse(m)))
+            .unwrap_or(0)
+    }
+
     /// Labels missing among `required`.
     pub fn missing<'a>(&self, required: &[&'a str]) -> Vec<&'a str> {
         required

@@ -3,6 +3,7 @@
 use crate::fat::{self, Fat, RigidParts, XfaceVariant};
 use crate::head::{self, FeaturePoints, Head, LoadedFeaturePoints};
 use crate::mpeg4::{Fapu, FapuError};
+use crate::progress::Progress;
 use crate::xface::{self, Fdp};
 use std::path::{Path, PathBuf};
 
@@ -18,6 +19,17 @@ pub struct Rig {
     pub fat_origin: FatOrigin,
     pub parts: Option<RigidParts>,
     pub warnings: Vec<String>,
+}
+
+impl Rig {
+    /// The rig as a source to clone FATs from.
+    pub fn clone_source(&self) -> crate::clone::CloneSource<'_> {
+        crate::clone::CloneSource {
+            head: &self.head,
+            fat: &self.fat,
+            feature_points: &self.feature_points,
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -75,8 +87,25 @@ pub enum RigError {
     },
 }
 
-/// Loads the rig `request` describes.
-pub fn load_rig(request: &RigRequest) -> Result<Rig, RigError> {
+/// Every cause is an input (head, feature points, FDP, FAT file); cloning's own errors say so
+/// themselves.
+impl crate::exit::ExitCode for RigError {
+    fn exit_code(&self) -> i32 {
+        match self {
+            RigError::Clone { error, .. } => crate::exit::ExitCode::exit_code(error),
+            RigError::Head(_)
+            | RigError::FeaturePoints(_)
+            | RigError::Fdp(_)
+            | RigError::Fat(_)
+            | RigError::NoFeaturePoints { .. }
+            | RigError::Fapu { .. }
+            | RigError::NoSourceFat { .. } => crate::exit::INPUT,
+        }
+    }
+}
+
+/// Loads the rig `request` describes; cloning, if the head needs it, reports to `progress`.
+pub fn load_rig(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig, RigError> {
     let Some(head_path) = &request.head else {
         let mut rig = super::bundled_song::song(request.variant)?;
         if let Some(fat_path) = &request.fat {
@@ -163,7 +192,7 @@ pub fn load_rig(request: &RigRequest) -> Result<Rig, RigError> {
             })?;
             let (mut fat, w) = fat::fat_from_morphs(&head, &morphs, fapu);
             warnings.extend(w);
-            let skin = skin_mesh(&points, &head);
+            let skin = points.skin_mesh(&head);
             let (parts, w) = fat::add_rigid_parts(&mut fat, &head, &points, skin);
             warnings.extend(w);
             Ok(finish(
@@ -176,20 +205,14 @@ pub fn load_rig(request: &RigRequest) -> Result<Rig, RigError> {
             ))
         }
         (None, None) => {
-            let source = load_source(request)?;
-            let bar = clone_progress_bar(&source.head.source, &name);
-            let cloned = crate::clone::clone_fat_with_progress(
-                &source,
+            let source = load_source(request, progress)?;
+            let cloned = crate::clone::clone_fat(
+                &source.clone_source(),
                 &head,
                 &points,
                 &request.clone,
-                &|stage, done| {
-                    bar.set_position(done as u64);
-                    let next = crate::clone::CLONE_STAGES.get(done).unwrap_or(&stage);
-                    bar.set_message(*next);
-                },
+                progress,
             );
-            bar.finish_and_clear();
             let (fat, report) = cloned.map_err(|error| RigError::Clone {
                 head: name,
                 from: source.head.source.clone(),
@@ -204,18 +227,21 @@ pub fn load_rig(request: &RigRequest) -> Result<Rig, RigError> {
 }
 
 /// The head FATs are cloned from: `--source` (with `--source-fp` or its sidecar), else Song.
-pub fn load_source(request: &RigRequest) -> Result<Rig, RigError> {
+pub fn load_source(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig, RigError> {
     match &request.source {
         None => super::bundled_song::song(request.variant),
-        Some(path) => load_rig(&RigRequest {
-            head: Some(path.clone()),
-            feature_points: request.source_fp.clone(),
-            fat: None,
-            source: None,
-            source_fp: None,
-            variant: request.variant,
-            clone: request.clone,
-        })
+        Some(path) => load_rig(
+            &RigRequest {
+                head: Some(path.clone()),
+                feature_points: request.source_fp.clone(),
+                fat: None,
+                source: None,
+                source_fp: None,
+                variant: request.variant,
+                clone: request.clone,
+            },
+            progress,
+        )
         .and_then(|rig| match rig.fat_origin {
             // A source must carry its own tables; cloning from a clone is not offered.
             FatOrigin::Cloned(_) => Err(RigError::NoSourceFat {
@@ -241,7 +267,7 @@ pub fn rig_from_fdp(
     })?;
     let (mut fat, w) = fat::fat_from_fdp(fdp, &head, fapu, variant);
     warnings.extend(w);
-    let skin = skin_mesh(&points, &head);
+    let skin = points.skin_mesh(&head);
     let (parts, w) = fat::add_rigid_parts(&mut fat, &head, &points, skin);
     warnings.extend(w);
     let mut head = head;
@@ -265,7 +291,7 @@ fn finish(
     parts: Option<RigidParts>,
     warnings: Vec<String>,
 ) -> Rig {
-    let skin = skin_mesh(&feature_points, &head);
+    let skin = feature_points.skin_mesh(&head);
     Rig {
         head,
         feature_points,
@@ -277,17 +303,6 @@ fn finish(
     }
 }
 
-/// The mesh most feature points lie on (ties: the earlier mesh).
-pub fn skin_mesh(points: &FeaturePoints, head: &Head) -> usize {
-    let mut count = vec![0usize; head.meshes.len()];
-    for sp in points.points.values() {
-        count[sp.mesh] += 1;
-    }
-    (0..count.len())
-        .max_by_key(|&m| (count[m], std::cmp::Reverse(m)))
-        .unwrap_or(0)
-}
-
 /// Is `path` a head file faplay can load (by extension)?
 pub fn is_head_file(path: &Path) -> bool {
     matches!(
@@ -297,20 +312,4 @@ pub fn is_head_file(path: &Path) -> bool {
             .as_deref(),
         Some("wrl" | "obj" | "gltf" | "glb")
     )
-}
-
-/// A bar over the cloning stages on stderr (hidden when stderr is not a terminal), ticking
-/// while a stage runs.
-fn clone_progress_bar(from: &str, onto: &str) -> indicatif::ProgressBar {
-    let bar = indicatif::ProgressBar::new(crate::clone::CLONE_STAGES.len() as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} cloning FATs {prefix} [{bar:20}] {pos}/{len} {msg} ({elapsed})",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    bar.set_prefix(format!("from {from} onto {onto}"));
-    bar.set_message(crate::clone::CLONE_STAGES[0]);
-    bar.enable_steady_tick(std::time::Duration::from_millis(120));
-    bar
 }

@@ -605,7 +605,7 @@ mod tests {
         exact: impl Fn(Vec3) -> f32,
     ) -> (f32, f32, f32) {
         let fm = errors(mesh, &march(mesh, at, f32::INFINITY), &exact);
-        let graph = crate::clone::EdgeGraph::new(&mesh.positions, &mesh.triangles);
+        let graph = crate::geometry::EdgeGraph::new(&mesh.positions, &mesh.triangles);
         let edge = errors(
             mesh,
             &graph.distances_from(mesh, &mesh.positions, at, f32::INFINITY),

@@ -1,0 +1,58 @@
+//! Why cloning could not start or finish; every cause is a problem of the input heads.
+
+use super::rbf::RbfError;
+use crate::mpeg4::FapuError;
+
+#[derive(Debug, thiserror::Error)]
+pub enum CloneError {
+    #[error("the target head needs feature points {} to clone FATs (they define its FAPU); give them in its .fp.json", .0.join(", "))]
+    MissingPoints(Vec<String>),
+    #[error(
+        "only {found} feature points are shared by source and target; cloning needs at least {needed} spread over the face (the RBFs need 4 not coplanar, the face's regions each need their own)"
+    )]
+    TooFewPairs { found: usize, needed: usize },
+    #[error("feature point {label} looks misplaced on the target: {why}")]
+    Misplaced { label: String, why: String },
+    #[error("target FAPU: {0}")]
+    Fapu(#[from] FapuError),
+    #[error("fitting the {which} interpolant: {source}")]
+    Rbf {
+        which: &'static str,
+        source: RbfError,
+    },
+    #[error("the {which} head's skin has no triangles")]
+    NoSkin { which: &'static str },
+}
+
+/// Every cause lies in the heads or their feature points: even a singular fit comes from
+/// points placed so that no interpolant passes through them.
+impl crate::exit::ExitCode for CloneError {
+    fn exit_code(&self) -> i32 {
+        crate::exit::INPUT
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::exit::ExitCode;
+
+    #[test]
+    fn every_clone_error_is_an_input_error() {
+        let errors = [
+            CloneError::MissingPoints(vec!["3.1".into()]),
+            CloneError::TooFewPairs {
+                found: 3,
+                needed: 12,
+            },
+            CloneError::NoSkin { which: "target" },
+            CloneError::Rbf {
+                which: "F",
+                source: RbfError::Singular,
+            },
+        ];
+        for e in errors {
+            assert_eq!(e.exit_code(), crate::exit::INPUT, "{e}");
+        }
+    }
+}

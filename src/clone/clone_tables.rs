@@ -1,0 +1,223 @@
+//! Steps 4-6: displace each corresponding source point by the source's table, map it back
+//! with G, and read the target's motion per target FAPU; then join the tables per mesh.
+
+use super::CloneSource;
+use super::correspond::Correspondence;
+use super::fit_mapping::Mapping;
+use super::options::{CloneOptions, Motion};
+use crate::fat::{FaceDefMesh, interval_weight};
+use crate::head::Head;
+use crate::mpeg4::Fapu;
+use glam::Vec3;
+
+/// The FAP-value spans a table's intervals are sampled over: its borders, the outer intervals
+/// 1024 FAP units long, so a piecewise table keeps its shape.
+fn interval_spans(def: &FaceDefMesh) -> Vec<(f32, f32)> {
+    let n = def.interval_count();
+    (0..n)
+        .map(|k| {
+            let lo = (k > 0).then(|| def.interval_borders[k - 1]);
+            let hi = (k < n - 1).then(|| def.interval_borders[k]);
+            match (lo, hi) {
+                (Some(a), Some(b)) => (a, b),
+                (None, Some(b)) => (b - 1024.0, b),
+                (Some(a), None) => (a, a + 1024.0),
+                (None, None) => (0.0, 1024.0),
+            }
+        })
+        .collect()
+}
+
+/// What one source table is cloned with.
+struct TableInputs<'a> {
+    source: &'a CloneSource<'a>,
+    g: &'a Mapping,
+    fapu_t: Fapu,
+    motion: Motion,
+    /// The target mesh's rest positions (head frame), for [`Motion::Literal`].
+    target_rest: &'a [Vec3],
+}
+
+/// Steps 4-6 for the source table `def` over `part`'s anchors on its mesh; `g_rest` caches
+/// G(undisplaced) per target vertex across the tables. `None` when no anchor moves.
+fn clone_table(
+    def: &FaceDefMesh,
+    part: &Correspondence,
+    inputs: &TableInputs<'_>,
+    g_rest: &mut [Option<Vec3>],
+) -> Option<FaceDefMesh> {
+    let source = inputs.source;
+    let smesh = &source.head.meshes[def.mesh];
+    let (su, tu) = (
+        source.fat.fapu.for_fap(def.fap),
+        inputs.fapu_t.for_fap(def.fap),
+    );
+    let n = def.interval_count();
+    let spans = interval_spans(def);
+    let mut vertices = Vec::new();
+    let mut displacements = Vec::new();
+    for (v, anchor) in part.anchors.iter().enumerate() {
+        let Some(a) = anchor.filter(|a| a.point.mesh == def.mesh) else {
+            continue;
+        };
+        let tri = smesh.triangles[a.point.triangle as usize];
+        // Source displacements at the corresponding point, per interval (model units / FAPU).
+        let mut d = vec![Vec3::ZERO; n];
+        let mut moves = false;
+        for (c, &corner) in tri.iter().enumerate() {
+            if let Ok(i) = def.vertices.binary_search(&corner) {
+                for (k, dk) in def.displacements_of(i).iter().enumerate() {
+                    d[k] += a.point.barycentric[c] * *dk;
+                }
+                moves = true;
+            }
+        }
+        if !moves || d.iter().all(|x| *x == Vec3::ZERO) {
+            continue;
+        }
+        let motion_at = |value: f32| -> Vec3 {
+            d.iter()
+                .enumerate()
+                .map(|(k, dk)| interval_weight(&def.interval_borders, k, value) * su * *dk)
+                .sum()
+        };
+        let g_at = |motion: Vec3| inputs.g.eval(source.head, &a.on_skin, a.offset + motion);
+        let rest = match inputs.motion {
+            Motion::Difference => *g_rest[v].get_or_insert_with(|| g_at(Vec3::ZERO)),
+            Motion::Literal => inputs.target_rest[v],
+        };
+        let mut row = Vec::with_capacity(n);
+        for &(lo, hi) in &spans {
+            let pa = if lo == 0.0 { rest } else { g_at(motion_at(lo)) };
+            let pb = g_at(motion_at(hi));
+            row.push((pb - pa) / ((hi - lo) * tu));
+        }
+        // A non-finite row (a degenerate fit far from every feature point) is no motion.
+        if row.iter().all(|r| r.is_finite()) {
+            vertices.push(v as u32);
+            displacements.extend(row);
+        }
+    }
+    (!vertices.is_empty()).then(|| FaceDefMesh {
+        fap: def.fap,
+        mesh: part.target_mesh,
+        interval_borders: def.interval_borders.clone(),
+        vertices,
+        displacements,
+    })
+}
+
+/// Steps 4-6 for every source table its anchors lie on: displace each anchor's point by the
+/// table at the interval borders, map back with G, and express the motion per target FAPU.
+pub(super) fn clone_tables(
+    part: &Correspondence,
+    source: &CloneSource<'_>,
+    target: &Head,
+    g: &Mapping,
+    fapu_t: Fapu,
+    options: &CloneOptions,
+) -> Vec<FaceDefMesh> {
+    let tmesh = &target.meshes[part.target_mesh];
+    let target_rest = tmesh.head_positions();
+    let inputs = TableInputs {
+        source,
+        g,
+        fapu_t,
+        motion: options.motion,
+        target_rest: &target_rest,
+    };
+    let mut g_rest: Vec<Option<Vec3>> = vec![None; tmesh.positions.len()];
+    // Which source meshes the anchors lie on, found once rather than per table.
+    let mut anchored = vec![false; source.head.meshes.len()];
+    for a in part.anchors.iter().flatten() {
+        anchored[a.point.mesh] = true;
+    }
+    source
+        .fat
+        .meshes
+        .iter()
+        .filter(|def| anchored[def.mesh])
+        .filter_map(|def| clone_table(def, part, &inputs, &mut g_rest))
+        .collect()
+}
+
+/// One table per (FAP, mesh, interval borders): the parts of a target mesh cloned from
+/// several source meshes are joined, vertices in increasing order (as lookups expect).
+pub(super) fn merge_tables(tables: Vec<FaceDefMesh>) -> Vec<FaceDefMesh> {
+    let mut out: Vec<FaceDefMesh> = Vec::new();
+    for t in tables {
+        match out.iter_mut().find(|o| {
+            o.fap == t.fap && o.mesh == t.mesh && o.interval_borders == t.interval_borders
+        }) {
+            None => out.push(t),
+            Some(o) => {
+                let n = o.interval_count();
+                let mut rows: Vec<(u32, Vec<Vec3>)> = o
+                    .vertices
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &v)| (v, o.displacements_of(i).to_vec()))
+                    .chain(
+                        t.vertices
+                            .iter()
+                            .enumerate()
+                            .map(|(i, &v)| (v, t.displacements_of(i).to_vec())),
+                    )
+                    .collect();
+                rows.sort_by_key(|r| r.0);
+                rows.dedup_by_key(|r| r.0);
+                o.vertices = rows.iter().map(|r| r.0).collect();
+                o.displacements = rows.into_iter().flat_map(|r| r.1).collect();
+                debug_assert_eq!(o.displacements.len(), o.vertices.len() * n);
+            }
+        }
+    }
+    out.sort_by_key(|t| (t.fap, t.mesh));
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(fap: u8, mesh: usize, borders: &[f32], rows: &[(u32, f32)]) -> FaceDefMesh {
+        let n = borders.len() + 1;
+        FaceDefMesh {
+            fap,
+            mesh,
+            interval_borders: borders.to_vec(),
+            vertices: rows.iter().map(|r| r.0).collect(),
+            displacements: rows
+                .iter()
+                .flat_map(|r| std::iter::repeat_n(Vec3::splat(r.1), n))
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn tables_of_one_fap_and_mesh_join_in_vertex_order_the_first_winning() {
+        let merged = merge_tables(vec![
+            table(5, 0, &[], &[(4, 1.0), (9, 1.0)]),
+            table(3, 0, &[], &[(1, 0.5)]),
+            table(5, 0, &[], &[(2, 2.0), (4, 3.0)]),
+            table(5, 0, &[100.0], &[(7, 1.0)]),
+        ]);
+        assert_eq!(merged.len(), 3);
+        assert_eq!(merged[0].fap, 3);
+        let joined = merged
+            .iter()
+            .find(|t| t.fap == 5 && t.interval_borders.is_empty());
+        let joined = joined.unwrap();
+        assert_eq!(joined.vertices, [2, 4, 9]);
+        assert_eq!(joined.displacements_of(1), [Vec3::ONE]);
+    }
+
+    #[test]
+    fn spans_follow_the_borders_and_reach_1024_units_past_the_outer_ones() {
+        assert_eq!(interval_spans(&table(3, 0, &[], &[])), [(0.0, 1024.0)]);
+        assert_eq!(
+            interval_spans(&table(3, 0, &[-10.0, 20.0], &[])),
+            [(-1034.0, -10.0), (-10.0, 20.0), (20.0, 1044.0)]
+        );
+    }
+}

@@ -1,0 +1,55 @@
+//! How to clone: the interpolant, its metric, its support and how motion is read off G.
+
+/// How distances between points are measured for the RBFs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Distance {
+    Euclidean,
+    /// Along the skin (edge-path Dijkstra from each feature point), so upper and lower lip,
+    /// upper and lower eyelid do not mix.
+    Surface,
+}
+
+/// Which radial function.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interpolator {
+    Wu,
+    Wendland,
+    Multiquadric,
+    Cubic,
+    /// Weighted cubic B-spline free-form deformation (see `bspline.rs`); always Euclidean.
+    Bspline,
+}
+
+/// How the target's motion is read off G.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Motion {
+    /// G(displaced) − G(undisplaced): unbiased.
+    Difference,
+    /// G(displaced) − target vertex: the paper's literal formula.
+    Literal,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CloneOptions {
+    pub interpolator: Interpolator,
+    pub distance: Distance,
+    /// Support radius of Wu and Wendland as a fraction of each head's feature-point extent
+    /// (the diagonal of their bounding box); also the cutoff of surface distances.
+    pub support: f32,
+    pub motion: Motion,
+}
+
+/// The defaults are what `faplay bench clone` measured best: Wendland + Euclidean with support
+/// 1.0 has the lowest mean of the six cases' median errors (7.5 %; Wu 7.9 %, r³ 8.0 %,
+/// multiquadric 9.2 %, B-spline 17 %, every RBF worse with surface distance) with bleed under
+/// 1 % on Song and ICT; supports 0.5 and 2.0 differ by < 0.2 points (README, Cloning).
+impl Default for CloneOptions {
+    fn default() -> Self {
+        CloneOptions {
+            interpolator: Interpolator::Wendland,
+            distance: Distance::Euclidean,
+            support: 1.0,
+            motion: Motion::Difference,
+        }
+    }
+}
