@@ -266,9 +266,9 @@ mod tests {
     }
 
     #[test]
-    fn surface_distance_continues_off_the_flat_skin_as_the_euclidean_one() {
-        // On a plane the surface distance is the straight one, so the continuation off the
-        // surface must agree with the Euclidean mapping there.
+    fn surface_distance_continues_off_a_nearly_flat_skin_near_the_euclidean_one() {
+        // On a shallow dome the surface distance is nearly the straight one, so the
+        // continuation off the surface must stay near the Euclidean mapping there.
         let (head, fp) = face(&[]);
         let from: Vec<SurfacePoint> = fp.points.values().copied().collect();
         let to: Vec<Vec3> = from
@@ -294,7 +294,7 @@ mod tests {
             Vec3::new(0.0, 0.0, 0.3),
         ] {
             let (a, b) = (e.eval(&head, &on, offset), s.eval(&head, &on, offset));
-            assert!(a.distance(b) < 0.05, "offset {offset}: {a} vs {b}");
+            assert!(a.distance(b) < 0.1, "offset {offset}: {a} vs {b}");
         }
     }
 }

@@ -1,14 +1,18 @@
-//! A small flat "face" for the steps' unit tests: a grid in the z = 0 plane, +x the face's
-//! left, with feature points at grid vertices.
+//! A small "face" for the steps' unit tests: a grid over a shallow dome, +x the face's left,
+//! with feature points at grid vertices.
 
 use crate::head::{FeaturePoints, Head, Label, Mesh, SurfacePoint};
 use glam::Vec3;
 
-/// Grid vertices from −`half` to `half` in x and y, unit spacing.
+/// Grid vertices from −`half` to `half` in x and y, unit spacing, on a shallow dome.
 pub fn grid(half: i32) -> Mesh {
     let n = 2 * half + 1;
+    // A shallow dome, not a plane: an RBF's linear term needs points that are not coplanar.
     let positions = (0..n * n)
-        .map(|i| Vec3::new((i % n - half) as f32, (i / n - half) as f32, 0.0))
+        .map(|i| {
+            let (x, y) = ((i % n - half) as f32, (i / n - half) as f32);
+            Vec3::new(x, y, -0.02 * (x * x + y * y))
+        })
         .collect();
     let mut triangles = Vec::new();
     for y in 0..n - 1 {
