@@ -40,6 +40,64 @@ fn basis(f: f64) -> [f64; 4] {
     ]
 }
 
+/// The lattice's smoothness term: squared second differences along each axis, each control
+/// point's rows weighted by 1 / (1 + its curvature / the mean), so the lattice bends more
+/// freely where the domain surface is curved.
+fn smoothness(lo: DVec3, h: DVec3, curvature: &dyn Fn(DVec3) -> f64) -> Mat<f64> {
+    let nc = LATTICE.pow(3);
+    // Curvature weights per control point, normalised by their mean.
+    let idx = |i: usize, j: usize, k: usize| i + LATTICE * (j + LATTICE * k);
+    let centre = |i: usize, j: usize, k: usize| {
+        lo + DVec3::new(i as f64 - 1.0, j as f64 - 1.0, k as f64 - 1.0) * h
+    };
+    let kappa: Vec<f64> = (0..nc)
+        .map(|c| {
+            curvature(centre(
+                c % LATTICE,
+                (c / LATTICE) % LATTICE,
+                c / (LATTICE * LATTICE),
+            ))
+            .max(0.0)
+        })
+        .collect();
+    let mean = kappa.iter().sum::<f64>() / nc as f64;
+    let weight: Vec<f64> = kappa
+        .iter()
+        .map(|k| 1.0 / (1.0 + k / mean.max(f64::MIN_POSITIVE)))
+        .collect();
+    let mut smooth = Mat::<f64>::zeros(nc, nc);
+    for k in 0..LATTICE {
+        for j in 0..LATTICE {
+            for i in 0..LATTICE {
+                for axis in 0..3 {
+                    let step = |d: i64| -> Option<usize> {
+                        let (mut a, mut b, mut c) = (i as i64, j as i64, k as i64);
+                        match axis {
+                            0 => a += d,
+                            1 => b += d,
+                            _ => c += d,
+                        }
+                        let l = LATTICE as i64;
+                        (a >= 0 && a < l && b >= 0 && b < l && c >= 0 && c < l)
+                            .then(|| idx(a as usize, b as usize, c as usize))
+                    };
+                    if let (Some(m0), Some(p1)) = (step(-1), step(1)) {
+                        let c0 = idx(i, j, k);
+                        let w = weight[c0];
+                        let row = [(m0, 1.0), (c0, -2.0), (p1, 1.0)];
+                        for &(a, va) in &row {
+                            for &(b, vb) in &row {
+                                smooth[(a, b)] += w * va * vb;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    smooth
+}
+
 impl BsplineFfd {
     /// Fits `x_i ↦ y_i`. `curvature(p)` gives the domain surface's curvature near `p` (any
     /// consistent unit); `domain` points (e.g. the domain head's vertices) set the lattice's box.
@@ -103,56 +161,7 @@ impl BsplineFfd {
                 }
             }
         }
-        // Curvature weights per control point, normalised by their mean.
-        let idx = |i: usize, j: usize, k: usize| i + LATTICE * (j + LATTICE * k);
-        let centre = |i: usize, j: usize, k: usize| {
-            lo + DVec3::new(i as f64 - 1.0, j as f64 - 1.0, k as f64 - 1.0) * h
-        };
-        let kappa: Vec<f64> = (0..nc)
-            .map(|c| {
-                curvature(centre(
-                    c % LATTICE,
-                    (c / LATTICE) % LATTICE,
-                    c / (LATTICE * LATTICE),
-                ))
-                .max(0.0)
-            })
-            .collect();
-        let mean = kappa.iter().sum::<f64>() / nc as f64;
-        let weight: Vec<f64> = kappa
-            .iter()
-            .map(|k| 1.0 / (1.0 + k / mean.max(f64::MIN_POSITIVE)))
-            .collect();
-        let mut smooth = Mat::<f64>::zeros(nc, nc);
-        for k in 0..LATTICE {
-            for j in 0..LATTICE {
-                for i in 0..LATTICE {
-                    for axis in 0..3 {
-                        let step = |d: i64| -> Option<usize> {
-                            let (mut a, mut b, mut c) = (i as i64, j as i64, k as i64);
-                            match axis {
-                                0 => a += d,
-                                1 => b += d,
-                                _ => c += d,
-                            }
-                            let l = LATTICE as i64;
-                            (a >= 0 && a < l && b >= 0 && b < l && c >= 0 && c < l)
-                                .then(|| idx(a as usize, b as usize, c as usize))
-                        };
-                        if let (Some(m0), Some(p1)) = (step(-1), step(1)) {
-                            let c0 = idx(i, j, k);
-                            let w = weight[c0];
-                            let row = [(m0, 1.0), (c0, -2.0), (p1, 1.0)];
-                            for &(a, va) in &row {
-                                for &(b, vb) in &row {
-                                    smooth[(a, b)] += w * va * vb;
-                                }
-                            }
-                        }
-                    }
-                }
-            }
-        }
+        let smooth = smoothness(lo, h, curvature);
         // NOTE: λ balances the two terms by their traces, times 1e-3: close to interpolation at
         // the feature points, yet the lattice's free control points stay determined.
         let tr = |m: &Mat<f64>| (0..nc).map(|i| m[(i, i)]).sum::<f64>();

@@ -98,7 +98,7 @@ fn source_finders(
             .copied()
             .filter(|&t| {
                 let s = mesh.triangles[t as usize].map(|v| sides[v as usize]);
-                !(s.contains(&not) && !s.contains(&own))
+                !s.contains(&not) || s.contains(&own)
             })
             .collect()
     };

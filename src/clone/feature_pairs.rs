@@ -150,16 +150,16 @@ fn merge_coincident(pairs: Vec<Pair>, dropped: &mut Vec<String>) -> Vec<Pair> {
 fn check_mirror_pairs(pairs: &[Pair]) -> Result<(), CloneError> {
     let at = |l: &str| pairs.iter().find(|p| p.label.to_string() == l).map(|p| p.t);
     for (left, right) in MIRROR_PAIRS {
-        if let (Some(l), Some(r)) = (at(left), at(right)) {
-            if l.x <= r.x {
-                return Err(CloneError::Misplaced {
-                    label: format!("{left}/{right}"),
-                    why: format!(
-                        "the face's left point {left} (x = {:.3}) is not left (+x) of {right} (x = {:.3})",
-                        l.x, r.x
-                    ),
-                });
-            }
+        if let (Some(l), Some(r)) = (at(left), at(right))
+            && l.x <= r.x
+        {
+            return Err(CloneError::Misplaced {
+                label: format!("{left}/{right}"),
+                why: format!(
+                    "the face's left point {left} (x = {:.3}) is not left (+x) of {right} (x = {:.3})",
+                    l.x, r.x
+                ),
+            });
         }
     }
     Ok(())
