@@ -4,7 +4,7 @@
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Distance {
     Euclidean,
-    /// Along the skin (edge-path Dijkstra from each feature point), so upper and lower lip,
+    /// Along the skin (fast marching from each feature point), so upper and lower lip,
     /// upper and lower eyelid do not mix.
     Surface,
 }

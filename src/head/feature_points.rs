@@ -533,4 +533,18 @@ mod tests {
             PathBuf::from("a/head.glb.fp.json")
         );
     }
+
+    #[test]
+    fn the_skin_is_the_mesh_most_points_lie_on_ties_the_earlier() {
+        let head = two_meshes();
+        let text = r#"{"feature_points": {"8.3": {"mesh": "skin", "vertex": 2},
+                      "8.4": {"mesh": "skin", "vertex": 0},
+                      "3.5": {"mesh": "eye", "vertex": 1}, "3.6": {"mesh": "eye", "vertex": 3}}}"#;
+        let mut fp = feature_points_from_json(text, "fp.json", &head)
+            .unwrap()
+            .points;
+        assert_eq!(fp.skin_mesh(&head), 0);
+        fp.points.remove(&Label::parse("8.4").unwrap());
+        assert_eq!(fp.skin_mesh(&head), 1);
+    }
 }

@@ -313,3 +313,23 @@ pub fn is_head_file(path: &Path) -> bool {
         Some("wrl" | "obj" | "gltf" | "glb")
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::exit::{self, ExitCode};
+
+    #[test]
+    fn rig_errors_are_input_errors_and_cloning_ones_say_their_own() {
+        let no_fat = RigError::NoSourceFat {
+            head: "a.obj".into(),
+        };
+        assert_eq!(no_fat.exit_code(), exit::INPUT);
+        let clone = RigError::Clone {
+            head: "a.obj".into(),
+            from: "b.obj".into(),
+            error: crate::clone::CloneError::NoSkin { which: "target" },
+        };
+        assert_eq!(clone.exit_code(), exit::INPUT);
+    }
+}
