@@ -302,107 +302,15 @@ const UNFOLD_STEPS: usize = 12;
 /// wave's straight path to C can be followed across A D or D B, where the real triangles' edge
 /// fallback would bend it along C A or C B. Returned as CSR by known corner (A, D and B).
 fn split_obtuse_angles(positions: &[Vec3], triangles: &[[u32; 3]]) -> (Vec<u32>, Vec<Virtual>) {
-    // Each undirected edge's triangles, for walking across edges.
-    let key = |a: u32, b: u32| (a.min(b) as u64) << 32 | a.max(b) as u64;
-    let mut edges: Vec<(u64, u32)> = Vec::with_capacity(triangles.len() * 3);
-    for (i, t) in triangles.iter().enumerate() {
-        for k in 0..3 {
-            if t[k] != t[(k + 1) % 3] {
-                edges.push((key(t[k], t[(k + 1) % 3]), i as u32));
-            }
-        }
-    }
-    edges.sort_unstable();
-    // The third corner of a triangle on edge p q other than triangle `from`.
-    let across = |p: u32, q: u32, from: u32| -> Option<(u32, u32)> {
-        let k = key(p, q);
-        let start = edges.partition_point(|e| e.0 < k);
-        edges[start..]
-            .iter()
-            .take_while(|e| e.0 == k)
-            .find(|e| e.1 != from)
-            .and_then(|e| {
-                let t = triangles[e.1 as usize];
-                let r = *t.iter().find(|&&v| v != p && v != q)?;
-                Some((e.1, r))
-            })
-    };
-    let at = |v: u32| positions[v as usize].as_dvec3();
+    let edges = EdgeTriangles::new(triangles);
     let mut found: Vec<(u32, Virtual)> = Vec::new();
     for (ti, t) in triangles.iter().enumerate() {
         if t[0] == t[1] || t[1] == t[2] || t[2] == t[0] {
             continue;
         }
         for k in 0..3 {
-            let (c, a, b) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
-            let (ca, cb) = (at(a) - at(c), at(b) - at(c));
-            if ca.dot(cb) >= -SPLIT_ABOVE_COS * ca.length() * cb.length() {
-                continue;
-            }
-
-            // The plane of A B C with C at the origin and A on +x.
-            let (la, lb) = (ca.length(), cb.length());
-            if la == 0.0 || lb == 0.0 {
-                continue;
-            }
-            let ex = ca / la;
-            let bx = cb.dot(ex);
-            let by = (lb * lb - bx * bx).max(0.0).sqrt();
-            let a2 = glam::DVec2::new(la, 0.0);
-            let b2 = glam::DVec2::new(bx, by);
-            let (ua, ub) = (a2 / la, b2 / lb);
-            // Walk across p q (p on A's side), away from the apex `away` of the last triangle.
-            let (mut p, mut q, mut p2, mut q2) = (a, b, a2, b2);
-            let (mut from, mut away) = (ti as u32, glam::DVec2::ZERO);
-            for _ in 0..UNFOLD_STEPS {
-                let Some((tri, r)) = across(p, q, from) else {
-                    break;
-                };
-                let pq = q2 - p2;
-                let lpq = pq.length();
-                if lpq == 0.0 {
-                    break;
-                }
-                let e = pq / lpq;
-                let mut n = e.perp();
-                if n.dot(away - p2) > 0.0 {
-                    n = -n;
-                }
-                let (lpr, lqr) = (at(p).distance(at(r)), at(q).distance(at(r)));
-                let x = (lpr * lpr - lqr * lqr + lpq * lpq) / (2.0 * lpq);
-                let r2 = p2 + e * x + n * (lpr * lpr - x * x).max(0.0).sqrt();
-                let (sa, sb) = (r2.dot(ua), r2.dot(ub));
-                if sa >= 0.0 && sb >= 0.0 {
-                    let cd = r2.length() as f32;
-                    let (ad, db) = (r2.distance(a2) as f32, r2.distance(b2) as f32);
-                    let (la, lb) = (la as f32, lb as f32);
-                    let triangle = |known: u32, other: u32, to_target, to_other, across| {
-                        (
-                            known,
-                            Virtual {
-                                target: c,
-                                other,
-                                to_target,
-                                to_other,
-                                across,
-                            },
-                        )
-                    };
-                    found.push(triangle(a, r, la, ad, cd));
-                    found.push(triangle(r, a, cd, ad, la));
-                    found.push(triangle(r, b, cd, db, lb));
-                    found.push(triangle(b, r, lb, db, cd));
-                    break;
-                }
-                // Keep the section between the new vertex and the side it fell short of.
-                away = if sa < 0.0 { q2 } else { p2 };
-                if sa < 0.0 {
-                    (q, q2) = (r, r2);
-                } else {
-                    (p, p2) = (r, r2);
-                }
-                from = tri;
-            }
+            let corners = [t[k], t[(k + 1) % 3], t[(k + 2) % 3]];
+            unfold_obtuse_corner(positions, &edges, ti as u32, corners, &mut found);
         }
     }
     found.sort_unstable_by_key(|f| f.0);
@@ -414,6 +322,127 @@ fn split_obtuse_angles(positions: &[Vec3], triangles: &[[u32; 3]]) -> (Vec<u32>,
         offsets[i + 1] += offsets[i];
     }
     (offsets, found.into_iter().map(|f| f.1).collect())
+}
+
+/// Each undirected edge's triangles, for walking across edges.
+struct EdgeTriangles<'a> {
+    /// (edge key, triangle), sorted.
+    edges: Vec<(u64, u32)>,
+    triangles: &'a [[u32; 3]],
+}
+
+impl<'a> EdgeTriangles<'a> {
+    fn key(a: u32, b: u32) -> u64 {
+        (a.min(b) as u64) << 32 | a.max(b) as u64
+    }
+
+    fn new(triangles: &'a [[u32; 3]]) -> Self {
+        let mut edges: Vec<(u64, u32)> = Vec::with_capacity(triangles.len() * 3);
+        for (i, t) in triangles.iter().enumerate() {
+            for k in 0..3 {
+                if t[k] != t[(k + 1) % 3] {
+                    edges.push((Self::key(t[k], t[(k + 1) % 3]), i as u32));
+                }
+            }
+        }
+        edges.sort_unstable();
+        EdgeTriangles { edges, triangles }
+    }
+
+    /// The third corner of a triangle on edge p q other than triangle `from`.
+    fn across(&self, p: u32, q: u32, from: u32) -> Option<(u32, u32)> {
+        let k = Self::key(p, q);
+        let start = self.edges.partition_point(|e| e.0 < k);
+        self.edges[start..]
+            .iter()
+            .take_while(|e| e.0 == k)
+            .find(|e| e.1 != from)
+            .and_then(|e| {
+                let t = self.triangles[e.1 as usize];
+                let r = *t.iter().find(|&&v| v != p && v != q)?;
+                Some((e.1, r))
+            })
+    }
+}
+
+/// The walk of [`split_obtuse_angles`] from corner C of triangle `ti` = C A B (`corners`),
+/// when C is obtuse: pushes its four virtual triangles to `found` when a vertex D lands in C's
+/// section within [`UNFOLD_STEPS`] triangles.
+fn unfold_obtuse_corner(
+    positions: &[Vec3],
+    edges: &EdgeTriangles<'_>,
+    ti: u32,
+    [c, a, b]: [u32; 3],
+    found: &mut Vec<(u32, Virtual)>,
+) {
+    let at = |v: u32| positions[v as usize].as_dvec3();
+    let (ca, cb) = (at(a) - at(c), at(b) - at(c));
+    if ca.dot(cb) >= -SPLIT_ABOVE_COS * ca.length() * cb.length() {
+        return;
+    }
+    // The plane of A B C with C at the origin and A on +x.
+    let (la, lb) = (ca.length(), cb.length());
+    if la == 0.0 || lb == 0.0 {
+        return;
+    }
+    let ex = ca / la;
+    let bx = cb.dot(ex);
+    let by = (lb * lb - bx * bx).max(0.0).sqrt();
+    let a2 = glam::DVec2::new(la, 0.0);
+    let b2 = glam::DVec2::new(bx, by);
+    let (ua, ub) = (a2 / la, b2 / lb);
+    // Walk across p q (p on A's side), away from the apex `away` of the last triangle.
+    let (mut p, mut q, mut p2, mut q2) = (a, b, a2, b2);
+    let (mut from, mut away) = (ti, glam::DVec2::ZERO);
+    for _ in 0..UNFOLD_STEPS {
+        let Some((tri, r)) = edges.across(p, q, from) else {
+            break;
+        };
+        let pq = q2 - p2;
+        let lpq = pq.length();
+        if lpq == 0.0 {
+            break;
+        }
+        let e = pq / lpq;
+        let mut n = e.perp();
+        if n.dot(away - p2) > 0.0 {
+            n = -n;
+        }
+        let (lpr, lqr) = (at(p).distance(at(r)), at(q).distance(at(r)));
+        let x = (lpr * lpr - lqr * lqr + lpq * lpq) / (2.0 * lpq);
+        let r2 = p2 + e * x + n * (lpr * lpr - x * x).max(0.0).sqrt();
+        let (sa, sb) = (r2.dot(ua), r2.dot(ub));
+        if sa >= 0.0 && sb >= 0.0 {
+            let cd = r2.length() as f32;
+            let (ad, db) = (r2.distance(a2) as f32, r2.distance(b2) as f32);
+            let (la, lb) = (la as f32, lb as f32);
+            let triangle = |known: u32, other: u32, to_target, to_other, across| {
+                (
+                    known,
+                    Virtual {
+                        target: c,
+                        other,
+                        to_target,
+                        to_other,
+                        across,
+                    },
+                )
+            };
+            found.push(triangle(a, r, la, ad, cd));
+            found.push(triangle(r, a, cd, ad, la));
+            found.push(triangle(r, b, cd, db, lb));
+            found.push(triangle(b, r, lb, db, cd));
+            break;
+        }
+        // Keep the section between the new vertex and the side it fell short of.
+        away = if sa < 0.0 { q2 } else { p2 };
+        if sa < 0.0 {
+            (q, q2) = (r, r2);
+        } else {
+            (p, p2) = (r, r2);
+        }
+        from = tri;
+    }
 }
 
 /// Distance at C across triangle A B C from known `da` at A and `db` at B, with |AB| = `c`,
