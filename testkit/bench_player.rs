@@ -409,7 +409,10 @@ fn ict_cloned() -> Result<Rig, BenchError> {
         ),
         ..Default::default()
     };
-    Ok(faplay::rig::load_rig(&request, &faplay::progress::no_progress)?)
+    Ok(faplay::rig::load_rig(
+        &request,
+        &faplay::progress::no_progress,
+    )?)
 }
 
 /// `n` frames in which every low-level FAP (3-68) is non-zero and changes every frame: each

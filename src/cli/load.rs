@@ -1,13 +1,27 @@
-//! Loading for every command: the rig (with a progress bar while cloning) and streams.
+//! Loading for every command: the rig, with a progress bar while it clones.
 
 use super::error::CliError;
 use super::progress_bar::ProgressBar;
-use faplay::rig::{Rig, RigRequest};
+use faplay::rig::{self, Rig, RigRequest};
+use std::path::Path;
 
-/// Loads the rig `request` names; cloning draws a bar on a terminal.
+/// Loads the rig `request` names; cloning draws a bar on a terminal (none when the head
+/// needs no cloning).
 pub fn load_rig(request: &RigRequest) -> Result<Rig, CliError> {
-    let bar = ProgressBar::new("cloning FATs");
-    let rig = faplay::rig::load_rig(request, &|p| bar.update(p));
+    let file = |p: &Path| {
+        p.file_name()
+            .map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into_owned())
+    };
+    let from = request
+        .source
+        .as_deref()
+        .map_or_else(|| rig::SONG_NAME.to_string(), file);
+    let onto = request
+        .head
+        .as_ref()
+        .map_or_else(|| rig::SONG_NAME.to_string(), |p| p.display().to_string());
+    let bar = ProgressBar::new(&format!("cloning FATs from {from} onto {onto}"));
+    let rig = rig::load_rig(request, &|p| bar.update(p));
     bar.finish();
     Ok(rig?)
 }

@@ -404,6 +404,17 @@ impl FeaturePoints {
         }
     }
 
+    /// The skin: the mesh most feature points lie on (ties: the earlier mesh).
+    pub fn skin_mesh(&self, head: &Head) -> usize {
+        let mut count = vec![0usize; head.meshes.len()];
+        for sp in self.points.values() {
+            count[sp.mesh] += 1;
+        }
+        (0..count.len())
+            .max_by_key(|&m| (count[m], std::cmp::Reverse(m)))
+            .unwrap_or(0)
+    }
+
     /// Labels missing among `required`.
     pub fn missing<'a>(&self, required: &[&'a str]) -> Vec<&'a str> {
         required
@@ -528,5 +539,19 @@ mod tests {
             sidecar_path(Path::new("a/head.glb")),
             PathBuf::from("a/head.glb.fp.json")
         );
+    }
+
+    #[test]
+    fn the_skin_is_the_mesh_most_points_lie_on_ties_the_earlier() {
+        let head = two_meshes();
+        let text = r#"{"feature_points": {"8.3": {"mesh": "skin", "vertex": 2},
+                      "8.4": {"mesh": "skin", "vertex": 0},
+                      "3.5": {"mesh": "eye", "vertex": 1}, "3.6": {"mesh": "eye", "vertex": 3}}}"#;
+        let mut fp = feature_points_from_json(text, "fp.json", &head)
+            .unwrap()
+            .points;
+        assert_eq!(fp.skin_mesh(&head), 0);
+        fp.points.remove(&Label::parse("8.4").unwrap());
+        assert_eq!(fp.skin_mesh(&head), 1);
     }
 }
