@@ -401,3 +401,184 @@ fn render_listen_never_writes_into_a_folder_holding_frames_without_force() {
     );
     assert_eq!(std::fs::read(&frame).unwrap(), b"an earlier take");
 }
+
+fn server_with_idle_timeout(idle_timeout: Duration) -> SocketServer {
+    SocketServer::bind(
+        "127.0.0.1:0".parse().unwrap(),
+        ServerOptions {
+            idle_timeout,
+            ..Default::default()
+        },
+    )
+    .unwrap()
+}
+
+/// Reads what the server sends until it closes the connection (bounded by `limit`).
+fn read_until_closed(s: &mut TcpStream, limit: Duration) -> String {
+    s.set_read_timeout(Some(limit)).unwrap();
+    let mut bytes = Vec::new();
+    let _ = s.read_to_end(&mut bytes);
+    String::from_utf8_lossy(&bytes).into_owned()
+}
+
+/// Silent, one byte (either protocol's first byte) and a trickle that never completes a line:
+/// each is told why and closed once `idle_timeout` passes without a complete line or frame.
+#[test]
+fn a_client_that_completes_nothing_is_told_and_closed_after_the_idle_timeout() {
+    const IDLE: Duration = Duration::from_millis(300);
+    let server = server_with_idle_timeout(IDLE);
+    let addr = server.local_addr();
+    let drain = server.events().clone();
+    std::thread::spawn(move || for _ in drain {});
+    let cases: [(&str, &[u8]); 4] = [
+        ("silent", b""),
+        ("one JSON byte", b"{"),
+        ("one .fap byte", b"0"),
+        ("trickle", b"1 "),
+    ];
+    for (what, first) in cases {
+        let mut s = TcpStream::connect(addr).unwrap();
+        let start = Instant::now();
+        s.write_all(first).unwrap();
+        if what == "trickle" {
+            // A byte every 50 ms, far quicker than the timeout, but never a line end.
+            while start.elapsed() < 3 * IDLE && s.write_all(b"0 ").is_ok() {
+                std::thread::sleep(Duration::from_millis(50));
+            }
+        }
+        let reply = read_until_closed(&mut s, Duration::from_secs(10));
+        let took = start.elapsed();
+        assert!(
+            reply.starts_with("error: idle") && reply.contains("0.3 s"),
+            "{what}: {reply:?}"
+        );
+        assert!(
+            took >= IDLE && took < Duration::from_secs(5),
+            "{what}: closed after {took:?}"
+        );
+    }
+    assert_eq!(server.stats().closed_idle, cases.len() as u64);
+}
+
+/// 300 connections that send nothing or one byte take every slot (256) and more, yet a
+/// well-behaved client that retries when told `server full` is served once the idle timeout
+/// frees a slot, and every frame it sends arrives, in order, though it sends them over longer
+/// than the timeout.
+#[test]
+fn silent_connections_cannot_lock_out_a_client_that_retries_when_the_server_is_full() {
+    const SILENT: usize = 300;
+    const FRAMES: usize = 10;
+    const IDLE: Duration = Duration::from_millis(500);
+    const GAP: Duration = Duration::from_millis(100);
+    let server = server_with_idle_timeout(IDLE);
+    let addr = server.local_addr();
+    let max_clients = ServerOptions::default().max_clients;
+    let mut events = Vec::new();
+    let deadline = Instant::now() + Duration::from_secs(20);
+    // Accepted or refused so far. Connecting is paced to stay within the listen backlog (128):
+    // a connection beyond it waits a second for a SYN-ACK retry, long after the first ones
+    // timed out, and the slots would never all be held at once.
+    let accounted = || {
+        let s = server.stats();
+        s.connections + s.refused
+    };
+    let mut wait_until_accounted = |n: usize| {
+        while accounted() < n as u64 && Instant::now() < deadline {
+            if let Ok(e) = server.events().recv_timeout(Duration::from_millis(1)) {
+                events.push(e);
+            }
+        }
+    };
+    let opened = Instant::now();
+    let mut silent = Vec::new();
+    for i in 0..SILENT {
+        wait_until_accounted(i.saturating_sub(32));
+        let mut s = TcpStream::connect(addr).unwrap();
+        match i % 3 {
+            0 => {}
+            1 => s.write_all(b"{").unwrap(),
+            _ => s.write_all(b"1").unwrap(),
+        }
+        silent.push(s);
+    }
+    wait_until_accounted(SILENT);
+    let setup = opened.elapsed();
+    let client = std::thread::spawn(move || {
+        let mut refusals = 0;
+        for _attempt in 0..200 {
+            let Ok(mut s) = TcpStream::connect(addr) else {
+                std::thread::sleep(Duration::from_millis(20));
+                continue;
+            };
+            // A refusal comes at once; silence means this connection is being served.
+            s.set_read_timeout(Some(Duration::from_millis(50))).unwrap();
+            let mut first = [0u8; 64];
+            if let Ok(n) = s.read(&mut first) {
+                let text = String::from_utf8_lossy(&first[..n]);
+                assert!(n == 0 || text.contains("server full"), "{text:?}");
+                refusals += 1;
+                std::thread::sleep(Duration::from_millis(20));
+                continue;
+            }
+            let mut sent = true;
+            for i in 0..FRAMES {
+                let line = format!("{{\"faps\": {{\"open_jaw\": {i}}}}}\n");
+                sent &= s.write_all(line.as_bytes()).is_ok();
+                std::thread::sleep(GAP);
+            }
+            let _ = s.shutdown(Shutdown::Write);
+            let reply = read_until_closed(&mut s, Duration::from_secs(10));
+            if reply.contains("server full") {
+                // Refused after all, later than the probe waited.
+                refusals += 1;
+                continue;
+            }
+            assert!(sent && reply.is_empty(), "served, yet {reply:?}");
+            return refusals;
+        }
+        panic!("never served in 200 attempts");
+    });
+    while !(client.is_finished()
+        && events
+            .iter()
+            .filter(|e| matches!(e, Event::Frame { .. }))
+            .count()
+            >= FRAMES)
+        && Instant::now() < deadline
+    {
+        if let Ok(e) = server.events().recv_timeout(Duration::from_millis(20)) {
+            events.push(e);
+        }
+    }
+    let refusals = client.join().unwrap();
+    let mut per_client: std::collections::HashMap<u64, Vec<f32>> = Default::default();
+    for e in &events {
+        if let Event::Frame { client, frame, .. } = e {
+            per_client
+                .entry(*client)
+                .or_default()
+                .push(frame.value(3).unwrap());
+        }
+    }
+    let sent: Vec<f32> = (0..FRAMES).map(|i| i as f32).collect();
+    assert_eq!(per_client.into_values().collect::<Vec<_>>(), vec![sent]);
+    // The lock-out really happened: the slots were still held when the client first tried
+    // (unless setting up took so long that the first silent ones had already timed out).
+    if setup < IDLE / 2 {
+        assert!(refusals > 0, "never told `server full` (setup {setup:?})");
+    } else {
+        println!("setup took {setup:?}: the client may have found a slot freed already");
+    }
+    // Every silent connection was closed by the server: idle or refused, never held.
+    for (i, s) in silent.iter_mut().enumerate() {
+        let reply = read_until_closed(s, Duration::from_secs(5));
+        assert!(
+            reply.starts_with("error: idle") || reply.starts_with("error: server full"),
+            "silent connection {i}: {reply:?}"
+        );
+    }
+    let stats = server.stats();
+    println!("{stats:?}, {refusals} refusals, setup {setup:?}");
+    assert!(stats.connections > max_clients as u64, "{stats:?}");
+    assert_eq!(stats.closed_idle, stats.connections - 1, "{stats:?}");
+}

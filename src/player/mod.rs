@@ -20,5 +20,6 @@ pub use send_stream::{SendReport, send_stream};
 pub use sink_png::{PngSink, existing_frames, frame_path, is_frame_name};
 pub use sink_video::{VideoSink, ffmpeg_available};
 pub use source_socket::{
-    Event, MAX_REPLY, ServerOptions, ServerStats, SocketError, SocketServer, parse_listen_addr,
+    DEFAULT_IDLE_TIMEOUT, Event, MAX_REPLY, ServerOptions, ServerStats, SocketError, SocketServer,
+    parse_listen_addr,
 };

@@ -8,6 +8,10 @@
 //! to that client only; replies have a write timeout, and a client that never reads them
 //! stops getting them (they are dropped), so it harms no one else.
 //!
+//! A client must keep completing lines (JSON) or frames (`.fap`): one that completes none for
+//! [`ServerOptions::idle_timeout`] is told why and closed, so silent or trickling connections
+//! cannot hold the `max_clients` slots forever.
+//!
 //! Memory per client is bounded whatever it sends: the socket's read buffer, one line of at
 //! most [`ServerOptions::max_line`] bytes (the `.fap` decoder caps its own at
 //! [`crate::fap::MAX_LINE_LEN`]), and one reply of at most [`MAX_REPLY`] bytes at a time.
@@ -15,12 +19,14 @@
 use crate::fap::{FapDecoder, FapFrame, decode_json_line};
 use crate::mpeg4;
 use crossbeam_channel::{Receiver, SendTimeoutError, Sender, bounded};
+use std::cell::Cell;
 use std::io::{self, BufRead, BufReader, Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream, ToSocketAddrs};
+use std::rc::Rc;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::thread::JoinHandle;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// What the server tells the player.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,6 +67,8 @@ pub struct ServerStats {
     pub replies_dropped: u64,
     /// Clients disconnected for sending `max_errors` errors.
     pub closed_for_errors: u64,
+    /// Clients disconnected for completing no line or frame in `idle_timeout`.
+    pub closed_idle: u64,
 }
 
 #[derive(Default)]
@@ -72,6 +80,7 @@ struct Counters {
     replies: AtomicU64,
     replies_dropped: AtomicU64,
     closed_for_errors: AtomicU64,
+    closed_idle: AtomicU64,
 }
 
 impl Counters {
@@ -89,6 +98,7 @@ impl Counters {
             replies: get(&self.replies),
             replies_dropped: get(&self.replies_dropped),
             closed_for_errors: get(&self.closed_for_errors),
+            closed_idle: get(&self.closed_idle),
         }
     }
 }
@@ -106,7 +116,20 @@ pub struct ServerOptions {
     pub reply_timeout: Duration,
     /// Errors after which a client is disconnected.
     pub max_errors: usize,
+    /// A client that completes no line (JSON) or frame (`.fap`) for this long is sent
+    /// `error: idle …` and closed, whether it sent nothing, one byte, or trickles a line that
+    /// never ends. [`Duration::ZERO`] means never (a trusted sender that may pause for good).
+    ///
+    /// The default, [`DEFAULT_IDLE_TIMEOUT`] (10 s), is hundreds of frame intervals for any
+    /// live stream (40 ms at 25 fps; even a 1 fps sender completes ten frames in it), so no
+    /// working sender comes near it, while a dead or silent peer frees its slot within
+    /// seconds: 256 connections opened and left silent lock others out for 10 s, not for good.
+    /// Someone typing JSON lines by hand (`nc HOST PORT`) may want it longer.
+    pub idle_timeout: Duration,
 }
+
+/// [`ServerOptions::idle_timeout`]'s default; see there for why 10 s.
+pub const DEFAULT_IDLE_TIMEOUT: Duration = Duration::from_secs(10);
 
 impl Default for ServerOptions {
     fn default() -> Self {
@@ -116,6 +139,7 @@ impl Default for ServerOptions {
             queue: 256,
             reply_timeout: Duration::from_millis(200),
             max_errors: 100,
+            idle_timeout: DEFAULT_IDLE_TIMEOUT,
         }
     }
 }
@@ -270,15 +294,61 @@ fn accept_loop(
     }
 }
 
-/// A socket reader that gives up (end of input) once `stop` is set, polling a read timeout.
+/// When one connection last completed a line or frame: its protocol loop marks progress, its
+/// reader fails once `timeout` has passed without any.
+struct Idle {
+    /// `None`: never.
+    timeout: Option<Duration>,
+    last: Cell<Instant>,
+    expired: Cell<bool>,
+}
+
+impl Idle {
+    fn new(timeout: Duration) -> Rc<Idle> {
+        Rc::new(Idle {
+            timeout: (!timeout.is_zero()).then_some(timeout),
+            last: Cell::new(Instant::now()),
+            expired: Cell::new(false),
+        })
+    }
+
+    /// A line or frame was completed (good or bad).
+    fn progress(&self) {
+        self.last.set(Instant::now());
+    }
+
+    fn check(&self) -> io::Result<()> {
+        match self.timeout {
+            Some(t) if self.last.get().elapsed() >= t => {
+                self.expired.set(true);
+                Err(io::Error::new(io::ErrorKind::TimedOut, "idle timeout"))
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// The socket's read timeout: the poll interval for `stop` and the idle deadline.
+    fn poll(&self) -> Duration {
+        let poll = Duration::from_millis(100);
+        self.timeout
+            .map_or(poll, |t| t.min(poll))
+            .max(Duration::from_millis(1))
+    }
+}
+
+/// A socket reader that gives up (end of input) once `stop` is set, polling a read timeout,
+/// and fails once the connection has been idle too long: checked before every read, so a
+/// client trickling bytes that never complete a line is caught as well as a silent one.
 struct StopAwareReader {
     stream: TcpStream,
     stop: Arc<AtomicBool>,
+    idle: Rc<Idle>,
 }
 
 impl Read for StopAwareReader {
     fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
         loop {
+            self.idle.check()?;
             match self.stream.read(buf) {
                 Err(e)
                     if matches!(
@@ -305,9 +375,15 @@ struct Replies {
 }
 
 impl Replies {
+    /// Answers a bad line or frame.
     fn error(&mut self, reason: &str) {
         self.errors += 1;
         Counters::add(&self.counters.errors);
+        self.send(reason);
+    }
+
+    /// Writes `error: <reason>` unless muted (best effort, within `reply_timeout`).
+    fn send(&mut self, reason: &str) {
         if self.muted {
             Counters::add(&self.counters.replies_dropped);
             return;
@@ -356,7 +432,8 @@ fn serve_client(
     counters: &Arc<Counters>,
     options: ServerOptions,
 ) {
-    let _ = stream.set_read_timeout(Some(Duration::from_millis(100)));
+    let idle = Idle::new(options.idle_timeout);
+    let _ = stream.set_read_timeout(Some(idle.poll()));
     let Ok(write_half) = stream.try_clone() else {
         return;
     };
@@ -389,6 +466,7 @@ fn serve_client(
     let mut reader = BufReader::new(StopAwareReader {
         stream,
         stop: stop.clone(),
+        idle: idle.clone(),
     });
     let first = match reader.fill_buf() {
         Ok(b) => b.first().copied(),
@@ -397,8 +475,15 @@ fn serve_client(
     let name = format!("tcp:{peer}");
     match first {
         None => {}
-        Some(b'{') => serve_json(client, &mut reader, &mut replies, &send, options),
-        Some(_) => serve_fap_text(client, reader, &name, &mut replies, &send, options),
+        Some(b'{') => serve_json(client, &mut reader, &idle, &mut replies, &send, options),
+        Some(_) => serve_fap_text(client, reader, &name, &idle, &mut replies, &send, options),
+    }
+    if idle.expired.get() {
+        Counters::add(&counters.closed_idle);
+        replies.send(&format!(
+            "idle: no complete line or frame in {} s; closing the connection",
+            options.idle_timeout.as_secs_f64()
+        ));
     }
     let _ = send(Event::Disconnected { client });
 }
@@ -419,13 +504,18 @@ fn serve_fap_text(
     client: u64,
     reader: BufReader<StopAwareReader>,
     name: &str,
+    idle: &Idle,
     replies: &mut Replies,
     send: &dyn Fn(Event) -> bool,
     options: ServerOptions,
 ) {
     let mut decoder = FapDecoder::new(reader, name.to_string());
     loop {
-        match decoder.next_frame() {
+        let next = decoder.next_frame();
+        if !matches!(&next, Err(e) if matches!(e.kind, crate::fap::FapErrorKind::Io(_))) {
+            idle.progress();
+        }
+        match next {
             Ok(Some(frame)) => match check_range(&frame) {
                 Ok(()) => {
                     if !send(Event::Frame {
@@ -459,6 +549,7 @@ fn serve_fap_text(
 fn serve_json(
     client: u64,
     reader: &mut BufReader<StopAwareReader>,
+    idle: &Idle,
     replies: &mut Replies,
     send: &dyn Fn(Event) -> bool,
     options: ServerOptions,
@@ -470,15 +561,20 @@ fn serve_json(
         line_no += 1;
         match read_bounded_line(reader, &mut line, options.max_line) {
             Ok(LineRead::End) => return,
-            Ok(LineRead::TooLong) => replies.error(&format!(
-                "line {line_no}: longer than {} bytes",
-                options.max_line
-            )),
+            Ok(LineRead::TooLong) => {
+                idle.progress();
+                replies.error(&format!(
+                    "line {line_no}: longer than {} bytes",
+                    options.max_line
+                ))
+            }
             Ok(LineRead::Line) => {
                 let text = String::from_utf8_lossy(&line);
+                // Blank lines are no progress: they cannot keep a connection open.
                 if text.trim().is_empty() {
                     continue;
                 }
+                idle.progress();
                 match decode_json_line(&text, number) {
                     Ok(j) => {
                         number += 1;
