@@ -263,11 +263,7 @@ fn render_writes_one_png_per_frame_at_the_stream_rate_or_at_fps() {
             "64x48",
         ];
         args.extend_from_slice(extra);
-        let out = common::faplay()
-            .args(&args)
-            .env("XDG_RUNTIME_DIR", std::env::temp_dir())
-            .output()
-            .unwrap();
+        let out = common::faplay().args(&args).output().unwrap();
         (
             out.status.code(),
             String::from_utf8_lossy(&out.stderr).to_string(),

@@ -12,7 +12,6 @@ use std::time::Duration;
 fn without_adapter(args: &[&str]) -> (Option<i32>, String) {
     let out = common::faplay()
         .args(args)
-        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
         .env("WGPU_BACKEND", "vulkan")
         .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
         .env("VK_DRIVER_FILES", "/nonexistent/icd.json")

@@ -22,7 +22,6 @@ fn start_listener(dir: &std::path::Path, extra: &[&str]) -> (Child, SocketAddr) 
     args.extend_from_slice(extra);
     let mut child = common::faplay()
         .args(&args)
-        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
@@ -390,7 +389,6 @@ fn render_listen_never_writes_into_a_folder_holding_frames_without_force() {
             "-o",
             dir.to_str().unwrap(),
         ])
-        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);

@@ -65,18 +65,52 @@ pub enum GpuError {
 }
 
 impl Gpu {
-    /// A headless device on the best adapter (`WGPU_BACKEND`, `WGPU_ADAPTER_NAME` respected).
+    /// A headless device on the best adapter (`WGPU_BACKEND`, `WGPU_ADAPTER_NAME` and
+    /// `WGPU_POWER_PREF` respected), on an instance that touches no window system.
+    ///
+    /// wgpu's own Vulkan instance enables every surface extension the loader offers (Xlib, XCB,
+    /// Wayland). Mesa's implicit `VK_LAYER_MESA_device_select` layer sees those and, in
+    /// `vkEnumeratePhysicalDevices`, connects to the Wayland and X displays to find the GPU
+    /// behind them: without a display that is libwayland's `error: XDG_RUNTIME_DIR is invalid
+    /// or not set in the environment.` on stderr (twice, one per call), and with one it is a
+    /// needless connection to the X server. Offscreen work needs no surface, so the Vulkan
+    /// instance here is made without the window-system extensions; the other backends (GL) get
+    /// no display handle, which puts EGL on its surfaceless platform.
     pub fn headless() -> Result<Gpu, GpuError> {
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+        let desc = wgpu::InstanceDescriptor {
             backends: wgpu::Backends::from_env()
                 .unwrap_or(wgpu::Backends::PRIMARY | wgpu::Backends::GL),
             ..wgpu::InstanceDescriptor::new_without_display_handle()
-        });
-        let adapter = pollster::block_on(wgpu::util::initialize_adapter_from_env_or_default(
-            &instance, None,
-        ))
-        .map_err(|e| GpuError::NoAdapter(e.to_string()))?;
-        Self::from_adapter(instance, adapter)
+        };
+        let by_name = std::env::var_os("WGPU_ADAPTER_NAME").is_some();
+        // Vulkan first (it is what wgpu prefers when both have an adapter), the rest only when
+        // Vulkan has none (or not the named one), made lazily.
+        let mut instances: Vec<wgpu::Instance> = Vec::new();
+        if desc.backends.contains(wgpu::Backends::VULKAN) {
+            instances.extend(headless_vulkan_instance(&desc));
+        }
+        let mut others = Some(desc.backends - wgpu::Backends::VULKAN).filter(|b| !b.is_empty());
+        let mut last_error = String::from("no backend enabled");
+        // The named adapter on any instance before the default adapter of the first.
+        let passes: &[bool] = if by_name { &[true, false] } else { &[false] };
+        for &named in passes {
+            let mut i = 0;
+            loop {
+                if i == instances.len() {
+                    let Some(backends) = others.take() else { break };
+                    instances.push(wgpu::Instance::new(wgpu::InstanceDescriptor {
+                        backends,
+                        ..wgpu::InstanceDescriptor::new_without_display_handle()
+                    }));
+                }
+                match pick_adapter(&instances[i], named) {
+                    Ok(adapter) => return Self::from_adapter(instances.swap_remove(i), adapter),
+                    Err(e) => last_error = e,
+                }
+                i += 1;
+            }
+        }
+        Err(GpuError::NoAdapter(last_error))
     }
 
     /// A device on `adapter` with the adapter's own limits (wgpu's defaults cap buffers at
@@ -186,5 +220,80 @@ impl Gpu {
         polled
             .map(|_| ())
             .map_err(|e| GpuError::Wgpu(e.to_string()))
+    }
+}
+
+/// `WGPU_ADAPTER_NAME`'s adapter on `instance` when `named`, else its default adapter.
+fn pick_adapter(instance: &wgpu::Instance, named: bool) -> Result<wgpu::Adapter, String> {
+    let found = if named {
+        pollster::block_on(wgpu::util::initialize_adapter_from_env(instance, None))
+    } else {
+        pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::from_env().unwrap_or_default(),
+            ..Default::default()
+        }))
+    };
+    found.map_err(|e| e.to_string())
+}
+
+/// Instance extensions for presenting to a window system: surfaces (`VK_KHR_surface`,
+/// `VK_KHR_xlib_surface`, `…_xcb_…`, `…_wayland_…`), displays (`VK_KHR_display`, DRM leases)
+/// and swapchain colour spaces, which need `VK_KHR_surface`.
+fn is_window_system_extension(name: &std::ffi::CStr) -> bool {
+    let name = name.to_bytes();
+    let has = |part: &[u8]| name.windows(part.len()).any(|w| w == part);
+    has(b"_surface") || has(b"_display") || has(b"_swapchain")
+}
+
+/// A Vulkan-only instance without window-system extensions (see [`Gpu::headless`]); `None`
+/// when there is no Vulkan (no loader or no driver), left to the other backends.
+fn headless_vulkan_instance(desc: &wgpu::InstanceDescriptor) -> Option<wgpu::Instance> {
+    let hal_desc = wgpu::hal::InstanceDescriptor {
+        name: "faplay headless",
+        flags: desc.flags,
+        memory_budget_thresholds: desc.memory_budget_thresholds,
+        backend_options: desc.backend_options.clone(),
+        telemetry: None,
+        display: None,
+    };
+    let drop_window_system: Box<wgpu::hal::vulkan::CreateInstanceCallback> =
+        Box::new(|args| args.extensions.retain(|e| !is_window_system_extension(e)));
+    // SAFETY: the callback removes only window-system extensions. wgpu-hal checks each of
+    // them (`shared.extensions.contains`) before the surface calls that need it, and this
+    // instance never makes a surface; nothing else it does depends on them.
+    let hal = unsafe {
+        wgpu::hal::vulkan::Instance::init_with_callback(&hal_desc, Some(drop_window_system))
+    }
+    .ok()?;
+    // The flags match: wgpu-core gives a hal instance `InstanceFlags::default()`, as `desc`.
+    // SAFETY: `hal` is a valid Vulkan instance just made, and wgpu owns it from here.
+    Some(unsafe { wgpu::Instance::from_hal::<wgpu::hal::api::Vulkan>(hal) })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::is_window_system_extension as ws;
+
+    #[test]
+    fn window_system_extensions_are_told_from_the_rest() {
+        for e in [
+            c"VK_KHR_surface",
+            c"VK_KHR_xlib_surface",
+            c"VK_KHR_xcb_surface",
+            c"VK_KHR_wayland_surface",
+            c"VK_KHR_display",
+            c"VK_EXT_acquire_drm_display",
+            c"VK_KHR_get_display_properties2",
+            c"VK_EXT_swapchain_colorspace",
+        ] {
+            assert!(ws(e), "{e:?}");
+        }
+        for e in [
+            c"VK_KHR_get_physical_device_properties2",
+            c"VK_EXT_debug_utils",
+            c"VK_KHR_portability_enumeration",
+        ] {
+            assert!(!ws(e), "{e:?}");
+        }
     }
 }

@@ -51,11 +51,7 @@ pub fn faplay() -> std::process::Command {
 
 /// Runs `faplay args…` and returns (exit code, stdout, stderr), whatever the outcome.
 pub fn faplay_output(args: &[&str]) -> (i32, String, String) {
-    let out = faplay()
-        .args(args)
-        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
-        .output()
-        .unwrap();
+    let out = faplay().args(args).output().unwrap();
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),
@@ -63,14 +59,10 @@ pub fn faplay_output(args: &[&str]) -> (i32, String, String) {
     )
 }
 
-/// Runs `faplay args…` (lavapipe's runtime-dir warning silenced), asserts it succeeded, and
+/// Runs `faplay args…`, asserts it succeeded, and
 /// returns its standard error.
 pub fn faplay_ok(args: &[&str]) -> String {
-    let out = faplay()
-        .args(args)
-        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
-        .output()
-        .unwrap();
+    let out = faplay().args(args).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(out.status.success(), "faplay {args:?}: {err}");
     err
@@ -78,10 +70,6 @@ pub fn faplay_ok(args: &[&str]) -> String {
 
 /// A headless GPU for tests (lavapipe on CI); fails with the install hint when there is none.
 pub fn gpu() -> faplay::gpu::Gpu {
-    // Only silences lavapipe's warning about a missing runtime dir; set before any thread reads it.
-    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
-        unsafe { std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir()) };
-    }
     faplay::gpu::Gpu::headless().unwrap_or_else(|e| panic!("{e}"))
 }
 
