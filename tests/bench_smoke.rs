@@ -1,5 +1,6 @@
 //! `faplay bench` on lavapipe: the quick preset runs end to end and reports its three heads
-//! (Song, Song subdivided, ICT-FaceKit cloned with every FAP active) with positive numbers. No timing thresholds: CI machines vary. The full benchmark is `--ignored`.
+//! (Song, Song subdivided, ICT-FaceKit cloned with every FAP active) with positive numbers. No timing thresholds: CI machines vary. The full benchmark is
+//! `cargo bench --bench full_bench`.
 mod common;
 
 use faplay::bench::{BenchOptions, run_bench};
@@ -50,13 +51,4 @@ fn quick_bench_reports_every_head_with_positive_numbers() {
     ] {
         assert!(text.contains(s), "{s:?} missing from\n{text}");
     }
-}
-
-/// The full benchmark: `cargo test --release --test bench_smoke -- --ignored --nocapture`.
-#[test]
-#[ignore = "a benchmark (about a minute in release), not a test"]
-fn full_bench_prints_the_table() {
-    let gpu = common::gpu();
-    let report = run_bench(&gpu, &BenchOptions::default()).unwrap();
-    println!("{report}");
 }

@@ -214,9 +214,8 @@ fn golden_neutral_frame_of_the_bundled_head() {
 fn jaw_open_changes_the_mouth_and_leaves_the_forehead() {
     let s = scene(256);
     let neutral = s.render(&[0.0; 68]);
-    let mut v = [0.0; 68];
-    v[2] = 800.0; // open_jaw
-    v[4] = -600.0; // raise_b_midlip down: the lips part
+    // raise_b_midlip down: the lips part.
+    let v = common::fap_values(&[("open_jaw", 800.0), ("raise_b_midlip", -600.0)]);
     let open = s.render(&v);
     let (chin, mouth, brow) = (s.pixel_of("2.1"), s.pixel_of("2.3"), s.pixel_of("4.3"));
     let forehead = (brow.0, brow.1 - 12);
@@ -243,8 +242,8 @@ fn head_yaw_moves_the_silhouette() {
             .collect()
     };
     let neutral = mask(&s.render(&[0.0; 68]));
-    let mut v = [0.0; 68];
-    v[48] = 35000.0; // head_yaw 0.35 rad to the face's left
+    // 0.35 rad to the face's left.
+    let v = common::fap_values(&[("head_yaw", 35000.0)]);
     let turned = mask(&s.render(&v));
     let changed = neutral.iter().zip(&turned).filter(|(a, b)| a != b).count();
     assert!(changed > 200, "only {changed} silhouette pixels changed");

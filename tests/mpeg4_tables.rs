@@ -7,6 +7,12 @@ use faplay::mpeg4::{FAPS, FEATURE_POINTS, FapuKind, fap_by_name};
 fn fap_table_agrees_with_csv() {
     let rows = common::read_csv(&common::repo("assets/mpeg4/fap_table.csv"));
     assert_eq!(rows.len(), 68);
+    // Numbered 1 to 68 in order, in the CSV and in code, so FAPS[n - 1] is FAP n.
+    let numbers: Vec<u8> = (1..=68).collect();
+    let csv_numbers: Vec<u8> = rows.iter().map(|r| r["fap"].parse().unwrap()).collect();
+    assert_eq!(csv_numbers, numbers);
+    assert_eq!(FAPS.iter().map(|f| f.number).collect::<Vec<_>>(), numbers);
+    let mut clashes: Vec<u8> = Vec::new();
     for (row, f) in rows.iter().zip(FAPS.iter()) {
         let n: u8 = row["fap"].parse().unwrap();
         assert_eq!(f.number, n);
@@ -45,10 +51,27 @@ fn fap_table_agrees_with_csv() {
         assert_eq!(f.quant_step.to_string(), row["quant_step"]);
         let alias = &row["bifs_field_name_if_different"];
         assert_eq!(f.bifs_alias.unwrap_or(""), alias.as_str());
+        // Its name looks up this very FAP, and so does its BIFS alias where it has one.
+        assert_eq!(fap_by_name(f.name).map(|g| g.number), Some(n), "{}", f.name);
         if !alias.is_empty() {
-            assert_ne!(fap_by_name(alias).unwrap().number, 0);
+            // Names win where BIFS reuses another FAP's name (53 and 54 take 6's and 7's).
+            let owner = FAPS.iter().find(|g| g.name == alias.as_str());
+            if owner.is_some() {
+                clashes.push(n);
+            }
+            let want = owner.map_or(n, |g| g.number);
+            assert_eq!(
+                fap_by_name(alias).map(|g| g.number),
+                Some(want),
+                "alias {alias}"
+            );
         }
     }
+    assert_eq!(
+        clashes,
+        [53, 54],
+        "FAPs whose BIFS name is another FAP's name"
+    );
 }
 
 #[test]

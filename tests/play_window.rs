@@ -1,6 +1,7 @@
 //! The real-time window on a real X display: Xvfb when there is no DISPLAY. Each test that
 //! needs a fresh process (winit allows one event loop per process, and DISPLAY must be set or
 //! removed before anything starts) runs itself again as a child.
+mod common;
 
 use faplay::fap::{FapFrame, FapHeader, FapStream, MaskedPolicy, Timeline};
 use faplay::gpu::Camera;
@@ -54,11 +55,6 @@ fn run_child(test: &str, xvfb: bool, remove_display: bool) {
     );
 }
 
-fn have(program: &str) -> bool {
-    std::env::var_os("PATH")
-        .is_some_and(|path| std::env::split_paths(&path).any(|dir| dir.join(program).is_file()))
-}
-
 fn display_set() -> bool {
     std::env::var_os("DISPLAY").is_some_and(|d| !d.is_empty())
 }
@@ -90,19 +86,13 @@ fn jaw_timeline() -> Timeline {
 fn the_window_plays_and_shows_the_face() {
     let name = "the_window_plays_and_shows_the_face";
     if std::env::var_os(INNER).is_none() {
-        if std::env::var("FAPLAY_NO_WINDOW_TEST").is_ok_and(|v| v == "1") {
-            eprintln!("FAPLAY_NO_WINDOW_TEST=1: window test skipped");
-            return;
-        }
         if display_set() {
             return run_child(name, false, false);
         }
-        assert!(
-            have("xvfb-run"),
-            "the window test needs an X display: install Xvfb \
-             (`sudo apt-get install -y --no-install-recommends xvfb xauth`), set DISPLAY, \
-             or set FAPLAY_NO_WINDOW_TEST=1 to skip it"
-        );
+        // Without a display it runs under Xvfb (`xvfb xauth`, which scripts/setup installs).
+        if !common::require_tool("xvfb-run") {
+            return;
+        }
         return run_child(name, true, false);
     }
     assert!(display_set(), "inner run without DISPLAY");

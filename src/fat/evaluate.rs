@@ -95,6 +95,11 @@ mod tests {
     use crate::head::Mesh;
     use crate::mpeg4::Fapu;
 
+    /// A FAP's number from its name: the tests say which FAP, not an index.
+    fn fap(name: &str) -> u8 {
+        crate::mpeg4::fap_by_name(name).unwrap().number
+    }
+
     fn setup() -> (Head, Fat) {
         let mesh = Mesh::new("m", vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]);
         let head = Head {
@@ -113,7 +118,7 @@ mod tests {
             meshes: vec![
                 // open_jaw, piecewise: 0.001 per MNS up to 100, then 0.003.
                 FaceDefMesh {
-                    fap: 3,
+                    fap: fap("open_jaw"),
                     mesh: 0,
                     interval_borders: vec![0.0, 100.0],
                     vertices: vec![1],
@@ -125,7 +130,7 @@ mod tests {
                 },
             ],
             transforms: vec![FaceDefTransform {
-                fap: 49,
+                fap: fap("head_yaw"),
                 meshes: vec![1],
                 kind: TransformKind::Rotation {
                     axis: Vec3::Y,
@@ -140,7 +145,7 @@ mod tests {
     fn piecewise_linear_displacement_uses_fapu() {
         let (head, fat) = setup();
         let mut values = [0.0; NUM_FAPS];
-        values[2] = 150.0;
+        values[fap("open_jaw") as usize - 1] = 150.0;
         let posed = pose_once(&head, &fat, &values);
         // 100·2·0.001 + 50·2·0.003 = 0.5 down.
         assert!(
@@ -151,7 +156,7 @@ mod tests {
         assert_eq!(posed[0][0], Vec3::ZERO);
         assert_eq!(
             posed[1], head.meshes[1].positions,
-            "FAP 3 has no entry on mesh 1"
+            "open_jaw has no entry on mesh 1"
         );
     }
 
@@ -159,7 +164,7 @@ mod tests {
     fn rotation_in_angle_units_turns_x_towards_minus_z() {
         let (head, fat) = setup();
         let mut values = [0.0; NUM_FAPS];
-        values[48] = std::f32::consts::FRAC_PI_2 / 1e-5; // a quarter turn in AU
+        values[fap("head_yaw") as usize - 1] = std::f32::consts::FRAC_PI_2 / 1e-5; // a quarter turn in AU
         let posed = pose_once(&head, &fat, &values);
         assert!(
             (posed[1][1] - Vec3::new(0.0, 0.0, -1.0)).length() < 1e-4,

@@ -108,31 +108,3 @@ impl Drop for VideoSink {
         let _ = std::fs::remove_file(&self.partial);
     }
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_video_abandoned_midway_leaves_the_old_file_and_no_partial() {
-        if !ffmpeg_available() {
-            eprintln!("skipped: no ffmpeg on PATH");
-            return;
-        }
-        let dir = std::env::temp_dir().join(format!("faplay-video-drop-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        let out = dir.join("take.mp4");
-        std::fs::write(&out, b"the good take").unwrap();
-        let mut sink = VideoSink::start(&out, 16, 16, 25.0).unwrap();
-        sink.push(&image::RgbaImage::new(16, 16)).unwrap();
-        drop(sink);
-        assert_eq!(std::fs::read(&out).unwrap(), b"the good take");
-        assert_eq!(
-            std::fs::read_dir(&dir).unwrap().count(),
-            1,
-            "no partial left"
-        );
-        std::fs::remove_dir_all(&dir).unwrap();
-    }
-}

@@ -68,6 +68,43 @@ pub fn faplay_ok(args: &[&str]) -> String {
     err
 }
 
+/// Whether `program` is a file in a PATH folder.
+pub fn on_path(program: &str) -> bool {
+    std::env::var_os("PATH")
+        .is_some_and(|path| std::env::split_paths(&path).any(|dir| dir.join(program).is_file()))
+}
+
+/// Whether a test's external `tool` (ffmpeg, xvfb-run) is there to use. Without it the test is
+/// skipped, loudly, on a developer's machine; under CI (`CI` set) that is a failure instead,
+/// since scripts/setup installs every such tool.
+pub fn require_tool(tool: &str) -> bool {
+    if on_path(tool) {
+        return true;
+    }
+    assert!(
+        std::env::var_os("CI").is_none(),
+        "{tool} is not on PATH, and under CI a test may not skip for it: scripts/setup installs it"
+    );
+    // Straight to stderr, past the test harness's capture, so the skip shows in a passing run.
+    use std::io::Write;
+    let _ = writeln!(
+        std::io::stderr(),
+        "SKIPPED: {tool} is not on PATH (scripts/setup installs it); this test did not run"
+    );
+    false
+}
+
+/// The 68 FAP values of one frame, zero but for `named` (FAP names as in the MPEG-4 table:
+/// `fap_values(&[("open_jaw", 800.0)])`), so tests say which FAP rather than an index.
+pub fn fap_values(named: &[(&str, f32)]) -> [f32; 68] {
+    let mut v = [0.0; 68];
+    for &(name, value) in named {
+        let fap = faplay::mpeg4::fap_by_name(name).unwrap_or_else(|| panic!("no FAP {name:?}"));
+        v[fap.number as usize - 1] = value;
+    }
+    v
+}
+
 /// A headless GPU for tests (lavapipe on CI); fails with the install hint when there is none.
 pub fn gpu() -> faplay::gpu::Gpu {
     faplay::gpu::Gpu::headless().unwrap_or_else(|e| panic!("{e}"))
@@ -83,20 +120,28 @@ pub fn gpu_with_limits(limits: impl FnOnce(wgpu::Limits) -> wgpu::Limits) -> fap
 
 /// Compares `actual` with the golden PNG at `golden`: passes when at most `max_bad_fraction`
 /// of pixels differ by more than `channel_tolerance` in any channel. On failure writes
-/// `<golden>-actual.png` and `<golden>-difference.png` beside it. Set FAPLAY_BLESS=1 to
-/// (re)write the golden image.
+/// `<golden>-actual.png` and `<golden>-difference.png` beside it. A missing golden image is a
+/// failure too (with `-actual.png` written); only FAPLAY_BLESS=1 (re)writes golden images.
 pub fn assert_golden(
     actual: &image::RgbaImage,
     golden: &Path,
     channel_tolerance: u8,
     max_bad_fraction: f64,
 ) {
-    if std::env::var_os("FAPLAY_BLESS").is_some()
-        || !golden.exists() && std::env::var_os("CI").is_none()
-    {
+    let stem = golden.with_extension("");
+    let actual_path = PathBuf::from(format!("{}-actual.png", stem.display()));
+    if std::env::var("FAPLAY_BLESS").is_ok_and(|v| v == "1") {
         actual.save(golden).unwrap();
-        eprintln!("wrote golden image {}", golden.display());
+        eprintln!("FAPLAY_BLESS=1: wrote golden image {}", golden.display());
         return;
+    }
+    if !golden.exists() {
+        actual.save(&actual_path).unwrap();
+        panic!(
+            "{}: no golden image; wrote {} (look at it, then FAPLAY_BLESS=1 makes it the golden)",
+            golden.display(),
+            actual_path.display()
+        );
     }
     let want = image::open(golden)
         .unwrap_or_else(|e| panic!("{}: {e}", golden.display()))
@@ -128,8 +173,6 @@ pub fn assert_golden(
     }
     let fraction = bad as f64 / (want.width() * want.height()) as f64;
     if fraction > max_bad_fraction {
-        let stem = golden.with_extension("");
-        let actual_path = PathBuf::from(format!("{}-actual.png", stem.display()));
         let diff_path = PathBuf::from(format!("{}-difference.png", stem.display()));
         actual.save(&actual_path).unwrap();
         diff.save(&diff_path).unwrap();

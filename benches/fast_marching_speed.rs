@@ -1,5 +1,7 @@
-//! Speed of surface distances on a dense head, in release mode:
-//! `cargo test --release --test fast_marching_speed -- --ignored --nocapture`.
+//! Speed of surface distances on a dense head: `cargo bench --bench fast_marching_speed`
+//! (release mode). Prints each measurement; its checks are PASS/FAIL lines, and a failed one
+//! makes the exit status non-zero. It has no timing targets (machines vary): the checks are
+//! that the fast-marching rows cover every vertex.
 
 use faplay::clone::{CloneOptions, Distance, EdgeGraph, FastMarching, clone_fat};
 use faplay::head::{Head, SurfacePoint};
@@ -31,9 +33,20 @@ fn dense_song() -> faplay::rig::Rig {
     faplay::bench::subdivide_rig(&song, 250_000)
 }
 
-#[test]
-#[ignore = "a benchmark: seconds in release mode"]
-fn surface_distance_rows_on_a_dense_head() {
+/// One check's PASS/FAIL line; returns whether it passed.
+fn report(pass: bool, what: &str) -> bool {
+    println!("{} {what}", if pass { "PASS" } else { "FAIL" });
+    pass
+}
+
+fn main() {
+    let ok = surface_distance_rows_on_a_dense_head();
+    clone_fat_on_a_dense_head();
+    std::process::exit(if ok { 0 } else { 1 });
+}
+
+fn surface_distance_rows_on_a_dense_head() -> bool {
+    let mut ok = true;
     let dense = dense_song();
     let skin = &dense.head.meshes[dense.skin];
     let positions = skin.head_positions();
@@ -55,19 +68,22 @@ fn surface_distance_rows_on_a_dense_head() {
         });
         t += step;
     }
-    eprintln!(
+    println!(
         "skin: {} vertices, {} triangles; {} rows, no cutoff",
         skin.positions.len(),
         skin.triangles.len(),
         points.len()
     );
     let (fm, took) = timed(|| FastMarching::new(&positions, &skin.triangles));
-    eprintln!("  rings: {took}");
+    println!("  rings: {took}");
     for threads in [1, 2] {
         let (rows, took) =
             timed(|| fm.rows_from(skin, &positions, &points, f32::INFINITY, threads));
-        eprintln!("  fast marching, {threads} thread(s): {took}");
-        assert!(rows.iter().all(|r| r.len() == positions.len()));
+        println!("  fast marching, {threads} thread(s): {took}");
+        ok &= report(
+            rows.iter().all(|r| r.len() == positions.len()),
+            &format!("fast marching, {threads} thread(s): every row covers every vertex"),
+        );
     }
     let (_, took) = timed(|| {
         let graph = EdgeGraph::new(&positions, &skin.triangles);
@@ -75,11 +91,10 @@ fn surface_distance_rows_on_a_dense_head() {
             std::hint::black_box(graph.distances_from(skin, &positions, sp, f32::INFINITY));
         }
     });
-    eprintln!("  edge paths (before), 1 thread: {took}");
+    println!("  edge paths (before), 1 thread: {took}");
+    ok
 }
 
-#[test]
-#[ignore = "a benchmark: seconds in release mode"]
 fn clone_fat_on_a_dense_head() {
     let dense = dense_song();
     let skin = &dense.head.meshes[dense.skin];
@@ -99,7 +114,7 @@ fn clone_fat_on_a_dense_head() {
             ..Default::default()
         };
         let (report, took) = timed(|| clone_fat(&dense, &target, &fp, &options).unwrap().1);
-        eprintln!(
+        println!(
             "  clone_fat, {distance:?} distance ({} pairs, {} skin vertices): {took}",
             report.pairs.len(),
             skin.positions.len()
