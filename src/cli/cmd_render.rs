@@ -66,16 +66,16 @@ pub struct RenderArgs {
 #[derive(Debug, Args, Clone)]
 pub struct LiveArgs {
     /// With --listen: close a client that has not completed a line or a .fap frame for this
-    /// many seconds, so silent connections cannot hold every slot.
+    /// many seconds (default 10; 0: never), so silent connections cannot hold every slot.
     #[arg(long, value_name = "SECONDS", requires = "listen", value_parser = parse_value::seconds)]
     pub client_timeout: Option<Duration>,
 }
 
 impl LiveArgs {
     pub fn server_options(&self) -> ServerOptions {
-        let options = ServerOptions::default();
-        if let Some(_t) = self.client_timeout {
-            // MERGE: options.idle_timeout = t; (socket-tests branch)
+        let mut options = ServerOptions::default();
+        if let Some(t) = self.client_timeout {
+            options.idle_timeout = t;
         }
         options
     }

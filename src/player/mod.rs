@@ -28,5 +28,6 @@ pub use sink_video::{VideoSink, ffmpeg_available};
 #[cfg(feature = "window")]
 pub use sink_window::{PlayError, PlayJob, PlayStats, play_window, play_window_stats};
 pub use source_socket::{
-    Event, MAX_REPLY, ServerOptions, ServerStats, SocketError, SocketServer, parse_listen_addr,
+    DEFAULT_IDLE_TIMEOUT, Event, MAX_REPLY, ServerOptions, ServerStats, SocketError, SocketServer,
+    parse_listen_addr,
 };
