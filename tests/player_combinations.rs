@@ -2,54 +2,16 @@
 //! input recorded to a video, and a window that records what it shows to a video.
 mod common;
 
-use std::io::{BufRead, BufReader, Write};
-use std::net::{SocketAddr, TcpStream};
-use std::process::{Child, Stdio};
+use std::io::Write;
+use std::net::TcpStream;
 use std::time::{Duration, Instant};
-
-/// Starts `faplay ARGS` and returns it with the address it printed after "listening on ".
-fn start_listening(args: &[&str]) -> (Child, SocketAddr) {
-    let mut child = common::faplay()
-        .args(args)
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut err = BufReader::new(child.stderr.take().unwrap());
-    let mut line = String::new();
-    loop {
-        line.clear();
-        assert!(
-            err.read_line(&mut line).unwrap() > 0,
-            "faplay exited before listening"
-        );
-        if let Some(rest) = line.strip_prefix("listening on ") {
-            let addr = rest.split_whitespace().next().unwrap().parse().unwrap();
-            std::thread::spawn(move || for _ in err.lines() {});
-            return (child, addr);
-        }
-    }
-}
-
-fn wait(mut child: Child, limit: Duration) -> i32 {
-    let deadline = Instant::now() + limit;
-    loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            return s.code().unwrap_or(-1);
-        }
-        if Instant::now() > deadline {
-            let _ = child.kill();
-            panic!("faplay did not stop within {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
 
 #[test]
 fn socket_to_video_records_live_input_at_the_wall_clock_rate() {
     let dir = common::scratch("socket-video");
     let frames = dir.join("frames");
     let video = dir.join("live.mp4");
-    let (child, addr) = start_listening(&[
+    let (child, addr) = common::spawn_listening(&[
         "render",
         "--listen",
         "127.0.0.1:0",
@@ -80,7 +42,7 @@ fn socket_to_video_records_live_input_at_the_wall_clock_rate() {
         }
     }
     drop(s);
-    assert_eq!(wait(child, Duration::from_secs(60)), 0);
+    assert_eq!(common::wait_exit(child, Duration::from_secs(60)), 0);
     assert_eq!(common::probe_video(&video), "64,64,25/1,12");
     assert_eq!(faplay::player::existing_frames(&frames), 12, "both sinks");
     // An open jaw shows: the recorded frames are not all the same picture.

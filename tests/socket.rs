@@ -3,9 +3,9 @@
 mod common;
 
 use faplay::player::{Event, ServerOptions, SocketServer};
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{Read, Write};
 use std::net::{Shutdown, SocketAddr, TcpStream};
-use std::process::{Child, Stdio};
+use std::process::Child;
 use std::time::{Duration, Instant};
 
 /// Starts `faplay render --listen 0 …` and returns it with the address it printed.
@@ -20,41 +20,11 @@ fn start_listener(dir: &std::path::Path, extra: &[&str]) -> (Child, SocketAddr) 
         "64x64",
     ];
     args.extend_from_slice(extra);
-    let mut child = common::faplay()
-        .args(&args)
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut err = BufReader::new(child.stderr.take().unwrap());
-    let mut line = String::new();
-    let deadline = Instant::now() + Duration::from_secs(60);
-    while Instant::now() < deadline {
-        line.clear();
-        if err.read_line(&mut line).unwrap() == 0 {
-            panic!("faplay exited before listening");
-        }
-        if let Some(rest) = line.strip_prefix("listening on ") {
-            let addr: SocketAddr = rest.split_whitespace().next().unwrap().parse().unwrap();
-            // Keep draining stderr so the child never blocks on a full pipe.
-            std::thread::spawn(move || for _ in err.lines() {});
-            return (child, addr);
-        }
-    }
-    panic!("no 'listening on' line");
+    common::spawn_listening(&args)
 }
 
-fn wait(mut child: Child, limit: Duration) -> i32 {
-    let deadline = Instant::now() + limit;
-    loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            return s.code().unwrap_or(-1);
-        }
-        if Instant::now() > deadline {
-            let _ = child.kill();
-            panic!("faplay did not stop within {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
+fn wait(child: Child, limit: Duration) -> i32 {
+    common::wait_exit(child, limit)
 }
 
 #[test]
