@@ -109,9 +109,8 @@ mod tests {
             }],
         };
         let csr = FatCsr::build(&head, &fat);
-        let mut values = [0.0; NUM_FAPS];
-        values[2] = 170.0;
-        values[48] = 12345.0;
+        let values =
+            faplay::mpeg4::fap_vector(&[("open_jaw", 170.0), ("head_yaw", 12345.0)]).unwrap();
         let one = pose(&head, &fat, &csr, &values);
         for threads in [0, 1, 2, 3, 64] {
             assert_eq!(

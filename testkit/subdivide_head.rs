@@ -451,9 +451,8 @@ mod tests {
         assert_eq!(def.vertices.len(), 2 + 4);
 
         // So every pose interpolates linearly along the edge.
-        let mut values: FapValues = [0.0; NUM_FAPS];
-        values[2] = -70.0;
-        values[3] = 33.0;
+        let values: FapValues =
+            faplay::mpeg4::fap_vector(&[("open_jaw", -70.0), ("lower_t_midlip", 33.0)]).unwrap();
         let posed = pose_once(&s.head, &s.fat, &values);
         let p = &posed[0];
         let mean = (p[0] + p[1]) * 0.5;

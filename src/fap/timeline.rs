@@ -223,8 +223,10 @@ mod tests {
         // back into 4.
         let frames = [frame(0, &[(4, 1.0)]), frame(1, &[(4, 0.0)])];
         let v = resolve(&frames, MaskedPolicy::Hold, true);
-        assert_eq!((v[0][3], v[0][50]), (1.0, 1.0));
-        assert_eq!((v[1][3], v[1][50]), (0.0, 0.0));
+        let slot = |n| crate::mpeg4::fap_slot(n).unwrap();
+        let (inner, outer) = (slot("lower_t_midlip"), slot("lower_t_midlip_o"));
+        assert_eq!((v[0][inner], v[0][outer]), (1.0, 1.0));
+        assert_eq!((v[1][inner], v[1][outer]), (0.0, 0.0));
     }
 
     #[test]

@@ -26,6 +26,22 @@ pub fn fap_by_name(name: &str) -> Option<&'static FapInfo> {
         .or_else(|| FAPS.iter().find(|f| f.bifs_alias == Some(lower.as_str())))
 }
 
+/// Where a FAP sits in a FAP vector (`[f32; NUM_FAPS]`, FAP n at n − 1), by any name
+/// [`fap_by_name`] takes.
+pub fn fap_slot(name: &str) -> Option<usize> {
+    fap_by_name(name).map(|f| f.number as usize - 1)
+}
+
+/// A FAP vector with the named FAPs set (values in each FAP's FAPU), the others 0; `None`
+/// when a name is no FAP.
+pub fn fap_vector(named: &[(&str, f32)]) -> Option<[f32; NUM_FAPS]> {
+    let mut v = [0.0; NUM_FAPS];
+    for &(name, value) in named {
+        v[fap_slot(name)?] = value;
+    }
+    Some(v)
+}
+
 /// Feature point by label ("2.10").
 pub fn feature_point(label: &str) -> Option<&'static FeaturePointInfo> {
     FEATURE_POINTS.iter().find(|p| p.label == label)
@@ -38,6 +54,10 @@ mod tests {
     #[test]
     fn names_aliases_and_numbers_resolve() {
         assert_eq!(fap_by_name("open_jaw").unwrap().number, 3);
+        assert_eq!(fap_slot("head_yaw"), Some(48));
+        let v = fap_vector(&[("open_jaw", 2.0), ("49", 3.0)]).unwrap();
+        assert_eq!((v[2], v[48], v.iter().sum::<f32>()), (2.0, 3.0, 5.0));
+        assert_eq!(fap_vector(&[("smile", 1.0)]), None);
         assert_eq!(fap_by_name("OPEN_JAW").unwrap().number, 3);
         assert_eq!(fap_by_name("fap19").unwrap().number, 19);
         assert_eq!(fap_by_name("19").unwrap().number, 19);

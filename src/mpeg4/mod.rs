@@ -9,4 +9,4 @@ pub use coding_range::{CODING_RANGE, LIVE_RANGE_FACTOR, live_bound};
 pub use fap_table::{FAPS, FapInfo};
 pub use fapu::{AU_RADIANS, Fapu, FapuError, FapuKind};
 pub use feature_point_table::{FEATURE_POINTS, FeaturePointInfo};
-pub use lookup::{NUM_FAPS, fap, fap_by_name, feature_point};
+pub use lookup::{NUM_FAPS, fap, fap_by_name, fap_slot, fap_vector, feature_point};

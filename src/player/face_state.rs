@@ -46,6 +46,7 @@ impl FaceState {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::mpeg4::fap_slot;
 
     #[test]
     fn newest_value_wins_and_unset_faps_follow_the_policy() {
@@ -59,10 +60,11 @@ mod tests {
         let mut hold = FaceState::new(MaskedPolicy::Hold);
         hold.apply(&frame(&[(3, 100.0), (19, 50.0)]));
         hold.apply(&frame(&[(3, 200.0)]));
-        assert_eq!((hold.values[2], hold.values[18]), (200.0, 50.0));
+        let (jaw, blink) = (fap_slot("open_jaw").unwrap(), fap_slot("close_t_l_eyelid").unwrap());
+        assert_eq!((hold.values[jaw], hold.values[blink]), (200.0, 50.0));
         let mut zero = FaceState::new(MaskedPolicy::Zero);
         zero.apply(&frame(&[(3, 100.0), (19, 50.0)]));
         zero.apply(&frame(&[(3, 200.0)]));
-        assert_eq!((zero.values[2], zero.values[18]), (200.0, 0.0));
+        assert_eq!((zero.values[jaw], zero.values[blink]), (200.0, 0.0));
     }
 }

@@ -356,9 +356,10 @@ mod tests {
         }
     }
 
-    /// A renderer that paints FAP 3 (open_jaw) / 10 into the pixel, so sinks can tell frames.
+    /// A renderer that paints open_jaw / 10 into the pixel, so sinks can tell frames.
     fn paint(values: &FapValues) -> Result<RgbaImage, PlayerError> {
-        let v = (values[2] / 10.0).round().clamp(0.0, 255.0) as u8;
+        let jaw = values[crate::mpeg4::fap_slot("open_jaw").unwrap()];
+        let v = (jaw / 10.0).round().clamp(0.0, 255.0) as u8;
         Ok(RgbaImage::from_pixel(1, 1, image::Rgba([v, 0, 0, 255])))
     }
 
@@ -368,7 +369,7 @@ mod tests {
             + &(0..3)
                 .map(|k| {
                     let mut mask = vec!["0"; 68];
-                    mask[2] = "1";
+                    mask[crate::mpeg4::fap_slot("open_jaw").unwrap()] = "1";
                     format!("{}\n{k} {}\n", mask.join(" "), 100 * k)
                 })
                 .collect::<String>();
