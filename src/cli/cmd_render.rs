@@ -233,15 +233,6 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
                 )));
             }
             rig.warnings.extend(s.warnings.iter().cloned());
-            if s.frames
-                .iter()
-                .any(|f| f.mask.is_set(1) || f.mask.is_set(2))
-            {
-                rig.warnings.push(format!(
-                    "{}: uses FAP 1 (viseme) or 2 (expression); these are decoded but not animated yet",
-                    path.display()
-                ));
-            }
             let tl = fap::Timeline::new(
                 &s,
                 args.stream_args.policy(),

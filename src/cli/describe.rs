@@ -52,7 +52,7 @@ pub fn describe_stream(path: &Path, s: &FapStream) -> String {
         if i < 2 {
             let _ = writeln!(
                 o,
-                "    {:>2} {:<22} in {n} frames (high-level; not animated yet)",
+                "    {:>2} {:<22} in {n} frames (high-level: played as low-level FAPs, added)",
                 i + 1,
                 info.name
             );
@@ -218,6 +218,11 @@ pub fn describe_head(
     for chunk in list.chunks(4) {
         let _ = writeln!(o, "    {}", chunk.join(", "));
     }
+    let _ = writeln!(
+        o,
+        "  FAP 1, 2    visemes and expressions as low-level FAPs: {}",
+        faplay::fap::HighLevel::faplay().source
+    );
     if let Some(p) = &rig.parts {
         for (m, c, r) in &p.eyes {
             let _ = writeln!(

@@ -4,7 +4,8 @@
 //! ÷ 1024, or 1e-5 rad); converting to model units is the head's business. Index `fap - 1`;
 //! indices 0 and 1 (viseme, expression) are always 0 here.
 
-use super::frame::{FapFrame, FapStream};
+use super::expand_high_level::HighLevel;
+use super::frame::{Expression, FapFrame, FapStream, Viseme};
 use crate::mpeg4::NUM_FAPS;
 
 /// What a FAP that a frame's mask leaves off is worth in that frame.
@@ -49,13 +50,27 @@ pub fn mirror_lips(values: &mut [f32; NUM_FAPS]) {
     }
 }
 
-/// Absolute values of every frame, in file order, starting from the neutral face (all 0).
+/// Absolute values of every frame, in file order, starting from the neutral face (all 0),
+/// with faplay's own viseme and expression definitions ([`HighLevel::faplay`]).
 ///
-/// With `mirror`, [`mirror_lips`] is applied to each frame's shown values only: a mirrored
-/// value is not held into later frames, or a lip FAP that a later frame sets would stay
-/// pinned to its twin's stale value.
+/// With `mirror`, [`mirror_lips`] is applied to each frame's shown low-level values only: a
+/// mirrored value is not held into later frames, or a lip FAP that a later frame sets would
+/// stay pinned to its twin's stale value. FAP 1 and 2 follow the masked policy like the
+/// others and are added after mirroring (their definitions set both lip contours).
 pub fn resolve(frames: &[FapFrame], policy: MaskedPolicy, mirror: bool) -> Vec<[f32; NUM_FAPS]> {
+    resolve_with(frames, policy, mirror, HighLevel::faplay())
+}
+
+/// [`resolve`] with the given viseme and expression definitions.
+pub fn resolve_with(
+    frames: &[FapFrame],
+    policy: MaskedPolicy,
+    mirror: bool,
+    high_level: &HighLevel,
+) -> Vec<[f32; NUM_FAPS]> {
     let mut state = [0.0f32; NUM_FAPS];
+    let mut viseme: Option<Viseme> = None;
+    let mut expression: Option<Expression> = None;
     frames
         .iter()
         .map(|frame| {
@@ -67,10 +82,17 @@ pub fn resolve(frames: &[FapFrame], policy: MaskedPolicy, mirror: bool) -> Vec<[
                     state[i] = 0.0;
                 }
             }
+            if frame.mask.is_set(1) || policy == MaskedPolicy::Zero {
+                viseme = frame.viseme;
+            }
+            if frame.mask.is_set(2) || policy == MaskedPolicy::Zero {
+                expression = frame.expression;
+            }
             let mut shown = state;
             if mirror {
                 mirror_lips(&mut shown);
             }
+            high_level.add_to(&mut shown, viseme.as_ref(), expression.as_ref());
             shown
         })
         .collect()

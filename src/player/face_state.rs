@@ -34,10 +34,10 @@ impl FaceState {
                 self.values[i] = 0.0;
             }
         }
-        if frame.mask.is_set(1) {
+        if frame.mask.is_set(1) || self.policy == MaskedPolicy::Zero {
             self.viseme = frame.viseme;
         }
-        if frame.mask.is_set(2) {
+        if frame.mask.is_set(2) || self.policy == MaskedPolicy::Zero {
             self.expression = frame.expression;
         }
     }

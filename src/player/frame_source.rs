@@ -4,7 +4,7 @@
 
 use super::face_state::FaceState;
 use super::source_socket::{Event, SocketServer};
-use crate::fap::{MaskedPolicy, Timeline, mirror_lips};
+use crate::fap::{HighLevel, MaskedPolicy, Timeline, mirror_lips};
 use crate::fat::FapValues;
 use crate::mpeg4::NUM_FAPS;
 use std::time::{Duration, Instant};
@@ -109,12 +109,14 @@ impl LiveSource {
         &self.server
     }
 
-    /// The merged face now, lips mirrored if asked.
+    /// The merged face now: lips mirrored if asked, then the viseme and expression added
+    /// (as for files, [`crate::fap::resolve`]).
     pub fn values(&self) -> FapValues {
         let mut v = self.state.values;
         if self.mirror_lips {
             mirror_lips(&mut v);
         }
+        HighLevel::faplay().add_to(&mut v, self.state.viseme.as_ref(), self.state.expression.as_ref());
         v
     }
 
