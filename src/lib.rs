@@ -25,4 +25,5 @@ pub mod mpeg4;
 pub mod player;
 pub mod progress;
 pub mod rig;
+pub mod speech;
 pub mod xface;

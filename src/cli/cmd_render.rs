@@ -12,7 +12,7 @@ use faplay::fap;
 use faplay::gpu::Gpu;
 use faplay::player::{
     self, FrameSink, FrameSource, LiveSource, OffscreenRenderer, Player, PlayerError, PngSink,
-    RenderSettings, Schedule, ServerOptions, SocketServer, VideoSink,
+    AudioTrack, RenderSettings, Schedule, ServerOptions, SocketServer, VideoSink,
 };
 use faplay::rig::Rig;
 use std::net::SocketAddr;
@@ -32,6 +32,8 @@ pub struct RenderArgs {
     /// Also (or only) write a video through ffmpeg.
     #[arg(long, value_name = "OUT.mp4")]
     pub video: Option<PathBuf>,
+    #[command(flatten)]
+    pub audio: AudioArgs,
     #[command(flatten)]
     pub view: ViewArgs,
     /// Output frame rate; frame k shows stream time k / fps (default: the stream's rate).
@@ -60,6 +62,28 @@ pub struct RenderArgs {
     pub live: LiveArgs,
     #[command(flatten)]
     pub stream_args: StreamArgs,
+}
+
+/// A sound to mux into `--video`.
+#[derive(Debug, Args, Clone)]
+pub struct AudioArgs {
+    /// A WAV to put beside the video (needs --video).
+    #[arg(long, value_name = "WAV", requires = "video")]
+    pub audio: Option<PathBuf>,
+    /// Seconds the sound starts after the first frame (negative: before; it is then cut).
+    #[arg(long, value_name = "SECONDS", requires = "audio", allow_hyphen_values = true,
+          default_value_t = 0.0, value_parser = parse_value::offset)]
+    pub audio_offset: f64,
+    /// What sets the video's length: the stream (the sound is cut or padded with silence), or
+    /// the sound (the face holds its last frame, or the stream is cut).
+    #[arg(long, value_enum, default_value_t = Length::Stream, requires = "audio")]
+    pub length: Length,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum, PartialEq, Eq)]
+pub enum Length {
+    Stream,
+    Audio,
 }
 
 /// Options of live input (`--listen`).
@@ -91,6 +115,7 @@ struct RenderConfig {
     settings: RenderSettings,
     frames_dir: Option<PathBuf>,
     video: Option<(PathBuf, f32)>,
+    audio: Option<AudioTrack>,
     /// Images per second of the output (stream time for files, wall clock for live input).
     rate: f32,
 }
@@ -119,7 +144,13 @@ pub fn run(args: RenderArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError>
     }
     if let Some((path, fps)) = &config.video {
         let s = &config.settings;
-        sinks.push(Box::new(VideoSink::start(path, s.width, s.height, *fps)?));
+        sinks.push(Box::new(VideoSink::start_with_audio(
+            path,
+            s.width,
+            s.height,
+            *fps,
+            config.audio.as_ref(),
+        )?));
     }
     let live = matches!(config.source, Source::Listen { .. });
     let source = match config.source {
@@ -187,6 +218,11 @@ fn destinations(frames_dir: &Option<PathBuf>, video: &Option<(PathBuf, f32)>) ->
 }
 
 fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
+    if args.listen.is_some() && args.audio.audio.is_some() {
+        return Err(CliError::Usage(
+            "--audio lays a sound beside a stream's video; live input has no length".into(),
+        ));
+    }
     if args.output.is_none() && args.video.is_none() {
         return Err(CliError::Usage(
             "render needs -o DIR (PNG frames) and/or --video OUT.mp4".into(),
@@ -239,16 +275,36 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
                 args.stream_args.mirror_lips,
                 None,
             );
-            let times = player::frame_schedule(&tl, args.fps, args.start, args.frames);
+            let mut times = player::frame_schedule(&tl, args.fps, args.start, args.frames);
             let fps = args.fps.unwrap_or(tl.fps());
+            if let (Some(wav), Length::Audio) = (&args.audio.audio, args.audio.length) {
+                let sound = player::read_wav_info(wav)?.duration + args.audio.audio_offset;
+                times = follow_sound(times, fps, sound);
+            }
             (Source::File(tl), Schedule::Fixed(times), fps)
         }
         (None, None) => (Source::Still, Schedule::Fixed(vec![0.0]), args.fps.unwrap_or(25.0)),
+    };
+    let audio = match &args.audio.audio {
+        Some(path) => {
+            player::read_wav_info(path)?;
+            let frames = match &schedule {
+                Schedule::Fixed(t) => t.len(),
+                _ => 0,
+            };
+            Some(AudioTrack {
+                path: path.clone(),
+                offset: args.audio.audio_offset,
+                length: frames as f64 / video_fps as f64,
+            })
+        }
+        None => None,
     };
     Ok(RenderConfig {
         rig,
         source,
         schedule,
+        audio,
         max_frames: args.frames,
         idle: args.idle,
         settings,
@@ -256,6 +312,20 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
         video: args.video.map(|v| (v, video_fps)),
         rate: video_fps,
     })
+}
+
+/// `times` (stream times at `fps` from the first image) cut or extended to cover `sound`
+/// seconds: past the stream's end the face holds its last frame (the timeline clamps).
+pub fn follow_sound(times: Vec<f64>, fps: f32, sound: f64) -> Vec<f64> {
+    let t0 = times.first().copied().unwrap_or(0.0);
+    // NOTE: 1e-9 s absorbs the rounding of a sound that ends on a frame.
+    let n = ((sound.max(0.0) * fps as f64) - 1e-9).ceil().max(1.0) as usize;
+    (0..n)
+        .map(|k| match times.get(k) {
+            Some(&t) => t,
+            None => t0 + k as f64 / fps as f64,
+        })
+        .collect()
 }
 
 /// A frames folder must be a folder, and hold no frames unless `--force`.

@@ -65,6 +65,8 @@ from_library_errors!(
     faplay::player::SinkError,
     faplay::player::PlayerError,
     faplay::player::PlayError,
+    faplay::player::WavError,
+    faplay::speech::SpeechError,
     crate::testkit::BenchError,
 );
 

@@ -5,6 +5,7 @@ mod cmd_info;
 mod cmd_play;
 mod cmd_pose;
 mod cmd_render;
+mod cmd_say;
 mod cmd_send;
 mod describe;
 mod error;

@@ -70,6 +70,14 @@ pub fn seconds(s: &str) -> Result<Duration, String> {
     }
 }
 
+/// Seconds that may be negative (an offset), at most a day either way.
+pub fn offset(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v.abs() <= 86_400.0 => Ok(v),
+        _ => Err(format!("{s:?}: expected seconds, e.g. -0.2 or 0.5")),
+    }
+}
+
 /// A count of at least one.
 pub fn count(s: &str) -> Result<usize, String> {
     match s.trim().parse::<usize>() {

@@ -3,7 +3,7 @@
 //! arguments).
 
 use super::error::CliError;
-use super::{cmd_bench, cmd_clone, cmd_info, cmd_play, cmd_pose, cmd_render, cmd_send};
+use super::{cmd_bench, cmd_clone, cmd_info, cmd_play, cmd_pose, cmd_render, cmd_say, cmd_send};
 use clap::{Parser, Subcommand};
 
 #[derive(Debug, Parser)]
@@ -27,6 +27,9 @@ pub enum Command {
     Render(cmd_render::RenderArgs),
     /// Play a stream in a window in real time (no stream: the neutral face), or live with --listen.
     Play(cmd_play::PlayArgs),
+    /// Make the head talk: TEXT (spoken by festival) or phone timings → a .fap, its sound, a
+    /// video with the sound.
+    Say(cmd_say::SayArgs),
     /// Measure the player, cloning, or the socket under load.
     Bench(cmd_bench::BenchArgs),
     /// Clone FATs from a source head (default: the bundled Song) onto --head.
@@ -45,6 +48,7 @@ pub fn run(cli: Cli, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
         Command::Pose(args) => cmd_pose::run(args, warn),
         Command::Render(args) => cmd_render::run(args, warn),
         Command::Play(args) => cmd_play::run(args, warn),
+        Command::Say(args) => cmd_say::run(args, warn),
         Command::Bench(args) => cmd_bench::run(args),
         Command::Clone(args) => cmd_clone::run_clone(args, warn),
         Command::Export(args) => cmd_clone::run_export(args, warn),

@@ -6,6 +6,7 @@ mod frame_sink;
 mod frame_source;
 #[cfg(feature = "gpu")]
 mod render_offscreen;
+mod read_wav;
 mod run_player;
 mod send_stream;
 mod sink_png;
@@ -21,10 +22,11 @@ pub use frame_sink::{FrameSink, SinkError};
 pub use frame_source::{FrameSource, LiveSource, LiveStats, Received};
 #[cfg(feature = "gpu")]
 pub use render_offscreen::{OffscreenRenderer, RenderSettings};
+pub use read_wav::{WavError, WavInfo, read_wav_info};
 pub use run_player::{Due, Next, Player, PlayerError, PlayerReport, StopReason, run_player};
 pub use send_stream::{SendReport, send_stream};
 pub use sink_png::{PngSink, existing_frames, frame_path, is_frame_name};
-pub use sink_video::{VideoSink, ffmpeg_available};
+pub use sink_video::{AudioTrack, VideoSink, ffmpeg_available};
 #[cfg(feature = "window")]
 pub use sink_window::{PlayError, PlayJob, PlayStats, play_window, play_window_stats};
 pub use source_socket::{

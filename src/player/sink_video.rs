@@ -25,9 +25,30 @@ pub fn ffmpeg_available() -> bool {
         .is_ok_and(|s| s.success())
 }
 
+/// A sound laid beside the video: `offset` seconds later than the first frame (earlier when
+/// negative), the whole file `length` seconds long (the sound cut or padded with silence to it).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AudioTrack {
+    pub path: PathBuf,
+    pub offset: f64,
+    pub length: f64,
+}
+
 impl VideoSink {
     /// Starts ffmpeg writing H.264 to a temporary name beside `output` (renamed on `finish`).
     pub fn start(output: &Path, width: u32, height: u32, fps: f32) -> Result<VideoSink, SinkError> {
+        Self::start_with_audio(output, width, height, fps, None)
+    }
+
+    /// [`VideoSink::start`] with a sound muxed in as AAC. ffmpeg's `-shortest` does not trim
+    /// a piped video, so the length is given (`-t`) and the sound padded (`apad`) to it.
+    pub fn start_with_audio(
+        output: &Path,
+        width: u32,
+        height: u32,
+        fps: f32,
+        audio: Option<&AudioTrack>,
+    ) -> Result<VideoSink, SinkError> {
         if !ffmpeg_available() {
             return Err(SinkError::Missing(format!(
                 "{}: a video needs ffmpeg on PATH (Debian: sudo apt-get install ffmpeg); no frames were rendered",
@@ -52,9 +73,9 @@ impl VideoSink {
             .arg(format!("{width}x{height}"))
             .arg("-r")
             .arg(format!("{fps}"))
+            .args(["-i", "-"])
+            .args(audio.map_or_else(Vec::new, audio_args))
             .args([
-                "-i",
-                "-",
                 "-c:v",
                 "libx264",
                 "-pix_fmt",
@@ -86,6 +107,25 @@ impl VideoSink {
             message,
         }
     }
+}
+
+/// ffmpeg's arguments for the sound: its input, shifted by the offset, mapped beside the
+/// piped video, padded and cut to the length.
+fn audio_args(a: &AudioTrack) -> Vec<String> {
+    let mut v = Vec::new();
+    if a.offset > 0.0 {
+        v.extend(["-itsoffset".into(), format!("{:.6}", a.offset)]);
+    } else if a.offset < 0.0 {
+        // An earlier sound starts partway in.
+        v.extend(["-ss".into(), format!("{:.6}", -a.offset)]);
+    }
+    v.extend(["-i".into(), a.path.display().to_string()]);
+    v.extend(
+        ["-map", "0:v:0", "-map", "1:a:0", "-c:a", "aac", "-af", "apad", "-t"]
+            .map(String::from),
+    );
+    v.push(format!("{:.6}", a.length));
+    v
 }
 
 impl FrameSink for VideoSink {

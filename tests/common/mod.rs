@@ -273,12 +273,6 @@ pub fn probe_video(video: &Path) -> String {
     String::from_utf8_lossy(&probe.stdout).trim().to_string()
 }
 
-/// Is `program` on PATH?
-pub fn have(program: &str) -> bool {
-    std::env::var_os("PATH")
-        .is_some_and(|path| std::env::split_paths(&path).any(|dir| dir.join(program).is_file()))
-}
-
 /// Starts `faplay args…` and returns it with the address it printed after "listening on ";
 /// its standard error keeps being drained so it never blocks on a full pipe.
 pub fn spawn_listening(args: &[&str]) -> (std::process::Child, std::net::SocketAddr) {

@@ -1,0 +1,244 @@
+//! `faplay say`: text (spoken by festival) or phone timings → a talking head: a `.fap` of
+//! coarticulated visemes, its sound, and a video with the sound in sync.
+
+use super::cmd_render::{check_video, follow_sound};
+use super::error::CliError;
+use super::load::load_rig;
+use super::parse_value;
+use super::progress_bar::ProgressBar;
+use super::shared_args::{HeadArgs, ViewArgs};
+use clap::{Args, ValueEnum};
+use faplay::fap::{EXPRESSION_NAMES, Expression, HighLevel, MaskedPolicy, Timeline};
+use faplay::player::{
+    self, AudioTrack, FrameSink, FrameSource, OffscreenRenderer, Player, PlayerError, Schedule,
+    VideoSink,
+};
+use faplay::speech::{self, Coarticulation, PhoneFormat, Timing};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+#[derive(Debug, Args)]
+pub struct SayArgs {
+    /// What to say (spoken by festival); or give --phones.
+    #[arg(value_name = "TEXT", required_unless_present = "phones", conflicts_with = "phones")]
+    pub text: Option<String>,
+    /// Phone timings instead of TEXT: festival .segs/.lab, Crystal's phone files, a Praat
+    /// TextGrid's phones tier, or a viseme timeline (TIME VISEME lines).
+    #[arg(long, value_name = "FILE")]
+    pub phones: Option<PathBuf>,
+    /// The format of --phones (default: from the extension and the content).
+    #[arg(long, value_enum, requires = "phones")]
+    pub format: Option<FormatArg>,
+    /// The sound that goes with --phones.
+    #[arg(long, value_name = "WAV", requires = "phones")]
+    pub audio: Option<PathBuf>,
+    /// Seconds the sound starts after the face (negative: before).
+    #[arg(long, value_name = "SECONDS", default_value_t = 0.0, allow_hyphen_values = true,
+          value_parser = parse_value::offset)]
+    pub audio_offset: f64,
+    /// Write the FAP stream here.
+    #[arg(short, long, value_name = "OUT.fap")]
+    pub output: Option<PathBuf>,
+    /// Write the spoken sound here.
+    #[arg(long, value_name = "OUT.wav")]
+    pub wav: Option<PathBuf>,
+    /// Render a video with the sound.
+    #[arg(long, value_name = "OUT.mp4")]
+    pub video: Option<PathBuf>,
+    /// A festival voice (default: festival's, kal_diphone with Debian's festvox-kallpc16k).
+    #[arg(long, value_name = "V")]
+    pub voice: Option<String>,
+    /// An expression held while speaking: NAME:INTENSITY (joy, sadness, anger, fear,
+    /// disgust, surprise; intensity 0..=63), e.g. joy:40.
+    #[arg(long, value_name = "NAME:I", value_parser = expression)]
+    pub expression: Option<Expression>,
+    /// Write FAP 1 (viseme) frames instead of low-level FAPs.
+    #[arg(long)]
+    pub visemes: bool,
+    /// Frames per second of the stream and the video.
+    #[arg(long, value_name = "N", default_value_t = 25.0, value_parser = parse_value::fps)]
+    pub fps: f32,
+    /// Replace outputs that exist.
+    #[arg(long)]
+    pub force: bool,
+    #[command(flatten)]
+    pub head: HeadArgs,
+    #[command(flatten)]
+    pub view: ViewArgs,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum FormatArg {
+    Segs,
+    Crystal,
+    Textgrid,
+    Visemes,
+}
+
+pub fn run(args: SayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
+    if args.output.is_none() && args.wav.is_none() && args.video.is_none() {
+        return Err(CliError::Usage(
+            "say needs -o OUT.fap, --wav OUT.wav and/or --video OUT.mp4".into(),
+        ));
+    }
+    for out in [&args.output, &args.wav].into_iter().flatten() {
+        if out.exists() && !args.force {
+            return Err(CliError::Usage(format!(
+                "{}: the file exists; pass --force to replace it",
+                out.display()
+            )));
+        }
+    }
+    if let Some(v) = &args.video {
+        check_video(v, args.force)?;
+    }
+    let scratch = Scratch::new()?;
+    let (timing, sound): (Timing, Option<PathBuf>) = match (&args.text, &args.phones) {
+        (Some(text), _) => {
+            let s = speech::say_with_festival(text, args.voice.as_deref(), &scratch.0)?;
+            (s.timing, Some(s.wav))
+        }
+        (None, Some(file)) => {
+            let format = args.format.map(|f| match f {
+                FormatArg::Segs => PhoneFormat::Segs,
+                FormatArg::Crystal => PhoneFormat::Crystal,
+                FormatArg::Textgrid => PhoneFormat::TextGrid,
+                FormatArg::Visemes => PhoneFormat::Visemes,
+            });
+            (speech::read_phones_file(file, format)?, args.audio.clone())
+        }
+        (None, None) => unreachable!("clap requires TEXT or --phones"),
+    };
+    if args.wav.is_some() && sound.is_none() {
+        return Err(CliError::Usage(
+            "--wav: there is no sound (give TEXT, or --phones with --audio)".into(),
+        ));
+    }
+    let sound_length = match &sound {
+        Some(w) => Some(player::read_wav_info(w)?.duration),
+        None => None,
+    };
+    let (segments, warnings) = timing.visemes();
+    warnings.iter().for_each(|w| warn(w));
+    let options = Coarticulation {
+        fps: args.fps,
+        ..Default::default()
+    };
+    let name = args.text.clone().unwrap_or_else(|| "faplay say".into());
+    let stream = speech::fap_stream_from_visemes(
+        &segments,
+        &options,
+        HighLevel::faplay(),
+        args.expression,
+        args.visemes,
+        &name,
+    );
+    if let Some(out) = &args.output {
+        let header = stream.header.as_ref().expect("a made stream has a header");
+        faplay::io_atomic::write_atomic_with(out, |w| faplay::fap::write_fap(w, header, &stream.frames))
+            .map_err(|e| CliError::write(out, e))?;
+        eprintln!("wrote {} ({} frames at {} fps)", out.display(), stream.frames.len(), args.fps);
+    }
+    if let (Some(out), Some(wav)) = (&args.wav, &sound) {
+        faplay::io_atomic::write_atomic(out, &std::fs::read(wav).map_err(|e| CliError::write(out, e))?)
+            .map_err(|e| CliError::write(out, e))?;
+        eprintln!("wrote {}", out.display());
+    }
+    if let Some(video) = &args.video {
+        let rig = load_rig(&args.head.rig_request())?;
+        rig.warnings.iter().for_each(|w| warn(w));
+        let timeline = Timeline::new(&stream, MaskedPolicy::Hold, false, None);
+        // The video lasts as long as the sound (with its offset), else as the stream.
+        let times = player::frame_schedule(&timeline, Some(args.fps), 0, None);
+        let times = match sound_length {
+            Some(len) => follow_sound(times, args.fps, len + args.audio_offset),
+            None => times,
+        };
+        let audio = sound.as_ref().map(|path| AudioTrack {
+            path: path.clone(),
+            offset: args.audio_offset,
+            length: times.len() as f64 / args.fps as f64,
+        });
+        let frames = render_video(&rig, &args.view, timeline, times, video, args.fps, audio.as_ref())?;
+        eprintln!("wrote {} ({frames} frames at {} fps, with sound: {})", video.display(), args.fps, audio.is_some());
+    }
+    Ok(())
+}
+
+/// Renders `times` of `timeline` into a video at `fps`, with the sound if any.
+fn render_video(
+    rig: &faplay::rig::Rig,
+    view: &ViewArgs,
+    timeline: Timeline,
+    times: Vec<f64>,
+    video: &Path,
+    fps: f32,
+    audio: Option<&AudioTrack>,
+) -> Result<usize, CliError> {
+    let gpu = faplay::gpu::Gpu::headless()?;
+    let settings = view.settings(rig);
+    let renderer = OffscreenRenderer::new(&gpu, &rig.head, &rig.fat, settings)?;
+    let sinks: Vec<Box<dyn FrameSink>> = vec![Box::new(VideoSink::start_with_audio(
+        video,
+        settings.width,
+        settings.height,
+        fps,
+        audio,
+    )?)];
+    let mut player = Player::new(FrameSource::File(timeline), Schedule::Fixed(times));
+    let bar = ProgressBar::new("render");
+    let report = player::run_player(
+        &mut player,
+        &mut |v| renderer.render(v).map_err(PlayerError::render),
+        sinks,
+        &AtomicBool::new(false),
+        &|p| bar.update(p),
+    );
+    bar.finish();
+    Ok(report?.frames)
+}
+
+/// `NAME:INTENSITY` → expression `NAME` at that intensity (0..=63).
+fn expression(s: &str) -> Result<Expression, String> {
+    let (name, intensity) = s
+        .split_once(':')
+        .ok_or_else(|| format!("{s:?}: expected NAME:INTENSITY, e.g. joy:40"))?;
+    let k = EXPRESSION_NAMES
+        .iter()
+        .position(|n| n.eq_ignore_ascii_case(name.trim()))
+        .ok_or_else(|| format!("{name:?} is none of {}", EXPRESSION_NAMES.join(", ")))?;
+    let i: f32 = intensity
+        .trim()
+        .parse()
+        .ok()
+        .filter(|i: &f32| (0.0..=63.0).contains(i))
+        .ok_or_else(|| format!("{intensity:?}: intensity is 0..=63"))?;
+    Ok(Expression {
+        select1: k as f32,
+        intensity1: i,
+        ..Default::default()
+    })
+}
+
+/// A private folder for the TTS program's files, removed afterwards.
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new() -> Result<Scratch, CliError> {
+        let dir = std::env::temp_dir().join(format!(
+            "faplay-say-{}-{}",
+            std::process::id(),
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_nanos())
+        ));
+        std::fs::create_dir_all(&dir).map_err(|e| CliError::write(&dir, e))?;
+        Ok(Scratch(dir))
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}

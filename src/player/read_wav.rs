@@ -1,0 +1,70 @@
+//! What a WAV holds (hound reads the header): enough to lay a sound beside a video.
+
+/// A WAV's length and format.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WavInfo {
+    /// Seconds.
+    pub duration: f64,
+    pub sample_rate: u32,
+    pub channels: u16,
+}
+
+#[derive(Debug, thiserror::Error)]
+#[error("{file}: not a readable WAV: {message}")]
+pub struct WavError {
+    pub file: String,
+    pub message: String,
+}
+
+impl crate::exit::ExitCode for WavError {
+    fn exit_code(&self) -> i32 {
+        crate::exit::INPUT
+    }
+}
+
+pub fn read_wav_info(path: &std::path::Path) -> Result<WavInfo, WavError> {
+    let err = |message: String| WavError {
+        file: path.display().to_string(),
+        message,
+    };
+    let reader = hound::WavReader::open(path).map_err(|e| err(e.to_string()))?;
+    let spec = reader.spec();
+    if spec.sample_rate == 0 || spec.channels == 0 {
+        return Err(err("zero sample rate or channels".into()));
+    }
+    Ok(WavInfo {
+        // `duration` counts frames (samples per channel).
+        duration: reader.duration() as f64 / spec.sample_rate as f64,
+        sample_rate: spec.sample_rate,
+        channels: spec.channels,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_wav_says_its_length_and_a_non_wav_is_an_error_naming_the_file() {
+        let dir = std::env::temp_dir().join(format!("faplay-wav-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let wav = dir.join("half.wav");
+        let spec = hound::WavSpec {
+            channels: 1,
+            sample_rate: 8000,
+            bits_per_sample: 16,
+            sample_format: hound::SampleFormat::Int,
+        };
+        let mut w = hound::WavWriter::create(&wav, spec).unwrap();
+        for _ in 0..4000 {
+            w.write_sample(0i16).unwrap();
+        }
+        w.finalize().unwrap();
+        assert_eq!(read_wav_info(&wav).unwrap().duration, 0.5);
+        let bad = dir.join("bad.wav");
+        std::fs::write(&bad, b"not a riff").unwrap();
+        let e = read_wav_info(&bad).unwrap_err().to_string();
+        assert!(e.starts_with(&format!("{}: not a readable WAV", bad.display())), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
