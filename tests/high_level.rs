@@ -3,10 +3,8 @@
 mod common;
 
 use faplay::fap::{FapStream, MaskedPolicy, Timeline, decode_all};
-use faplay::fat::{FapValues, pose_once};
-use faplay::head::Label;
 use faplay::mpeg4::fap_slot;
-use faplay::rig::{Rig, song};
+use faplay::rig::song;
 
 /// A stream of one frame per (visemes, expression) entry: `viseme` selects FAP 1 with blend
 /// 63 (all of it), `expression` FAP 2 at full intensity, `jaw` a low-level open_jaw.
@@ -32,17 +30,6 @@ fn stream(frames: &[(Option<u32>, Option<u32>, Option<f32>)]) -> FapStream {
     decode_all(text.as_bytes(), "test.fap").unwrap()
 }
 
-/// Distance between the inner lip midpoints 2.2 and 2.3 of the posed head.
-fn lip_gap(rig: &Rig, values: &FapValues) -> f32 {
-    let posed = pose_once(&rig.head, &rig.fat, values);
-    let at = |l: &str| {
-        let sp = rig.feature_points.points[&Label::parse(l).unwrap()];
-        let mesh = &rig.head.meshes[sp.mesh];
-        let p = sp.locate(&posed[sp.mesh], &mesh.triangles);
-        mesh.head_from_mesh.transform_point3(p)
-    };
-    at("2.2").distance(at("2.3"))
-}
 
 #[test]
 fn p_b_m_closes_the_lips_and_an_open_vowel_opens_them() {
@@ -56,7 +43,7 @@ fn p_b_m_closes_the_lips_and_an_open_vowel_opens_them() {
         (Some(0), None, None),
     ]);
     let frames = Timeline::new(&s, MaskedPolicy::Hold, false, None);
-    let gaps: Vec<f32> = frames.values().iter().map(|v| lip_gap(&rig, v)).collect();
+    let gaps: Vec<f32> = frames.values().iter().map(|v| common::lip_gap(&rig, v)).collect();
     let widest = gaps.iter().cloned().fold(0.0, f32::max);
     println!("inner-lip gaps: {gaps:?}");
     assert!(gaps[0] < 0.1 * widest, "p b m: {gaps:?}");

@@ -4,21 +4,9 @@
 mod common;
 
 use faplay::fap::{HighLevel, MaskedPolicy, Timeline};
-use faplay::fat::pose_once;
-use faplay::head::Label;
-use faplay::rig::{Rig, song};
+use faplay::rig::song;
 use faplay::speech::{Coarticulation, fap_stream_from_visemes, say_with_festival};
 
-fn lip_gap(rig: &Rig, values: &[f32; 68]) -> f32 {
-    let posed = pose_once(&rig.head, &rig.fat, values);
-    let at = |l: &str| {
-        let sp = rig.feature_points.points[&Label::parse(l).unwrap()];
-        let mesh = &rig.head.meshes[sp.mesh];
-        mesh.head_from_mesh
-            .transform_point3(sp.locate(&posed[sp.mesh], &mesh.triangles))
-    };
-    at("2.2").distance(at("2.3"))
-}
 
 #[test]
 fn festival_speech_closes_the_lips_at_p_b_m_and_opens_them_at_open_vowels() {
@@ -36,11 +24,11 @@ fn festival_speech_closes_the_lips_at_p_b_m_and_opens_them_at_open_vowels() {
     let timeline = Timeline::new(&stream, MaskedPolicy::Hold, false, None);
     let rig = song(Default::default()).unwrap();
     let frame_at = |t: f64| timeline.values()[((t * 25.0).round() as usize).min(timeline.frame_count() - 1)];
-    let gaps: Vec<f32> = timeline.values().iter().map(|v| lip_gap(&rig, v)).collect();
+    let gaps: Vec<f32> = timeline.values().iter().map(|v| common::lip_gap(&rig, v)).collect();
     let widest = gaps.iter().cloned().fold(0.0, f32::max);
     let (mut closures, mut vowels) = (0, 0);
     for s in &segments {
-        let gap = lip_gap(&rig, &frame_at(s.centre()));
+        let gap = common::lip_gap(&rig, &frame_at(s.centre()));
         let phone = s.phone.to_ascii_lowercase();
         if ["p", "b", "m"].contains(&phone.as_str()) {
             closures += 1;

@@ -312,3 +312,15 @@ pub fn wait_exit(mut child: std::process::Child, limit: std::time::Duration) -> 
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
 }
+
+/// Distance between the inner lip midpoints 2.2 and 2.3 of `rig` posed with `values`.
+pub fn lip_gap(rig: &faplay::rig::Rig, values: &[f32; 68]) -> f32 {
+    let posed = faplay::fat::pose_once(&rig.head, &rig.fat, values);
+    let at = |l: &str| {
+        let sp = rig.feature_points.points[&faplay::head::Label::parse(l).unwrap()];
+        let mesh = &rig.head.meshes[sp.mesh];
+        mesh.head_from_mesh
+            .transform_point3(sp.locate(&posed[sp.mesh], &mesh.triangles))
+    };
+    at("2.2").distance(at("2.3"))
+}
