@@ -7,6 +7,7 @@
 mod bench_clone;
 mod bench_player;
 mod bench_socket;
+mod bench_talk;
 pub mod load_sfm;
 mod pose_threads;
 mod socket_load;
@@ -23,6 +24,7 @@ pub use bench_player::{
     BenchError, BenchOptions, MIN_RENDER_FRAMES, RENDER_BUDGET, WARMUP_FRAMES, run_bench,
 };
 pub use bench_socket::{SocketBench, bench_socket};
+pub use bench_talk::{TALK_TEXT, TalkBench, bench_talk};
 pub use load_sfm::{
     BasisOrder, SFM_FEATURE_POINTS_JSON, SFM_MESH, SfmError, SfmModel, read_sfm_blendshapes,
     sfm_blendshapes_from_bytes, sfm_feature_points,

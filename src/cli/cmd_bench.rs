@@ -33,6 +33,13 @@ pub enum Suite {
         #[arg(long, value_name = "R", value_parser = parse_value::positive)]
         support: Option<f32>,
     },
+    /// Speech to a video with sound: seconds of speech per second of wall time (festival,
+    /// visemes, rendering, encoding and muxing).
+    Talk {
+        /// Image size.
+        #[arg(long, value_name = "WxH", default_value = "512x512", value_parser = parse_value::size)]
+        size: parse_value::Size,
+    },
     /// Only the socket under load: 100 clients of mixed manners on loopback; exits 6 when a
     /// requirement fails.
     SocketLoad {
@@ -70,6 +77,12 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
                 ..defaults
             };
             println!("{}", testkit::run_clone_bench(&options)?);
+            Ok(())
+        }
+        Suite::Talk { size } => {
+            let gpu = faplay::gpu::Gpu::headless()?;
+            let report = testkit::bench_talk(&gpu, (size.width, size.height))?;
+            println!("GPU: {}\n{report}", gpu.adapter_name());
             Ok(())
         }
         Suite::SocketLoad { seconds } => socket_load(&LoadOptions {

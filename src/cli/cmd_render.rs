@@ -279,7 +279,7 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
             let fps = args.fps.unwrap_or(tl.fps());
             if let (Some(wav), Length::Audio) = (&args.audio.audio, args.audio.length) {
                 let sound = player::read_wav_info(wav)?.duration + args.audio.audio_offset;
-                times = follow_sound(times, fps, sound);
+                times = player::follow_sound(times, fps, sound);
             }
             (Source::File(tl), Schedule::Fixed(times), fps)
         }
@@ -312,20 +312,6 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
         video: args.video.map(|v| (v, video_fps)),
         rate: video_fps,
     })
-}
-
-/// `times` (stream times at `fps` from the first image) cut or extended to cover `sound`
-/// seconds: past the stream's end the face holds its last frame (the timeline clamps).
-pub fn follow_sound(times: Vec<f64>, fps: f32, sound: f64) -> Vec<f64> {
-    let t0 = times.first().copied().unwrap_or(0.0);
-    // NOTE: 1e-9 s absorbs the rounding of a sound that ends on a frame.
-    let n = ((sound.max(0.0) * fps as f64) - 1e-9).ceil().max(1.0) as usize;
-    (0..n)
-        .map(|k| match times.get(k) {
-            Some(&t) => t,
-            None => t0 + k as f64 / fps as f64,
-        })
-        .collect()
 }
 
 /// A frames folder must be a folder, and hold no frames unless `--force`.

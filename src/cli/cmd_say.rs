@@ -1,7 +1,7 @@
 //! `faplay say`: text (spoken by festival) or phone timings → a talking head: a `.fap` of
 //! coarticulated visemes, its sound, and a video with the sound in sync.
 
-use super::cmd_render::{check_video, follow_sound};
+use super::cmd_render::check_video;
 use super::error::CliError;
 use super::load::load_rig;
 use super::parse_value;
@@ -9,13 +9,9 @@ use super::progress_bar::ProgressBar;
 use super::shared_args::{HeadArgs, ViewArgs};
 use clap::{Args, ValueEnum};
 use faplay::fap::{EXPRESSION_NAMES, Expression, HighLevel, MaskedPolicy, Timeline};
-use faplay::player::{
-    self, AudioTrack, FrameSink, FrameSource, OffscreenRenderer, Player, PlayerError, Schedule,
-    VideoSink,
-};
+use faplay::player::{self, AudioTrack};
 use faplay::speech::{self, Coarticulation, PhoneFormat, Timing};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
 
 #[derive(Debug, Args)]
 pub struct SayArgs {
@@ -151,7 +147,7 @@ pub fn run(args: SayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
         // The video lasts as long as the sound (with its offset), else as the stream.
         let times = player::frame_schedule(&timeline, Some(args.fps), 0, None);
         let times = match sound_length {
-            Some(len) => follow_sound(times, args.fps, len + args.audio_offset),
+            Some(len) => player::follow_sound(times, args.fps, len + args.audio_offset),
             None => times,
         };
         let audio = sound.as_ref().map(|path| AudioTrack {
@@ -176,26 +172,21 @@ fn render_video(
     audio: Option<&AudioTrack>,
 ) -> Result<usize, CliError> {
     let gpu = faplay::gpu::Gpu::headless()?;
-    let settings = view.settings(rig);
-    let renderer = OffscreenRenderer::new(&gpu, &rig.head, &rig.fat, settings)?;
-    let sinks: Vec<Box<dyn FrameSink>> = vec![Box::new(VideoSink::start_with_audio(
+    let bar = ProgressBar::new("render");
+    let frames = player::render_video(
+        &gpu,
+        &rig.head,
+        &rig.fat,
+        view.settings(rig),
+        timeline,
+        times,
         video,
-        settings.width,
-        settings.height,
         fps,
         audio,
-    )?)];
-    let mut player = Player::new(FrameSource::File(timeline), Schedule::Fixed(times));
-    let bar = ProgressBar::new("render");
-    let report = player::run_player(
-        &mut player,
-        &mut |v| renderer.render(v).map_err(PlayerError::render),
-        sinks,
-        &AtomicBool::new(false),
         &|p| bar.update(p),
     );
     bar.finish();
-    Ok(report?.frames)
+    Ok(frames?)
 }
 
 /// `NAME:INTENSITY` → expression `NAME` at that intensity (0..=63).

@@ -30,6 +30,20 @@ pub fn frame_schedule(
     }
 }
 
+/// `times` (stream times at `fps` from the first image) cut or extended to cover `sound`
+/// seconds: past the stream's end the face holds its last frame (the timeline clamps).
+pub fn follow_sound(times: Vec<f64>, fps: f32, sound: f64) -> Vec<f64> {
+    let t0 = times.first().copied().unwrap_or(0.0);
+    // NOTE: 1e-9 s absorbs the rounding of a sound that ends on a frame.
+    let n = ((sound.max(0.0) * fps as f64) - 1e-9).ceil().max(1.0) as usize;
+    (0..n)
+        .map(|k| match times.get(k) {
+            Some(&t) => t,
+            None => t0 + k as f64 / fps as f64,
+        })
+        .collect()
+}
+
 /// When the player takes an image.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Schedule {
@@ -41,4 +55,18 @@ pub enum Schedule {
     /// Real time: image k when `k / fps` seconds of the monotonic clock have passed since the
     /// start (the first frame received, for live input), showing the state at that moment.
     Wall { fps: f32 },
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_schedule_follows_a_longer_sound_holding_the_last_frame_and_is_cut_by_a_shorter_one() {
+        let times = vec![1.0, 1.04, 1.08];
+        let longer = follow_sound(times.clone(), 25.0, 0.2);
+        assert_eq!(longer.len(), 5);
+        assert!((longer[4] - 1.16).abs() < 1e-9, "{longer:?}");
+        assert_eq!(follow_sound(times, 25.0, 0.05), vec![1.0, 1.04]);
+    }
 }

@@ -17,11 +17,11 @@ mod source_socket;
 
 pub use clock::{Clock, RateMeter};
 pub use face_state::FaceState;
-pub use frame_schedule::{Schedule, frame_schedule};
+pub use frame_schedule::{Schedule, follow_sound, frame_schedule};
 pub use frame_sink::{FrameSink, SinkError};
 pub use frame_source::{FrameSource, LiveSource, LiveStats, Received};
 #[cfg(feature = "gpu")]
-pub use render_offscreen::{OffscreenRenderer, RenderSettings};
+pub use render_offscreen::{OffscreenRenderer, RenderSettings, render_video};
 pub use read_wav::{WavError, WavInfo, read_wav_info};
 pub use run_player::{Due, Next, Player, PlayerError, PlayerReport, StopReason, run_player};
 pub use send_stream::{SendReport, send_stream};

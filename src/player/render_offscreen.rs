@@ -1,5 +1,11 @@
 //! Offscreen rendering for the player loop: FAP values → deformed, rendered, read back.
 
+use super::frame_schedule::Schedule;
+use super::frame_sink::FrameSink;
+use super::frame_source::FrameSource;
+use super::run_player::{Player, PlayerError, run_player};
+use super::sink_video::{AudioTrack, VideoSink};
+use crate::fap::Timeline;
 use crate::fat::{FapValues, Fat};
 use crate::gpu::{Camera, Gpu, GpuError, HeadPipeline, OffscreenTarget};
 use crate::head::Head;
@@ -52,4 +58,38 @@ impl<'a> OffscreenRenderer<'a> {
             self.settings.background,
         )
     }
+}
+
+/// Offline, fixed step: the stream times `times` of `timeline` rendered into a video at `fps`,
+/// with a sound beside it if given. Returns the frames written.
+#[allow(clippy::too_many_arguments)]
+pub fn render_video(
+    gpu: &Gpu,
+    head: &Head,
+    fat: &Fat,
+    settings: RenderSettings,
+    timeline: Timeline,
+    times: Vec<f64>,
+    video: &std::path::Path,
+    fps: f32,
+    audio: Option<&AudioTrack>,
+    progress: &dyn Fn(crate::progress::Progress),
+) -> Result<usize, PlayerError> {
+    let renderer = OffscreenRenderer::new(gpu, head, fat, settings).map_err(PlayerError::render)?;
+    let sinks: Vec<Box<dyn FrameSink>> = vec![Box::new(VideoSink::start_with_audio(
+        video,
+        settings.width,
+        settings.height,
+        fps,
+        audio,
+    )?)];
+    let mut player = Player::new(FrameSource::File(timeline), Schedule::Fixed(times));
+    let report = run_player(
+        &mut player,
+        &mut |v| renderer.render(v).map_err(PlayerError::render),
+        sinks,
+        &std::sync::atomic::AtomicBool::new(false),
+        progress,
+    )?;
+    Ok(report.frames)
 }

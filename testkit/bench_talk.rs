@@ -1,0 +1,112 @@
+//! `faplay bench talk`: seconds of speech turned into a 512² video with sound per second of
+//! wall time, festival included, on the bundled head.
+
+use super::BenchError;
+use faplay::fap::{HighLevel, MaskedPolicy, Timeline};
+use faplay::gpu::{Camera, Gpu};
+use faplay::player::{self, AudioTrack, RenderSettings};
+use faplay::speech::{self, Coarticulation};
+use std::fmt;
+use std::time::{Duration, Instant};
+
+/// A sentence of a few seconds with every viseme class in it.
+pub const TALK_TEXT: &str = "The quick brown fox jumps over the lazy dog, while five \
+     children sing about a shiny red bicycle.";
+
+#[derive(Debug, Clone)]
+pub struct TalkBench {
+    pub size: (u32, u32),
+    pub frames: usize,
+    /// Seconds of speech festival made.
+    pub speech: f64,
+    pub tts: Duration,
+    /// Visemes, coarticulation, rendering, encoding and muxing.
+    pub video: Duration,
+}
+
+impl TalkBench {
+    /// Seconds of speech per second of wall time (> 1: faster than real time).
+    pub fn speed(&self) -> f64 {
+        self.speech / (self.tts + self.video).as_secs_f64()
+    }
+}
+
+impl fmt::Display for TalkBench {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "talking head (faplay say → video with sound, {}×{} MSAA 4×, 25 fps, {} frames):",
+            self.size.0, self.size.1, self.frames
+        )?;
+        writeln!(
+            f,
+            "  speech {:.2} s; festival {:.2} s, visemes + render + encode + mux {:.2} s",
+            self.speech,
+            self.tts.as_secs_f64(),
+            self.video.as_secs_f64()
+        )?;
+        let verdict = if self.speed() > 1.0 { "PASS" } else { "FAIL" };
+        writeln!(
+            f,
+            "  {:.2} s of speech per second of wall time (goal: faster than real time): {verdict}",
+            self.speed()
+        )
+    }
+}
+
+pub fn bench_talk(gpu: &Gpu, size: (u32, u32)) -> Result<TalkBench, BenchError> {
+    let dir = std::env::temp_dir().join(format!("faplay-bench-talk-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).map_err(|e| BenchError::Options(e.to_string()))?;
+    let start = Instant::now();
+    let spoken = speech::say_with_festival(TALK_TEXT, None, &dir)
+        .map_err(|e| BenchError::Options(e.to_string()))?;
+    let tts = start.elapsed();
+    let start = Instant::now();
+    let rig = faplay::rig::song(Default::default())?;
+    let (segments, _) = spoken.timing.visemes();
+    let options = Coarticulation::default();
+    let stream =
+        speech::fap_stream_from_visemes(&segments, &options, HighLevel::faplay(), None, false, "bench");
+    let timeline = Timeline::new(&stream, MaskedPolicy::Hold, false, None);
+    let length = player::read_wav_info(&spoken.wav)
+        .map_err(|e| BenchError::Options(e.to_string()))?
+        .duration;
+    let times = player::follow_sound(
+        player::frame_schedule(&timeline, Some(options.fps), 0, None),
+        options.fps,
+        length,
+    );
+    let audio = AudioTrack {
+        path: spoken.wav.clone(),
+        offset: 0.0,
+        length: times.len() as f64 / options.fps as f64,
+    };
+    let settings = RenderSettings {
+        width: size.0,
+        height: size.1,
+        camera: Camera::framing(&rig.head, Some(&rig.feature_points)),
+        background: [0.19, 0.2, 0.23],
+    };
+    let frames = player::render_video(
+        gpu,
+        &rig.head,
+        &rig.fat,
+        settings,
+        timeline,
+        times,
+        &dir.join("talk.mp4"),
+        options.fps,
+        Some(&audio),
+        &faplay::progress::no_progress,
+    )?;
+    let video = start.elapsed();
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(TalkBench {
+        size,
+        frames,
+        speech: length,
+        tts,
+        video,
+    })
+}
