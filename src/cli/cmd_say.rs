@@ -18,8 +18,9 @@ pub struct SayArgs {
     /// What to say (spoken by festival); or give --phones.
     #[arg(value_name = "TEXT", required_unless_present = "phones", conflicts_with = "phones")]
     pub text: Option<String>,
-    /// Phone timings instead of TEXT: festival .segs/.lab, Crystal's phone files, a Praat
-    /// TextGrid's phones tier, or a viseme timeline (TIME VISEME lines).
+    /// Phone timings instead of TEXT: festival .segs/.lab, Crystal's phone files, MBROLA
+    /// (Xface) .pho, a Praat TextGrid's phones tier, Rhubarb's mouth shapes (TSV or JSON), or
+    /// a viseme timeline (TIME VISEME lines).
     #[arg(long, value_name = "FILE")]
     pub phones: Option<PathBuf>,
     /// The format of --phones (default: from the extension and the content).
@@ -69,6 +70,8 @@ pub enum FormatArg {
     Crystal,
     Textgrid,
     Visemes,
+    Pho,
+    Rhubarb,
 }
 
 pub fn run(args: SayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
@@ -100,6 +103,8 @@ pub fn run(args: SayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
                 FormatArg::Crystal => PhoneFormat::Crystal,
                 FormatArg::Textgrid => PhoneFormat::TextGrid,
                 FormatArg::Visemes => PhoneFormat::Visemes,
+                FormatArg::Pho => PhoneFormat::Pho,
+                FormatArg::Rhubarb => PhoneFormat::Rhubarb,
             });
             (speech::read_phones_file(file, format)?, args.audio.clone())
         }

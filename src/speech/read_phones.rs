@@ -1,7 +1,8 @@
 //! Phone timings from files: festival `.segs`/`.lab`, Crystal's phone files (Xface-era
-//! Crystal.TTVS: phone, pause before, duration), the phones tier of a Praat TextGrid (Montreal
-//! Forced Aligner), and viseme timelines (a time in seconds and an MPEG-4 viseme number or an
-//! Oculus viseme name per line).
+//! Crystal.TTVS: phone, pause before, duration), MBROLA `.pho` (what Xface feeds MBROLA: SAMPA
+//! phone, duration in ms, pitch points), the phones tier of a Praat TextGrid (Montreal Forced
+//! Aligner), viseme timelines (a time in seconds and an MPEG-4 viseme number or an Oculus
+//! viseme name per line), and Rhubarb Lip Sync's mouth shapes (TSV or JSON).
 
 use super::phone_viseme::{VisemeSegment, visemes_from_phones};
 use super::speech_error::SpeechError;
@@ -25,6 +26,10 @@ pub enum PhoneFormat {
     TextGrid,
     /// `TIME VISEME` lines: each viseme starts at its time and lasts until the next line's.
     Visemes,
+    /// MBROLA `.pho`: `PHONE DURATION_MS [POSITION PITCH]…`, `;` comments, SAMPA phones.
+    Pho,
+    /// Rhubarb Lip Sync's TSV (`TIME\tSHAPE`, shapes A–H and X) or JSON (`mouthCues`).
+    Rhubarb,
 }
 
 /// Phones, or visemes when the file names visemes itself.
@@ -69,10 +74,22 @@ pub fn detect_format(path: &Path, text: &str) -> PhoneFormat {
     match ext.as_deref() {
         Some("segs" | "lab") => return PhoneFormat::Segs,
         Some("textgrid") => return PhoneFormat::TextGrid,
+        Some("pho") => return PhoneFormat::Pho,
         _ => {}
     }
     if text.contains("ooTextFile") {
         return PhoneFormat::TextGrid;
+    }
+    if text.contains("\"mouthCues\"") {
+        return PhoneFormat::Rhubarb;
+    }
+    // Rhubarb's TSV: every shape one of its letters (its B–D, F–H and X are no Oculus name).
+    let labels: Vec<&str> = text
+        .lines()
+        .filter_map(|l| l.split_whitespace().nth(1))
+        .collect();
+    if !labels.is_empty() && labels.iter().all(|l| rhubarb_viseme(l).is_some()) {
+        return PhoneFormat::Rhubarb;
     }
     let first = text
         .lines()
@@ -174,6 +191,28 @@ pub fn read_phones(text: &str, file: &str, format: PhoneFormat) -> Result<Timing
             Timing::Phones(phones)
         }
         PhoneFormat::TextGrid => Timing::Phones(read_textgrid(text, file)?),
+        PhoneFormat::Pho => {
+            let mut phones: Vec<Phone> = Vec::new();
+            for (i, line) in text.lines().enumerate() {
+                let line = line.split(';').next().unwrap_or("").trim();
+                if line.is_empty() {
+                    continue;
+                }
+                let f: Vec<&str> = line.split_whitespace().collect();
+                if f.len() < 2 {
+                    return Err(syntax(i + 1, "expected PHONE DURATION_MS".into()));
+                }
+                let ms = number(f[1], i + 1, "duration")?;
+                let start = phones.last().map_or(0.0, |p| p.end);
+                phones.push(Phone {
+                    start,
+                    end: start + ms / 1000.0,
+                    label: sampa_to_arpabet(f[0]).unwrap_or(f[0]).to_string(),
+                });
+            }
+            Timing::Phones(phones)
+        }
+        PhoneFormat::Rhubarb => Timing::Visemes(read_rhubarb(text, file)?),
         PhoneFormat::Visemes => {
             let mut starts: Vec<(f64, u8, String, usize)> = Vec::new();
             for (i, line) in text.lines().enumerate() {
@@ -219,6 +258,149 @@ pub fn read_phones(text: &str, file: &str, format: PhoneFormat) -> Result<Timing
         }
     };
     Ok(timing)
+}
+
+/// Rhubarb Lip Sync's mouth shapes as MPEG-4 visemes (its documentation's shapes: A closed
+/// for P B M, B slightly open with clenched teeth, C open, D wide open, E slightly rounded,
+/// F puckered, G upper teeth on the lower lip, H tongue raised for L, X idle).
+fn rhubarb_viseme(shape: &str) -> Option<u8> {
+    Some(match shape {
+        "A" => 1,
+        "B" => 7,
+        "C" => 11,
+        "D" => 10,
+        "E" => 13,
+        "F" => 14,
+        "G" => 2,
+        "H" => 8,
+        "X" => 0,
+        _ => return None,
+    })
+}
+
+/// Rhubarb's TSV (`TIME\tSHAPE`, each lasting until the next) or JSON
+/// (`{"mouthCues": [{"start": …, "end": …, "value": "A"}, …]}`).
+fn read_rhubarb(text: &str, file: &str) -> Result<Vec<VisemeSegment>, SpeechError> {
+    let syntax = |line: usize, message: String| SpeechError::Syntax {
+        file: file.into(),
+        line,
+        message,
+    };
+    let shape = |v: &str, line: usize| {
+        rhubarb_viseme(v).ok_or_else(|| syntax(line, format!("{v:?} is no Rhubarb mouth shape (A–H, X)")))
+    };
+    if text.trim_start().starts_with('{') {
+        let json: serde_json::Value = serde_json::from_str(text).map_err(|e| SpeechError::Syntax {
+            file: file.into(),
+            line: e.line(),
+            message: e.to_string(),
+        })?;
+        let cues = json["mouthCues"].as_array().ok_or_else(|| SpeechError::File {
+            file: file.into(),
+            message: "no \"mouthCues\" array".into(),
+        })?;
+        return cues
+            .iter()
+            .enumerate()
+            .map(|(k, c)| {
+                let field = |name: &str| {
+                    c[name].as_f64().filter(|v| v.is_finite() && *v >= 0.0).ok_or_else(|| {
+                        SpeechError::File {
+                            file: file.into(),
+                            message: format!("mouthCues[{k}].{name}: expected seconds"),
+                        }
+                    })
+                };
+                let value = c["value"].as_str().unwrap_or("");
+                Ok(VisemeSegment {
+                    start: field("start")?,
+                    end: field("end")?,
+                    viseme: rhubarb_viseme(value).ok_or_else(|| SpeechError::File {
+                        file: file.into(),
+                        message: format!("mouthCues[{k}].value: {value:?} is no Rhubarb mouth shape"),
+                    })?,
+                    phone: value.to_string(),
+                })
+            })
+            .collect();
+    }
+    let mut cues: Vec<(f64, u8, String)> = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        if f.is_empty() {
+            continue;
+        }
+        let [t, v] = f[..] else {
+            return Err(syntax(i + 1, "expected TIME SHAPE".into()));
+        };
+        let t = t
+            .parse::<f64>()
+            .ok()
+            .filter(|t| t.is_finite() && *t >= 0.0)
+            .ok_or_else(|| syntax(i + 1, format!("{t:?} is not a time in seconds")))?;
+        cues.push((t, shape(v, i + 1)?, v.to_string()));
+    }
+    Ok(cues
+        .iter()
+        .enumerate()
+        .map(|(k, (t, v, label))| VisemeSegment {
+            start: *t,
+            end: cues.get(k + 1).map_or(t + LAST_VISEME, |n| n.0),
+            viseme: *v,
+            phone: label.clone(),
+        })
+        .collect())
+}
+
+/// MBROLA's English SAMPA phones as the ARPAbet phones the viseme table knows.
+fn sampa_to_arpabet(p: &str) -> Option<&'static str> {
+    Some(match p {
+        "_" | "#" => "pau",
+        "p" => "p",
+        "b" => "b",
+        "m" => "m",
+        "f" => "f",
+        "v" => "v",
+        "T" => "th",
+        "D" => "dh",
+        "t" => "t",
+        "d" => "d",
+        "k" => "k",
+        "g" => "g",
+        "N" => "ng",
+        "tS" => "ch",
+        "dZ" => "jh",
+        "S" => "sh",
+        "Z" => "zh",
+        "s" => "s",
+        "z" => "z",
+        "n" => "n",
+        "l" => "l",
+        "r" | "r\\" => "r",
+        "w" => "w",
+        "j" => "y",
+        "h" => "hh",
+        "A:" | "A" | "a" => "aa",
+        "V" => "ah",
+        "@" => "ax",
+        "{" => "ae",
+        "e" | "E" => "eh",
+        "eI" | "ei" => "ey",
+        "I" => "ih",
+        "i:" | "i" => "iy",
+        "Q" | "O:" | "O" => "ao",
+        "@U" | "oU" | "o" => "ow",
+        "OI" => "oy",
+        "U" => "uh",
+        "u:" | "u" => "uw",
+        "aI" | "ai" => "ay",
+        "aU" | "au" => "aw",
+        "3:" | "3" | "@r" => "er",
+        "I@" => "iy",
+        "e@" => "eh",
+        "U@" => "uw",
+        _ => return None,
+    })
 }
 
 /// The phones tier of a long-form TextGrid: `xmin = …`, `xmax = …`, `text = "…"` per interval.
@@ -332,6 +514,36 @@ item [2]:
         };
         let got: Vec<(u8, f64)> = v.iter().map(|s| (s.viseme, s.end)).collect();
         assert_eq!(got, [(0, 0.1), (1, 0.25), (10, 0.35)]);
+    }
+
+    #[test]
+    fn mbrola_pho_durations_chain_and_sampa_becomes_arpabet() {
+        let text = "; Xface -> MBROLA\n_ 100\np 50 50 120\nA: 200\n{ 80\n";
+        assert_eq!(detect_format(Path::new("x.pho"), text), PhoneFormat::Pho);
+        let p = phones(read_phones(text, "x.pho", PhoneFormat::Pho).unwrap());
+        let labels: Vec<&str> = p.iter().map(|p| p.2.as_str()).collect();
+        assert_eq!(labels, ["pau", "p", "aa", "ae"]);
+        assert!((p[3].1 - 0.43).abs() < 1e-9, "{p:?}");
+    }
+
+    #[test]
+    fn rhubarb_tsv_and_json_give_mouth_shapes_as_visemes() {
+        let tsv = "0.00\tX\n0.05\tA\n0.27\tD\n0.40\tG\n";
+        assert_eq!(detect_format(Path::new("r.txt"), tsv), PhoneFormat::Rhubarb);
+        let Timing::Visemes(v) = read_phones(tsv, "r.txt", PhoneFormat::Rhubarb).unwrap() else {
+            panic!()
+        };
+        assert_eq!(v.iter().map(|s| s.viseme).collect::<Vec<_>>(), [0, 1, 10, 2]);
+        let json = r#"{"metadata": {}, "mouthCues": [{"start": 0.0, "end": 0.1, "value": "X"},
+            {"start": 0.1, "end": 0.3, "value": "F"}]}"#;
+        assert_eq!(detect_format(Path::new("r.json"), json), PhoneFormat::Rhubarb);
+        let Timing::Visemes(v) = read_phones(json, "r.json", PhoneFormat::Rhubarb).unwrap() else {
+            panic!()
+        };
+        assert_eq!((v[1].viseme, v[1].end), (14, 0.3));
+        let e = read_phones(r#"{"mouthCues": [{"start": 0, "end": 1, "value": "Q"}]}"#, "q.json", PhoneFormat::Rhubarb)
+            .unwrap_err();
+        assert!(e.to_string().starts_with("q.json: mouthCues[0].value"), "{e}");
     }
 
     #[test]
