@@ -55,3 +55,21 @@ fn quick_bench_reports_every_head_with_positive_numbers() {
         assert!(text.contains(s), "{s:?} missing from\n{text}");
     }
 }
+
+#[test]
+fn bench_talk_reports_speech_per_second_of_wall_time() {
+    if !(common::require_tool("festival") && common::require_tool("ffmpeg")) {
+        return;
+    }
+    let out = common::faplay()
+        .args(["bench", "talk", "--size", "48x48"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    let speed: f64 = text
+        .lines()
+        .find_map(|l| l.trim().split(" s of speech per second").next()?.parse().ok())
+        .unwrap_or_else(|| panic!("no speed line in\n{text}"));
+    assert!(speed > 0.0, "{text}");
+}

@@ -30,7 +30,7 @@ pub enum Command {
     /// Make the head talk: TEXT (spoken by festival) or phone timings → a .fap, its sound, a
     /// video with the sound.
     Say(cmd_say::SayArgs),
-    /// Measure the player, cloning, or the socket under load.
+    /// Measure the player, cloning, speech to video, or the socket under load.
     Bench(cmd_bench::BenchArgs),
     /// Clone FATs from a source head (default: the bundled Song) onto --head.
     Clone(cmd_clone::CloneArgs),
