@@ -115,6 +115,17 @@ fn phone_files_and_wavs_that_are_broken_are_errors_naming_the_file_and_line() {
 }
 
 #[test]
+fn text_with_no_word_is_a_usage_error_not_a_festival_crash() {
+    let dir = common::scratch("say-empty");
+    let out = dir.join("e.fap");
+    for text in ["", "  ?! "] {
+        let (code, _, err) = common::faplay_output(&["say", text, "-o", out.to_str().unwrap()]);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains("no word to speak"), "{err}");
+    }
+}
+
+#[test]
 fn an_unknown_phone_is_a_warning_naming_it_and_the_clip_still_plays() {
     let dir = common::scratch("say-unknown");
     let phones = dir.join("u.segs");

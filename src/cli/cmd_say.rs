@@ -75,6 +75,10 @@ pub enum FormatArg {
 }
 
 pub fn run(args: SayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
+    if args.text.as_deref().is_some_and(|t| !t.chars().any(char::is_alphanumeric)) {
+        // festival crashes on text with nothing to say.
+        return Err(CliError::Usage("say: TEXT has no word to speak".into()));
+    }
     if args.output.is_none() && args.wav.is_none() && args.video.is_none() {
         return Err(CliError::Usage(
             "say needs -o OUT.fap, --wav OUT.wav and/or --video OUT.mp4".into(),
