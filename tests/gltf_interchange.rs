@@ -111,3 +111,69 @@ fn morph_names_may_be_aliases_or_numbers_in_any_case() {
         );
     }
 }
+
+/// The Khronos glTF Validator's verdict on `file`: (errors, warnings, messages).
+fn validate(file: &std::path::Path) -> (u64, u64, String) {
+    let out = std::process::Command::new("node")
+        .arg(common::repo("tests/tools/validate_gltf.js"))
+        .arg(file)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "the validator did not run ({}); scripts/setup installs it into tests/tools",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    (
+        v["errors"].as_u64().unwrap(),
+        v["warnings"].as_u64().unwrap(),
+        v["messages"].to_string(),
+    )
+}
+
+#[test]
+fn exports_pass_the_khronos_validator_with_normals_and_sparse_targets() {
+    if !common::require_tool("node") {
+        return;
+    }
+    assert!(
+        common::repo("tests/tools/node_modules/gltf-validator").exists() || std::env::var_os("CI").is_none(),
+        "scripts/setup installs the validator into tests/tools"
+    );
+    if !common::repo("tests/tools/node_modules/gltf-validator").exists() {
+        eprintln!("SKIPPED: no gltf-validator in tests/tools (scripts/setup installs it)");
+        return;
+    }
+    let dir = common::scratch("gltf-validate");
+    let song = song(Default::default()).unwrap();
+    let ict = load_rig(
+        &RigRequest {
+            head: Some(common::repo("assets/ict-facekit/generic_neutral_mesh.obj")),
+            ..Default::default()
+        },
+        &faplay::progress::no_progress,
+    )
+    .unwrap();
+    for (rig, name) in [(&song, "song.glb"), (&song, "song.gltf"), (&ict, "ict.glb")] {
+        let path = dir.join(name);
+        write_gltf(&path, &rig.fat, &rig.head, &rig.feature_points).unwrap();
+        let (errors, warnings, messages) = validate(&path);
+        assert_eq!((errors, warnings), (0, 0), "{name}: {messages}");
+        let doc = gltf::Gltf::open(&path).unwrap();
+        for mesh in doc.meshes() {
+            for prim in mesh.primitives() {
+                assert!(prim.get(&gltf::Semantic::Normals).is_some(), "{name}: normals");
+                assert!(prim.material().double_sided(), "{name}: double-sided");
+                for t in prim.morph_targets() {
+                    let p = t.positions().expect("a target moves positions");
+                    assert!(p.sparse().is_some() || p.view().is_some(), "{name}");
+                    assert!(t.normals().is_some(), "{name}: normal deltas");
+                }
+            }
+        }
+    }
+    // Sparse targets keep the cloned ICT head small (16.3 MB when every target was dense).
+    let size = std::fs::metadata(dir.join("ict.glb")).unwrap().len();
+    assert!(size < 3_000_000, "{size} bytes");
+}

@@ -8,6 +8,12 @@
 //! carry `fapu` (IRISD0, ES0, ENS0, MNS0, MW0) so a head whose points cannot define them (Song
 //! has no 9.15) reads back with the same units.
 //!
+//! Each vertex carries its rest normal (area-weighted, as faplay's renderer computes them) and
+//! each target the change of the normals at that amplitude, so viewers shade it smooth and as
+//! it moves. Targets are sparse accessors: only the vertices a FAP moves are stored (ICT's
+//! cloned head: 1.5 % of its vertices per target). Materials are double-sided, as faplay draws
+//! every triangle from both sides (open lashes, hair shells).
+//!
 //! What morph targets cannot hold, and is approximated: piecewise-linear tables become the
 //! straight line through their value at 1024; rotations (eyeballs, head) are left out; rigid
 //! translations (the lower teeth with the jaw) become targets of that mesh. A vertex with
@@ -29,7 +35,13 @@ pub fn gltf_document(fat: &Fat, head: &Head, points: &FeaturePoints) -> (Value, 
     let mut bin: Vec<u8> = Vec::new();
     let mut views: Vec<Value> = Vec::new();
     let mut accessors: Vec<Value> = Vec::new();
+    // Pushes `bytes` as a buffer view and returns the accessor made on it; with a null
+    // accessor, returns the view; an accessor that is sparse is added as it is (no bytes).
     let mut push = |bytes: &[u8], target: Option<u32>, accessor: Value| -> usize {
+        if accessor.get("sparse").is_some() {
+            accessors.push(accessor);
+            return accessors.len() - 1;
+        }
         while bin.len() % 4 != 0 {
             bin.push(0);
         }
@@ -39,6 +51,9 @@ pub fn gltf_document(fat: &Fat, head: &Head, points: &FeaturePoints) -> (Value, 
         }
         bin.extend_from_slice(bytes);
         views.push(view);
+        if accessor.is_null() {
+            return views.len() - 1;
+        }
         let mut a = accessor;
         a["bufferView"] = json!(views.len() - 1);
         accessors.push(a);
@@ -56,6 +71,28 @@ pub fn gltf_document(fat: &Fat, head: &Head, points: &FeaturePoints) -> (Value, 
             bytemuck::cast_slice(v),
             Some(34962),
             json!({"componentType": 5126, "count": v.len(), "type": "VEC3", "min": lo.to_array(), "max": hi.to_array()}),
+        )
+    };
+    // A sparse accessor over `v`: zeros but for the non-zero vectors, stored as (index, value)
+    // pairs; min and max over all of `v` (glTF requires them for POSITION, zeros included).
+    let sparse_vec3 = |v: &[Vec3], push: &mut dyn FnMut(&[u8], Option<u32>, Value) -> usize| {
+        let nonzero: Vec<u32> = (0..v.len() as u32).filter(|&i| v[i as usize] != Vec3::ZERO).collect();
+        if nonzero.is_empty() {
+            return vec3(v, push);
+        }
+        let lo = v.iter().fold(Vec3::splat(f32::MAX), |a, b| a.min(*b));
+        let hi = v.iter().fold(Vec3::splat(f32::MIN), |a, b| a.max(*b));
+        let values: Vec<Vec3> = nonzero.iter().map(|&i| v[i as usize]).collect();
+        let indices = push(bytemuck::cast_slice(&nonzero), None, Value::Null);
+        let values = push(bytemuck::cast_slice(&values), None, Value::Null);
+        push(
+            &[],
+            None,
+            json!({"componentType": 5126, "count": v.len(), "type": "VEC3",
+                   "min": lo.to_array(), "max": hi.to_array(),
+                   "sparse": {"count": nonzero.len(),
+                              "indices": {"bufferView": indices, "componentType": 5125},
+                              "values": {"bufferView": values}}}),
         )
     };
     let mut meshes = Vec::new();
@@ -111,7 +148,9 @@ pub fn gltf_document(fat: &Fat, head: &Head, points: &FeaturePoints) -> (Value, 
             }
         }
         let position = vec3(&mesh.positions, &mut push);
-        let mut attributes = json!({"POSITION": position});
+        let rest_normals = crate::geometry::vertex_normals(&mesh.positions, &mesh.triangles);
+        let normal = vec3(&rest_normals, &mut push);
+        let mut attributes = json!({"POSITION": position, "NORMAL": normal});
         if !mesh.uvs.is_empty() && mesh.triangle_uvs.len() == mesh.triangles.len() {
             let mut uv = vec![[0f32; 2]; mesh.positions.len()];
             let mut seen = vec![false; mesh.positions.len()];
@@ -140,7 +179,12 @@ pub fn gltf_document(fat: &Fat, head: &Head, points: &FeaturePoints) -> (Value, 
         );
         let morph: Vec<Value> = targets
             .values()
-            .map(|t| json!({"POSITION": vec3(t, &mut push)}))
+            .map(|t| {
+                let posed: Vec<Vec3> = mesh.positions.iter().zip(t).map(|(p, d)| *p + *d).collect();
+                let normals = crate::geometry::vertex_normals(&posed, &mesh.triangles);
+                let dn: Vec<Vec3> = normals.iter().zip(&rest_normals).map(|(n, r)| *n - *r).collect();
+                json!({"POSITION": sparse_vec3(t, &mut push), "NORMAL": sparse_vec3(&dn, &mut push)})
+            })
             .collect();
         let names: Vec<&str> = targets
             .keys()
@@ -173,7 +217,7 @@ pub fn gltf_document(fat: &Fat, head: &Head, points: &FeaturePoints) -> (Value, 
         if let Some(i) = texture_of[m] {
             pbr["baseColorTexture"] = json!({"index": i});
         }
-        materials.push(json!({"name": mesh.materials.first().map_or("", |x| x.name.as_str()), "pbrMetallicRoughness": pbr}));
+        materials.push(json!({"name": mesh.materials.first().map_or("", |x| x.name.as_str()), "pbrMetallicRoughness": pbr, "doubleSided": true}));
         let mut primitive =
             json!({"attributes": attributes, "indices": index, "material": m, "mode": 4});
         if !morph.is_empty() {

@@ -1,10 +1,11 @@
-//! General mesh geometry: fitting, connectivity, curvature, surface distances, parallel maps.
+//! General mesh geometry: fitting, connectivity, curvature, normals, surface distances, parallel maps.
 mod connected_components;
 mod edge_paths;
 mod fast_marching;
 mod fit_sphere;
 mod par_map;
 mod umbrella_curvature;
+mod vertex_normals;
 
 pub use connected_components::connected_components;
 pub use edge_paths::EdgeGraph;
@@ -12,3 +13,4 @@ pub use fast_marching::FastMarching;
 pub use fit_sphere::fit_sphere;
 pub use par_map::par_map;
 pub use umbrella_curvature::umbrella_curvature;
+pub use vertex_normals::vertex_normals;
