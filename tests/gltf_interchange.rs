@@ -177,3 +177,57 @@ fn exports_pass_the_khronos_validator_with_normals_and_sparse_targets() {
     let size = std::fs::metadata(dir.join("ict.glb")).unwrap().len();
     assert!(size < 3_000_000, "{size} bytes");
 }
+
+#[test]
+fn a_head_of_many_materials_and_uv_seams_exports_one_primitive_per_material_and_imports_the_same() {
+    let ict = load_rig(
+        &RigRequest {
+            head: Some(common::repo("assets/ict-facekit/generic_neutral_mesh.obj")),
+            ..Default::default()
+        },
+        &faplay::progress::no_progress,
+    )
+    .unwrap();
+    let dir = common::scratch("gltf-materials");
+    let path = dir.join("ict.glb");
+    write_gltf(&path, &ict.fat, &ict.head, &ict.feature_points).unwrap();
+    let doc = gltf::Gltf::open(&path).unwrap();
+    let mesh = doc.meshes().next().unwrap();
+    let (src, written) = (&ict.head.meshes[0], mesh.primitives().count());
+    assert_eq!(written, src.materials.len(), "one primitive per OBJ material group");
+    let names: Vec<String> = doc.materials().filter_map(|m| m.name().map(str::to_string)).collect();
+    assert!(names.iter().any(|n| n.contains("Teeth")), "{names:?}");
+    let prim = mesh.primitives().next().unwrap();
+    let written_vertices = prim.get(&gltf::Semantic::Positions).unwrap().count();
+    assert!(written_vertices > src.positions.len(), "seam vertices copied after the file's");
+    let back = load_rig(
+        &RigRequest {
+            head: Some(path),
+            ..Default::default()
+        },
+        &faplay::progress::no_progress,
+    )
+    .unwrap();
+    assert_eq!(back.head.meshes.len(), 1, "the primitives import as one mesh");
+    let b = &back.head.meshes[0];
+    assert_eq!(b.positions, src.positions, "the file's vertices, in order, exactly");
+    assert_eq!(b.triangles.len(), src.triangles.len());
+    assert_eq!(b.materials.len(), src.materials.len());
+    // Every corner keeps the UV it had.
+    let corner_uv = |m: &faplay::head::Mesh, t: usize, k: usize| m.uvs[m.triangle_uvs[t][k] as usize];
+    let mut by_triangle: std::collections::HashMap<[u32; 3], usize> = Default::default();
+    for (t, tri) in b.triangles.iter().enumerate() {
+        by_triangle.insert(*tri, t);
+    }
+    for (t, tri) in src.triangles.iter().enumerate().step_by(97) {
+        let u = by_triangle[tri];
+        for k in 0..3 {
+            let (x, y) = (corner_uv(src, t, k), corner_uv(b, u, k));
+            assert!((x - y).length() < 1e-6, "triangle {t} corner {k}: {x} vs {y}");
+        }
+    }
+    let a = pose_once(&ict.head, &ict.fat, &values());
+    let c = pose_once(&back.head, &back.fat, &values());
+    let worst = a[0].iter().zip(&c[0]).map(|(p, q)| p.distance(*q)).fold(0.0, f32::max);
+    assert!(worst < 1e-4 * ict.head.diagonal(), "posed differently by {worst}");
+}

@@ -16,9 +16,9 @@
 //!
 //! What morph targets cannot hold, and is approximated: piecewise-linear tables become the
 //! straight line through their value at 1024; rotations (eyeballs, head) are left out; rigid
-//! translations (the lower teeth with the jaw) become targets of that mesh. A vertex with
-//! several UVs (a seam) keeps the UV of its first triangle corner, since glTF has one UV per
-//! vertex and the vertex order must not change. Base-colour textures are embedded as PNG.
+//! translations (the lower teeth with the jaw) become targets of that mesh. Each material of a
+//! mesh is a primitive of its own sharing the vertices; a vertex with several UVs (a seam) is
+//! copied after the file's vertices ([`Seams`]). Base-colour textures are embedded as PNG.
 
 use super::table::{Fat, TransformKind, interval_weight};
 use crate::head::{FeaturePoints, Head};
@@ -29,6 +29,58 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 const AMPLITUDE: f32 = 1024.0;
+
+/// A mesh's vertices as glTF needs them, one UV each: the file's own vertices first, in order
+/// (so feature points and vertex indices stay valid), then a copy of every vertex for each
+/// further UV it has at a seam; `mesh.extras.seamVertices` lists the original of each copy.
+struct Seams {
+    /// Original vertex of each written vertex (#V' ≥ #V).
+    of: Vec<u32>,
+    /// Triangles over the written vertices (#T).
+    triangles: Vec<[u32; 3]>,
+    /// glTF UVs (v top-down) of the written vertices; `None` without UVs.
+    uvs: Option<Vec<[f32; 2]>>,
+}
+
+fn split_seams(mesh: &crate::head::Mesh) -> Seams {
+    let n = mesh.positions.len();
+    let mut of: Vec<u32> = (0..n as u32).collect();
+    if mesh.uvs.is_empty() || mesh.triangle_uvs.len() != mesh.triangles.len() {
+        return Seams {
+            of,
+            triangles: mesh.triangles.clone(),
+            uvs: None,
+        };
+    }
+    let flip = |u: glam::Vec2| [u.x, 1.0 - u.y]; // glTF's v runs top-down
+    let mut uv: Vec<Option<[f32; 2]>> = vec![None; n];
+    let mut copies: std::collections::HashMap<(u32, [u32; 2]), u32> = Default::default();
+    let mut triangles = mesh.triangles.clone();
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        for k in 0..3 {
+            let v = tri[k];
+            let u = flip(mesh.uvs[mesh.triangle_uvs[t][k] as usize]);
+            match uv[v as usize] {
+                None => uv[v as usize] = Some(u),
+                Some(first) if first == u => {}
+                Some(_) => {
+                    let key = (v, u.map(f32::to_bits));
+                    let copy = *copies.entry(key).or_insert_with(|| {
+                        of.push(v);
+                        uv.push(Some(u));
+                        of.len() as u32 - 1
+                    });
+                    triangles[t][k] = copy;
+                }
+            }
+        }
+    }
+    Seams {
+        of,
+        triangles,
+        uvs: Some(uv.into_iter().map(|u| u.unwrap_or([0.0, 0.0])).collect()),
+    }
+}
 
 /// Builds the glTF JSON and its binary buffer.
 pub fn gltf_document(fat: &Fat, head: &Head, points: &FeaturePoints) -> (Value, Vec<u8>) {
@@ -101,21 +153,27 @@ pub fn gltf_document(fat: &Fat, head: &Head, points: &FeaturePoints) -> (Value, 
     // Base-colour textures, each image once; written as PNG after the geometry. Their rows are
     // as faplay samples them, which is glTF's top-down v for the UVs written below.
     let mut images: Vec<&crate::head::Texture> = Vec::new();
-    let texture_of: Vec<Option<usize>> = head
+    // Per mesh, per material: the image index of its base-colour texture.
+    let texture_of: Vec<Vec<Option<usize>>> = head
         .meshes
         .iter()
         .map(|mesh| {
-            let tex = mesh.materials.first()?.texture.as_ref()?;
-            match images
+            mesh.materials
                 .iter()
-                .position(|t| std::sync::Arc::ptr_eq(&t.image, &tex.image))
-            {
-                Some(i) => Some(i),
-                None => {
-                    images.push(tex);
-                    Some(images.len() - 1)
-                }
-            }
+                .map(|mat| {
+                    let tex = mat.texture.as_ref()?;
+                    match images
+                        .iter()
+                        .position(|t| std::sync::Arc::ptr_eq(&t.image, &tex.image))
+                    {
+                        Some(i) => Some(i),
+                        None => {
+                            images.push(tex);
+                            Some(images.len() - 1)
+                        }
+                    }
+                })
+                .collect()
         })
         .collect();
     for (m, mesh) in head.meshes.iter().enumerate() {
@@ -147,43 +205,27 @@ pub fn gltf_document(fat: &Fat, head: &Head, points: &FeaturePoints) -> (Value, 
                 t.iter_mut().for_each(|x| *x += d);
             }
         }
-        let position = vec3(&mesh.positions, &mut push);
+        let seams = split_seams(mesh);
+        let spread = |v: &[Vec3]| -> Vec<Vec3> { seams.of.iter().map(|&o| v[o as usize]).collect() };
+        let position = vec3(&spread(&mesh.positions), &mut push);
         let rest_normals = crate::geometry::vertex_normals(&mesh.positions, &mesh.triangles);
-        let normal = vec3(&rest_normals, &mut push);
+        let normal = vec3(&spread(&rest_normals), &mut push);
         let mut attributes = json!({"POSITION": position, "NORMAL": normal});
-        if !mesh.uvs.is_empty() && mesh.triangle_uvs.len() == mesh.triangles.len() {
-            let mut uv = vec![[0f32; 2]; mesh.positions.len()];
-            let mut seen = vec![false; mesh.positions.len()];
-            for (t, tri) in mesh.triangles.iter().enumerate() {
-                for k in 0..3 {
-                    let v = tri[k] as usize;
-                    if !seen[v] {
-                        seen[v] = true;
-                        let u = mesh.uvs[mesh.triangle_uvs[t][k] as usize];
-                        uv[v] = [u.x, 1.0 - u.y]; // glTF's v runs top-down
-                    }
-                }
-            }
+        if let Some(uv) = &seams.uvs {
             let a = push(
-                bytemuck::cast_slice(&uv),
+                bytemuck::cast_slice(uv),
                 Some(34962),
                 json!({"componentType": 5126, "count": uv.len(), "type": "VEC2"}),
             );
             attributes["TEXCOORD_0"] = json!(a);
         }
-        let indices: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
-        let index = push(
-            bytemuck::cast_slice(&indices),
-            Some(34963),
-            json!({"componentType": 5125, "count": indices.len(), "type": "SCALAR"}),
-        );
         let morph: Vec<Value> = targets
             .values()
             .map(|t| {
                 let posed: Vec<Vec3> = mesh.positions.iter().zip(t).map(|(p, d)| *p + *d).collect();
                 let normals = crate::geometry::vertex_normals(&posed, &mesh.triangles);
                 let dn: Vec<Vec3> = normals.iter().zip(&rest_normals).map(|(n, r)| *n - *r).collect();
-                json!({"POSITION": sparse_vec3(t, &mut push), "NORMAL": sparse_vec3(&dn, &mut push)})
+                json!({"POSITION": sparse_vec3(&spread(t), &mut push), "NORMAL": sparse_vec3(&spread(&dn), &mut push)})
             })
             .collect();
         let names: Vec<&str> = targets
@@ -204,26 +246,43 @@ pub fn gltf_document(fat: &Fat, head: &Head, points: &FeaturePoints) -> (Value, 
             }
         }
         let mut extras = json!({"targetNames": names, "fapAmplitudes": vec![AMPLITUDE; names.len()], "featurePoints": fps});
+        if seams.of.len() > mesh.positions.len() {
+            extras["seamVertices"] = json!(&seams.of[mesh.positions.len()..]);
+        }
         if m == 0 {
             let f = fat.fapu;
             extras["fapu"] = json!({"IRISD0": f.irisd * 1024.0, "ES0": f.es * 1024.0, "ENS0": f.ens * 1024.0, "MNS0": f.mns * 1024.0, "MW0": f.mw * 1024.0});
         }
-        let base = mesh
-            .materials
-            .first()
-            .map_or([0.8, 0.8, 0.8, 1.0], |mat| mat.base_color);
-        let mut pbr =
-            json!({"baseColorFactor": base, "metallicFactor": 0.0, "roughnessFactor": 0.7});
-        if let Some(i) = texture_of[m] {
-            pbr["baseColorTexture"] = json!({"index": i});
+        // One primitive per material, all sharing the vertices and their targets.
+        let mut primitives = Vec::new();
+        for (k, mat) in mesh.materials.iter().enumerate() {
+            let indices: Vec<u32> = mesh
+                .material_ranges
+                .iter()
+                .filter(|r| r.material as usize == k)
+                .flat_map(|r| seams.triangles[r.start as usize..r.end as usize].iter().flatten())
+                .copied()
+                .collect();
+            if indices.is_empty() && k > 0 {
+                continue;
+            }
+            let index = push(
+                bytemuck::cast_slice(&indices),
+                Some(34963),
+                json!({"componentType": 5125, "count": indices.len(), "type": "SCALAR"}),
+            );
+            let mut pbr = json!({"baseColorFactor": mat.base_color, "metallicFactor": 0.0, "roughnessFactor": 0.7});
+            if let Some(i) = texture_of[m][k] {
+                pbr["baseColorTexture"] = json!({"index": i});
+            }
+            materials.push(json!({"name": mat.name, "pbrMetallicRoughness": pbr, "doubleSided": true}));
+            let mut primitive = json!({"attributes": attributes, "indices": index, "material": materials.len() - 1, "mode": 4});
+            if !morph.is_empty() {
+                primitive["targets"] = json!(morph);
+            }
+            primitives.push(primitive);
         }
-        materials.push(json!({"name": mesh.materials.first().map_or("", |x| x.name.as_str()), "pbrMetallicRoughness": pbr, "doubleSided": true}));
-        let mut primitive =
-            json!({"attributes": attributes, "indices": index, "material": m, "mode": 4});
-        if !morph.is_empty() {
-            primitive["targets"] = json!(morph);
-        }
-        let mut gmesh = json!({"name": mesh.name, "primitives": [primitive], "extras": extras});
+        let mut gmesh = json!({"name": mesh.name, "primitives": primitives, "extras": extras});
         if !names.is_empty() {
             gmesh["weights"] = json!(vec![0.0; names.len()]);
         }

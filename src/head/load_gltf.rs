@@ -58,6 +58,9 @@ struct Loader<'a> {
 /// What faplay reads from `mesh.extras`: FAP-named morph targets and feature points.
 #[derive(Default)]
 struct MeshExtras {
+    /// faplay's export: the original vertex of each vertex copied at a UV seam, appended
+    /// after the file's own vertices.
+    seam_vertices: Vec<u32>,
     target_names: Vec<String>,
     amplitudes: Vec<f32>,
     feature_points: serde_json::Map<String, serde_json::Value>,
@@ -79,6 +82,14 @@ fn mesh_extras(mesh: &gltf::Mesh) -> MeshExtras {
         })
     };
     MeshExtras {
+        seam_vertices: v
+            .get("seamVertices")
+            .and_then(|a| a.as_array())
+            .map_or(Vec::new(), |a| {
+                a.iter()
+                    .map(|x| x.as_u64().and_then(|x| u32::try_from(x).ok()).unwrap_or(u32::MAX))
+                    .collect()
+            }),
         target_names: strings("targetNames"),
         amplitudes: v
             .get("fapAmplitudes")
@@ -267,7 +278,20 @@ impl Loader<'_> {
             if self.declared_fapu.is_none() {
                 self.declared_fapu = extras.fapu;
             }
+            // Primitives that share the first one's vertices (faplay's export: one per
+            // material) are one mesh with material ranges.
+            let shared = |p: &gltf::Primitive| {
+                p.get(&gltf::Semantic::Positions).map(|a| a.index())
+            };
+            let first_positions = mesh.primitives().next().and_then(|p| shared(&p));
+            let mut merged_into: Option<usize> = None;
             for (k, prim) in mesh.primitives().enumerate() {
+                if let (Some(into), true) = (merged_into, k > 0 && shared(&prim) == first_positions) {
+                    if let Some(part) = self.primitive(&prim, &base, &extras, false)? {
+                        merge_primitive(&mut self.meshes[into], part);
+                    }
+                    continue;
+                }
                 let name = if k == 0 {
                     format!("{base}{suffix}")
                 } else {
@@ -284,11 +308,17 @@ impl Loader<'_> {
                         self.feature_points.entry(label.clone()).or_insert(p);
                     }
                 }
-                if let Some(mut out) = self.primitive(&prim, &name, &extras)? {
+                if let Some(mut out) = self.primitive(&prim, &name, &extras, true)? {
                     out.head_from_mesh = m;
                     self.budget.add(self.file, &out)?;
                     self.meshes.push(out);
+                    if k == 0 {
+                        merged_into = Some(self.meshes.len() - 1);
+                    }
                 }
+            }
+            if let Some(into) = merged_into {
+                self.fold_seams(into, &extras.seam_vertices, &base);
             }
         }
         for c in node.children() {
@@ -390,11 +420,14 @@ impl Loader<'_> {
         }
     }
 
+    /// One primitive as a mesh; its morph targets are kept when `with_morphs` (a primitive
+    /// merged into the previous one shares that one's targets).
     fn primitive(
         &mut self,
         prim: &gltf::Primitive,
         name: &str,
         extras: &MeshExtras,
+        with_morphs: bool,
     ) -> Result<Option<Mesh>, HeadError> {
         let mode = prim.mode();
         if !matches!(
@@ -536,7 +569,7 @@ impl Loader<'_> {
         let mut morphs = Vec::new();
         for (k, (target, _, _)) in reader
             .read_morph_targets()
-            .take(if morphs_ok { usize::MAX } else { 0 })
+            .take(if morphs_ok && with_morphs { usize::MAX } else { 0 })
             .enumerate()
         {
             let Some(it) = target else { continue };
@@ -580,6 +613,44 @@ impl Loader<'_> {
             material: 0,
         }];
         Ok(Some(mesh))
+    }
+
+    /// faplay's own export copies a vertex for each further UV it has at a seam, after the
+    /// file's vertices: map the copies back, so the mesh has the original vertices in their
+    /// order and keeps the UVs per triangle corner. A list that does not fit is ignored.
+    fn fold_seams(&mut self, m: usize, seams: &[u32], name: &str) {
+        let mesh = &mut self.meshes[m];
+        let total = mesh.positions.len();
+        let Some(n) = total.checked_sub(seams.len()).filter(|_| !seams.is_empty()) else {
+            return;
+        };
+        let fits = seams.iter().all(|&o| (o as usize) < n)
+            && seams
+                .iter()
+                .enumerate()
+                .all(|(k, &o)| mesh.positions[n + k] == mesh.positions[o as usize]);
+        if !fits {
+            self.warnings.push(format!(
+                "{}: mesh {name}: extras.seamVertices does not match its vertices; ignored",
+                self.file
+            ));
+            return;
+        }
+        let original = |v: u32| if (v as usize) < n { v } else { seams[v as usize - n] };
+        if mesh.triangle_uvs.len() != mesh.triangles.len() {
+            mesh.triangle_uvs.clear();
+        }
+        // UVs stay per written vertex: each corner keeps the UV it was written with.
+        if !mesh.uvs.is_empty() {
+            mesh.triangle_uvs = mesh.triangles.clone();
+        }
+        for t in &mut mesh.triangles {
+            *t = t.map(original);
+        }
+        mesh.positions.truncate(n);
+        for morph in self.morphs.iter_mut().filter(|mo| mo.mesh == m) {
+            morph.displacements.truncate(n);
+        }
     }
 
     fn material(&mut self, m: &gltf::Material) -> Material {
@@ -657,4 +728,25 @@ fn decode_data_uri(uri: &str) -> Option<Vec<u8>> {
         }
     }
     Some(out)
+}
+
+/// Appends the triangles of `part` (a primitive on the same vertices) to `mesh` as one more
+/// material range.
+fn merge_primitive(mesh: &mut Mesh, part: Mesh) {
+    if part.positions.len() != mesh.positions.len() {
+        return;
+    }
+    let start = mesh.triangles.len() as u32;
+    let has_uvs = !mesh.triangle_uvs.is_empty();
+    mesh.triangles.extend(&part.triangles);
+    if has_uvs {
+        mesh.triangle_uvs.extend(&part.triangles);
+    }
+    let material = mesh.materials.len() as u32;
+    mesh.materials.extend(part.materials);
+    mesh.material_ranges.push(MaterialRange {
+        start,
+        end: mesh.triangles.len() as u32,
+        material,
+    });
 }
