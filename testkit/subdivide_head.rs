@@ -251,6 +251,7 @@ fn subdivide_once(rig: &Rig) -> Rig {
             .map(|(l, sp)| (*l, subdivide_point(sp)))
             .collect(),
         declared_fapu: fp.declared_fapu,
+        snapped: fp.snapped.clone(),
     };
     Rig {
         head: Head {
@@ -336,6 +337,7 @@ mod tests {
                 points: BTreeMap::from([(faplay::head::Label::parse("2.1").unwrap(), sp)]),
                 anchors: vec![],
                 declared_fapu: None,
+                snapped: Default::default(),
             },
             skin: 0,
             fat,

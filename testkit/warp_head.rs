@@ -153,6 +153,7 @@ pub fn warp_head(head: &Head, points: &FeaturePoints, warp: &Warp) -> WarpedHead
             .collect(),
         // The warp changes the face's proportions: the target measures its own.
         declared_fapu: None,
+        snapped: Default::default(),
     };
     WarpedHead {
         head: out,

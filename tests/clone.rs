@@ -166,7 +166,9 @@ fn a_mirrored_target_is_an_error_naming_the_points() {
     )
     .unwrap_err()
     .to_string();
-    assert!(e.contains("misplaced") && e.contains("2.4/2.5"), "{e}");
+    // Every left/right twin is on the wrong side and no fit can tell which: all are dropped,
+    // and the midline points left are too few.
+    assert!(e.contains("dropped as misplaced: 2.4 2.5"), "{e}");
 }
 
 /// ICT-FaceKit (shipped, with points from its iBUG landmarks), cloned from Song.

@@ -8,9 +8,18 @@ pub enum CloneError {
     #[error("the target head needs feature points {} to clone FATs (they define its FAPU); give them in its .fp.json", .0.join(", "))]
     MissingPoints(Vec<String>),
     #[error(
-        "only {found} feature points are shared by source and target; cloning needs at least {needed} spread over the face (the RBFs need 4 not coplanar, the face's regions each need their own)"
+        "only {found} feature points are shared by source and target; cloning needs at least {needed} spread over the face (the RBFs need 4 not coplanar, the face's regions each need their own){}{}",
+        list("missing on the target", missing),
+        list("dropped as misplaced", misplaced)
     )]
-    TooFewPairs { found: usize, needed: usize },
+    TooFewPairs {
+        found: usize,
+        needed: usize,
+        /// Points the source has and the target lacks.
+        missing: Vec<String>,
+        /// Target points dropped as implausible.
+        misplaced: Vec<String>,
+    },
     #[error("feature point {label} looks misplaced on the target: {why}")]
     Misplaced { label: String, why: String },
     #[error("target FAPU: {0}")]
@@ -22,6 +31,14 @@ pub enum CloneError {
     },
     #[error("the {which} head's skin has no triangles")]
     NoSkin { which: &'static str },
+}
+
+/// "; what: a b c", or nothing for an empty list.
+fn list(what: &str, labels: &[String]) -> String {
+    match labels.is_empty() {
+        true => String::new(),
+        false => format!("; {what}: {}", labels.join(" ")),
+    }
 }
 
 /// Every cause lies in the heads or their feature points: even a singular fit comes from
@@ -44,6 +61,8 @@ mod tests {
             CloneError::TooFewPairs {
                 found: 3,
                 needed: 12,
+                missing: vec![],
+                misplaced: vec!["3.3".into()],
             },
             CloneError::NoSkin { which: "target" },
             CloneError::Rbf {

@@ -63,7 +63,6 @@ pub fn clone_fat(
     options: &CloneOptions,
     progress: &dyn Fn(Progress),
 ) -> Result<(Fat, CloneReport), CloneError> {
-    let tfp = target_points;
     let report_progress = |done: usize| {
         progress(Progress {
             task: "cloning FATs",
@@ -83,15 +82,17 @@ pub fn clone_fat(
         stage = Instant::now();
         report_progress(report.stages.len());
     };
-    let target_skin = tfp.skin_mesh(target);
+    let target_skin = target_points.skin_mesh(target);
     if target.meshes[target_skin].triangles.is_empty() {
         return Err(CloneError::NoSkin { which: "target" });
     }
-    let fapu_t = target_fapu(target, tfp)?;
     let source_skin = source.feature_points.skin_mesh(source.head);
-    let found = feature_pairs(source, source_skin, target, tfp)?;
-    let pairs = found.pairs;
-    (report.dropped, report.warnings) = (found.dropped, found.warnings);
+    let found = feature_pairs(source, source_skin, target, target_points)?;
+    let fapu_t = target_fapu(target, &found)?;
+    // The target's points less the implausible ones, from here on.
+    let tfp = &found.target_points;
+    let pairs = found.pairs.clone();
+    (report.dropped, report.warnings) = (found.dropped.clone(), found.warnings.clone());
     report.pairs = pairs.iter().map(|p| p.label).collect();
     lap(&mut report);
     let (s_sp, t_sp): (Vec<_>, Vec<_>) = pairs.iter().map(|p| (p.source, p.target)).unzip();

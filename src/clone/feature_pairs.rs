@@ -1,29 +1,18 @@
 //! Step 0: the correspondences — feature points both heads have on their skins, coincident
-//! ones merged, misplaced ones an error — and the target's FAPU they define.
+//! ones merged, implausible ones dropped — and the target's FAPU they define.
 
 use super::CloneSource;
 use super::clone_error::CloneError;
-use crate::head::{FeaturePoints, Head, Label, SurfacePoint};
+use crate::head::{FeaturePoints, Head, Label, SurfacePoint, check_points};
 use crate::mpeg4::Fapu;
 use glam::Vec3;
+use std::collections::BTreeMap;
 
 /// Fewest shared feature points worth cloning from.
 pub const MIN_PAIRS: usize = 12;
 
 /// Points whose FAPU distances the target needs unless it declares its FAPU.
 const FAPU_POINTS: [&str; 8] = ["3.1", "3.3", "3.5", "3.6", "9.15", "2.2", "8.3", "8.4"];
-
-/// Left/right twins whose x order (face's left is +x) must hold on the target.
-const MIRROR_PAIRS: [(&str, &str); 8] = [
-    ("2.4", "2.5"),
-    ("3.5", "3.6"),
-    ("8.3", "8.4"),
-    ("4.1", "4.2"),
-    ("4.5", "4.6"),
-    ("3.7", "3.12"),
-    ("5.1", "5.2"),
-    ("10.1", "10.2"),
-];
 
 /// One correspondence.
 #[derive(Debug, Clone, Copy)]
@@ -36,21 +25,35 @@ pub(super) struct Pair {
 }
 
 /// The correspondences and what reading them found.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub(super) struct FeaturePairs {
     pub pairs: Vec<Pair>,
+    /// Target points found implausible and dropped.
+    pub implausible: Vec<Label>,
+    /// The target's points less the implausible ones: what the rest of cloning uses.
+    pub target_points: FeaturePoints,
     /// Labels dropped, with the reason.
     pub dropped: Vec<String>,
     pub warnings: Vec<String>,
 }
 
-/// The target's FAPU: declared, else from its points (all of [`FAPU_POINTS`] needed).
-pub(super) fn target_fapu(target: &Head, tfp: &FeaturePoints) -> Result<Fapu, CloneError> {
+/// The target's FAPU: declared, else from its points (all of [`FAPU_POINTS`] needed; one
+/// dropped as implausible counts as missing, and says so).
+pub(super) fn target_fapu(target: &Head, found: &FeaturePairs) -> Result<Fapu, CloneError> {
+    let tfp = &found.target_points;
     if tfp.declared_fapu.is_none() {
         let missing = tfp.missing(&FAPU_POINTS);
         if !missing.is_empty() {
             return Err(CloneError::MissingPoints(
-                missing.iter().map(|s| s.to_string()).collect(),
+                missing
+                    .iter()
+                    .map(
+                        |s| match found.implausible.iter().any(|l| l.to_string() == *s) {
+                            true => format!("{s} (dropped as misplaced)"),
+                            false => s.to_string(),
+                        },
+                    )
+                    .collect(),
             ));
         }
     }
@@ -64,9 +67,10 @@ pub(super) fn extent(points: &[Vec3]) -> f32 {
     (hi - lo).length()
 }
 
-/// The feature points both heads have (on the source's skin `source_skin`); coincident ones
-/// merged, ones coincident on one head only dropped (reported), misplaced ones an error, too
-/// few an error.
+/// The feature points both heads have (on the source's skin `source_skin`); implausible
+/// target points ([`check_points`] against the source's) dropped with their reasons,
+/// coincident ones merged, ones coincident on one head only dropped (reported); too few left
+/// an error naming what is missing.
 pub(super) fn feature_pairs(
     source: &CloneSource<'_>,
     source_skin: usize,
@@ -74,6 +78,38 @@ pub(super) fn feature_pairs(
     tfp: &FeaturePoints,
 ) -> Result<FeaturePairs, CloneError> {
     let sfp = source.feature_points;
+    let reference: BTreeMap<Label, Vec3> = sfp
+        .points
+        .iter()
+        .filter(|(_, sp)| sp.mesh == source_skin)
+        .map(|(l, sp)| (*l, sp.position(source.head)))
+        .collect();
+    let checks = check_points(target, tfp, Some(&reference));
+    let implausible = checks.implausible();
+    let mut out = FeaturePairs {
+        pairs: Vec::new(),
+        target_points: tfp.clone(),
+        implausible: implausible.clone(),
+        dropped: Vec::new(),
+        warnings: Vec::new(),
+    };
+    for f in &checks.findings {
+        match f.implausible.is_empty() {
+            true => out.warnings.push(f.message.clone()),
+            false => {
+                let labels: Vec<String> = f.implausible.iter().map(|l| l.to_string()).collect();
+                out.dropped.push(format!(
+                    "{}; {} dropped from cloning",
+                    f.message,
+                    labels.join(" and ")
+                ));
+            }
+        }
+    }
+    out.target_points
+        .points
+        .retain(|l, _| !implausible.contains(l));
+    let tfp = &out.target_points;
     let mut shared: Vec<Pair> = Vec::new();
     for (label, &ssp) in &sfp.points {
         if ssp.mesh != source_skin {
@@ -90,21 +126,21 @@ pub(super) fn feature_pairs(
             t: tsp.position(target),
         });
     }
-    let mut out = FeaturePairs::default();
     out.pairs = merge_coincident(shared, &mut out.dropped);
-    check_mirror_pairs(&out.pairs)?;
+    let absent: Vec<String> = sfp
+        .points
+        .keys()
+        .filter(|l| !tfp.points.contains_key(l) && !implausible.contains(l))
+        .map(|l| l.to_string())
+        .collect();
     if out.pairs.len() < MIN_PAIRS {
         return Err(CloneError::TooFewPairs {
             found: out.pairs.len(),
             needed: MIN_PAIRS,
+            missing: absent,
+            misplaced: implausible.iter().map(|l| l.to_string()).collect(),
         });
     }
-    let absent: Vec<String> = sfp
-        .points
-        .keys()
-        .filter(|l| !tfp.points.contains_key(l))
-        .map(|l| l.to_string())
-        .collect();
     if !absent.is_empty() {
         out.warnings.push(format!(
             "the target lacks feature points {} that the source has; their regions follow the nearest others",
@@ -145,26 +181,6 @@ fn merge_coincident(pairs: Vec<Pair>, dropped: &mut Vec<String>) -> Vec<Pair> {
     kept
 }
 
-/// The face's left point of each of [`MIRROR_PAIRS`] must lie left (+x) of its twin on the
-/// target: swapped sides would clone a mirrored face.
-fn check_mirror_pairs(pairs: &[Pair]) -> Result<(), CloneError> {
-    let at = |l: &str| pairs.iter().find(|p| p.label.to_string() == l).map(|p| p.t);
-    for (left, right) in MIRROR_PAIRS {
-        if let (Some(l), Some(r)) = (at(left), at(right))
-            && l.x <= r.x
-        {
-            return Err(CloneError::Misplaced {
-                label: format!("{left}/{right}"),
-                why: format!(
-                    "the face's left point {left} (x = {:.3}) is not left (+x) of {right} (x = {:.3})",
-                    l.x, r.x
-                ),
-            });
-        }
-    }
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::super::test_face::{POINTS, face, unit_fat};
@@ -192,18 +208,44 @@ mod tests {
 
     #[test]
     fn a_point_coincident_on_the_target_only_is_dropped() {
+        // Two grid steps is an eye separation here: the fit finds it misplaced first.
         let got = pairs_onto(&[("2.3", 0, 1)]).unwrap();
         assert_eq!(got.pairs.len(), POINTS.len() - 1);
-        assert_eq!(
-            got.dropped,
-            ["2.3 coincides with 2.2 on the target head only; 2.3 dropped"]
+        assert_eq!(got.dropped.len(), 1, "{:?}", got.dropped);
+        assert!(got.dropped[0].contains("2.3 dropped"), "{:?}", got.dropped);
+    }
+
+    #[test]
+    fn swapped_twins_are_dropped_and_named() {
+        let got = pairs_onto(&[("8.3", -2, 0), ("8.4", 2, 0)]).unwrap();
+        assert_eq!(got.pairs.len(), POINTS.len() - 2);
+        assert!(
+            got.dropped
+                .iter()
+                .any(|d| d.contains("8.3 and 8.4 dropped from cloning")),
+            "{:?}",
+            got.dropped
         );
     }
 
     #[test]
-    fn swapped_twins_are_misplaced() {
-        let e = pairs_onto(&[("8.3", -2, 0), ("8.4", 2, 0)]).unwrap_err();
-        assert!(matches!(e, CloneError::Misplaced { ref label, .. } if label == "8.3/8.4"));
+    fn too_few_points_left_name_the_missing_and_the_misplaced() {
+        let (sh, sfp) = face(&[]);
+        let (th, mut tfp) = face(&[("3.5", -4, -4)]);
+        tfp.points
+            .retain(|l, _| !["4.5", "4.6", "5.1", "5.2"].contains(&l.to_string().as_str()));
+        let fat = unit_fat(Vec::new());
+        let source = CloneSource {
+            head: &sh,
+            fat: &fat,
+            feature_points: &sfp,
+        };
+        let e = feature_pairs(&source, 0, &th, &tfp)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("only 11 feature points"), "{e}");
+        assert!(e.contains("missing on the target: 4.5 4.6 5.1 5.2"), "{e}");
+        assert!(e.contains("dropped as misplaced: 3.5"), "{e}");
     }
 
     #[test]

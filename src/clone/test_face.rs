@@ -70,6 +70,7 @@ pub fn face(moved: &[(&str, i32, i32)]) -> (Head, FeaturePoints) {
         points,
         anchors: Vec::new(),
         declared_fapu: None,
+        snapped: Default::default(),
     };
     (head, fp)
 }

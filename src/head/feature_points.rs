@@ -29,6 +29,9 @@ pub struct FeaturePoints {
     pub anchors: Vec<(Label, SurfacePoint)>,
     /// FAPU the file declares (an Xface FDP header does); they win over computed ones.
     pub declared_fapu: Option<Fapu>,
+    /// How far each point given as a position moved when it was snapped onto the surface
+    /// (model units); points given as vertices or surface locations are not listed.
+    pub snapped: BTreeMap<Label, f32>,
 }
 
 /// A feature-point label that exists in the MPEG-4 table, ordered by (group, index).
@@ -97,11 +100,14 @@ pub fn sidecar_path(head_path: &Path) -> PathBuf {
     PathBuf::from(name)
 }
 
-/// Feature points plus what the reader had to say about them (snapping distances).
+/// Feature points plus what the reader had to say about them.
 #[derive(Debug, Clone)]
 pub struct LoadedFeaturePoints {
     pub points: FeaturePoints,
     pub warnings: Vec<String>,
+    /// Points given as bare positions (no `"mesh"`), as given: snapped to the nearest surface
+    /// of the whole head here; load time snaps them again onto their own part of the head.
+    pub given: BTreeMap<Label, Vec3>,
 }
 
 /// Reads `.json` (the sidecar form) or `.fdp` / `.xml` (Xface FDP) for `head`.
@@ -160,9 +166,9 @@ pub fn feature_points_from_json(
         points: BTreeMap::new(),
         anchors: Vec::new(),
         declared_fapu: None,
+        snapped: BTreeMap::new(),
     };
-    let mut warnings = Vec::new();
-    let diagonal = head.diagonal();
+    let mut given = BTreeMap::new();
     for (key, value) in map {
         let err = |message: String| FeaturePointError::Point {
             file: source.to_string(),
@@ -172,28 +178,29 @@ pub fn feature_points_from_json(
         let label = Label::parse(key)
             .ok_or_else(|| err("not an MPEG-4 feature point (groups 2-11, e.g. \"2.1\")".into()))?;
         let (sp, snapped) = locate_json_point(value, head).map_err(err)?;
-        if let Some(d) = snapped {
-            // NOTE: 2 % of the head's diagonal is well beyond annotation noise; say so.
-            if d > 0.02 * diagonal {
-                warnings.push(format!(
-                    "{source}: feature point {key} is {d:.3} units off the surface ({:.1} % of the head's size); snapped",
-                    100.0 * d / diagonal
-                ));
+        if let Some((d, bare)) = snapped {
+            fps.snapped.insert(label, d);
+            if let Some(p) = bare {
+                given.insert(label, p);
             }
         }
         fps.points.insert(label, sp);
     }
     Ok(LoadedFeaturePoints {
         points: fps,
-        warnings,
+        warnings: Vec::new(),
+        given,
     })
 }
 
-/// One JSON point → surface point, and the snapping distance when it was given as a position.
+/// A snapped point's distance, and the position as given when no mesh restricted it.
+type Snapped = Option<(f32, Option<Vec3>)>;
+
+/// One JSON point → surface point, and how it was snapped when it was given as a position.
 fn locate_json_point(
     value: &serde_json::Value,
     head: &Head,
-) -> Result<(SurfacePoint, Option<f32>), String> {
+) -> Result<(SurfacePoint, Snapped), String> {
     let position = |v: &serde_json::Value| -> Result<Vec3, String> {
         let a = v
             .as_array()
@@ -207,7 +214,7 @@ fn locate_json_point(
     };
     let snap = |meshes: &[usize], p: Vec3| {
         closest_point_on_head(head, meshes, p)
-            .map(|(sp, d)| (sp, Some(d)))
+            .map(|(sp, d)| (sp, Some((d, meshes.is_empty().then_some(p)))))
             .ok_or_else(|| "the head has no triangles to snap to".to_string())
     };
     if value.is_array() {
@@ -341,6 +348,7 @@ pub fn feature_points_from_fdp(fdp: &Fdp, head: &Head) -> LoadedFeaturePoints {
         source: fdp.source.clone(),
         points: BTreeMap::new(),
         anchors: Vec::new(),
+        snapped: BTreeMap::new(),
         declared_fapu: fdp
             .fapu
             .map(|f| Fapu::from_distances(f.irisd0, f.es0, f.ens0, f.mns0, f.mw0)),
@@ -382,6 +390,7 @@ pub fn feature_points_from_fdp(fdp: &Fdp, head: &Head) -> LoadedFeaturePoints {
     LoadedFeaturePoints {
         points: fps,
         warnings,
+        given: BTreeMap::new(),
     }
 }
 
@@ -468,9 +477,26 @@ mod tests {
         // Triangle 1 of the eye is (0, 2, 3): 0.5·(0,0) + 0.25·(1,1) + 0.25·(0,1) at z = 5.
         let p = fp.position("3.6", &head).unwrap();
         assert!(p.distance(Vec3::new(0.25, 0.5, 5.0)) < 1e-6, "{p}");
+        let l = |s: &str| Label::parse(s).unwrap();
         assert!(
-            !got.warnings.is_empty(),
-            "4.9 units off the surface is reported"
+            (fp.snapped[&l("2.1")] - 1.0).abs() < 1e-5,
+            "{:?}",
+            fp.snapped
+        );
+        assert!(
+            (fp.snapped[&l("3.5")] - 4.9).abs() < 1e-5,
+            "{:?}",
+            fp.snapped
+        );
+        assert_eq!(
+            fp.snapped.len(),
+            2,
+            "vertex and triangle points are not snapped"
+        );
+        assert_eq!(
+            got.given.keys().collect::<Vec<_>>(),
+            [&l("2.1")],
+            "only bare positions"
         );
     }
 

@@ -1,6 +1,8 @@
 //! Heads: meshes loaded from glTF, OBJ and VRML97, and their feature points.
 mod check_mesh;
+mod check_points;
 mod closest_point;
+mod fdp_affects;
 mod feature_points;
 mod load_gltf;
 mod load_head;
@@ -11,7 +13,11 @@ mod surface_point;
 mod write_obj;
 
 pub use check_mesh::{MAX_COORDINATE, MeshStats};
+pub use check_points::{
+    AFFINE_LIMIT_ES0, Finding, PointChecks, SNAP_LIMIT_ES0, TWINS, check_points,
+};
 pub use closest_point::{ClosestPoint, closest_point_on_head};
+pub use fdp_affects::resolve_fdp_meshes;
 pub use feature_points::{
     FeaturePointError, FeaturePoints, Label, LoadedFeaturePoints, feature_points_from_fdp,
     feature_points_from_json, read_feature_points, sidecar_path,

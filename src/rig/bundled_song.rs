@@ -4,7 +4,11 @@
 use super::load_rig::{Rig, RigError, rig_from_fdp};
 use crate::fat::XfaceVariant;
 use crate::head;
+use crate::head::Label;
 use crate::xface;
+use glam::Vec3;
+use std::collections::BTreeMap;
+use std::sync::OnceLock;
 
 pub const SONG_WRL: &str = include_str!("../../assets/song/song.WRL");
 pub const SONG_FDP: &str = include_str!("../../assets/song/song.fdp");
@@ -24,4 +28,25 @@ pub fn song(variant: XfaceVariant) -> Result<Rig, RigError> {
     let mut all = warnings;
     all.extend(points.warnings);
     rig_from_fdp(loaded.head, points.points, &fdp, variant, all)
+}
+
+/// Song's feature points (head frame): the reference the points of other heads are checked
+/// against ([`crate::head::check_points`]). Read once.
+pub fn reference_points() -> &'static BTreeMap<Label, Vec3> {
+    static POINTS: OnceLock<BTreeMap<Label, Vec3>> = OnceLock::new();
+    POINTS.get_or_init(|| {
+        let no_files = |_: &str| None;
+        let (Ok(loaded), Ok(fdp)) = (
+            head::load_vrml_str(SONG_WRL, SONG_NAME, &no_files),
+            xface::parse_fdp(SONG_FDP, "song.fdp (bundled)"),
+        ) else {
+            return BTreeMap::new();
+        };
+        let points = head::feature_points_from_fdp(&fdp, &loaded.head).points;
+        points
+            .points
+            .iter()
+            .map(|(l, sp)| (*l, sp.position(&loaded.head)))
+            .collect()
+    })
 }

@@ -142,12 +142,17 @@ pub fn load_rig(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig
         )
     });
     let fdp = match (&fp_path, is_fdp) {
-        (Some(p), true) => Some(xface::read_fdp(p)?),
+        (Some(p), true) => {
+            let (fdp, w) = head::resolve_fdp_meshes(&xface::read_fdp(p)?, &head);
+            warnings.extend(w);
+            Some(fdp)
+        }
         _ => None,
     };
     let LoadedFeaturePoints {
         mut points,
         warnings: w,
+        given,
     } = match (&fdp, &fp_path, &loaded.feature_points) {
         (Some(f), _, _) => head::feature_points_from_fdp(f, &head),
         (None, Some(p), _) => head::read_feature_points(p, &head)?,
@@ -166,10 +171,15 @@ pub fn load_rig(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig
         points.declared_fapu = loaded.declared_fapu;
     }
     warnings.extend(w);
+    warnings.extend(super::snap_to_parts(&head, &mut points, &given));
+    // Checked against Song's points: FDP heads once turned as their author saw them
+    // (`rig_from_fdp`), cloned ones by cloning (which drops what it doubts), the others here.
+    let checked = || head::check_points(&head, &points, Some(super::reference_points())).warnings();
     let name = head_path.display().to_string();
     match (&request.fat, fdp) {
         (Some(fat_path), _) => {
             let fat = fat::read_fat_json(fat_path, &head)?;
+            warnings.extend(checked());
             Ok(finish(
                 head,
                 points,
@@ -179,7 +189,16 @@ pub fn load_rig(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig
                 warnings,
             ))
         }
-        (None, Some(fdp)) => rig_from_fdp(head, points, &fdp, request.variant, warnings),
+        (None, Some(fdp)) => {
+            let mut rig = rig_from_fdp(head, points, &fdp, request.variant, warnings)?;
+            let checks = head::check_points(
+                &rig.head,
+                &rig.feature_points,
+                Some(super::reference_points()),
+            );
+            rig.warnings.extend(checks.warnings());
+            Ok(rig)
+        }
         // A head whose file carries FAP-named morph targets is used as it is.
         (None, None)
             if morphs
@@ -192,6 +211,7 @@ pub fn load_rig(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig
             })?;
             let (mut fat, w) = fat::fat_from_morphs(&head, &morphs, fapu);
             warnings.extend(w);
+            warnings.extend(checked());
             let skin = points.skin_mesh(&head);
             let (parts, w) = fat::add_rigid_parts(&mut fat, &head, &points, skin);
             warnings.extend(w);
@@ -261,16 +281,20 @@ pub fn rig_from_fdp(
     variant: XfaceVariant,
     mut warnings: Vec<String>,
 ) -> Result<Rig, RigError> {
+    let mut head = head;
+    let turned = super::fdp_placement::place_as_authored(&mut head, fdp);
     let fapu: Fapu = points.fapu(&head).map_err(|source| RigError::Fapu {
         head: head.source.clone(),
         source,
     })?;
     let (mut fat, w) = fat::fat_from_fdp(fdp, &head, fapu, variant);
+    if let Some(r) = turned {
+        super::fdp_placement::turn_tables(&mut fat, r);
+    }
     warnings.extend(w);
     let skin = points.skin_mesh(&head);
     let (parts, w) = fat::add_rigid_parts(&mut fat, &head, &points, skin);
     warnings.extend(w);
-    let mut head = head;
     // Informational, not a warning: the head plays as authored, only its eyes read better.
     let _painted = super::paint_missing_eye_textures(&mut head, &parts, &points);
     Ok(finish(

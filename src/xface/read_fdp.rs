@@ -51,10 +51,44 @@ pub struct DeclaredFapu {
     pub mw0: f32,
 }
 
+/// The header's `<translation>` and `<rotation>`: how the FDP's author saw the model in
+/// XfaceEd.
+///
+/// Xface 1.0 (`FDPLoader::parseHeader`, github bestdpf/xface-new) reads them into the FDP's
+/// global translation and rotation; the editor's view (`wxFaceEd/FaceView.cpp`) draws every
+/// mesh through one global transform made of them (`XEngine::Transform::updateLocalTransform`:
+/// rotate, then translate). The rotation is a quaternion built from the axis and the angle in
+/// radians (`XMath::Quaternion::FromAxisAngle`), and its matrix (`ToRotationMatrix`) is stored
+/// column-major as OpenGL reads it, which makes it the transpose of the usual one: Xface turns
+/// the model by **minus** `axis_angle` about the axis. The translation is where the camera
+/// looks (`FaceView::SetGlobalTransform` makes it the camera's reference point), a viewing
+/// distance (Song's z = −2500) rather than a place on the face.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FdpPlacement {
+    pub translation: [f32; 3],
+    /// The axis as written (Xface does not normalise it).
+    pub axis: [f32; 3],
+    /// Radians.
+    pub angle: f32,
+}
+
+impl FdpPlacement {
+    /// The rotation Xface draws the model with, as a matrix on column vectors: minus the angle
+    /// about the normalised axis (see the type). `None` when it turns nothing (an angle of 0,
+    /// or an axis of zero length, which Xface would turn into a scaling, not a rotation).
+    pub fn rotation(&self) -> Option<glam::Mat4> {
+        let axis = glam::Vec3::from(self.axis);
+        let turns = self.angle != 0.0 && axis.length() > 1e-6;
+        turns.then(|| glam::Mat4::from_axis_angle(axis.normalize(), -self.angle))
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fdp {
     pub source: String,
     pub fapu: Option<DeclaredFapu>,
+    /// The header's placement; `None` when it has neither `<translation>` nor `<rotation>`.
+    pub placement: Option<FdpPlacement>,
     /// Mesh files of the `Rest` entity (the animated face), as written.
     pub mesh_files: Vec<String>,
     pub items: Vec<FdpItem>,
@@ -131,9 +165,16 @@ pub fn parse_fdp(text: &str, source: &str) -> Result<Fdp, FdpError> {
         }
     };
 
+    // Xface reads a missing attribute as 0 (`FDPLoader::parseHeader`); a present one must be a
+    // number here, where Xface's atof would silently read garbage as 0.
+    let or_zero = |n: roxmltree::Node, a: &str| match n.attribute(a) {
+        None => Ok(0.0),
+        Some(_) => number(n, a),
+    };
     let mut fdp = Fdp {
         source: file.clone(),
         fapu: None,
+        placement: None,
         mesh_files: Vec::new(),
         items: Vec::new(),
     };
@@ -147,6 +188,25 @@ pub fn parse_fdp(text: &str, source: &str) -> Result<Fdp, FdpError> {
                     mns0: number(n, "MNS0")?,
                     mw0: number(n, "MW0")?,
                 })
+            }
+            "translation" | "rotation"
+                if n.parent_element().is_some_and(|p| p.has_tag_name("head")) =>
+            {
+                let p = fdp.placement.get_or_insert(FdpPlacement {
+                    translation: [0.0; 3],
+                    axis: [0.0; 3],
+                    angle: 0.0,
+                });
+                if n.has_tag_name("translation") {
+                    p.translation = [or_zero(n, "x")?, or_zero(n, "y")?, or_zero(n, "z")?];
+                } else {
+                    p.axis = [
+                        or_zero(n, "axis_x")?,
+                        or_zero(n, "axis_y")?,
+                        or_zero(n, "axis_z")?,
+                    ];
+                    p.angle = or_zero(n, "axis_angle")?;
+                }
             }
             "entity" if n.attribute("alias") == Some("Rest") => {
                 for m in n.children().filter(|c| c.has_tag_name("mesh")) {
@@ -273,6 +333,39 @@ mod tests {
             "fap=\"16\" is push_t_lip, FAP 17"
         );
         assert_eq!(item.line, 4);
+    }
+
+    #[test]
+    fn the_header_placement_turns_by_minus_the_angle_as_xface_draws_it() {
+        let fdp = parse_fdp(SAMPLE, "t.fdp").unwrap();
+        assert_eq!(fdp.placement, None);
+        assert_eq!(fdp.placement.and_then(|p| p.rotation()), None);
+        let placed = SAMPLE.replace(
+            "</head>",
+            r#"<translation x="0" y="-1" z="-659"/><rotation axis_angle="0.5" axis_x="2" axis_y="0" axis_z="0"/></head>"#,
+        );
+        let p = parse_fdp(&placed, "t.fdp").unwrap().placement.unwrap();
+        assert_eq!(p.translation, [0.0, -1.0, -659.0]);
+        assert_eq!((p.axis, p.angle), ([2.0, 0.0, 0.0], 0.5));
+        // Xface's matrix for q = (sin(a/2)·x̂, cos(a/2)) read column-major: column 1 is
+        // (m[4], m[5], m[6]) = (2xy + 2wz, 1 − 2(x² + z²), 2yz − 2wx) = (0, cos a, −sin a).
+        let y = p.rotation().unwrap().transform_vector3(glam::Vec3::Y);
+        assert!(
+            y.distance(glam::Vec3::new(0.0, 0.5f32.cos(), -0.5f32.sin())) < 1e-6,
+            "{y}"
+        );
+        let none = placed.replace("axis_x=\"2\"", "axis_x=\"0\"");
+        assert_eq!(
+            parse_fdp(&none, "t.fdp")
+                .unwrap()
+                .placement
+                .unwrap()
+                .rotation(),
+            None
+        );
+        let bad = placed.replace("z=\"-659\"", "z=\"far\"");
+        let e = parse_fdp(&bad, "t.fdp").unwrap_err().to_string();
+        assert!(e.contains("<translation> attribute `z`"), "{e}");
     }
 
     #[test]
