@@ -17,6 +17,13 @@ fn obj_vertices(text: &str) -> Vec<(String, Vec<[f32; 3]>)> {
     out
 }
 
+/// `dir/h.obj`: one triangle, no feature points.
+fn one_triangle(dir: &std::path::Path) -> std::path::PathBuf {
+    let path = dir.join("h.obj");
+    std::fs::write(&path, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    path
+}
+
 #[test]
 fn info_describes_the_bundled_head() {
     let (code, out, err) = common::faplay_output(&["info"]);
@@ -123,8 +130,7 @@ fn errors_are_one_line_with_a_nonzero_exit_and_never_a_panic() {
     let dir = scratch("errors");
     let bad_fap = dir.join("bad.fap");
     std::fs::write(&bad_fap, "2.1 x 25 1\n0 0 1\n0 5\n").unwrap();
-    let bad_fp = dir.join("h.obj");
-    std::fs::write(&bad_fp, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let bad_fp = one_triangle(&dir);
     let out = dir.join("o.obj");
     let o = out.to_str().unwrap();
     let song_stream = repo("fap_streams/song/basic_emotion.fap");
@@ -372,4 +378,67 @@ fn outputs_are_replaced_by_rename_never_rewritten_in_place() {
         .filter(|n| n.contains("partial"))
         .collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
+#[test]
+fn a_head_without_points_renders_neutral_with_a_warning_but_does_not_pose() {
+    let dir = scratch("no-points");
+    let head = one_triangle(&dir);
+    let frames = dir.join("frames");
+    let stream = repo("fap_streams/song/basic_emotion.fap");
+    let (s, h, f) = (
+        stream.to_str().unwrap(),
+        head.to_str().unwrap(),
+        frames.to_str().unwrap(),
+    );
+    let small = ["--size", "16x16", "--frames", "2"];
+    let (code, _, err) =
+        common::faplay_output(&[&["render", s, "--head", h, "-o", f], &small[..]].concat());
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("no feature points")
+            && err.contains("h.obj.fp.json")
+            && err.contains("shown neutral"),
+        "{err}"
+    );
+    assert!(frames.join("000001.png").exists());
+    let o = dir.join("o.obj");
+    let (code, _, err) = common::faplay_output(&["pose", "--head", h, "-o", o.to_str().unwrap()]);
+    assert_eq!(code, 3, "pose still needs points: {err}");
+}
+
+#[test]
+fn info_reports_how_far_each_point_given_as_a_position_was_snapped() {
+    let dir = scratch("snap-report");
+    let head = repo("assets/ict-facekit/generic_neutral_mesh.obj");
+    // The shipped sidecar with 2.1 given one unit in front of the chin (12 % of ES0 off the
+    // curved surface).
+    let text = std::fs::read_to_string(repo("assets/ict-facekit/generic_neutral_mesh.obj.fp.json"))
+        .unwrap()
+        .replace(
+            "\"2.1\": {\n   \"mesh\": \"generic_neutral_mesh\",\n   \"vertex\": 966\n  }",
+            "\"2.1\": [0.0, -7.5671, 11.432]",
+        );
+    assert!(text.contains("[0.0, -7.5671, 11.432]"));
+    let fp = dir.join("h.fp.json");
+    std::fs::write(&fp, text).unwrap();
+    let (code, out, err) =
+        common::faplay_output(&["info", head.to_str().unwrap(), "--fp", fp.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("snapped     3 points given as positions (ES0 6.5073; ! beyond 10 % of ES0"),
+        "{out}"
+    );
+    assert!(
+        out.contains("!2.1   0.7668 ( 11.8 %) onto the skin"),
+        "{out}"
+    );
+    assert!(
+        out.contains(" 3.5 ") && out.contains("onto the left eyeball"),
+        "{out}"
+    );
+    assert!(
+        err.contains("feature point 2.1 was 0.767 units (12 % of ES0)"),
+        "{err}"
+    );
 }

@@ -12,6 +12,7 @@ use faplay::fap;
 use faplay::player::{
     FrameSink, FrameSource, LiveSource, PlayJob, Player, Schedule, SocketServer, VideoSink,
 };
+use faplay::rig::RigRequest;
 use std::net::SocketAddr;
 use std::path::PathBuf;
 
@@ -61,7 +62,11 @@ pub fn run(args: PlayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
     if let Some(v) = &args.video {
         check_video(v, args.force)?;
     }
-    let mut rig = load_rig(&args.head.rig_request())?;
+    let mut rig = load_rig(&RigRequest {
+        // A head without points can still be looked at (neutral, with a warning).
+        neutral_without_points: true,
+        ..args.head.rig_request()
+    })?;
     let source = match (&args.stream, args.listen) {
         (Some(path), _) => {
             let s = fap::read_fap_file(path)?;

@@ -14,7 +14,7 @@ use faplay::player::{
     self, FrameSink, FrameSource, LiveSource, OffscreenRenderer, Player, PlayerError, PngSink,
     RenderSettings, Schedule, ServerOptions, SocketServer, VideoSink,
 };
-use faplay::rig::Rig;
+use faplay::rig::{Rig, RigRequest};
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -198,7 +198,11 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
     if let Some(v) = &args.video {
         check_video(v, args.force)?;
     }
-    let rig = load_rig(&args.head.rig_request())?;
+    let rig = load_rig(&RigRequest {
+        // A head without points can still be looked at (neutral, with a warning).
+        neutral_without_points: true,
+        ..args.head.rig_request()
+    })?;
     let settings = args.view.settings(&rig);
     let mut rig = rig;
     let (source, schedule, video_fps) = match (&args.listen, &args.stream) {

@@ -172,6 +172,7 @@ pub fn describe_head(
         head.meshes[rig.skin].name,
         labels.join(" ")
     );
+    o.push_str(&super::describe_points::describe_snapping(rig));
     if !fps.anchors.is_empty() {
         let a: Vec<String> = fps
             .anchors
@@ -202,6 +203,7 @@ pub fn describe_head(
         FatOrigin::Json(f) => format!("FAT JSON {f}"),
         FatOrigin::Cloned(f) => format!("cloned at load time from {f}"),
         FatOrigin::Morphs(f) => format!("FAP-named morph targets in {f}"),
+        FatOrigin::Neutral => "nowhere: no feature points, shown neutral".into(),
     };
     let faps = rig.fat.faps();
     let _ = writeln!(

@@ -7,6 +7,7 @@ mod cmd_pose;
 mod cmd_render;
 mod cmd_send;
 mod describe;
+mod describe_points;
 mod error;
 mod interrupt;
 mod load;

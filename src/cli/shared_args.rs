@@ -68,6 +68,7 @@ impl HeadArgs {
                 Variant::Crystal => XfaceVariant::Crystal,
                 Variant::Xface10 => XfaceVariant::Xface10,
             },
+            neutral_without_points: false,
         }
     }
 

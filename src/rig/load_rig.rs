@@ -42,6 +42,8 @@ pub enum FatOrigin {
     Cloned(String),
     /// FAP-named morph targets in the head file.
     Morphs(String),
+    /// None: a head without feature points, shown neutral ([`RigRequest::neutral_without_points`]).
+    Neutral,
 }
 
 /// What to load: a head file, optional feature points, optional FAT JSON.
@@ -59,6 +61,9 @@ pub struct RigRequest {
     pub source_fp: Option<PathBuf>,
     pub clone: crate::clone::CloneOptions,
     pub variant: XfaceVariant,
+    /// A head with no feature points (and no `--fat`) loads with no FATs, neutral, and a
+    /// warning saying how to add points, instead of an error: it can still be looked at.
+    pub neutral_without_points: bool,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -161,10 +166,17 @@ pub fn load_rig(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig
             head::feature_points_from_json(&json.to_string(), &source, &head)?
         }
         (None, None, None) => {
-            return Err(RigError::NoFeaturePoints {
+            let missing = RigError::NoFeaturePoints {
                 head: head_path.display().to_string(),
                 sidecar: sidecar.display().to_string(),
-            });
+            };
+            if !request.neutral_without_points {
+                return Err(missing);
+            }
+            warnings.push(format!(
+                "{missing}; shown neutral, FAPs move nothing (README \"Bringing your own head\" shows the sidecar)"
+            ));
+            return Ok(neutral(head, request, warnings)?);
         }
     };
     if points.declared_fapu.is_none() {
@@ -259,6 +271,7 @@ pub fn load_source(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<
                 source_fp: None,
                 variant: request.variant,
                 clone: request.clone,
+                neutral_without_points: false,
             },
             progress,
         )
@@ -305,6 +318,33 @@ pub fn rig_from_fdp(
         Some(parts),
         warnings,
     ))
+}
+
+/// A head with no feature points: no FATs unless `--fat` gives them, no rigid parts.
+fn neutral(head: Head, request: &RigRequest, warnings: Vec<String>) -> Result<Rig, RigError> {
+    let points = FeaturePoints {
+        source: "none".into(),
+        points: Default::default(),
+        anchors: Vec::new(),
+        declared_fapu: None,
+        snapped: Default::default(),
+    };
+    let (fat, origin) = match &request.fat {
+        Some(path) => (
+            fat::read_fat_json(path, &head)?,
+            FatOrigin::Json(path.display().to_string()),
+        ),
+        None => (
+            Fat {
+                // Any positive unit: there is nothing for it to scale.
+                fapu: Fapu::from_distances(1.0, 1.0, 1.0, 1.0, 1.0),
+                meshes: Vec::new(),
+                transforms: Vec::new(),
+            },
+            FatOrigin::Neutral,
+        ),
+    };
+    Ok(finish(head, points, fat, origin, None, warnings))
 }
 
 fn finish(
