@@ -43,11 +43,14 @@ fn ict_lids_given_between_the_lids_snap_onto_the_lids_and_pupils_onto_the_eyebal
         let s = l.to_string();
         at(&s).lerp(at(opposite), 0.25)
     };
-    let json: serde_json::Map<String, serde_json::Value> = exact
+    let mut json: serde_json::Map<String, serde_json::Value> = exact
         .points
         .keys()
         .map(|l| (l.to_string(), serde_json::json!(given(l).to_array())))
         .collect();
+    // The bottom of the upper teeth given between the lips, where the lips are nearest.
+    let between_lips = at("2.2").lerp(at("2.3"), 0.5);
+    json.insert("9.10".into(), serde_json::json!(between_lips.to_array()));
     let text = serde_json::json!({ "feature_points": json }).to_string();
     let mut loaded = feature_points_from_json(&text, "landmarks.fp.json", &head).unwrap();
     let nearest = loaded.points.clone();
@@ -105,6 +108,18 @@ fn ict_lids_given_between_the_lids_snap_onto_the_lids_and_pupils_onto_the_eyebal
         assert_ne!(piece(&head, snapped, pupil, &pieces), skin, "{pupil}");
         assert!(p.distance(at(pupil)) < 0.02 * es0, "{pupil}: {p}");
     }
+    // The teeth point lands inside the mouth, behind the lips, not on them.
+    let tooth = snapped.position("9.10", &head).unwrap();
+    assert_eq!(
+        piece(&head, &nearest, "9.10", &pieces),
+        skin,
+        "the lips, before"
+    );
+    assert_ne!(piece(&head, snapped, "9.10", &pieces), skin, "{tooth}");
+    assert!(
+        tooth.z < at("2.2").z - 0.05 * es0,
+        "behind the lips: {tooth}"
+    );
     let checks = faplay::head::check_points(&head, snapped, Some(faplay::rig::reference_points()));
     assert_eq!(checks.warnings(), Vec::<String>::new());
 }
