@@ -20,8 +20,6 @@ pub enum CloneError {
         /// Target points dropped as implausible.
         misplaced: Vec<String>,
     },
-    #[error("feature point {label} looks misplaced on the target: {why}")]
-    Misplaced { label: String, why: String },
     #[error("target FAPU: {0}")]
     Fapu(#[from] FapuError),
     #[error("fitting the {which} interpolant: {source}")]

@@ -176,7 +176,7 @@ pub fn load_rig(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig
             warnings.push(format!(
                 "{missing}; shown neutral, FAPs move nothing (README \"Bringing your own head\" shows the sidecar)"
             ));
-            return Ok(neutral(head, request, warnings)?);
+            return neutral(head, request, warnings);
         }
     };
     if points.declared_fapu.is_none() {

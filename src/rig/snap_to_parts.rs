@@ -299,3 +299,21 @@ fn pieces(head: &Head) -> Vec<Piece> {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_point_belongs_to_its_part() {
+        let part = |s: &str| Part::of(Label::parse(s).unwrap());
+        assert_eq!(part("3.5"), Part::LeftEyeball);
+        assert_eq!(part("3.6"), Part::RightEyeball);
+        for l in ["9.8", "9.9", "9.10", "9.11", "6.1", "6.4"] {
+            assert_eq!(part(l), Part::MouthInside, "{l}");
+        }
+        for l in ["3.1", "3.3", "9.3", "9.12", "2.2", "4.1", "11.1"] {
+            assert_eq!(part(l), Part::Skin, "{l}");
+        }
+    }
+}
