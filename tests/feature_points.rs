@@ -331,3 +331,27 @@ fn the_fdp_headers_rotation_turns_the_head_as_xface_draws_it() {
         rig.warnings
     );
 }
+
+#[test]
+fn cloning_drops_a_misplaced_point_with_a_warning_naming_it() {
+    let dir = scratch("clone-drops-3.3");
+    let head = repo("assets/ict-facekit/generic_neutral_mesh.obj");
+    // ICT's sidecar with its lower left lid 3.3 given on the chin, far below the eye.
+    let mut json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(sidecar_path(&head)).unwrap()).unwrap();
+    json["feature_points"]["3.3"] = serde_json::json!([0.0, -7.5671, 10.432]);
+    let fp = dir.join("ict.fp.json");
+    std::fs::write(&fp, json.to_string()).unwrap();
+    let rig = rig_with(&head, &fp);
+    assert!(matches!(rig.fat_origin, FatOrigin::Cloned(_)));
+    let all = rig.warnings.join("\n");
+    assert!(all.contains("3.3 looks misplaced"), "{all}");
+    assert!(all.contains("3.3 dropped from cloning"), "{all}");
+    // IRISD0 comes from the right eye's lids instead.
+    assert!(
+        all.contains("IRISD0 from the right eye's lids 3.2 and 3.4"),
+        "{all}"
+    );
+    let irisd0 = rig.fat.fapu.irisd * 1024.0;
+    assert!((irisd0 - 0.9928).abs() < 1e-3, "{irisd0}");
+}

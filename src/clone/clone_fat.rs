@@ -88,11 +88,12 @@ pub fn clone_fat(
     }
     let source_skin = source.feature_points.skin_mesh(source.head);
     let found = feature_pairs(source, source_skin, target, target_points)?;
-    let fapu_t = target_fapu(target, &found)?;
+    let (fapu_t, note) = target_fapu(target, &found)?;
     // The target's points less the implausible ones, from here on.
     let tfp = &found.target_points;
     let pairs = found.pairs.clone();
     (report.dropped, report.warnings) = (found.dropped.clone(), found.warnings.clone());
+    report.warnings.extend(note);
     report.pairs = pairs.iter().map(|p| p.label).collect();
     lap(&mut report);
     let (s_sp, t_sp): (Vec<_>, Vec<_>) = pairs.iter().map(|p| (p.source, p.target)).unzip();

@@ -38,26 +38,47 @@ pub(super) struct FeaturePairs {
 }
 
 /// The target's FAPU: declared, else from its points (all of [`FAPU_POINTS`] needed; one
-/// dropped as implausible counts as missing, and says so).
-pub(super) fn target_fapu(target: &Head, found: &FeaturePairs) -> Result<Fapu, CloneError> {
+/// dropped as implausible counts as missing, and says so). IRISD0 comes from the right eye's
+/// lids when a left one is missing, with a note saying so.
+pub(super) fn target_fapu(
+    target: &Head,
+    found: &FeaturePairs,
+) -> Result<(Fapu, Option<String>), CloneError> {
     let tfp = &found.target_points;
-    if tfp.declared_fapu.is_none() {
-        let missing = tfp.missing(&FAPU_POINTS);
-        if !missing.is_empty() {
-            return Err(CloneError::MissingPoints(
-                missing
-                    .iter()
-                    .map(
-                        |s| match found.implausible.iter().any(|l| l.to_string() == *s) {
-                            true => format!("{s} (dropped as misplaced)"),
-                            false => s.to_string(),
-                        },
-                    )
-                    .collect(),
-            ));
+    if tfp.declared_fapu.is_some() {
+        return Ok((tfp.fapu(target)?, None));
+    }
+    let right_lids =
+        !tfp.missing(&["3.1", "3.3"]).is_empty() && tfp.missing(&["3.2", "3.4"]).is_empty();
+    // The right lids stand in for the left ones; IRISD0 is the only unit that reads those.
+    fn swap(right_lids: bool, l: &str) -> &str {
+        match (right_lids, l) {
+            (true, "3.1") => "3.2",
+            (true, "3.3") => "3.4",
+            _ => l,
         }
     }
-    Ok(tfp.fapu(target)?)
+    let missing: Vec<String> = FAPU_POINTS
+        .iter()
+        .filter(|l| !tfp.missing(&[swap(right_lids, l)]).is_empty())
+        .map(
+            |s| match found.implausible.iter().any(|l| l.to_string() == *s) {
+                true => format!("{s} (dropped as misplaced)"),
+                false => s.to_string(),
+            },
+        )
+        .collect();
+    if !missing.is_empty() {
+        return Err(CloneError::MissingPoints(missing));
+    }
+    let fapu = Fapu::from_points(|l| {
+        tfp.position(swap(right_lids, l), target)
+            .map(|p| p.to_array())
+    })?;
+    let note = right_lids.then(|| {
+        "the target's left lids 3.1 and 3.3 are not both usable: IRISD0 from the right eye's lids 3.2 and 3.4".to_string()
+    });
+    Ok((fapu, note))
 }
 
 /// Diagonal of the bounding box of `points`.
