@@ -148,6 +148,11 @@ impl Player {
                     self.start = Some(start);
                     let t = self.index as f64 / fps as f64;
                     if now >= start + Duration::from_secs_f64(t) {
+                        // The newest state: when rendering lags the rate, due frames follow
+                        // each other with no wait in which input would otherwise be read.
+                        if let Some(live) = self.source.live_mut() {
+                            live.drain();
+                        }
                         return self.due(t, None);
                     }
                     let until = start + Duration::from_secs_f64(t);
@@ -494,6 +499,30 @@ mod tests {
         )
         .unwrap();
         assert_eq!((report.frames, report.stopped_by), (4, StopReason::Interrupt));
+    }
+
+    #[test]
+    fn regression_a_lagging_wall_clock_recording_still_shows_the_newest_live_state() {
+        // 1000 fps cannot be kept up with, so every call finds a frame due: before the fix
+        // no input was ever read between them and the face stayed as the first frame left it.
+        let (mut player, addr) = live_player(Schedule::Wall { fps: 1000.0 });
+        send_jaws(addr, &[100]);
+        let stop = AtomicBool::new(false);
+        let deadline = Instant::now() + Duration::from_secs(10);
+        while player.source.live().unwrap().stats.first_frame.is_none() {
+            assert!(Instant::now() < deadline, "no frame arrived");
+            let _ = player.next(Instant::now(), Duration::from_millis(10), &stop);
+        }
+        send_jaws(addr, &[200, 300]);
+        while player.source.live().unwrap().server().stats().frames < 3 {
+            assert!(Instant::now() < deadline, "frames never arrived");
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        std::thread::sleep(Duration::from_millis(5));
+        let Next::Frame(due) = player.next(Instant::now(), Duration::ZERO, &stop) else {
+            panic!("a frame is due at 1000 fps");
+        };
+        assert_eq!(due.values[2], 300.0, "open_jaw (FAP 3)");
     }
 
     #[test]
