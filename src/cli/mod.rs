@@ -8,6 +8,7 @@ mod cmd_render;
 mod cmd_say;
 mod cmd_send;
 mod describe;
+mod describe_points;
 mod error;
 mod interrupt;
 mod load;
