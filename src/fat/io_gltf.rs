@@ -245,7 +245,7 @@ pub fn gltf_document(fat: &Fat, head: &Head, points: &FeaturePoints) -> (Value, 
                 );
             }
         }
-        let mut extras = json!({"targetNames": names, "fapAmplitudes": vec![AMPLITUDE; names.len()], "featurePoints": fps});
+        let mut extras = json!({"targetNames": names, "fapAmplitudes": vec![AMPLITUDE; names.len()], "featurePoints": fps, "primitivesShareVertices": true});
         if seams.of.len() > mesh.positions.len() {
             extras["seamVertices"] = json!(&seams.of[mesh.positions.len()..]);
         }

@@ -58,6 +58,10 @@ struct Loader<'a> {
 /// What faplay reads from `mesh.extras`: FAP-named morph targets and feature points.
 #[derive(Default)]
 struct MeshExtras {
+    /// faplay's export: the mesh's primitives (one per material) share its vertices and are
+    /// one mesh. Other files' primitives stay meshes of their own (`name#k`), as sidecars
+    /// written for them name them.
+    one_mesh: bool,
     /// faplay's export: the original vertex of each vertex copied at a UV seam, appended
     /// after the file's own vertices.
     seam_vertices: Vec<u32>,
@@ -82,6 +86,7 @@ fn mesh_extras(mesh: &gltf::Mesh) -> MeshExtras {
         })
     };
     MeshExtras {
+        one_mesh: v.get("primitivesShareVertices").and_then(|b| b.as_bool()) == Some(true),
         seam_vertices: v
             .get("seamVertices")
             .and_then(|a| a.as_array())
@@ -278,7 +283,7 @@ impl Loader<'_> {
             if self.declared_fapu.is_none() {
                 self.declared_fapu = extras.fapu;
             }
-            // Primitives that share the first one's vertices (faplay's export: one per
+            // In faplay's export, primitives that share the first one's vertices (one per
             // material) are one mesh with material ranges.
             let shared = |p: &gltf::Primitive| {
                 p.get(&gltf::Semantic::Positions).map(|a| a.index())
@@ -286,7 +291,8 @@ impl Loader<'_> {
             let first_positions = mesh.primitives().next().and_then(|p| shared(&p));
             let mut merged_into: Option<usize> = None;
             for (k, prim) in mesh.primitives().enumerate() {
-                if let (Some(into), true) = (merged_into, k > 0 && shared(&prim) == first_positions) {
+                let merge = extras.one_mesh && k > 0 && shared(&prim) == first_positions;
+                if let (Some(into), true) = (merged_into, merge) {
                     if let Some(part) = self.primitive(&prim, &base, &extras, false)? {
                         merge_primitive(&mut self.meshes[into], part);
                     }
