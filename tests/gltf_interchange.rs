@@ -231,3 +231,62 @@ fn a_head_of_many_materials_and_uv_seams_exports_one_primitive_per_material_and_
     let worst = a[0].iter().zip(&c[0]).map(|(p, q)| p.distance(*q)).fold(0.0, f32::max);
     assert!(worst < 1e-4 * ict.head.diagonal(), "posed differently by {worst}");
 }
+
+#[test]
+fn a_stream_exports_as_morph_weights_equal_to_its_values_over_each_targets_amplitude() {
+    let dir = common::scratch("gltf-animation");
+    let out = dir.join("joy.glb");
+    let stream = common::repo("fap_streams/xface/joy.fap");
+    let err = common::faplay_ok(&[
+        "export",
+        "-o",
+        out.to_str().unwrap(),
+        "--animation",
+        stream.to_str().unwrap(),
+    ]);
+    assert!(err.contains("unit: 0.001 m per file unit (guessed"), "Song is in mm: {err}");
+    let s = faplay::fap::read_fap_file(&stream).unwrap();
+    let tl = faplay::fap::Timeline::new(&s, faplay::fap::MaskedPolicy::Hold, false, None);
+    let (doc, buffers, _) = gltf::import(&out).unwrap();
+    let anim = doc.animations().next().expect("an animation");
+    assert_eq!(anim.name(), Some("joy"));
+    let mut checked = 0;
+    for channel in anim.channels() {
+        let node = channel.target().node();
+        let mesh = node.mesh().unwrap();
+        let extras: serde_json::Value = serde_json::from_str(mesh.extras().as_ref().unwrap().get()).unwrap();
+        let names: Vec<String> = extras["targetNames"].as_array().unwrap().iter().map(|n| n.as_str().unwrap().into()).collect();
+        let reader = channel.reader(|b| Some(&buffers[b.index()]));
+        let times: Vec<f32> = reader.read_inputs().unwrap().collect();
+        let weights: Vec<f32> = match reader.read_outputs().unwrap() {
+            gltf::animation::util::ReadOutputs::MorphTargetWeights(w) => w.into_f32().collect(),
+            _ => panic!("weights expected"),
+        };
+        assert_eq!(times.len(), tl.frame_count());
+        assert_eq!(weights.len(), times.len() * names.len());
+        for (k, &t) in times.iter().enumerate() {
+            assert!((t as f64 - tl.times()[k]).abs() < 1e-6);
+            for (j, name) in names.iter().enumerate() {
+                let fap = faplay::mpeg4::fap_slot(name).unwrap();
+                let want = tl.values()[k][fap] / 1024.0;
+                assert!((weights[k * names.len() + j] - want).abs() < 1e-6, "frame {k} {name}");
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 1000, "{checked} samples");
+    // Negative FAPs are in the keyframes, so Blender widens the shape keys' range.
+    assert!(tl.values().iter().any(|v| v.iter().any(|&x| x < 0.0)));
+    if common::on_path("node") && common::repo("tests/tools/node_modules/gltf-validator").exists() {
+        let (errors, warnings, messages) = validate(&out);
+        assert_eq!((errors, warnings), (0, 0), "{messages}");
+    }
+}
+
+#[test]
+fn the_unit_is_guessed_from_the_heads_height() {
+    let song = song(Default::default()).unwrap();
+    assert_eq!(faplay::fat::guess_unit(&song.head).1, "mm");
+    let ict = faplay::head::load_head(&common::repo("assets/ict-facekit/generic_neutral_mesh.obj")).unwrap();
+    assert_eq!(faplay::fat::guess_unit(&ict.head).1, "cm");
+}

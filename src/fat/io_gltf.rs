@@ -82,8 +82,54 @@ fn split_seams(mesh: &crate::head::Mesh) -> Seams {
     }
 }
 
-/// Builds the glTF JSON and its binary buffer.
+/// What an export adds to the head and its targets.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ExportOptions {
+    /// Metres per unit of the head file (glTF means metres): the scale of the root node.
+    /// `None`: guessed from the head's size ([`guess_unit`]).
+    pub metres_per_unit: Option<f32>,
+    /// FAP streams as morph-weight animations.
+    pub animations: Vec<WeightAnimation>,
+}
+
+/// A FAP stream sampled for an animation: frame times (seconds, increasing) and the values of
+/// every FAP at each (each FAP in its FAPU).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WeightAnimation {
+    pub name: String,
+    pub times: Vec<f32>,
+    pub values: Vec<[f32; mpeg4::NUM_FAPS]>,
+}
+
+/// Units a head file is likely in, by its height against a human head's (about 0.25 m with
+/// the neck): the one that brings it nearest, as (metres per unit, name).
+pub fn guess_unit(head: &Head) -> (f32, &'static str) {
+    const UNITS: [(f32, &str); 5] = [(1.0, "m"), (0.1, "dm"), (0.0254, "in"), (0.01, "cm"), (0.001, "mm")];
+    let height = head.bounds().map_or(0.0, |(lo, hi)| hi.y - lo.y);
+    if !(height.is_finite() && height > 0.0) {
+        return UNITS[0];
+    }
+    *UNITS
+        .iter()
+        .min_by(|a, b| {
+            let off = |u: f32| (height * u / 0.25).ln().abs();
+            off(a.0).total_cmp(&off(b.0))
+        })
+        .expect("units")
+}
+
+/// Builds the glTF JSON and its binary buffer, the unit guessed and no animation.
 pub fn gltf_document(fat: &Fat, head: &Head, points: &FeaturePoints) -> (Value, Vec<u8>) {
+    gltf_document_with(fat, head, points, &ExportOptions::default())
+}
+
+/// Builds the glTF JSON and its binary buffer.
+pub fn gltf_document_with(
+    fat: &Fat,
+    head: &Head,
+    points: &FeaturePoints,
+    options: &ExportOptions,
+) -> (Value, Vec<u8>) {
     let mut bin: Vec<u8> = Vec::new();
     let mut views: Vec<Value> = Vec::new();
     let mut accessors: Vec<Value> = Vec::new();
@@ -149,6 +195,8 @@ pub fn gltf_document(fat: &Fat, head: &Head, points: &FeaturePoints) -> (Value, 
     };
     let mut meshes = Vec::new();
     let mut nodes = Vec::new();
+    // The FAPs of each mesh's targets, in target order, for the animations.
+    let mut target_faps: Vec<Vec<u8>> = Vec::new();
     let mut materials = Vec::new();
     // Base-colour textures, each image once; written as PNG after the geometry. Their rows are
     // as faplay samples them, which is glTF's top-down v for the UVs written below.
@@ -232,6 +280,7 @@ pub fn gltf_document(fat: &Fat, head: &Head, points: &FeaturePoints) -> (Value, 
             .keys()
             .map(|&f| mpeg4::FAPS[f as usize - 1].name)
             .collect();
+        target_faps.push(targets.keys().copied().collect());
         let mut fps = serde_json::Map::new();
         for (label, sp) in points
             .points
@@ -293,6 +342,51 @@ pub fn gltf_document(fat: &Fat, head: &Head, points: &FeaturePoints) -> (Value, 
         }
         nodes.push(node);
     }
+    // Morph weights per frame: a FAP's value over its target's amplitude. Viewers widen a
+    // shape key's range from its keyframes, so negative FAPs play too.
+    let mut animations = Vec::new();
+    for anim in &options.animations {
+        if anim.times.is_empty() || anim.times.len() != anim.values.len() {
+            continue;
+        }
+        let lo = anim.times.iter().cloned().fold(f32::MAX, f32::min);
+        let hi = anim.times.iter().cloned().fold(f32::MIN, f32::max);
+        let input = push(
+            bytemuck::cast_slice(&anim.times),
+            None,
+            json!({"componentType": 5126, "count": anim.times.len(), "type": "SCALAR", "min": [lo], "max": [hi]}),
+        );
+        let (mut samplers, mut channels) = (Vec::new(), Vec::new());
+        for (m, faps) in target_faps.iter().enumerate() {
+            if faps.is_empty() {
+                continue;
+            }
+            let weights: Vec<f32> = anim
+                .values
+                .iter()
+                .flat_map(|v| faps.iter().map(|&f| v[f as usize - 1] / AMPLITUDE))
+                .collect();
+            let output = push(
+                bytemuck::cast_slice(&weights),
+                None,
+                json!({"componentType": 5126, "count": weights.len(), "type": "SCALAR"}),
+            );
+            samplers.push(json!({"input": input, "output": output, "interpolation": "LINEAR"}));
+            channels.push(json!({"sampler": samplers.len() - 1, "target": {"node": m, "path": "weights"}}));
+        }
+        if !channels.is_empty() {
+            animations.push(json!({"name": anim.name, "samplers": samplers, "channels": channels}));
+        }
+    }
+    // The head in file units under one node that scales them to metres.
+    let (metres, unit) = match options.metres_per_unit {
+        Some(s) => (s, "given"),
+        None => guess_unit(head),
+    };
+    let heads: Vec<usize> = (0..nodes.len()).collect();
+    nodes.push(json!({"name": "faplay_unit", "scale": [metres, metres, metres], "children": heads,
+                      "extras": {"faplayUnit": {"metresPerUnit": metres, "unit": unit}}}));
+    let root = nodes.len() - 1;
     let mut image_json = Vec::new();
     for tex in &images {
         let mut png = Vec::new();
@@ -315,7 +409,7 @@ pub fn gltf_document(fat: &Fat, head: &Head, points: &FeaturePoints) -> (Value, 
     let mut doc = json!({
         "asset": {"version": "2.0", "generator": "faplay"},
         "scene": 0,
-        "scenes": [{"nodes": (0..nodes.len()).collect::<Vec<_>>()}],
+        "scenes": [{"nodes": [root]}],
         "nodes": nodes,
         "meshes": meshes,
         "materials": materials,
@@ -323,6 +417,9 @@ pub fn gltf_document(fat: &Fat, head: &Head, points: &FeaturePoints) -> (Value, 
         "bufferViews": views,
         "buffers": [{"byteLength": bin.len()}],
     });
+    if !animations.is_empty() {
+        doc["animations"] = json!(animations);
+    }
     if !images.is_empty() {
         // Image i is texture i.
         doc["textures"] = json!(
@@ -344,7 +441,18 @@ pub fn write_gltf(
     head: &Head,
     points: &FeaturePoints,
 ) -> std::io::Result<()> {
-    let (mut doc, bin) = gltf_document(fat, head, points);
+    write_gltf_with(path, fat, head, points, &ExportOptions::default())
+}
+
+/// [`write_gltf`] with a unit and animations.
+pub fn write_gltf_with(
+    path: &Path,
+    fat: &Fat,
+    head: &Head,
+    points: &FeaturePoints,
+    options: &ExportOptions,
+) -> std::io::Result<()> {
+    let (mut doc, bin) = gltf_document_with(fat, head, points, options);
     let glb = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("glb"));

@@ -13,6 +13,9 @@ pub use compile_csr::{FatCsr, FatEntry};
 pub use evaluate::{FapValues, mesh_transforms, pose, pose_once, pose_vertex};
 pub use from_fdp::{XfaceVariant, fat_from_fdp};
 pub use from_morphs::fat_from_morphs;
-pub use io_gltf::{glb_bytes, gltf_document, write_gltf};
+pub use io_gltf::{
+    ExportOptions, WeightAnimation, glb_bytes, gltf_document, gltf_document_with, guess_unit,
+    write_gltf, write_gltf_with,
+};
 pub use io_json::{FatJsonError, fat_from_json, fat_to_json, read_fat_json, write_fat_json};
 pub use table::{FaceDefMesh, FaceDefTransform, Fat, TransformKind, interval_weight};

@@ -260,7 +260,18 @@ impl Loader<'_> {
                 node.index()
             )));
         }
-        let m = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+        // faplay's export puts the head under a node that only scales file units to metres
+        // (`extras.faplayUnit`); the head frame stays in the file's units.
+        let unit_node = node
+            .extras()
+            .as_ref()
+            .is_some_and(|e| e.get().contains("\"faplayUnit\""));
+        let local = if unit_node {
+            Mat4::IDENTITY
+        } else {
+            Mat4::from_cols_array_2d(&node.transform().matrix())
+        };
+        let m = parent * local;
         if !m.is_finite() {
             return Err(self.err(format!("node {}: transform is not finite", node.index())));
         }
