@@ -290,3 +290,85 @@ fn the_unit_is_guessed_from_the_heads_height() {
     let ict = faplay::head::load_head(&common::repo("assets/ict-facekit/generic_neutral_mesh.obj")).unwrap();
     assert_eq!(faplay::fat::guess_unit(&ict.head).1, "cm");
 }
+
+#[test]
+fn an_animated_export_poses_every_frame_as_faplay_does_eyes_and_head_turns_included() {
+    use glam::{Mat4, Quat, Vec3};
+    let song = song(Default::default()).unwrap();
+    let dir = common::scratch("gltf-animated-pose");
+    let out = dir.join("joy.glb");
+    let stream = faplay::fap::read_fap_file(&common::repo("fap_streams/xface/joy.fap")).unwrap();
+    let tl = faplay::fap::Timeline::new(&stream, faplay::fap::MaskedPolicy::Hold, false, None);
+    let options = faplay::fat::ExportOptions {
+        metres_per_unit: Some(1.0),
+        animations: vec![faplay::fat::WeightAnimation {
+            name: "joy".into(),
+            times: tl.times().iter().map(|&t| t as f32).collect(),
+            values: tl.values().to_vec(),
+        }],
+    };
+    faplay::fat::write_gltf_with(&out, &song.fat, &song.head, &song.feature_points, &options).unwrap();
+    let (doc, buffers, _) = gltf::import(&out).unwrap();
+    let anim = doc.animations().next().unwrap();
+    // Per node: the sampled outputs of each animated path.
+    let mut weights: std::collections::HashMap<usize, Vec<f32>> = Default::default();
+    let mut rotations: std::collections::HashMap<usize, Vec<[f32; 4]>> = Default::default();
+    let mut translations: std::collections::HashMap<usize, Vec<[f32; 3]>> = Default::default();
+    for c in anim.channels() {
+        let node = c.target().node().index();
+        let r = c.reader(|b| Some(&buffers[b.index()]));
+        match r.read_outputs().unwrap() {
+            gltf::animation::util::ReadOutputs::MorphTargetWeights(w) => {
+                weights.insert(node, w.into_f32().collect());
+            }
+            gltf::animation::util::ReadOutputs::Rotations(q) => {
+                rotations.insert(node, q.into_f32().collect());
+            }
+            gltf::animation::util::ReadOutputs::Translations(t) => {
+                translations.insert(node, t.collect());
+            }
+            _ => {}
+        }
+    }
+    let turned_heads = doc.nodes().filter(|n| rotations.contains_key(&n.index())).count();
+    assert!(turned_heads >= 3, "eyeballs and the head turn: {turned_heads} nodes");
+    let tolerance = 1e-4 * song.head.diagonal();
+    for k in [0, 20, 35, 60, tl.frame_count() - 1] {
+        let want = pose_once(&song.head, &song.fat, &tl.values()[k]);
+        for node in doc.nodes() {
+            let Some(mesh) = node.mesh() else { continue };
+            let m = song.head.mesh_index(mesh.name().unwrap()).unwrap();
+            let prim = mesh.primitives().next().unwrap();
+            let reader = prim.reader(|b| Some(&buffers[b.index()]));
+            let n = song.head.meshes[m].positions.len();
+            let mut p: Vec<Vec3> = reader.read_positions().unwrap().take(n).map(Vec3::from).collect();
+            if let Some(w) = weights.get(&node.index()) {
+                let targets: Vec<Vec<Vec3>> = reader
+                    .read_morph_targets()
+                    .map(|(pos, _, _)| pos.unwrap().take(n).map(Vec3::from).collect())
+                    .collect();
+                let per = targets.len();
+                for (j, t) in targets.iter().enumerate() {
+                    for (v, d) in t.iter().enumerate() {
+                        p[v] += w[k * per + j] * *d;
+                    }
+                }
+            }
+            let local = Mat4::from_cols_array_2d(&node.transform().matrix());
+            let parent = doc
+                .nodes()
+                .find(|q| q.children().any(|c| c.index() == node.index()))
+                .unwrap();
+            let motion = match (rotations.get(&parent.index()), translations.get(&parent.index())) {
+                (Some(r), Some(t)) => Mat4::from_rotation_translation(Quat::from_array(r[k]), Vec3::from(t[k])),
+                _ => Mat4::IDENTITY,
+            };
+            let worst = p
+                .iter()
+                .zip(&want[m])
+                .map(|(a, b)| (motion * local).transform_point3(*a).distance(*b))
+                .fold(0.0, f32::max);
+            assert!(worst < tolerance, "frame {k}, {}: off by {worst}", mesh.name().unwrap());
+        }
+    }
+}

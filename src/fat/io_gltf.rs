@@ -347,6 +347,7 @@ pub fn gltf_document_with(
     let mut animations = Vec::new();
     for anim in &options.animations {
         if anim.times.is_empty() || anim.times.len() != anim.values.len() {
+            animations.push(json!({"name": anim.name, "samplers": [], "channels": [], "_input": null}));
             continue;
         }
         let lo = anim.times.iter().cloned().fold(f32::MAX, f32::min);
@@ -374,8 +375,71 @@ pub fn gltf_document_with(
             samplers.push(json!({"input": input, "output": output, "interpolation": "LINEAR"}));
             channels.push(json!({"sampler": samplers.len() - 1, "target": {"node": m, "path": "weights"}}));
         }
-        if !channels.is_empty() {
-            animations.push(json!({"name": anim.name, "samplers": samplers, "channels": channels}));
+        animations.push(json!({"name": anim.name, "samplers": samplers, "channels": channels, "_input": input}));
+    }
+    // Meshes the FAT turns (eyeballs, the head) hang under a motion node of their own, at
+    // rest the identity, that the animations turn about the pivots: `mesh_transforms` without
+    // its translations, which are targets already.
+    let turned: Vec<usize> = (0..head.meshes.len())
+        .filter(|&m| {
+            fat.transforms.iter().any(|t| {
+                t.meshes.contains(&m) && !matches!(t.kind, TransformKind::Translation { .. })
+            })
+        })
+        .collect();
+    let mut motion_of = vec![None; head.meshes.len()];
+    for &m in &turned {
+        nodes.push(json!({"name": format!("{}_motion", head.meshes[m].name), "children": [m]}));
+        motion_of[m] = Some(nodes.len() - 1);
+    }
+    let turning = Fat {
+        fapu: fat.fapu,
+        meshes: Vec::new(),
+        transforms: fat
+            .transforms
+            .iter()
+            .filter(|t| !matches!(t.kind, TransformKind::Translation { .. }))
+            .cloned()
+            .collect(),
+    };
+    for (anim, json_anim) in options.animations.iter().zip(animations.iter_mut()) {
+        if turned.is_empty() || json_anim["_input"].is_null() {
+            continue;
+        }
+        let input = json_anim["_input"].clone();
+        let per_frame: Vec<Vec<glam::Mat4>> = anim
+            .values
+            .iter()
+            .map(|v| super::evaluate::mesh_transforms(&turning, head.meshes.len(), v))
+            .collect();
+        for &m in &turned {
+            let (rotations, translations): (Vec<[f32; 4]>, Vec<[f32; 3]>) = per_frame
+                .iter()
+                .map(|t| {
+                    let (_, r, tr) = t[m].to_scale_rotation_translation();
+                    (r.to_array(), tr.to_array())
+                })
+                .unzip();
+            let r = push(
+                bytemuck::cast_slice(&rotations),
+                None,
+                json!({"componentType": 5126, "count": rotations.len(), "type": "VEC4"}),
+            );
+            let t = push(
+                bytemuck::cast_slice(&translations),
+                None,
+                json!({"componentType": 5126, "count": translations.len(), "type": "VEC3"}),
+            );
+            let node = motion_of[m].expect("turned meshes have a motion node");
+            for (output, path) in [(r, "rotation"), (t, "translation")] {
+                let samplers = json_anim["samplers"].as_array_mut().expect("samplers");
+                samplers.push(json!({"input": input, "output": output, "interpolation": "LINEAR"}));
+                let k = samplers.len() - 1;
+                json_anim["channels"]
+                    .as_array_mut()
+                    .expect("channels")
+                    .push(json!({"sampler": k, "target": {"node": node, "path": path}}));
+            }
         }
     }
     // The head in file units under one node that scales them to metres.
@@ -383,7 +447,9 @@ pub fn gltf_document_with(
         Some(s) => (s, "given"),
         None => guess_unit(head),
     };
-    let heads: Vec<usize> = (0..nodes.len()).collect();
+    let heads: Vec<usize> = (0..head.meshes.len())
+        .map(|m| motion_of[m].unwrap_or(m))
+        .collect();
     nodes.push(json!({"name": "faplay_unit", "scale": [metres, metres, metres], "children": heads,
                       "extras": {"faplayUnit": {"metresPerUnit": metres, "unit": unit}}}));
     let root = nodes.len() - 1;
@@ -417,6 +483,14 @@ pub fn gltf_document_with(
         "bufferViews": views,
         "buffers": [{"byteLength": bin.len()}],
     });
+    let animations: Vec<Value> = animations
+        .into_iter()
+        .filter(|a| a["channels"].as_array().is_some_and(|c| !c.is_empty()))
+        .map(|mut a| {
+            a.as_object_mut().map(|o| o.remove("_input"));
+            a
+        })
+        .collect();
     if !animations.is_empty() {
         doc["animations"] = json!(animations);
     }
