@@ -8,11 +8,11 @@
 
 #[path = "../testkit/mod.rs"]
 mod testkit;
-use testkit::{SFM_MESH, SfmModel};
 use faplay::head::{SurfacePoint, closest_point_on_head};
 use glam::Vec3;
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
+use testkit::{SFM_MESH, SfmModel};
 
 /// MPEG-4 label → 1-based iBUG landmark (ICT's table, 0-based there, plus 1).
 const FROM_IBUG: [(&str, u32); 29] = [

@@ -18,4 +18,3 @@ pub const NO_ADAPTER: i32 = 7;
 pub trait ExitCode {
     fn exit_code(&self) -> i32;
 }
-

@@ -58,36 +58,13 @@ pub fn skin_faps(rig: &Rig) -> Vec<u8> {
 
 /// Source displacement of every vertex for one FAP at `value` (#meshes × #V, head frame).
 pub fn source_motion(rig: &Rig, fap: u8, value: f32) -> Vec<Vec<Vec3>> {
-    let mut values: FapValues = [0.0; NUM_FAPS];
-    values[fap as usize - 1] = value;
-    let posed = pose_once(&rig.head, &rig.fat, &values);
-    rig.head
-        .meshes
-        .iter()
-        .zip(posed)
-        .map(|(m, p)| {
-            m.head_positions()
-                .iter()
-                .zip(p)
-                .map(|(a, b)| b - *a)
-                .collect()
-        })
-        .collect()
+    faplay::fat::displacement(&rig.head, &rig.fat, &faplay::fat::one_fap(fap, value))
 }
 
 /// The value at which the source's most-moved vertex moves `fraction` of its head's diagonal:
 /// a strong but plausible expression for every FAP alike.
 pub fn value_moving(rig: &Rig, fap: u8, fraction: f32) -> f32 {
-    let probe = 256.0;
-    let m = source_motion(rig, fap, probe)
-        .iter()
-        .flatten()
-        .map(|d| d.length())
-        .fold(0.0f32, f32::max);
-    if m <= 0.0 {
-        return probe;
-    }
-    probe * fraction * rig.head.diagonal() / m
+    faplay::fat::value_moving(&rig.head, &rig.fat, fap, fraction)
 }
 
 /// Case (a): the source re-triangulated and warped; truth = the warp of the displaced source,
@@ -447,12 +424,11 @@ impl fmt::Display for CaseReport {
             self.target_name, self.target_vertices
         )?;
         writeln!(f, "truth:  {}", self.truth_name)?;
-        writeln!(f)?;
-        writeln!(
+        super::bench_tears::table_head(
             f,
-            "| interpolator | distance | median rel. error | mean error (% diag) | max error (% diag) | worst bleed | clone time | goal |"
+            "| interpolator | distance | median rel. error | mean error (% diag) | max error (% diag) | worst bleed | clone time | goal |",
+            "|---|---|---:|---:|---:|---:|---:|---|",
         )?;
-        writeln!(f, "|---|---|---:|---:|---:|---:|---:|---|")?;
         for c in &self.combos {
             if let Some(why) = &c.failed {
                 writeln!(
@@ -597,6 +573,7 @@ impl Default for CloneBenchOptions {
 pub struct CloneBenchReport {
     pub machine: String,
     pub cases: Vec<CaseReport>,
+    pub tears: super::bench_tears::TearReport,
     pub speed: Vec<SpeedRow>,
 }
 
@@ -613,6 +590,8 @@ impl fmt::Display for CloneBenchReport {
             write!(f, "{c}")?;
         }
         writeln!(f)?;
+        write!(f, "{}", self.tears)?;
+        writeln!(f)?;
         writeln!(f, "### Speed (every source FAT, seconds per stage)")?;
         writeln!(f)?;
         writeln!(f, "| target | vertices | method | stages (s) | total |")?;
@@ -627,7 +606,12 @@ impl fmt::Display for CloneBenchReport {
 /// The bundled Song with a nose bottom 9.15 (which its FDP lacks) at the skin point nearest
 /// the nostrils' midpoint, so a warped copy can measure its own FAPU.
 pub fn song_with_nose_bottom() -> Result<Rig, super::BenchError> {
-    let mut rig = faplay::rig::song(Default::default())?;
+    song_with_nose_bottom_as(Default::default())
+}
+
+/// [`song_with_nose_bottom`] with its tables made as `tables` says.
+pub fn song_with_nose_bottom_as(tables: faplay::fat::FdpTables) -> Result<Rig, super::BenchError> {
+    let mut rig = faplay::rig::song(tables)?;
     let fp = &rig.feature_points;
     if let (Some(a), Some(b), Some(label)) = (
         fp.position("9.1", &rig.head),
@@ -688,8 +672,9 @@ pub fn run_clone_bench(options: &CloneBenchOptions) -> Result<CloneBenchReport, 
     );
     cases.push(run_case(&case, options.support, detail));
     drop(case);
-    let mut speed = Vec::new();
     let ict = ict_target()?;
+    let tears = run_tear_cases(options, &song, &ict, detail)?;
+    let mut speed = Vec::new();
     for distance in [Distance::Euclidean, Distance::Surface] {
         let o = CloneOptions { distance, ..detail };
         speed.push(
@@ -722,8 +707,97 @@ pub fn run_clone_bench(options: &CloneBenchOptions) -> Result<CloneBenchReport, 
     Ok(CloneBenchReport {
         machine: format!("{}, {} cores", super::cpu_model(), super::core_count()),
         cases,
+        tears,
         speed,
     })
+}
+
+/// The tear cases: Song (exact and feathered) → ICT neutral, then the default Song → the
+/// shared ICT identities and the Surrey identities (`--quick`: ICT neutral only).
+fn run_tear_cases(
+    options: &CloneBenchOptions,
+    song: &Rig,
+    ict: &Rig,
+    clone: CloneOptions,
+) -> Result<super::bench_tears::TearReport, super::BenchError> {
+    use super::bench_tears::{
+        Authored, TearReport, fidelity_to, shared_ict_identities, shared_smile_right, source_tears,
+        tear_case, tear_poses,
+    };
+    use faplay::fat::{FdpInfluence, FdpTables};
+    let exact = song_with_nose_bottom_as(FdpTables {
+        influence: FdpInfluence::Exact,
+        ..Default::default()
+    })?;
+    let feathered = song_with_nose_bottom_as(FdpTables {
+        influence: FdpInfluence::Feathered,
+        ..Default::default()
+    })?;
+    let poses = tear_poses(&exact);
+    let mut authored_rig = ict_with_shapes()?;
+    if let Some(right) = shared_smile_right(&authored_rig) {
+        authored_rig.fat.meshes.push(right);
+    }
+    let authored = Authored {
+        rig: authored_rig,
+        amplitude: ict_amplitude,
+    };
+    let mut report = TearReport {
+        fidelity: vec![{
+            let (median, max, at) = fidelity_to(&exact, &feathered, &poses);
+            ("Song feathered against Song exact".into(), median, max, at)
+        }],
+        sources: vec![
+            ("Song exact".into(), source_tears(&exact, &poses)),
+            ("Song feathered".into(), source_tears(&feathered, &poses)),
+        ],
+        cases: Vec::new(),
+    };
+    for (label, source) in [("exact", &exact), ("feathered", &feathered)] {
+        report.cases.push(tear_case(
+            &format!("Song ({label}) → ICT-FaceKit neutral"),
+            source,
+            &ict.head,
+            &ict.feature_points,
+            &poses,
+            Some(&authored),
+            &clone,
+            true,
+        ));
+    }
+    if options.quick {
+        return Ok(report);
+    }
+    for (name, head) in shared_ict_identities() {
+        report.cases.push(tear_case(
+            &format!("Song → ICT-FaceKit {name} (../shared)"),
+            song,
+            &head,
+            &ict.feature_points,
+            &poses,
+            None,
+            &clone,
+            false,
+        ));
+    }
+    let model = super::SfmModel::read(std::path::Path::new(SFM_MODEL)).map_err(sfm_error)?;
+    for (k, coefficients) in sfm_identities(false).iter().enumerate() {
+        let head = model
+            .head(&model.identity(coefficients))
+            .map_err(sfm_error)?;
+        let points = super::sfm_feature_points(&head).map_err(sfm_error)?;
+        report.cases.push(tear_case(
+            &format!("Song → Surrey identity {}", k + 1),
+            song,
+            &head,
+            &points,
+            &poses,
+            None,
+            &clone,
+            false,
+        ));
+    }
+    Ok(report)
 }
 
 /// The shipped ICT-FaceKit neutral head with its feature points, as a rig without FATs.

@@ -320,8 +320,7 @@ pub const SFM_MESH: &str = "sfm_face";
 /// `assets/eos-sfm/sfm_shape_3448.fp.json` (made by `cargo run --example sfm_feature_points`):
 /// 41 MPEG-4 feature points as vertices or triangle + barycentric, so they hold for every
 /// identity and expression of the 3448-vertex model.
-pub const SFM_FEATURE_POINTS_JSON: &str =
-    include_str!("../assets/eos-sfm/sfm_shape_3448.fp.json");
+pub const SFM_FEATURE_POINTS_JSON: &str = include_str!("../assets/eos-sfm/sfm_shape_3448.fp.json");
 
 /// The SFM's feature points on `head`, a head made by [`SfmModel::head`] (any identity).
 pub fn sfm_feature_points(head: &Head) -> Result<FeaturePoints, FeaturePointError> {

@@ -7,6 +7,7 @@
 mod bench_clone;
 mod bench_player;
 mod bench_socket;
+pub mod bench_tears;
 pub mod load_sfm;
 mod pose_threads;
 mod socket_load;

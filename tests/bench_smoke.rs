@@ -2,9 +2,9 @@
 //! heads (Song, Song subdivided, ICT-FaceKit cloned with every FAP active) with positive
 //! numbers. No timing thresholds: CI machines vary. The full benchmark is
 //! `cargo bench --bench full_bench`.
+mod common;
 #[path = "../testkit/mod.rs"]
 mod testkit;
-mod common;
 
 use testkit::{BenchOptions, run_bench};
 

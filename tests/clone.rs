@@ -1,7 +1,7 @@
 //! Cloning FATs (Vila Mani & Ostermann): identity and similarity invariance on Song.
+mod common;
 #[path = "../testkit/mod.rs"]
 mod testkit;
-mod common;
 
 use faplay::clone::{CloneOptions, Distance, Interpolator, clone_fat};
 use faplay::fat::Fat;

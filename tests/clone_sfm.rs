@@ -1,11 +1,11 @@
 //! Cloning the bundled head (Song) onto Surrey Face Model identities: upper-lip FAPs must not
 //! drag the lower lip along.
+mod common;
 #[path = "../testkit/mod.rs"]
 mod testkit;
-mod common;
 
-use testkit::{SfmModel, sfm_feature_points};
 use faplay::clone::{CloneOptions, Distance, Interpolator, clone_fat};
+use testkit::{SfmModel, sfm_feature_points};
 
 fn model() -> SfmModel {
     SfmModel::read(&common::repo("assets/eos-sfm/sfm_shape_3448.bin")).unwrap()

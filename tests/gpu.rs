@@ -136,8 +136,11 @@ struct Scene {
 }
 
 fn scene(size: u32) -> Scene {
+    scene_of(rig(), size)
+}
+
+fn scene_of(rig: Rig, size: u32) -> Scene {
     let gpu = common::gpu();
-    let rig = rig();
     let pipeline = HeadPipeline::offscreen(&gpu, &rig.head, &rig.fat).unwrap();
     let target = OffscreenTarget::new(&gpu, size, size);
     let camera = Camera::framing(&rig.head, Some(&rig.feature_points));
@@ -318,5 +321,72 @@ fn render_video_pipes_every_frame_through_ffmpeg() {
         std::fs::read_dir(&dir).unwrap().count(),
         1,
         "no partial file left beside the video"
+    );
+}
+
+/// ICT-FaceKit with its authored shapes (no cloning needed to render it).
+fn ict_rig() -> Rig {
+    let request = faplay::rig::RigRequest {
+        head: Some(common::repo("assets/ict-facekit/generic_neutral_mesh.obj")),
+        fat: Some(common::repo("assets/ict-facekit/ict_shapes.fat.json")),
+        ..Default::default()
+    };
+    faplay::rig::load_rig(&request, &faplay::progress::no_progress).unwrap()
+}
+
+/// Near-black pixels (every channel under 24 of 255) in the box spanned by the two eyes'
+/// corners and lids, grown by a quarter of its size.
+fn dark_pixels_around_the_eyes(scene: &Scene) -> usize {
+    let pixels: Vec<(i32, i32)> = ["3.7", "3.8", "3.11", "3.12", "3.1", "3.2", "3.3", "3.4"]
+        .iter()
+        .map(|l| scene.pixel_of(l))
+        .collect();
+    let (x0, x1) = (
+        pixels.iter().map(|p| p.0).min().unwrap(),
+        pixels.iter().map(|p| p.0).max().unwrap(),
+    );
+    let (y0, y1) = (
+        pixels.iter().map(|p| p.1).min().unwrap(),
+        pixels.iter().map(|p| p.1).max().unwrap(),
+    );
+    let (gx, gy) = ((x1 - x0) / 4, (y1 - y0).max(8) / 2 + 4);
+    let image = scene.render(&[0.0; 68]);
+    let mut dark = 0;
+    for y in (y0 - gy).max(0)..(y1 + gy).min(image.height() as i32) {
+        for x in (x0 - gx).max(0)..(x1 + gx).min(image.width() as i32) {
+            let p = image.get_pixel(x as u32, y as u32);
+            if p[0] < 24 && p[1] < 24 && p[2] < 24 {
+                dark += 1;
+            }
+        }
+    }
+    dark
+}
+
+#[test]
+fn ict_alpha_mapped_eye_layers_are_left_out_so_no_black_rim_rings_the_eyes() {
+    let rig = ict_rig();
+    let overlays: Vec<&str> = rig.head.meshes[0]
+        .materials
+        .iter()
+        .filter(|m| m.base_color[3] == 0.0)
+        .map(|m| m.name.as_str())
+        .collect();
+    assert_eq!(
+        overlays,
+        ["M_EyeBlend", "M_EyeOcclusion", "M_EyeLashes"],
+        "loaded transparent"
+    );
+    let hidden = dark_pixels_around_the_eyes(&scene_of(rig.clone(), 384));
+    // The same head with the overlays drawn opaque, as before: the rims are there.
+    let mut opaque = rig;
+    for m in &mut opaque.head.meshes[0].materials {
+        m.base_color[3] = 1.0;
+    }
+    let shown = dark_pixels_around_the_eyes(&scene_of(opaque, 384));
+    eprintln!("near-black pixels around the eyes: overlays left out {hidden}, drawn {shown}");
+    assert!(
+        shown > 4 * hidden.max(1) && hidden < 150,
+        "left out {hidden}, drawn {shown}"
     );
 }

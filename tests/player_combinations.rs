@@ -86,7 +86,10 @@ fn socket_to_video_records_live_input_at_the_wall_clock_rate() {
     // An open jaw shows: the recorded frames are not all the same picture.
     let first = image::open(frames.join("000000.png")).unwrap().to_rgba8();
     let differ = (1..12).any(|i| {
-        image::open(frames.join(format!("{i:06}.png"))).unwrap().to_rgba8() != first
+        image::open(frames.join(format!("{i:06}.png")))
+            .unwrap()
+            .to_rgba8()
+            != first
     });
     assert!(differ, "live input moved the face");
 }
@@ -116,5 +119,8 @@ fn a_window_and_a_video_play_one_file_at_once() {
         .find_map(|l| l.strip_prefix("recorded ")?.split(' ').next()?.parse().ok())
         .unwrap_or_else(|| panic!("no 'recorded N frames' line: {err}"));
     assert!(recorded >= 1, "{err}");
-    assert_eq!(common::probe_video(&video), format!("64,64,25/1,{recorded}"));
+    assert_eq!(
+        common::probe_video(&video),
+        format!("64,64,25/1,{recorded}")
+    );
 }

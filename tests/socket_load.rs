@@ -2,17 +2,17 @@
 //! `.fap` senders at 60 Hz, slow readers, garbage, vanishers). Every well-behaved sender's
 //! frames are recorded exactly and in order, replies stay bounded, and resident memory stays
 //! under the stated bound. `faplay bench socket-load` runs the 30 s version.
+mod common;
 #[path = "../testkit/mod.rs"]
 mod testkit;
-mod common;
 
-use testkit::{LoadOptions, Manner, rss_kib, socket_load};
 use faplay::player::{Event, ServerOptions, SocketServer};
 use std::io::{Read, Write};
 use std::net::{Shutdown, TcpStream};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
+use testkit::{LoadOptions, Manner, rss_kib, socket_load};
 
 /// Both tests measure the whole process's RSS: they take turns.
 static RSS: Mutex<()> = Mutex::new(());

@@ -8,7 +8,7 @@ use faplay::rig::{Rig, SONG_FDP, song};
 use glam::Vec3;
 
 fn rig() -> Rig {
-    song(XfaceVariant::Crystal).unwrap()
+    song(XfaceVariant::Crystal.into()).unwrap()
 }
 
 fn values(pairs: &[(u8, f32)]) -> FapValues {
@@ -263,7 +263,7 @@ fn fdp_feature_points_keep_the_skin_placement_and_anchor_other_meshes() {
 #[test]
 fn xface10_variant_moves_the_upper_eyelid_differently() {
     let crystal = rig();
-    let x10 = song(XfaceVariant::Xface10).unwrap();
+    let x10 = song(XfaceVariant::Xface10.into()).unwrap();
     let v = values(&[(19, 500.0)]);
     let a = pose_once(&crystal.head, &crystal.fat, &v);
     let b = pose_once(&x10.head, &x10.fat, &v);

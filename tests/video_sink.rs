@@ -14,7 +14,8 @@ fn a_video_abandoned_midway_leaves_the_old_file_and_no_partial() {
     let out = dir.join("take.mp4");
     std::fs::write(&out, b"the good take").unwrap();
     let mut sink = VideoSink::start(&out, 16, 16, 25.0).unwrap();
-    sink.push(0, &std::sync::Arc::new(image::RgbaImage::new(16, 16))).unwrap();
+    sink.push(0, &std::sync::Arc::new(image::RgbaImage::new(16, 16)))
+        .unwrap();
     drop(sink);
     assert_eq!(std::fs::read(&out).unwrap(), b"the good take");
     assert_eq!(

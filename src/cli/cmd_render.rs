@@ -110,7 +110,8 @@ pub fn run(args: RenderArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError>
     let config = configure(args)?;
     config.rig.warnings.iter().for_each(|w| warn(w));
     let gpu = Gpu::headless()?;
-    let renderer = OffscreenRenderer::new(&gpu, &config.rig.head, &config.rig.fat, config.settings)?;
+    let renderer =
+        OffscreenRenderer::new(&gpu, &config.rig.head, &config.rig.fat, config.settings)?;
     // Sinks are made only after the GPU and the head are ready, so nothing is created for a
     // run that cannot draw.
     let mut sinks: Vec<Box<dyn FrameSink>> = Vec::new();
@@ -252,7 +253,11 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
             let fps = args.fps.unwrap_or(tl.fps());
             (Source::File(tl), Schedule::Fixed(times), fps)
         }
-        (None, None) => (Source::Still, Schedule::Fixed(vec![0.0]), args.fps.unwrap_or(25.0)),
+        (None, None) => (
+            Source::Still,
+            Schedule::Fixed(vec![0.0]),
+            args.fps.unwrap_or(25.0),
+        ),
     };
     Ok(RenderConfig {
         rig,

@@ -9,8 +9,10 @@ use std::path::Path;
 /// needs no cloning).
 pub fn load_rig(request: &RigRequest) -> Result<Rig, CliError> {
     let file = |p: &Path| {
-        p.file_name()
-            .map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into_owned())
+        p.file_name().map_or_else(
+            || p.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        )
     };
     let from = request
         .source

@@ -4,7 +4,7 @@ use super::parse_value::{self, Size};
 use clap::{Args, ValueEnum};
 use faplay::clone::{CloneOptions, Distance, Interpolator, Motion};
 use faplay::fap::MaskedPolicy;
-use faplay::fat::XfaceVariant;
+use faplay::fat::{FdpInfluence, FdpTables, XfaceVariant};
 use faplay::gpu::{Camera, View};
 use faplay::rig::{Rig, RigRequest};
 use std::path::{Path, PathBuf};
@@ -23,6 +23,10 @@ pub struct HeadArgs {
     /// Which Xface the FDP tables reproduce (FAP 19/20 differ).
     #[arg(long, value_enum, default_value_t = Variant::Crystal)]
     pub xface: Variant,
+    /// How far an FDP influence reaches: its listed vertices only, exactly as Xface, or
+    /// feathered over the surface until its weight is zero (no tear at a ragged list).
+    #[arg(long, value_enum, default_value_t = InfluenceArg::Feathered)]
+    pub fdp_influence: InfluenceArg,
     /// Head to clone FATs from when --head has none (default: the bundled Song).
     #[arg(long, value_name = "SOURCE")]
     pub source: Option<PathBuf>,
@@ -64,9 +68,15 @@ impl HeadArgs {
             head: self.head.clone(),
             feature_points: self.fp.clone(),
             fat: self.fat.clone(),
-            variant: match self.xface {
-                Variant::Crystal => XfaceVariant::Crystal,
-                Variant::Xface10 => XfaceVariant::Xface10,
+            variant: FdpTables {
+                xface: match self.xface {
+                    Variant::Crystal => XfaceVariant::Crystal,
+                    Variant::Xface10 => XfaceVariant::Xface10,
+                },
+                influence: match self.fdp_influence {
+                    InfluenceArg::Exact => FdpInfluence::Exact,
+                    InfluenceArg::Feathered => FdpInfluence::Feathered,
+                },
             },
         }
     }
@@ -76,9 +86,9 @@ impl HeadArgs {
         let same = |p: &Option<PathBuf>| {
             p.as_ref().is_some_and(|p| {
                 p == output
-                    || std::fs::canonicalize(p).ok().is_some_and(|c| {
-                        std::fs::canonicalize(output).ok().is_some_and(|o| o == c)
-                    })
+                    || std::fs::canonicalize(p)
+                        .ok()
+                        .is_some_and(|c| std::fs::canonicalize(output).ok().is_some_and(|o| o == c))
             })
         };
         same(&self.head) || same(&self.fp) || same(&self.fat)
@@ -99,6 +109,14 @@ pub enum Interp {
 pub enum DistanceArg {
     Euclidean,
     Surface,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum InfluenceArg {
+    /// Xface exactly: an influence stops at its listed vertices.
+    Exact,
+    /// Grown over the surface until the weight is zero.
+    Feathered,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]

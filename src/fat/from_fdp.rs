@@ -8,8 +8,19 @@
 //! coordinate (WaveX/Y/Z) from the pivot, `d_max` the largest `d` over `A`. Weights of all
 //! items and influences of one FAP add up, and the FAT entry is `dir(fap) · W_i` (model units
 //! per FAPU): Xface moves vertex `i` by `dir · F · FAPU · W_i`.
+//!
+//! Xface's weight stops at the edge of the item's listed vertices: where the list is ragged
+//! (a listed vertex well inside `d_max` next to an unlisted one), the field jumps from
+//! `w_i` to 0 across one edge and the skin tears. [`FdpInfluence::Feathered`] grows each
+//! influence over the mesh's edges beyond its list, the weight of an unlisted vertex `v` being
+//! its own raised cosine times a raised-cosine falloff in its edge-path distance `g` from the
+//! list: `c · (1 + cos(π · min(d_v / d_max, 1))) · ½ (1 + cos(π · g / h))`, `h` =
+//! [`FEATHER_WIDTH`] × `d_max`, so the field reaches zero smoothly at the item's own radius or
+//! within `h` of its list, whichever is nearer. Listed vertices (and so the feature points)
+//! keep Xface's weight exactly.
 
 use super::table::{FaceDefMesh, Fat};
+use crate::geometry::EdgeGraph;
 use crate::head::Head;
 use crate::mpeg4::{self, Fapu, FapuKind};
 use crate::xface::{Fdp, InfluenceKind};
@@ -28,14 +39,51 @@ pub enum XfaceVariant {
     Xface10,
 }
 
+/// Where an FDP influence reaches: as Xface (its listed vertices only) or feathered beyond them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FdpInfluence {
+    /// Only the item's listed vertices, as Xface: reproduces Xface exactly.
+    Exact,
+    /// Grown over the surface until the weight reaches zero (module docs). The default for
+    /// tables faplay makes on its own (docs/cloning.md, "Tears": it lowers strain on Song and on
+    /// the heads cloned from it).
+    #[default]
+    Feathered,
+}
+
+/// How an FDP's tables are made: which Xface they follow, and how far influences reach.
+/// Naming an Xface variant alone (`XfaceVariant::Crystal.into()`) asks for Xface exactly.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct FdpTables {
+    pub xface: XfaceVariant,
+    pub influence: FdpInfluence,
+}
+
+impl From<XfaceVariant> for FdpTables {
+    fn from(xface: XfaceVariant) -> FdpTables {
+        FdpTables {
+            xface,
+            influence: FdpInfluence::Exact,
+        }
+    }
+}
+
+/// Feathering band beyond an item's list, as a fraction of its `d_max`.
+pub const FEATHER_WIDTH: f32 = 0.5;
+
 /// The tables of every item of `fdp` on `head`, with `fapu` the head's FAPU. Items on meshes
 /// the head lacks, and out-of-range indices, are skipped with a warning.
 pub fn fat_from_fdp(
     fdp: &Fdp,
     head: &Head,
     fapu: Fapu,
-    variant: XfaceVariant,
+    tables: impl Into<FdpTables>,
 ) -> (Fat, Vec<String>) {
+    let FdpTables {
+        xface: variant,
+        influence,
+    } = tables.into();
+    let mut graphs: BTreeMap<usize, EdgeGraph> = BTreeMap::new();
     let mut warnings = Vec::new();
     // (mesh, fap) → vertex → summed weight W. Xface's 8-slot limit is not reproduced: summing
     // everything equals Xface whenever no vertex exceeds 8 slots (Song uses at most 7).
@@ -87,13 +135,36 @@ pub fn fat_from_fdp(
             };
             let d: Vec<f32> = aoi.iter().map(|&i| dist(positions[i as usize])).collect();
             let d_max = d.iter().fold(0f32, |a, &b| a.max(b));
+            // NOTE: Xface computes cos(0/0) = NaN when every AOI vertex is at the pivot's
+            // distance 0 (d_max = 0); we take d/d_max = 0 there, i.e. the full weight 2c.
+            let raised = |di: f32| {
+                let ratio = if d_max > 0.0 {
+                    (di / d_max).min(1.0)
+                } else {
+                    0.0
+                };
+                inf.weight * (1.0 + (std::f32::consts::PI * ratio).cos())
+            };
             let slot = weights.entry((m, inf.fap)).or_default();
             for (&i, &di) in aoi.iter().zip(&d) {
-                // NOTE: Xface computes cos(0/0) = NaN when every AOI vertex is at the pivot's
-                // distance 0 (d_max = 0); we take d/d_max = 0 there, i.e. the full weight 2c.
-                let ratio = if d_max > 0.0 { di / d_max } else { 0.0 };
-                *slot.entry(i).or_default() +=
-                    inf.weight * (1.0 + (std::f32::consts::PI * ratio).cos());
+                *slot.entry(i).or_default() += raised(di);
+            }
+            if influence == FdpInfluence::Feathered && d_max > 0.0 {
+                let mesh = &head.meshes[m];
+                let graph = graphs
+                    .entry(m)
+                    .or_insert_with(|| EdgeGraph::new(positions, &mesh.triangles));
+                let width = FEATHER_WIDTH * d_max;
+                let seeds: Vec<(u32, f32)> = aoi.iter().map(|&i| (i, 0.0)).collect();
+                for (v, g) in graph.distances(&seeds, width).into_iter().enumerate() {
+                    if g > 0.0 && g < width {
+                        let falloff = 0.5 * (1.0 + (std::f32::consts::PI * g / width).cos());
+                        let w = raised(dist(positions[v])) * falloff;
+                        if w != 0.0 {
+                            *slot.entry(v as u32).or_default() += w;
+                        }
+                    }
+                }
             }
         }
     }
@@ -176,6 +247,42 @@ mod tests {
         );
         assert!((def.displacements[0] - Vec3::new(0.0, -0.5, 0.0)).length() < 1e-6);
         assert!((def.displacements[2] - Vec3::new(0.0, -0.25, 0.0)).length() < 1e-6);
+    }
+
+    #[test]
+    fn feathering_fills_a_ragged_list_smoothly_and_keeps_listed_weights() {
+        // Pivot 0, list {0, 1, 3}: d_max = 3; vertex 2 is left out of the list although it lies
+        // inside the item's radius, so Xface's field drops from 1.5c at 1 to 0 at 2.
+        let f = fdp(
+            r#"<fdp name="2.1" index="0" affects="skin"><indices>0 1 3</indices>
+            <influence weight="1" fap="2" type="RaisedCosInfluenceSph"/></fdp>"#,
+        );
+        let fapu = Fapu::from_distances(1.0, 1.0, 1.0, 1.0, 1.0);
+        let exact = fat_from_fdp(&f, &line_head(), fapu, XfaceVariant::Crystal).0;
+        assert_eq!(
+            exact.meshes[0].vertices,
+            vec![0, 1],
+            "3 is at d_max: weight 0"
+        );
+        let tables = FdpTables {
+            xface: XfaceVariant::Crystal,
+            influence: FdpInfluence::Feathered,
+        };
+        let feathered = fat_from_fdp(&f, &line_head(), fapu, tables).0;
+        let def = &feathered.meshes[0];
+        assert_eq!(def.vertices, vec![0, 1, 2], "4 lies beyond d_max: still 0");
+        assert_eq!(
+            &def.displacements[..2],
+            &exact.meshes[0].displacements[..],
+            "listed vertices keep Xface's weight"
+        );
+        // Vertex 2: its own raised cosine c(1 + cos(2π/3)) = 0.5 times the falloff one edge
+        // from the list over h = 1.5: ½(1 + cos(π/1.5)) = 0.25.
+        assert!(
+            (def.displacements[2].y + 0.125).abs() < 1e-6,
+            "{:?}",
+            def.displacements[2]
+        );
     }
 
     #[test]

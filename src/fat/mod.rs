@@ -6,13 +6,17 @@ mod from_fdp;
 mod from_morphs;
 mod io_gltf;
 mod io_json;
+mod measure_tears;
 mod table;
 
 pub use add_rigid_parts::{RigidParts, add_rigid_parts};
 pub use compile_csr::{FatCsr, FatEntry};
 pub use evaluate::{FapValues, mesh_transforms, pose, pose_once, pose_vertex};
-pub use from_fdp::{XfaceVariant, fat_from_fdp};
+pub use from_fdp::{FEATHER_WIDTH, FdpInfluence, FdpTables, XfaceVariant, fat_from_fdp};
 pub use from_morphs::fat_from_morphs;
 pub use io_gltf::{glb_bytes, gltf_document, write_gltf};
 pub use io_json::{FatJsonError, fat_from_json, fat_to_json, read_fat_json, write_fat_json};
+pub use measure_tears::{
+    FapTears, TEAR_FRACTION, displacement, fap_tears, one_fap, skin_tears, value_moving,
+};
 pub use table::{FaceDefMesh, FaceDefTransform, Fat, TransformKind, interval_weight};

@@ -4,6 +4,7 @@ mod edge_paths;
 mod fast_marching;
 mod fit_sphere;
 mod par_map;
+mod tear_metrics;
 mod umbrella_curvature;
 
 pub use connected_components::connected_components;
@@ -11,4 +12,8 @@ pub use edge_paths::EdgeGraph;
 pub use fast_marching::FastMarching;
 pub use fit_sphere::fit_sphere;
 pub use par_map::par_map;
+pub use tear_metrics::{
+    TearMetrics, edge_strains, flipped_triangles, mesh_edges, nearest_rank, tear_metrics,
+    vertex_strain,
+};
 pub use umbrella_curvature::umbrella_curvature;

@@ -289,8 +289,14 @@ impl Renderer {
             let centre = p.iter().copied().sum::<Vec3>() / p.len().max(1) as f32;
             for r in &mesh.material_ranges {
                 let range = first_index + 3 * r.start..first_index + 3 * r.end;
+                // A fully transparent material (alpha 0: MTL `d 0`, ICT's eye overlays) is
+                // left out rather than drawn opaque.
+                let invisible = mesh
+                    .materials
+                    .get(r.material as usize)
+                    .is_some_and(|m| m.base_color[3] <= 0.0);
                 if let Some(&m) = mesh_material_index.get(r.material as usize) {
-                    if !range.is_empty() {
+                    if !range.is_empty() && !invisible {
                         draws.push((range, m));
                         centres.push(centre);
                     }

@@ -397,6 +397,14 @@ fn index(
     })
 }
 
+/// ICT-FaceKit's layers over the eyes that ICT's own renderer draws with alpha maps the MTL
+/// does not carry (`illum 4`): the eye-occlusion and eye-blend shells (a soft shadow in the
+/// lid crease, a blend between sclera and lid) and the eyelash cards (hair strips cut out by an
+/// alpha texture). Drawn opaque they ring the eyes in black — measured: the eyelash cards,
+/// `Kd 0`, make the black rims, the two shells grey ones — so they load fully transparent
+/// (alpha 0), which the renderer leaves out; their vertices stay and deform as every other.
+pub const ALPHA_MAPPED_LAYERS: [&str; 3] = ["M_EyeOcclusion", "M_EyeBlend", "M_EyeLashes"];
+
 /// Materials of one MTL file; `lib` is its path relative to the OBJ, so textures it names
 /// are looked up relative to it.
 fn parse_mtl(
@@ -414,10 +422,14 @@ fn parse_mtl(
         let rest = line.trim_start().get(key.len()..).unwrap_or("").trim();
         let err = |what: String| HeadError::syntax(lib, line_no, what);
         if key == "newmtl" {
-            out.push(Material {
+            let mut material = Material {
                 name: rest.to_string(),
                 ..Material::default()
-            });
+            };
+            if ALPHA_MAPPED_LAYERS.contains(&rest) {
+                material.base_color[3] = 0.0;
+            }
+            out.push(material);
             continue;
         }
         let Some(m) = out.last_mut() else { continue };

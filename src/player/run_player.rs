@@ -213,7 +213,10 @@ impl Player {
     }
 
     fn live_due(&mut self, arrived: Option<Instant>) -> Next {
-        let t = match (self.source.live().and_then(|l| l.stats.first_frame), arrived) {
+        let t = match (
+            self.source.live().and_then(|l| l.stats.first_frame),
+            arrived,
+        ) {
             (Some(first), Some(a)) => a.saturating_duration_since(first).as_secs_f64(),
             _ => 0.0,
         };
@@ -347,7 +350,10 @@ mod tests {
 
     impl FrameSink for Recorder {
         fn push(&mut self, index: usize, image: &Arc<RgbaImage>) -> Result<(), SinkError> {
-            self.frames.lock().unwrap().push((index, image.get_pixel(0, 0)[0]));
+            self.frames
+                .lock()
+                .unwrap()
+                .push((index, image.get_pixel(0, 0)[0]));
             Ok(())
         }
         fn finish(self: Box<Self>, complete: bool) -> Result<(), SinkError> {
@@ -431,7 +437,11 @@ mod tests {
         .unwrap_err();
         use crate::exit::ExitCode;
         assert_eq!(err.exit_code(), crate::exit::GPU);
-        assert_eq!(sink.frames.lock().unwrap().len(), 1, "the first frame was kept");
+        assert_eq!(
+            sink.frames.lock().unwrap().len(),
+            1,
+            "the first frame was kept"
+        );
         assert_eq!(*sink.finished.lock().unwrap(), Some(false));
     }
 
@@ -443,12 +453,16 @@ mod tests {
         let report = run(&mut player, &Recorder::default());
         assert_eq!((report.frames, report.stopped_by), (4, StopReason::Frames));
         // Frame 3 is due 60 ms after frame 0.
-        assert!(start.elapsed() >= Duration::from_millis(60), "{:?}", start.elapsed());
+        assert!(
+            start.elapsed() >= Duration::from_millis(60),
+            "{:?}",
+            start.elapsed()
+        );
     }
 
     fn live_player(schedule: Schedule) -> (Player, std::net::SocketAddr) {
-        let server = SocketServer::bind("127.0.0.1:0".parse().unwrap(), ServerOptions::default())
-            .unwrap();
+        let server =
+            SocketServer::bind("127.0.0.1:0".parse().unwrap(), ServerOptions::default()).unwrap();
         let addr = server.local_addr();
         let source = FrameSource::Live(LiveSource::new(server, MaskedPolicy::Hold, false));
         (Player::new(source, schedule), addr)
@@ -493,7 +507,10 @@ mod tests {
             &crate::progress::no_progress,
         )
         .unwrap();
-        assert_eq!((report.frames, report.stopped_by), (4, StopReason::Interrupt));
+        assert_eq!(
+            (report.frames, report.stopped_by),
+            (4, StopReason::Interrupt)
+        );
     }
 
     #[test]

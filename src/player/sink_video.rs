@@ -4,8 +4,8 @@ use super::frame_sink::{FrameSink, SinkError};
 use image::RgbaImage;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::process::{Child, ChildStdin, Command, Stdio};
+use std::sync::Arc;
 
 pub struct VideoSink {
     child: Child,

@@ -8,9 +8,9 @@
 //! Escape or Q quit. Left-drag orbits, the wheel zooms.
 
 use super::clock::{Clock, RateMeter};
+use super::frame_schedule::Schedule;
 use super::frame_sink::{FrameSink, SinkError};
 use super::frame_source::FrameSource;
-use super::frame_schedule::Schedule;
 use super::run_player::{Next, Player};
 use crate::fat::FapValues;
 use crate::gpu::{

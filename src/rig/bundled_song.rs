@@ -2,7 +2,7 @@
 //! embedded in the binary so every command works with no head argument.
 
 use super::load_rig::{Rig, RigError, rig_from_fdp};
-use crate::fat::XfaceVariant;
+use crate::fat::FdpTables;
 use crate::head;
 use crate::xface;
 
@@ -14,7 +14,9 @@ const FRONT_TGA: &[u8] = include_bytes!("../../assets/song/front.tga");
 pub const SONG_NAME: &str = "song.WRL (bundled)";
 
 /// Song with FATs from its FDP (declared FAPU) and the rigid eyes, teeth and head.
-pub fn song(variant: XfaceVariant) -> Result<Rig, RigError> {
+/// `song(XfaceVariant::Crystal.into())` reproduces that Xface exactly; `song(Default::default())`
+/// feathers the influences ([`crate::fat::FdpInfluence`]).
+pub fn song(variant: FdpTables) -> Result<Rig, RigError> {
     let textures = |url: &str| (url == "front.tga").then(|| FRONT_TGA.to_vec());
     let loaded = head::load_vrml_str(SONG_WRL, SONG_NAME, &textures)?;
     // Only front.tga ships upstream; the other meshes' missing textures are expected here.

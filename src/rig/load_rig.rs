@@ -1,6 +1,6 @@
 //! Load time: head file + feature points (+ FATs) → a rig ready to pose and play.
 
-use crate::fat::{self, Fat, RigidParts, XfaceVariant};
+use crate::fat::{self, Fat, FdpTables, RigidParts};
 use crate::head::{self, FeaturePoints, Head, LoadedFeaturePoints};
 use crate::mpeg4::{Fapu, FapuError};
 use crate::progress::Progress;
@@ -58,7 +58,8 @@ pub struct RigRequest {
     /// Feature points of `source`.
     pub source_fp: Option<PathBuf>,
     pub clone: crate::clone::CloneOptions,
-    pub variant: XfaceVariant,
+    /// How tables are made from an FDP (Song's included).
+    pub variant: FdpTables,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -258,7 +259,7 @@ pub fn rig_from_fdp(
     head: Head,
     points: FeaturePoints,
     fdp: &Fdp,
-    variant: XfaceVariant,
+    variant: FdpTables,
     mut warnings: Vec<String>,
 ) -> Result<Rig, RigError> {
     let fapu: Fapu = points.fapu(&head).map_err(|source| RigError::Fapu {

@@ -1,0 +1,412 @@
+//! `faplay bench clone`'s tear cases: heads with no ground truth, judged by how torn the cloned
+//! motion leaves them (flipped triangles, edge strain; `faplay::geometry::tear_metrics`)
+//! against the source's own field for the same pose and, on ICT-FaceKit, against its authored
+//! shapes scaled to the same largest displacement.
+
+use faplay::clone::{CloneOptions, clone_fat};
+use faplay::fat::{FapValues, Fat, displacement, one_fap, value_moving};
+use faplay::geometry::{TearMetrics, tear_metrics};
+use faplay::head::{FeaturePoints, Head};
+use faplay::mpeg4::NUM_FAPS;
+use faplay::rig::Rig;
+use glam::Vec3;
+use std::fmt;
+use std::path::Path;
+
+/// One pose every tear case is measured at.
+#[derive(Debug, Clone)]
+pub struct TearPose {
+    pub name: String,
+    /// In the source's and the target's FAPU alike.
+    pub values: FapValues,
+}
+
+/// The poses: every FAP the source has on its skin at the bench's amplitude (3 % of the
+/// source's diagonal), then the smile (12 + 13 = 300) and joy.fap frame 35.
+pub fn tear_poses(source: &Rig) -> Vec<TearPose> {
+    let mut poses: Vec<TearPose> = super::skin_faps(source)
+        .into_iter()
+        .map(|fap| {
+            let value = value_moving(&source.head, &source.fat, fap, faplay::fat::TEAR_FRACTION);
+            TearPose {
+                name: format!(
+                    "{fap} {} = {value:.0}",
+                    faplay::mpeg4::fap(fap).map_or("?", |i| i.name)
+                ),
+                values: one_fap(fap, value),
+            }
+        })
+        .collect();
+    let mut smile = [0.0; NUM_FAPS];
+    smile[11] = 300.0;
+    smile[12] = 300.0;
+    poses.push(TearPose {
+        name: "smile (12 + 13 = 300)".into(),
+        values: smile,
+    });
+    if let Some(values) = joy_frame(35) {
+        poses.push(TearPose {
+            name: "joy.fap frame 35".into(),
+            values,
+        });
+    }
+    poses
+}
+
+const JOY: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/fap_streams/xface/joy.fap");
+
+fn joy_frame(k: usize) -> Option<FapValues> {
+    let stream = faplay::fap::read_fap_file(Path::new(JOY)).ok()?;
+    faplay::fap::resolve(&stream.frames, faplay::fap::MaskedPolicy::Hold, false)
+        .get(k)
+        .copied()
+}
+
+/// The skin displacement of `values` (head frame).
+fn skin_field(head: &Head, fat: &Fat, skin: usize, values: &FapValues) -> Vec<Vec3> {
+    displacement(head, fat, values).swap_remove(skin)
+}
+
+fn metrics_of(head: &Head, skin: usize, field: &[Vec3]) -> TearMetrics {
+    let mesh = &head.meshes[skin];
+    tear_metrics(&mesh.head_positions(), &mesh.triangles, field)
+}
+
+/// One pose on one target.
+#[derive(Debug, Clone)]
+pub struct TearRow {
+    pub pose: String,
+    pub target: TearMetrics,
+    /// The source's own field, same pose, on the source's skin.
+    pub source: TearMetrics,
+    /// ICT's authored shapes for the pose's FAPs, scaled to the cloned field's largest
+    /// displacement (targets of ICT's topology, poses it has shapes for).
+    pub authored: Option<TearMetrics>,
+}
+
+impl TearRow {
+    /// The reference: the authored shape where there is one, else the source.
+    pub fn reference(&self) -> &TearMetrics {
+        self.authored.as_ref().unwrap_or(&self.source)
+    }
+    /// The goal: flips ≤ the reference's, strain p99.9 ≤ 1.5× the reference's.
+    pub fn meets_goal(&self) -> bool {
+        let r = self.reference();
+        self.target.flipped <= r.flipped && self.target.strain_p999 <= 1.5 * r.strain_p999
+    }
+}
+
+/// One target's rows.
+pub struct TearCase {
+    pub name: String,
+    pub vertices: usize,
+    pub rows: Vec<TearRow>,
+    /// Cloning failed: why.
+    pub failed: Option<String>,
+    /// Print every row (else the summary and the two poses).
+    pub detail: bool,
+}
+
+/// ICT's authored shapes as FATs on the ICT neutral (FAPs 3, 12, 16, 19, 31 from
+/// assets/ict-facekit/ict_shapes.fat.json; 13 from ICT's `mouthSmile_R` when ../shared has it),
+/// and each table's authored amplitude.
+pub struct Authored {
+    pub rig: Rig,
+    pub amplitude: fn(u8) -> f32,
+}
+
+impl Authored {
+    /// The authored field for the FAPs `values` sets, each at its amplitude, when the FAT has
+    /// every one of them; `None` otherwise.
+    fn field(&self, values: &FapValues) -> Option<Vec<Vec3>> {
+        let faps = self.rig.fat.faps();
+        let mut authored = [0.0; NUM_FAPS];
+        for (k, &v) in values.iter().enumerate() {
+            let fap = k as u8 + 1;
+            if v != 0.0 {
+                if !faps.contains(&fap) {
+                    return None;
+                }
+                authored[k] = (self.amplitude)(fap) * v.signum();
+            }
+        }
+        Some(skin_field(
+            &self.rig.head,
+            &self.rig.fat,
+            self.rig.skin,
+            &authored,
+        ))
+    }
+}
+
+/// The largest displacement of a field.
+fn largest(field: &[Vec3]) -> f32 {
+    field.iter().map(|d| d.length()).fold(0.0, f32::max)
+}
+
+/// Clones `source` onto `target` with `options` and measures every pose.
+pub fn tear_case(
+    name: &str,
+    source: &Rig,
+    target: &Head,
+    points: &FeaturePoints,
+    poses: &[TearPose],
+    authored: Option<&Authored>,
+    options: &CloneOptions,
+    detail: bool,
+) -> TearCase {
+    let mut case = TearCase {
+        name: name.into(),
+        vertices: target.vertex_count(),
+        rows: Vec::new(),
+        failed: None,
+        detail,
+    };
+    let fat = match clone_fat(
+        &source.clone_source(),
+        target,
+        points,
+        options,
+        &faplay::progress::no_progress,
+    ) {
+        Ok((fat, _)) => fat,
+        Err(e) => {
+            case.failed = Some(e.to_string());
+            return case;
+        }
+    };
+    let skin = points.skin_mesh(target);
+    case.rows = poses
+        .iter()
+        .map(|pose| {
+            let field = skin_field(target, &fat, skin, &pose.values);
+            let source_field = skin_field(&source.head, &source.fat, source.skin, &pose.values);
+            let authored = authored.and_then(|a| {
+                let mut f = a.field(&pose.values)?;
+                let (want, have) = (largest(&field), largest(&f));
+                if have > 0.0 {
+                    f.iter_mut().for_each(|d| *d *= want / have);
+                }
+                Some(metrics_of(target, skin, &f))
+            });
+            TearRow {
+                pose: pose.name.clone(),
+                target: metrics_of(target, skin, &field),
+                source: metrics_of(&source.head, source.skin, &source_field),
+                authored,
+            }
+        })
+        .collect();
+    case
+}
+
+/// How far `changed`'s tables stray from `exact`'s on the skin: Σ|d_changed − d_exact| /
+/// Σ|d_exact| per pose, as (median, max, pose of the max).
+pub fn fidelity_to(exact: &Rig, changed: &Rig, poses: &[TearPose]) -> (f32, f32, String) {
+    let mut r: Vec<(f32, &str)> = poses
+        .iter()
+        .map(|p| {
+            let a = skin_field(&exact.head, &exact.fat, exact.skin, &p.values);
+            let b = skin_field(&changed.head, &changed.fat, changed.skin, &p.values);
+            let (mut err, mut sum) = (0.0f64, 0.0f64);
+            for (x, y) in a.iter().zip(&b) {
+                err += (*x - *y).length() as f64;
+                sum += x.length() as f64;
+            }
+            ((err / sum.max(f64::MIN_POSITIVE)) as f32, p.name.as_str())
+        })
+        .collect();
+    r.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let median = r.get(r.len() / 2).map_or(0.0, |x| x.0);
+    let (max, at) = r.last().map_or((0.0, ""), |x| (x.0, x.1));
+    (median, max, at.to_string())
+}
+
+/// A blank line, then a markdown table's header and alignment rows.
+pub fn table_head(f: &mut fmt::Formatter<'_>, header: &str, align: &str) -> fmt::Result {
+    writeln!(f)?;
+    writeln!(f, "{header}")?;
+    writeln!(f, "{align}")
+}
+
+fn cell(t: &TearMetrics) -> (String, String, String) {
+    (
+        t.flipped.to_string(),
+        format!("{:.2}", t.strain_p999),
+        format!("{:.2}", t.strain_max),
+    )
+}
+
+impl fmt::Display for TearCase {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "#### {} ({} vertices)", self.name, self.vertices)?;
+        writeln!(f)?;
+        if let Some(why) = &self.failed {
+            return writeln!(f, "cloning failed: {why}");
+        }
+        let met = self.rows.iter().filter(|r| r.meets_goal()).count();
+        let worst = self
+            .rows
+            .iter()
+            .map(|r| {
+                let p = r.reference().strain_p999.max(1e-6);
+                (r.target.strain_p999 / p, r.pose.as_str())
+            })
+            .max_by(|a, b| a.0.total_cmp(&b.0));
+        let flips: usize = self.rows.iter().map(|r| r.target.flipped).sum();
+        let source_flips: usize = self.rows.iter().map(|r| r.source.flipped).sum();
+        writeln!(
+            f,
+            "goal (flips ≤ reference, p99.9 ≤ 1.5× reference) met on {met} of {} poses; worst p99.9 ratio {:.2} ({}); flipped triangles over all poses {flips} (source {source_flips})",
+            self.rows.len(),
+            worst.map_or(0.0, |w| w.0),
+            worst.map_or("", |w| w.1)
+        )?;
+        table_head(
+            f,
+            "| pose | flipped: target / source / authored | strain p99: target / source | p99.9: target / source / authored | max: target / source / authored | goal |",
+            "|---|---:|---:|---:|---:|---|",
+        )?;
+        for r in &self.rows {
+            if !self.detail && !r.pose.starts_with("smile") && !r.pose.starts_with("joy") {
+                continue;
+            }
+            let (tf, tp, tm) = cell(&r.target);
+            let (sf, sp, sm) = cell(&r.source);
+            let (af, ap, am) = r
+                .authored
+                .as_ref()
+                .map_or(("—".into(), "—".into(), "—".into()), cell);
+            writeln!(
+                f,
+                "| {} | {tf} / {sf} / {af} | {:.2} / {:.2} | {tp} / {sp} / {ap} | {tm} / {sm} / {am} | {} |",
+                r.pose,
+                r.target.strain_p99,
+                r.source.strain_p99,
+                if r.meets_goal() { "yes" } else { "no" }
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// Everything the tear section measured.
+pub struct TearReport {
+    /// (label, median, max, pose of max): how far each smoothed source strays from its exact
+    /// tables.
+    pub fidelity: Vec<(String, f32, f32, String)>,
+    /// (source label, its own figures over the poses).
+    pub sources: Vec<(String, Vec<(String, TearMetrics)>)>,
+    pub cases: Vec<TearCase>,
+}
+
+impl fmt::Display for TearReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "### Tears (no ground truth: flipped triangles and edge strain)"
+        )?;
+        writeln!(f)?;
+        writeln!(
+            f,
+            "Edge strain = |d_i − d_j| / |x_i − x_j| over every skin edge, d the displacement; a triangle is flipped when its normal turns by more than 90°. Each pose on the target, on the source's own skin (same FAP values), and on ICT's authored shapes scaled to the same largest displacement. Wendland + Euclidean (the defaults)."
+        )?;
+        writeln!(f)?;
+        for (label, median, max, at) in &self.fidelity {
+            writeln!(
+                f,
+                "{label}: Σ|d − d_exact| / Σ|d_exact| over Song's skin, median {:.1} % over the poses, max {:.1} % ({at})",
+                100.0 * median,
+                100.0 * max
+            )?;
+        }
+        writeln!(f)?;
+        writeln!(
+            f,
+            "| source | poses | flipped (sum) | p99.9 median | p99.9 max | strain max |"
+        )?;
+        writeln!(f, "|---|---:|---:|---:|---:|---:|")?;
+        for (label, rows) in &self.sources {
+            let mut p: Vec<f32> = rows.iter().map(|r| r.1.strain_p999).collect();
+            p.sort_by(f32::total_cmp);
+            writeln!(
+                f,
+                "| {label} | {} | {} | {:.2} | {:.2} | {:.2} |",
+                rows.len(),
+                rows.iter().map(|r| r.1.flipped).sum::<usize>(),
+                p.get(p.len() / 2).copied().unwrap_or(0.0),
+                p.last().copied().unwrap_or(0.0),
+                rows.iter().map(|r| r.1.strain_max).fold(0.0, f32::max)
+            )?;
+        }
+        for c in &self.cases {
+            writeln!(f)?;
+            write!(f, "{c}")?;
+        }
+        Ok(())
+    }
+}
+
+/// A source's own figures over the poses.
+pub fn source_tears(source: &Rig, poses: &[TearPose]) -> Vec<(String, TearMetrics)> {
+    poses
+        .iter()
+        .map(|p| {
+            let field = skin_field(&source.head, &source.fat, source.skin, &p.values);
+            (
+                p.name.clone(),
+                metrics_of(&source.head, source.skin, &field),
+            )
+        })
+        .collect()
+}
+
+/// The ICT identities shared beside the checkout (the bench may read ../shared; tests never
+/// do): `../shared/data/ict-facekit/identities/identity00{1..6}.obj`, those present.
+pub fn shared_ict_identities() -> Vec<(String, Head)> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/ict-facekit/identities");
+    (1..=6)
+        .filter_map(|k| {
+            let path = dir.join(format!("identity{k:03}.obj"));
+            let loaded = faplay::head::load_head(&path).ok()?;
+            Some((format!("identity{k:03}"), loaded.head))
+        })
+        .collect()
+}
+
+/// ICT's `mouthSmile_R` (../shared, `index dx dy dz` lines, gzip) as the FAP 13 table at
+/// amplitude 474, like `mouthSmile_L` for FAP 12; `None` when it is not there.
+pub fn shared_smile_right(ict: &Rig) -> Option<faplay::fat::FaceDefMesh> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data/ict-facekit/shapes/mouthSmile_R.delta.gz");
+    let out = std::process::Command::new("gzip")
+        .arg("-dc")
+        .arg(&path)
+        .output()
+        .ok()
+        .filter(|o| o.status.success())?;
+    let text = String::from_utf8(out.stdout).ok()?;
+    let unit = 474.0 * ict.fat.fapu.for_fap(13);
+    let mut vertices = Vec::new();
+    let mut displacements = Vec::new();
+    for line in text.lines().filter(|l| !l.starts_with('#')) {
+        let w: Vec<f32> = line
+            .split_whitespace()
+            .filter_map(|x| x.parse().ok())
+            .collect();
+        if w.len() == 4 {
+            let d = Vec3::new(w[1], w[2], w[3]);
+            if d.length() > 1e-6 {
+                vertices.push(w[0] as u32);
+                displacements.push(d / unit);
+            }
+        }
+    }
+    Some(faplay::fat::FaceDefMesh {
+        fap: 13,
+        mesh: ict.skin,
+        interval_borders: Vec::new(),
+        vertices,
+        displacements,
+    })
+}
