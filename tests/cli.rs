@@ -29,9 +29,16 @@ fn info_describes_the_bundled_head() {
         "ES0 32.7200",
         "n/a (needs 3.5, 9.15)",
         "66 FAPs",
+        "tears       on song_head-FACES",
     ] {
         assert!(out.contains(want), "missing {want:?} in\n{out}");
     }
+    // One tear row per FAP with a table on the skin: FAP 3 among them, with its figures.
+    let row = out
+        .lines()
+        .find(|l| l.trim_start().starts_with("3  open_jaw"))
+        .unwrap_or_else(|| panic!("no tear row for FAP 3 in\n{out}"));
+    assert_eq!(row.split_whitespace().count(), 7, "{row}");
 }
 
 #[test]

@@ -218,6 +218,33 @@ pub fn describe_head(
     for chunk in list.chunks(4) {
         let _ = writeln!(o, "    {}", chunk.join(", "));
     }
+    let tears = faplay::fat::fap_tears(head, &rig.fat, rig.skin);
+    if !tears.is_empty() {
+        let _ = writeln!(
+            o,
+            "  tears       on {}, each FAP alone at the value moving a vertex {:.0} % of the diagonal (as bench clone):",
+            head.meshes[rig.skin].name,
+            100.0 * faplay::fat::TEAR_FRACTION
+        );
+        let _ = writeln!(
+            o,
+            "    FAP  name                     value  flipped  strain p99  p99.9    max"
+        );
+        for t in &tears {
+            let m = &t.metrics;
+            let _ = writeln!(
+                o,
+                "    {:>3}  {:<24} {:>6.0}  {:>7}  {:>10.2}  {:>5.2}  {:>5.2}",
+                t.fap,
+                mpeg4::FAPS[t.fap as usize - 1].name,
+                t.value,
+                m.flipped,
+                m.strain_p99,
+                m.strain_p999,
+                m.strain_max
+            );
+        }
+    }
     if let Some(p) = &rig.parts {
         for (m, c, r) in &p.eyes {
             let _ = writeln!(
