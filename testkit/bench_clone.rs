@@ -305,27 +305,7 @@ fn score_fat(case: &FidelityCase, fat: &Fat) -> Vec<FapScore> {
 /// Error on the still side of one slit over the true motion of the moving side, for a FAP
 /// whose true motion is one-sided (one side moves at least 4× the other).
 fn bleed_of(side: &[Side], cloned: &[Vec3], truth: &[Vec3], scale: f32) -> Option<f32> {
-    let (mut up, mut low) = (0.0f64, 0.0f64);
-    for (s, t) in side.iter().zip(truth) {
-        match s {
-            Side::Upper => up += t.length() as f64,
-            Side::Lower => low += t.length() as f64,
-            Side::Neither => {}
-        }
-    }
-    // NOTE: 4:1 separates FAPs of one lip or lid (Song's upper-lip FAPs move the lower lip
-    // less than 5 % as much) from jaw and corner FAPs that move both.
-    let still = if up > 4.0 * low {
-        Side::Lower
-    } else if low > 4.0 * up {
-        Side::Upper
-    } else {
-        return None;
-    };
-    let moving = up.max(low);
-    if moving <= 0.0 {
-        return None;
-    }
+    let (still, moving) = faplay::clone::still_side(side, truth)?;
     let wrong: f64 = side
         .iter()
         .zip(cloned.iter().zip(truth))
@@ -753,17 +733,27 @@ fn run_tear_cases(
         ],
         cases: Vec::new(),
     };
-    for (label, source) in [("exact", &exact), ("feathered", &feathered)] {
-        report.cases.push(tear_case(
-            &format!("Song ({label}) → ICT-FaceKit neutral"),
-            source,
-            &ict.head,
-            &ict.feature_points,
-            &poses,
-            Some(&authored),
-            &clone,
-            true,
-        ));
+    for smooth_jumps in [false, true] {
+        for (label, source) in [("exact", &exact), ("feathered", &feathered)] {
+            let steps = if smooth_jumps {
+                "smoothed where rougher than the source"
+            } else {
+                "the paper's steps only"
+            };
+            report.cases.push(tear_case(
+                &format!("Song ({label}) → ICT-FaceKit neutral, {steps}"),
+                source,
+                &ict.head,
+                &ict.feature_points,
+                &poses,
+                Some(&authored),
+                &CloneOptions {
+                    smooth_jumps,
+                    ..clone
+                },
+                smooth_jumps && label == "feathered",
+            ));
+        }
     }
     if options.quick {
         return Ok(report);

@@ -275,3 +275,50 @@ fn regression_lip_contact_vertices_took_the_other_lips_motion() {
         );
     }
 }
+
+/// The smile (FAPs 12 + 13 = 300) on ICT-FaceKit cloned from the default Song, with
+/// and without smoothing where the clone is rougher than the source.
+fn ict_smile_tears(smooth_jumps: bool) -> faplay::geometry::TearMetrics {
+    let ict = faplay::rig::load_rig(
+        &faplay::rig::RigRequest {
+            head: Some(common::repo("assets/ict-facekit/generic_neutral_mesh.obj")),
+            fat: Some(common::repo("assets/ict-facekit/ict_shapes.fat.json")),
+            ..Default::default()
+        },
+        &faplay::progress::no_progress,
+    )
+    .unwrap();
+    let source = song(Default::default()).unwrap();
+    let options = CloneOptions {
+        smooth_jumps,
+        ..Default::default()
+    };
+    let (fat, _) = clone_fat(
+        &source.clone_source(),
+        &ict.head,
+        &ict.feature_points,
+        &options,
+        &faplay::progress::no_progress,
+    )
+    .unwrap();
+    let mut smile = [0.0; 68];
+    smile[11] = 300.0;
+    smile[12] = 300.0;
+    faplay::fat::skin_tears(&ict.head, &fat, ict.skin, &smile)
+}
+
+#[test]
+fn cloning_adds_no_tear_to_a_smile_on_ictfacekit() {
+    // Measured (bench clone, docs/cloning.md "Tears"): 163 flipped triangles and strain p99.9
+    // 5.6 from Song's exact tables by the paper's steps alone; 5 and 0.77 now. ICT's own
+    // authored smile, scaled alike: 3 and 0.24.
+    let (raw, smoothed) = (ict_smile_tears(false), ict_smile_tears(true));
+    assert!(
+        smoothed.strain_p999 < 0.8 * raw.strain_p999 && smoothed.flipped < raw.flipped,
+        "smoothing must lower the tears: {raw:?} → {smoothed:?}"
+    );
+    assert!(
+        smoothed.flipped <= 10 && smoothed.strain_p999 < 1.0 && smoothed.strain_max < 2.5,
+        "{smoothed:?}"
+    );
+}

@@ -60,6 +60,7 @@ impl HeadArgs {
             },
             support: self.support,
             motion: Motion::Difference,
+            ..CloneOptions::default()
         };
         RigRequest {
             source: self.source.clone(),

@@ -18,6 +18,7 @@ use super::correspond::correspond;
 use super::feature_pairs::{feature_pairs, target_fapu};
 use super::fit_mapping::fit_mapping;
 use super::options::CloneOptions;
+use super::smooth_jumps::smooth_jumps;
 use crate::fat::{self, Fat};
 use crate::head::{FeaturePoints, Head, Label};
 use crate::progress::Progress;
@@ -126,6 +127,20 @@ pub fn clone_fat(
         meshes: merge_tables(meshes),
         transforms: Vec::new(),
     };
+    if options.smooth_jumps {
+        if let Some(part) = parts.iter().find(|p| p.target_mesh == target_skin) {
+            smooth_jumps(
+                &mut out.meshes,
+                source,
+                source_skin,
+                target,
+                tfp,
+                target_skin,
+                &part.anchors,
+                fapu_t,
+            );
+        }
+    }
     lap(&mut report);
     let (_, w) = fat::add_rigid_parts(&mut out, target, tfp, target_skin);
     report.warnings.extend(w);

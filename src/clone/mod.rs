@@ -10,6 +10,7 @@ mod match_pieces;
 mod options;
 mod rbf;
 mod slit_side;
+mod smooth_jumps;
 #[cfg(test)]
 mod test_face;
 
@@ -19,4 +20,5 @@ pub use clone_fat::{CLONE_STAGES, CloneReport, CloneSource, clone_fat};
 pub use feature_pairs::MIN_PAIRS;
 pub use options::{CloneOptions, Distance, Interpolator, Motion};
 pub use rbf::{Kernel, Rbf, RbfError};
-pub use slit_side::{Slit, SlitSide};
+pub use slit_side::{Slit, SlitSide, still_side};
+pub use smooth_jumps::ROUGHER;

@@ -37,6 +37,9 @@ pub struct CloneOptions {
     /// (the diagonal of their bounding box); also the cutoff of surface distances.
     pub support: f32,
     pub motion: Motion,
+    /// Smooth the cloned skin tables where they are rougher than the source's at the
+    /// corresponding places (`smooth_jumps.rs`); off reproduces the paper's steps alone.
+    pub smooth_jumps: bool,
 }
 
 /// The defaults are what `faplay bench clone` measured best: Wendland + Euclidean with support
@@ -50,6 +53,7 @@ impl Default for CloneOptions {
             distance: Distance::Euclidean,
             support: 1.0,
             motion: Motion::Difference,
+            smooth_jumps: true,
         }
     }
 }

@@ -146,3 +146,27 @@ mod tests {
         assert!(p.iter().zip(&sides).all(|(&p, &s)| s == lips.side(p)));
     }
 }
+
+/// The side of a slit a field leaves still: the one that moves under a quarter of the other's
+/// summed motion (4:1 separates FAPs of one lip or lid — Song's upper-lip FAPs move the lower
+/// lip less than 5 % as much — from jaw and corner FAPs that move both), with the moving
+/// side's summed motion; `None` when both move or nothing does.
+pub fn still_side(sides: &[SlitSide], field: &[Vec3]) -> Option<(SlitSide, f64)> {
+    let (mut up, mut low) = (0.0f64, 0.0f64);
+    for (s, d) in sides.iter().zip(field) {
+        match s {
+            SlitSide::Upper => up += d.length() as f64,
+            SlitSide::Lower => low += d.length() as f64,
+            SlitSide::Neither => {}
+        }
+    }
+    let still = if up > 4.0 * low {
+        SlitSide::Lower
+    } else if low > 4.0 * up {
+        SlitSide::Upper
+    } else {
+        return None;
+    };
+    let moving = up.max(low);
+    (moving > 0.0).then_some((still, moving))
+}
