@@ -252,6 +252,9 @@ fn a_stream_exports_as_morph_weights_equal_to_its_values_over_each_targets_ampli
     assert_eq!(anim.name(), Some("joy"));
     let mut checked = 0;
     for channel in anim.channels() {
+        if channel.target().property() != gltf::animation::Property::MorphTargetWeights {
+            continue; // the eyeballs' and head's turns, checked by the pose test
+        }
         let node = channel.target().node();
         let mesh = node.mesh().unwrap();
         let extras: serde_json::Value = serde_json::from_str(mesh.extras().as_ref().unwrap().get()).unwrap();

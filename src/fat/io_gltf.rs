@@ -10,8 +10,7 @@
 //!
 //! Each vertex carries its rest normal (area-weighted, as faplay's renderer computes them) and
 //! each target the change of the normals at that amplitude, so viewers shade it smooth and as
-//! it moves. Targets are sparse accessors: only the vertices a FAP moves are stored (ICT's
-//! cloned head: 1.5 % of its vertices per target). Materials are double-sided, as faplay draws
+//! it moves. Targets are sparse accessors: only the vertices a FAP moves are stored. Materials are double-sided, as faplay draws
 //! every triangle from both sides (open lashes, hair shells).
 //!
 //! What morph targets cannot hold, and is approximated: piecewise-linear tables become the
@@ -173,15 +172,27 @@ pub fn gltf_document_with(
     };
     // A sparse accessor over `v`: zeros but for the non-zero vectors, stored as (index, value)
     // pairs; min and max over all of `v` (glTF requires them for POSITION, zeros included).
-    let sparse_vec3 = |v: &[Vec3], push: &mut dyn FnMut(&[u8], Option<u32>, Value) -> usize| {
-        let nonzero: Vec<u32> = (0..v.len() as u32).filter(|&i| v[i as usize] != Vec3::ZERO).collect();
+    let sparse_vec3 = |v: &[Vec3], tiny: f32, push: &mut dyn FnMut(&[u8], Option<u32>, Value) -> usize| {
+        // NOTE: entries shorter than `tiny` are left out (feathered tables and smoothed clones
+        // have long tails far below anything visible; a test bounds the pose difference).
+        let nonzero: Vec<u32> = (0..v.len() as u32).filter(|&i| v[i as usize].length() > tiny).collect();
+        let v: Vec<Vec3> = (0..v.len())
+            .map(|i| if v[i].length() > tiny { v[i] } else { Vec3::ZERO })
+            .collect();
+        let v = v.as_slice();
         if nonzero.is_empty() {
             return vec3(v, push);
         }
         let lo = v.iter().fold(Vec3::splat(f32::MAX), |a, b| a.min(*b));
         let hi = v.iter().fold(Vec3::splat(f32::MIN), |a, b| a.max(*b));
         let values: Vec<Vec3> = nonzero.iter().map(|&i| v[i as usize]).collect();
-        let indices = push(bytemuck::cast_slice(&nonzero), None, Value::Null);
+        // 16-bit indices where the mesh allows them: a quarter of each entry's bytes.
+        let (indices, index_type) = if v.len() <= u16::MAX as usize + 1 {
+            let short: Vec<u16> = nonzero.iter().map(|&i| i as u16).collect();
+            (push(bytemuck::cast_slice(&short), None, Value::Null), 5123)
+        } else {
+            (push(bytemuck::cast_slice(&nonzero), None, Value::Null), 5125)
+        };
         let values = push(bytemuck::cast_slice(&values), None, Value::Null);
         push(
             &[],
@@ -189,7 +200,7 @@ pub fn gltf_document_with(
             json!({"componentType": 5126, "count": v.len(), "type": "VEC3",
                    "min": lo.to_array(), "max": hi.to_array(),
                    "sparse": {"count": nonzero.len(),
-                              "indices": {"bufferView": indices, "componentType": 5125},
+                              "indices": {"bufferView": indices, "componentType": index_type},
                               "values": {"bufferView": values}}}),
         )
     };
@@ -254,6 +265,11 @@ pub fn gltf_document_with(
             }
         }
         let seams = split_seams(mesh);
+        let tiny_motion = {
+            let lo = mesh.positions.iter().fold(Vec3::splat(f32::MAX), |a, b| a.min(*b));
+            let hi = mesh.positions.iter().fold(Vec3::splat(f32::MIN), |a, b| a.max(*b));
+            1e-6 * (hi - lo).length().max(0.0)
+        };
         let spread = |v: &[Vec3]| -> Vec<Vec3> { seams.of.iter().map(|&o| v[o as usize]).collect() };
         let position = vec3(&spread(&mesh.positions), &mut push);
         let rest_normals = crate::geometry::vertex_normals(&mesh.positions, &mesh.triangles);
@@ -273,7 +289,10 @@ pub fn gltf_document_with(
                 let posed: Vec<Vec3> = mesh.positions.iter().zip(t).map(|(p, d)| *p + *d).collect();
                 let normals = crate::geometry::vertex_normals(&posed, &mesh.triangles);
                 let dn: Vec<Vec3> = normals.iter().zip(&rest_normals).map(|(n, r)| *n - *r).collect();
-                json!({"POSITION": sparse_vec3(&spread(t), &mut push), "NORMAL": sparse_vec3(&spread(&dn), &mut push)})
+                // Positions to a millionth of the mesh's size; normals to 1e-3 (0.06°, below
+                // anything shading shows).
+                json!({"POSITION": sparse_vec3(&spread(t), tiny_motion, &mut push),
+                       "NORMAL": sparse_vec3(&spread(&dn), 1e-3, &mut push)})
             })
             .collect();
         let names: Vec<&str> = targets
@@ -315,11 +334,21 @@ pub fn gltf_document_with(
             if indices.is_empty() && k > 0 {
                 continue;
             }
-            let index = push(
-                bytemuck::cast_slice(&indices),
-                Some(34963),
-                json!({"componentType": 5125, "count": indices.len(), "type": "SCALAR"}),
-            );
+            // 16-bit indices where the vertices allow them, as viewers prefer.
+            let index = if seams.of.len() <= u16::MAX as usize {
+                let short: Vec<u16> = indices.iter().map(|&i| i as u16).collect();
+                push(
+                    bytemuck::cast_slice(&short),
+                    Some(34963),
+                    json!({"componentType": 5123, "count": short.len(), "type": "SCALAR"}),
+                )
+            } else {
+                push(
+                    bytemuck::cast_slice(&indices),
+                    Some(34963),
+                    json!({"componentType": 5125, "count": indices.len(), "type": "SCALAR"}),
+                )
+            };
             let mut pbr = json!({"baseColorFactor": mat.base_color, "metallicFactor": 0.0, "roughnessFactor": 0.7});
             if let Some(i) = texture_of[m][k] {
                 pbr["baseColorTexture"] = json!({"index": i});
