@@ -375,3 +375,36 @@ fn an_animated_export_poses_every_frame_as_faplay_does_eyes_and_head_turns_inclu
         }
     }
 }
+
+#[test]
+fn an_exported_animation_imports_back_as_the_stream_it_came_from_and_renders_by_name() {
+    let dir = common::scratch("gltf-animation-back");
+    let out = dir.join("joy.glb");
+    let stream = common::repo("fap_streams/xface/joy.fap");
+    common::faplay_ok(&["export", "-o", out.to_str().unwrap(), "--animation", stream.to_str().unwrap()]);
+    let loaded = faplay::head::load_head(&out).unwrap();
+    assert_eq!(loaded.animations.len(), 1);
+    let back = &loaded.animations[0];
+    assert_eq!(back.name, "joy");
+    let s = faplay::fap::read_fap_file(&stream).unwrap();
+    let a = faplay::fap::Timeline::new(&s, faplay::fap::MaskedPolicy::Hold, false, None);
+    let b = faplay::fap::Timeline::new(&back.stream, faplay::fap::MaskedPolicy::Hold, false, None);
+    assert_eq!(b.fps(), 25.0);
+    assert_eq!(a.frame_count(), b.frame_count());
+    let faps: Vec<u8> = back.stream.frames[0].mask.iter().collect();
+    assert!(faps.len() > 40, "{faps:?}");
+    for k in 0..a.frame_count() {
+        assert!((a.times()[k] - b.times()[k]).abs() < 1e-5);
+        for &f in &faps {
+            let (x, y) = (a.values()[k][f as usize - 1], b.values()[k][f as usize - 1]);
+            assert!((x - y).abs() <= 1e-3 * x.abs().max(1.0), "frame {k} FAP {f}: {x} vs {y}");
+        }
+    }
+    assert!(loaded.warnings.iter().any(|w| w.contains("node turns")), "{:?}", loaded.warnings);
+    let frames = dir.join("frames");
+    common::faplay_ok(&[
+        "render", "--head", out.to_str().unwrap(), "--animation", "joy",
+        "-o", frames.to_str().unwrap(), "--size", "32x32",
+    ]);
+    assert_eq!(faplay::player::existing_frames(&frames), a.frame_count());
+}

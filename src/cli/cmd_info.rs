@@ -49,6 +49,25 @@ pub fn run(args: InfoArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
                 "{}",
                 describe_head(Some(&path), &rig, bare.as_ref().map(|h| &h.head))
             );
+            let gltf = path
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
+            if gltf {
+                let animations = match bare {
+                    Some(h) => h.animations,
+                    None => faplay::head::load_head(&path)?.animations,
+                };
+                for a in &animations {
+                    let faps = a.stream.frames.first().map_or(0, |f| f.mask.count());
+                    let fps = a.stream.header.as_ref().map_or(25.0, |h| h.fps);
+                    println!(
+                        "  animation   {} ({} frames at {fps} fps, {faps} FAPs; render --animation {})",
+                        a.name,
+                        a.stream.frames.len(),
+                        a.name
+                    );
+                }
+            }
         }
         Some(path) => {
             return Err(CliError::Usage(format!(

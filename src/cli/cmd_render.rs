@@ -22,8 +22,11 @@ use std::time::Duration;
 #[derive(Debug, Args)]
 pub struct RenderArgs {
     /// FAP stream to render; none: one neutral frame.
-    #[arg(value_name = "STREAM.fap")]
+    #[arg(value_name = "STREAM.fap", conflicts_with = "animation")]
     pub stream: Option<PathBuf>,
+    /// Render an animation the glTF head carries (its FAP-named morph weights), by name.
+    #[arg(long, value_name = "NAME", requires = "head")]
+    pub animation: Option<String>,
     #[command(flatten)]
     pub head: HeadArgs,
     /// Folder for 000000.png, 000001.png, ...
@@ -242,6 +245,24 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
     })?;
     let settings = args.view.settings(&rig);
     let mut rig = rig;
+    let animation = match (&args.animation, &args.head.head) {
+        (Some(name), Some(path)) => {
+            let loaded = faplay::head::load_head(path)?;
+            let found = loaded.animations.iter().find(|a| &a.name == name).cloned();
+            match found {
+                Some(a) => Some(a.stream),
+                None => {
+                    let names: Vec<&str> = loaded.animations.iter().map(|a| a.name.as_str()).collect();
+                    return Err(CliError::Usage(format!(
+                        "--animation {name:?}: {} has {}",
+                        path.display(),
+                        if names.is_empty() { "no FAP animation".to_string() } else { format!("animations {}", names.join(", ")) }
+                    )));
+                }
+            }
+        }
+        _ => None,
+    };
     let (source, schedule, video_fps) = match (&args.listen, &args.stream) {
         (Some(addr), _) => {
             let addr = *addr;
@@ -263,8 +284,13 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
             };
             (source, schedule, fps)
         }
-        (None, Some(path)) => {
-            let s = fap::read_fap_file(path)?;
+        (None, Some(_)) | (None, None) if animation.is_some() || args.stream.is_some() => {
+            let (s, path) = match (&animation, &args.stream) {
+                (Some(a), _) => (a.clone(), PathBuf::from(args.animation.clone().unwrap_or_default())),
+                (None, Some(p)) => (fap::read_fap_file(p)?, p.clone()),
+                (None, None) => unreachable!("guarded"),
+            };
+            let path = &path;
             if args.start >= s.frames.len().max(1) {
                 return Err(CliError::Usage(format!(
                     "--start {}: {} has {} frames (0-based)",
@@ -288,7 +314,7 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
             }
             (Source::File(tl), Schedule::Fixed(times), fps)
         }
-        (None, None) => (
+        (None, _) => (
             Source::Still,
             Schedule::Fixed(vec![0.0]),
             args.fps.unwrap_or(25.0),

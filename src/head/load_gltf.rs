@@ -48,6 +48,8 @@ struct Loader<'a> {
     /// How often each glTF mesh has been instanced so far.
     instances: HashMap<usize, usize>,
     morphs: Vec<super::load_head::Morph>,
+    /// glTF node index → the faplay mesh its first primitive became, for animations.
+    node_meshes: HashMap<usize, usize>,
     /// `featurePoints` entries from every mesh's extras, `mesh` filled in.
     feature_points: serde_json::Map<String, serde_json::Value>,
     declared_fapu: Option<crate::mpeg4::Fapu>,
@@ -205,6 +207,7 @@ fn load(bytes: &[u8], source: &str, resources: Resources) -> Result<LoadedHead, 
         meshes: Vec::new(),
         instances: HashMap::new(),
         morphs: Vec::new(),
+        node_meshes: HashMap::new(),
         feature_points: serde_json::Map::new(),
         declared_fapu: None,
         visits: 0,
@@ -226,7 +229,9 @@ fn load(bytes: &[u8], source: &str, resources: Resources) -> Result<LoadedHead, 
     for n in roots {
         l.node(&n, Mat4::IDENTITY, 0)?;
     }
+    let animations = l.animations(&doc)?;
     LoadedHead {
+        animations,
         head: Head {
             source: source.to_string(),
             meshes: l.meshes,
@@ -331,6 +336,7 @@ impl Loader<'_> {
                     self.meshes.push(out);
                     if k == 0 {
                         merged_into = Some(self.meshes.len() - 1);
+                        self.node_meshes.insert(node.index(), self.meshes.len() - 1);
                     }
                 }
             }
@@ -630,6 +636,134 @@ impl Loader<'_> {
             material: 0,
         }];
         Ok(Some(mesh))
+    }
+
+    /// Animations of FAP-named morph weights as FAP streams: each target's weight times its
+    /// amplitude at every keyframe (LINEAR or STEP; a CUBICSPLINE one is read at its keyframe
+    /// values). Turns of nodes (eyes, head) and weights of targets that name no FAP are not
+    /// read back, and say so.
+    fn animations(&mut self, doc: &gltf::Document) -> Result<Vec<super::load_head::HeadAnimation>, HeadError> {
+        use crate::fap::{FapFrame, FapHeader, FapStream};
+        use gltf::accessor::{DataType as D, Dimensions};
+        let mut out = Vec::new();
+        for (a, anim) in doc.animations().enumerate() {
+            let name = anim.name().map_or_else(|| format!("animation{a}"), str::to_string);
+            let mut times: Option<Vec<f32>> = None;
+            // (FAP, value per keyframe)
+            let mut tracks: Vec<(u8, Vec<f32>)> = Vec::new();
+            let mut skipped_turns = false;
+            for ch in anim.channels() {
+                if ch.target().property() != gltf::animation::Property::MorphTargetWeights {
+                    skipped_turns = true;
+                    continue;
+                }
+                let Some(&m) = self.node_meshes.get(&ch.target().node().index()) else {
+                    continue;
+                };
+                let sampler = ch.sampler();
+                let (input, output) = (sampler.input(), sampler.output());
+                self.check(&input, "animation input", &name)?;
+                self.check(&output, "animation output", &name)?;
+                if input.data_type() != D::F32
+                    || input.dimensions() != Dimensions::Scalar
+                    || output.data_type() != D::F32
+                    || output.dimensions() != Dimensions::Scalar
+                {
+                    self.warnings.push(format!(
+                        "{}: animation {name}: a weight channel is not float keyframes; skipped",
+                        self.file
+                    ));
+                    continue;
+                }
+                let buffers = &self.buffers;
+                let reader = ch.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
+                let t: Vec<f32> = reader.read_inputs().map_or(Vec::new(), |i| i.collect());
+                let w: Vec<f32> = match reader.read_outputs() {
+                    Some(gltf::animation::util::ReadOutputs::MorphTargetWeights(w)) => {
+                        w.into_f32().collect()
+                    }
+                    _ => Vec::new(),
+                };
+                let targets: Vec<&super::load_head::Morph> =
+                    self.morphs.iter().filter(|mo| mo.mesh == m).collect();
+                let per = targets.len();
+                let cubic = sampler.interpolation() == gltf::animation::Interpolation::CubicSpline;
+                let stride = if cubic { 3 } else { 1 };
+                if t.is_empty() || per == 0 || w.len() != t.len() * per * stride
+                    || t.iter().any(|x| !x.is_finite()) || w.iter().any(|x| !x.is_finite())
+                {
+                    self.warnings.push(format!(
+                        "{}: animation {name}: weights do not match the keyframes and targets; skipped",
+                        self.file
+                    ));
+                    continue;
+                }
+                if times.as_ref().is_some_and(|x| *x != t) {
+                    self.warnings.push(format!(
+                        "{}: animation {name}: channels with other keyframe times skipped",
+                        self.file
+                    ));
+                    continue;
+                }
+                times.get_or_insert(t.clone());
+                for (j, target) in targets.iter().enumerate() {
+                    let Some(fap) = crate::mpeg4::fap_by_name(&target.name).map(|f| f.number) else {
+                        continue;
+                    };
+                    if fap <= 2 || tracks.iter().any(|(f, _)| *f == fap) {
+                        continue;
+                    }
+                    // Keyframe k holds `per` weights, or for a cubic spline `per` in-tangents,
+                    // `per` values and `per` out-tangents.
+                    let at = |k: usize| if cubic { k * 3 * per + per + j } else { k * per + j };
+                    let values = (0..t.len()).map(|k| w[at(k)] * target.amplitude).collect();
+                    tracks.push((fap, values));
+                }
+            }
+            if skipped_turns {
+                self.warnings.push(format!(
+                    "{}: animation {name}: node turns (eyes, head) are not read back; its morph weights are",
+                    self.file
+                ));
+            }
+            let (Some(times), false) = (times, tracks.is_empty()) else {
+                continue;
+            };
+            // Frame numbers at the keyframes' mean rate, so the timeline's times are theirs
+            // for evenly spaced keyframes (faplay's own export).
+            let span = times.last().copied().unwrap_or(0.0) - times[0];
+            let fps = if times.len() > 1 && span > 0.0 {
+                let f = (times.len() - 1) as f32 / span;
+                // NOTE: f32 keyframe times leave 25 fps as 24.999998; a rate that close to a
+                // whole number is that number.
+                if (f - f.round()).abs() < 1e-3 { f.round() } else { f }
+            } else {
+                25.0
+            };
+            let frames = (0..times.len())
+                .map(|k| {
+                    let mut f = FapFrame::new(((times[k] - times[0]) * fps).round() as i64);
+                    for (fap, v) in &tracks {
+                        f.set_value(*fap, v[k]);
+                    }
+                    f
+                })
+                .collect::<Vec<_>>();
+            out.push(super::load_head::HeadAnimation {
+                stream: FapStream {
+                    header: Some(FapHeader {
+                        version: "2.1".into(),
+                        name: name.clone(),
+                        fps,
+                        frame_count: frames.len() as u64,
+                    }),
+                    frames,
+                    warnings: Vec::new(),
+                },
+                name,
+            });
+        }
+        Ok(out)
     }
 
     /// faplay's own export copies a vertex for each further UV it has at a seam, after the

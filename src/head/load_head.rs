@@ -18,6 +18,16 @@ pub struct LoadedHead {
     pub feature_points: Option<serde_json::Value>,
     /// FAPU the file declares (faplay's glTF export writes `mesh.extras.fapu`).
     pub declared_fapu: Option<crate::mpeg4::Fapu>,
+    /// glTF animations of FAP-named morph weights, as FAP streams.
+    pub animations: Vec<HeadAnimation>,
+}
+
+/// A glTF animation read back as a FAP stream: each FAP-named target's weight times its
+/// amplitude, at the animation's keyframe times.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeadAnimation {
+    pub name: String,
+    pub stream: crate::fap::FapStream,
 }
 
 impl LoadedHead {

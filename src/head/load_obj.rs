@@ -191,6 +191,7 @@ pub fn load_obj_str(
             meshes,
         },
         warnings,
+        animations: Vec::new(),
         morphs: Vec::new(),
         feature_points: None,
         declared_fapu: None,

@@ -77,6 +77,7 @@ pub fn load_vrml_str(
             meshes: w.meshes,
         },
         warnings: w.warnings,
+        animations: Vec::new(),
         morphs: Vec::new(),
         feature_points: None,
         declared_fapu: None,

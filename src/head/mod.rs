@@ -23,7 +23,9 @@ pub use feature_points::{
     feature_points_from_json, read_feature_points, sidecar_path,
 };
 pub use load_gltf::load_gltf_slice;
-pub use load_head::{HeadError, LoadedHead, Morph, Resources, load_head, load_head_bytes};
+pub use load_head::{
+    HeadAnimation, HeadError, LoadedHead, Morph, Resources, load_head, load_head_bytes,
+};
 pub use load_obj::{ALPHA_MAPPED_LAYERS, load_obj_str};
 pub use load_vrml::load_vrml_str;
 pub use mesh::{Head, Image, Material, MaterialRange, Mesh, Texture};
