@@ -66,8 +66,14 @@ pub fn bench_talk(gpu: &Gpu, size: (u32, u32)) -> Result<TalkBench, BenchError> 
     let rig = faplay::rig::song(Default::default())?;
     let (segments, _) = spoken.timing.visemes();
     let options = Coarticulation::default();
-    let stream =
-        speech::fap_stream_from_visemes(&segments, &options, HighLevel::faplay(), None, false, "bench");
+    let stream = speech::fap_stream_from_visemes(
+        &segments,
+        &options,
+        HighLevel::faplay(),
+        None,
+        false,
+        "bench",
+    );
     let timeline = Timeline::new(&stream, MaskedPolicy::Hold, false, None);
     let length = player::read_wav_info(&spoken.wav)
         .map_err(|e| BenchError::Options(e.to_string()))?

@@ -66,10 +66,20 @@ fn bench_talk_reports_speech_per_second_of_wall_time() {
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let speed: f64 = text
         .lines()
-        .find_map(|l| l.trim().split(" s of speech per second").next()?.parse().ok())
+        .find_map(|l| {
+            l.trim()
+                .split(" s of speech per second")
+                .next()?
+                .parse()
+                .ok()
+        })
         .unwrap_or_else(|| panic!("no speed line in\n{text}"));
     assert!(speed > 0.0, "{text}");
 }

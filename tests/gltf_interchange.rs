@@ -150,7 +150,8 @@ fn exports_pass_the_khronos_validator_with_normals_and_sparse_targets() {
         return;
     }
     assert!(
-        common::repo("tests/tools/node_modules/gltf-validator").exists() || std::env::var_os("CI").is_none(),
+        common::repo("tests/tools/node_modules/gltf-validator").exists()
+            || std::env::var_os("CI").is_none(),
         "scripts/setup installs the validator into tests/tools"
     );
     if !common::repo("tests/tools/node_modules/gltf-validator").exists() {
@@ -168,7 +169,10 @@ fn exports_pass_the_khronos_validator_with_normals_and_sparse_targets() {
         let doc = gltf::Gltf::open(&path).unwrap();
         for mesh in doc.meshes() {
             for prim in mesh.primitives() {
-                assert!(prim.get(&gltf::Semantic::Normals).is_some(), "{name}: normals");
+                assert!(
+                    prim.get(&gltf::Semantic::Normals).is_some(),
+                    "{name}: normals"
+                );
                 assert!(prim.material().double_sided(), "{name}: double-sided");
                 for t in prim.morph_targets() {
                     let p = t.positions().expect("a target moves positions");
@@ -192,12 +196,22 @@ fn a_head_of_many_materials_and_uv_seams_exports_one_primitive_per_material_and_
     let doc = gltf::Gltf::open(&path).unwrap();
     let mesh = doc.meshes().next().unwrap();
     let (src, written) = (&ict.head.meshes[0], mesh.primitives().count());
-    assert_eq!(written, src.materials.len(), "one primitive per OBJ material group");
-    let names: Vec<String> = doc.materials().filter_map(|m| m.name().map(str::to_string)).collect();
+    assert_eq!(
+        written,
+        src.materials.len(),
+        "one primitive per OBJ material group"
+    );
+    let names: Vec<String> = doc
+        .materials()
+        .filter_map(|m| m.name().map(str::to_string))
+        .collect();
     assert!(names.iter().any(|n| n.contains("Teeth")), "{names:?}");
     let prim = mesh.primitives().next().unwrap();
     let written_vertices = prim.get(&gltf::Semantic::Positions).unwrap().count();
-    assert!(written_vertices > src.positions.len(), "seam vertices copied after the file's");
+    assert!(
+        written_vertices > src.positions.len(),
+        "seam vertices copied after the file's"
+    );
     let back = load_rig(
         &RigRequest {
             head: Some(path),
@@ -206,13 +220,21 @@ fn a_head_of_many_materials_and_uv_seams_exports_one_primitive_per_material_and_
         &faplay::progress::no_progress,
     )
     .unwrap();
-    assert_eq!(back.head.meshes.len(), 1, "the primitives import as one mesh");
+    assert_eq!(
+        back.head.meshes.len(),
+        1,
+        "the primitives import as one mesh"
+    );
     let b = &back.head.meshes[0];
-    assert_eq!(b.positions, src.positions, "the file's vertices, in order, exactly");
+    assert_eq!(
+        b.positions, src.positions,
+        "the file's vertices, in order, exactly"
+    );
     assert_eq!(b.triangles.len(), src.triangles.len());
     assert_eq!(b.materials.len(), src.materials.len());
     // Every corner keeps the UV it had.
-    let corner_uv = |m: &faplay::head::Mesh, t: usize, k: usize| m.uvs[m.triangle_uvs[t][k] as usize];
+    let corner_uv =
+        |m: &faplay::head::Mesh, t: usize, k: usize| m.uvs[m.triangle_uvs[t][k] as usize];
     let mut by_triangle: std::collections::HashMap<[u32; 3], usize> = Default::default();
     for (t, tri) in b.triangles.iter().enumerate() {
         by_triangle.insert(*tri, t);
@@ -221,13 +243,23 @@ fn a_head_of_many_materials_and_uv_seams_exports_one_primitive_per_material_and_
         let u = by_triangle[tri];
         for k in 0..3 {
             let (x, y) = (corner_uv(src, t, k), corner_uv(b, u, k));
-            assert!((x - y).length() < 1e-6, "triangle {t} corner {k}: {x} vs {y}");
+            assert!(
+                (x - y).length() < 1e-6,
+                "triangle {t} corner {k}: {x} vs {y}"
+            );
         }
     }
     let a = pose_once(&ict.head, &ict.fat, &values());
     let c = pose_once(&back.head, &back.fat, &values());
-    let worst = a[0].iter().zip(&c[0]).map(|(p, q)| p.distance(*q)).fold(0.0, f32::max);
-    assert!(worst < 1e-4 * ict.head.diagonal(), "posed differently by {worst}");
+    let worst = a[0]
+        .iter()
+        .zip(&c[0])
+        .map(|(p, q)| p.distance(*q))
+        .fold(0.0, f32::max);
+    assert!(
+        worst < 1e-4 * ict.head.diagonal(),
+        "posed differently by {worst}"
+    );
 }
 
 #[test]
@@ -242,7 +274,10 @@ fn a_stream_exports_as_morph_weights_equal_to_its_values_over_each_targets_ampli
         "--animation",
         stream.to_str().unwrap(),
     ]);
-    assert!(err.contains("unit: 0.001 m per file unit (guessed"), "Song is in mm: {err}");
+    assert!(
+        err.contains("unit: 0.001 m per file unit (guessed"),
+        "Song is in mm: {err}"
+    );
     let s = faplay::fap::read_fap_file(&stream).unwrap();
     let tl = faplay::fap::Timeline::new(&s, faplay::fap::MaskedPolicy::Hold, false, None);
     let (doc, buffers, _) = gltf::import(&out).unwrap();
@@ -255,8 +290,14 @@ fn a_stream_exports_as_morph_weights_equal_to_its_values_over_each_targets_ampli
         }
         let node = channel.target().node();
         let mesh = node.mesh().unwrap();
-        let extras: serde_json::Value = serde_json::from_str(mesh.extras().as_ref().unwrap().get()).unwrap();
-        let names: Vec<String> = extras["targetNames"].as_array().unwrap().iter().map(|n| n.as_str().unwrap().into()).collect();
+        let extras: serde_json::Value =
+            serde_json::from_str(mesh.extras().as_ref().unwrap().get()).unwrap();
+        let names: Vec<String> = extras["targetNames"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|n| n.as_str().unwrap().into())
+            .collect();
         let reader = channel.reader(|b| Some(&buffers[b.index()]));
         let times: Vec<f32> = reader.read_inputs().unwrap().collect();
         let weights: Vec<f32> = match reader.read_outputs().unwrap() {
@@ -270,7 +311,10 @@ fn a_stream_exports_as_morph_weights_equal_to_its_values_over_each_targets_ampli
             for (j, name) in names.iter().enumerate() {
                 let fap = faplay::mpeg4::fap_slot(name).unwrap();
                 let want = tl.values()[k][fap] / 1024.0;
-                assert!((weights[k * names.len() + j] - want).abs() < 1e-6, "frame {k} {name}");
+                assert!(
+                    (weights[k * names.len() + j] - want).abs() < 1e-6,
+                    "frame {k} {name}"
+                );
                 checked += 1;
             }
         }
@@ -288,7 +332,8 @@ fn a_stream_exports_as_morph_weights_equal_to_its_values_over_each_targets_ampli
 fn the_unit_is_guessed_from_the_heads_height() {
     let song = song(Default::default()).unwrap();
     assert_eq!(faplay::fat::guess_unit(&song.head).1, "mm");
-    let ict = faplay::head::load_head(&common::repo("assets/ict-facekit/generic_neutral_mesh.obj")).unwrap();
+    let ict = faplay::head::load_head(&common::repo("assets/ict-facekit/generic_neutral_mesh.obj"))
+        .unwrap();
     assert_eq!(faplay::fat::guess_unit(&ict.head).1, "cm");
 }
 
@@ -308,7 +353,8 @@ fn an_animated_export_poses_every_frame_as_faplay_does_eyes_and_head_turns_inclu
             values: tl.values().to_vec(),
         }],
     };
-    faplay::fat::write_gltf_with(&out, &song.fat, &song.head, &song.feature_points, &options).unwrap();
+    faplay::fat::write_gltf_with(&out, &song.fat, &song.head, &song.feature_points, &options)
+        .unwrap();
     let (doc, buffers, _) = gltf::import(&out).unwrap();
     let anim = doc.animations().next().unwrap();
     // Per node: the sampled outputs of each animated path.
@@ -331,8 +377,14 @@ fn an_animated_export_poses_every_frame_as_faplay_does_eyes_and_head_turns_inclu
             _ => {}
         }
     }
-    let turned_heads = doc.nodes().filter(|n| rotations.contains_key(&n.index())).count();
-    assert!(turned_heads >= 3, "eyeballs and the head turn: {turned_heads} nodes");
+    let turned_heads = doc
+        .nodes()
+        .filter(|n| rotations.contains_key(&n.index()))
+        .count();
+    assert!(
+        turned_heads >= 3,
+        "eyeballs and the head turn: {turned_heads} nodes"
+    );
     let tolerance = 1e-4 * song.head.diagonal();
     for k in [0, 20, 35, 60, tl.frame_count() - 1] {
         let want = pose_once(&song.head, &song.fat, &tl.values()[k]);
@@ -342,7 +394,12 @@ fn an_animated_export_poses_every_frame_as_faplay_does_eyes_and_head_turns_inclu
             let prim = mesh.primitives().next().unwrap();
             let reader = prim.reader(|b| Some(&buffers[b.index()]));
             let n = song.head.meshes[m].positions.len();
-            let mut p: Vec<Vec3> = reader.read_positions().unwrap().take(n).map(Vec3::from).collect();
+            let mut p: Vec<Vec3> = reader
+                .read_positions()
+                .unwrap()
+                .take(n)
+                .map(Vec3::from)
+                .collect();
             if let Some(w) = weights.get(&node.index()) {
                 let targets: Vec<Vec<Vec3>> = reader
                     .read_morph_targets()
@@ -360,8 +417,13 @@ fn an_animated_export_poses_every_frame_as_faplay_does_eyes_and_head_turns_inclu
                 .nodes()
                 .find(|q| q.children().any(|c| c.index() == node.index()))
                 .unwrap();
-            let motion = match (rotations.get(&parent.index()), translations.get(&parent.index())) {
-                (Some(r), Some(t)) => Mat4::from_rotation_translation(Quat::from_array(r[k]), Vec3::from(t[k])),
+            let motion = match (
+                rotations.get(&parent.index()),
+                translations.get(&parent.index()),
+            ) {
+                (Some(r), Some(t)) => {
+                    Mat4::from_rotation_translation(Quat::from_array(r[k]), Vec3::from(t[k]))
+                }
                 _ => Mat4::IDENTITY,
             };
             let worst = p
@@ -369,7 +431,11 @@ fn an_animated_export_poses_every_frame_as_faplay_does_eyes_and_head_turns_inclu
                 .zip(&want[m])
                 .map(|(a, b)| (motion * local).transform_point3(*a).distance(*b))
                 .fold(0.0, f32::max);
-            assert!(worst < tolerance, "frame {k}, {}: off by {worst}", mesh.name().unwrap());
+            assert!(
+                worst < tolerance,
+                "frame {k}, {}: off by {worst}",
+                mesh.name().unwrap()
+            );
         }
     }
 }
@@ -379,7 +445,13 @@ fn an_exported_animation_imports_back_as_the_stream_it_came_from_and_renders_by_
     let dir = common::scratch("gltf-animation-back");
     let out = dir.join("joy.glb");
     let stream = common::repo("fap_streams/xface/joy.fap");
-    common::faplay_ok(&["export", "-o", out.to_str().unwrap(), "--animation", stream.to_str().unwrap()]);
+    common::faplay_ok(&[
+        "export",
+        "-o",
+        out.to_str().unwrap(),
+        "--animation",
+        stream.to_str().unwrap(),
+    ]);
     let loaded = faplay::head::load_head(&out).unwrap();
     assert_eq!(loaded.animations.len(), 1);
     let back = &loaded.animations[0];
@@ -395,14 +467,28 @@ fn an_exported_animation_imports_back_as_the_stream_it_came_from_and_renders_by_
         assert!((a.times()[k] - b.times()[k]).abs() < 1e-5);
         for &f in &faps {
             let (x, y) = (a.values()[k][f as usize - 1], b.values()[k][f as usize - 1]);
-            assert!((x - y).abs() <= 1e-3 * x.abs().max(1.0), "frame {k} FAP {f}: {x} vs {y}");
+            assert!(
+                (x - y).abs() <= 1e-3 * x.abs().max(1.0),
+                "frame {k} FAP {f}: {x} vs {y}"
+            );
         }
     }
-    assert!(loaded.warnings.iter().any(|w| w.contains("node turns")), "{:?}", loaded.warnings);
+    assert!(
+        loaded.warnings.iter().any(|w| w.contains("node turns")),
+        "{:?}",
+        loaded.warnings
+    );
     let frames = dir.join("frames");
     common::faplay_ok(&[
-        "render", "--head", out.to_str().unwrap(), "--animation", "joy",
-        "-o", frames.to_str().unwrap(), "--size", "32x32",
+        "render",
+        "--head",
+        out.to_str().unwrap(),
+        "--animation",
+        "joy",
+        "-o",
+        frames.to_str().unwrap(),
+        "--size",
+        "32x32",
     ]);
     assert_eq!(faplay::player::existing_frames(&frames), a.frame_count());
 }

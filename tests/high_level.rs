@@ -19,7 +19,14 @@ fn stream(frames: &[(Option<u32>, Option<u32>, Option<f32>)]) -> FapStream {
         }
         if let Some(e) = expression {
             mask[1] = "1";
-            values.extend([e.to_string(), "63".into(), "0".into(), "0".into(), "0".into(), "0".into()]);
+            values.extend([
+                e.to_string(),
+                "63".into(),
+                "0".into(),
+                "0".into(),
+                "0".into(),
+                "0".into(),
+            ]);
         }
         if let Some(j) = jaw {
             mask[2] = "1";
@@ -29,7 +36,6 @@ fn stream(frames: &[(Option<u32>, Option<u32>, Option<f32>)]) -> FapStream {
     }
     decode_all(text.as_bytes(), "test.fap").unwrap()
 }
-
 
 #[test]
 fn p_b_m_closes_the_lips_and_an_open_vowel_opens_them() {
@@ -43,12 +49,19 @@ fn p_b_m_closes_the_lips_and_an_open_vowel_opens_them() {
         (Some(0), None, None),
     ]);
     let frames = Timeline::new(&s, MaskedPolicy::Hold, false, None);
-    let gaps: Vec<f32> = frames.values().iter().map(|v| common::lip_gap(&rig, v)).collect();
+    let gaps: Vec<f32> = frames
+        .values()
+        .iter()
+        .map(|v| common::lip_gap(&rig, v))
+        .collect();
     let widest = gaps.iter().cloned().fold(0.0, f32::max);
     println!("inner-lip gaps: {gaps:?}");
     assert!(gaps[0] < 0.1 * widest, "p b m: {gaps:?}");
     assert!(gaps[1] > 0.5 * widest, "A: opens: {gaps:?}");
-    assert!(gaps[1] > gaps[2] && gaps[1] > gaps[3], "A: opens widest: {gaps:?}");
+    assert!(
+        gaps[1] > gaps[2] && gaps[1] > gaps[3],
+        "A: opens widest: {gaps:?}"
+    );
 }
 
 #[test]
@@ -67,7 +80,11 @@ fn a_viseme_adds_to_the_low_level_faps_of_its_frame() {
 #[test]
 fn joy_raises_the_lip_corners_and_sadness_does_not() {
     let corner = fap_slot("raise_l_cornerlip").unwrap();
-    let s = stream(&[(None, Some(1), None), (None, Some(2), None), (None, Some(0), None)]);
+    let s = stream(&[
+        (None, Some(1), None),
+        (None, Some(2), None),
+        (None, Some(0), None),
+    ]);
     let v = faplay::fap::resolve(&s.frames, MaskedPolicy::Zero, false);
     assert!(v[0][corner] > 0.0, "joy {}", v[0][corner]);
     assert!(v[1][corner] <= 0.0, "sadness {}", v[1][corner]);
@@ -91,14 +108,19 @@ fn live_input_plays_visemes_too() {
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
     let due = loop {
         assert!(std::time::Instant::now() < deadline, "no frame arrived");
-        if let faplay::player::Next::Frame(due) =
-            player.next(std::time::Instant::now(), std::time::Duration::from_millis(50), &stop)
-        {
+        if let faplay::player::Next::Frame(due) = player.next(
+            std::time::Instant::now(),
+            std::time::Duration::from_millis(50),
+            &stop,
+        ) {
             break due;
         }
     };
     let jaw = fap_slot("open_jaw").unwrap();
-    assert_eq!(due.values[jaw], faplay::fap::HighLevel::faplay().visemes[10][jaw]);
+    assert_eq!(
+        due.values[jaw],
+        faplay::fap::HighLevel::faplay().visemes[10][jaw]
+    );
 }
 
 #[test]
@@ -111,7 +133,13 @@ fn pose_shows_a_frames_viseme() {
     text += &format!("{}\n0 10 0 63 0\n", mask.join(" "));
     std::fs::write(&fap, text).unwrap();
     let (open, neutral) = (dir.join("open.obj"), dir.join("neutral.obj"));
-    common::faplay_ok(&["pose", "--fap-file", fap.to_str().unwrap(), "-o", open.to_str().unwrap()]);
+    common::faplay_ok(&[
+        "pose",
+        "--fap-file",
+        fap.to_str().unwrap(),
+        "-o",
+        open.to_str().unwrap(),
+    ]);
     common::faplay_ok(&["pose", "-o", neutral.to_str().unwrap()]);
     assert_ne!(
         std::fs::read(&open).unwrap(),

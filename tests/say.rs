@@ -7,15 +7,14 @@ use faplay::fap::{HighLevel, MaskedPolicy, Timeline};
 use faplay::rig::song;
 use faplay::speech::{Coarticulation, fap_stream_from_visemes, say_with_festival};
 
-
 #[test]
 fn festival_speech_closes_the_lips_at_p_b_m_and_opens_them_at_open_vowels() {
     if !common::require_tool("festival") {
         return;
     }
     let dir = common::scratch("say-lips");
-    let speech = say_with_festival("Bob met Pam at the park. My mom bought a map.", None, &dir)
-        .unwrap();
+    let speech =
+        say_with_festival("Bob met Pam at the park. My mom bought a map.", None, &dir).unwrap();
     let (segments, warnings) = speech.timing.visemes();
     assert!(warnings.is_empty(), "{warnings:?}");
     let options = Coarticulation::default();
@@ -23,8 +22,13 @@ fn festival_speech_closes_the_lips_at_p_b_m_and_opens_them_at_open_vowels() {
         fap_stream_from_visemes(&segments, &options, HighLevel::faplay(), None, false, "t");
     let timeline = Timeline::new(&stream, MaskedPolicy::Hold, false, None);
     let rig = song(Default::default()).unwrap();
-    let frame_at = |t: f64| timeline.values()[((t * 25.0).round() as usize).min(timeline.frame_count() - 1)];
-    let gaps: Vec<f32> = timeline.values().iter().map(|v| common::lip_gap(&rig, v)).collect();
+    let frame_at =
+        |t: f64| timeline.values()[((t * 25.0).round() as usize).min(timeline.frame_count() - 1)];
+    let gaps: Vec<f32> = timeline
+        .values()
+        .iter()
+        .map(|v| common::lip_gap(&rig, v))
+        .collect();
     let widest = gaps.iter().cloned().fold(0.0, f32::max);
     let (mut closures, mut vowels) = (0, 0);
     for s in &segments {
@@ -32,14 +36,25 @@ fn festival_speech_closes_the_lips_at_p_b_m_and_opens_them_at_open_vowels() {
         let phone = s.phone.to_ascii_lowercase();
         if ["p", "b", "m"].contains(&phone.as_str()) {
             closures += 1;
-            assert!(gap < 0.1 * widest, "{phone} at {:.3} s: gap {gap} of {widest}", s.centre());
+            assert!(
+                gap < 0.1 * widest,
+                "{phone} at {:.3} s: gap {gap} of {widest}",
+                s.centre()
+            );
         }
         if ["aa", "ae"].contains(&phone.as_str()) {
             vowels += 1;
-            assert!(gap > 0.5 * widest, "{phone} at {:.3} s: gap {gap} of {widest}", s.centre());
+            assert!(
+                gap > 0.5 * widest,
+                "{phone} at {:.3} s: gap {gap} of {widest}",
+                s.centre()
+            );
         }
     }
-    assert!(closures >= 6 && vowels >= 3, "{closures} closures, {vowels} open vowels");
+    assert!(
+        closures >= 6 && vowels >= 3,
+        "{closures} closures, {vowels} open vowels"
+    );
 }
 
 #[test]
@@ -62,7 +77,14 @@ fn say_writes_a_video_whose_sound_lasts_as_long_as_its_pictures() {
         "64x64",
     ]);
     let probe = std::process::Command::new("ffprobe")
-        .args(["-v", "error", "-show_entries", "stream=codec_type,duration", "-of", "csv=p=0"])
+        .args([
+            "-v",
+            "error",
+            "-show_entries",
+            "stream=codec_type,duration",
+            "-of",
+            "csv=p=0",
+        ])
         .arg(&video)
         .output()
         .unwrap();
@@ -73,9 +95,15 @@ fn say_writes_a_video_whose_sound_lasts_as_long_as_its_pictures() {
             .unwrap_or_else(|| panic!("no {kind} stream: {text}"))
     };
     let (v, a) = (duration("video"), duration("audio"));
-    assert!((v - a).abs() <= 1.0 / 25.0 + 1e-6, "video {v} s, audio {a} s");
+    assert!(
+        (v - a).abs() <= 1.0 / 25.0 + 1e-6,
+        "video {v} s, audio {a} s"
+    );
     let sound = faplay::player::read_wav_info(&wav).unwrap().duration;
-    assert!((v - sound).abs() <= 1.0 / 25.0 + 1e-6, "video {v} s, speech {sound} s");
+    assert!(
+        (v - sound).abs() <= 1.0 / 25.0 + 1e-6,
+        "video {v} s, speech {sound} s"
+    );
     // The .fap plays back as a stream.
     let s = faplay::fap::read_fap_file(&fap).unwrap();
     assert!(s.frames.len() > 10);
@@ -155,9 +183,13 @@ fn crystals_demo_phones_play_with_an_audio_offset() {
     common::faplay_ok(&[
         "say",
         "--phones",
-        common::repo("tests/fixtures/speech/demoEnglish.txt").to_str().unwrap(),
+        common::repo("tests/fixtures/speech/demoEnglish.txt")
+            .to_str()
+            .unwrap(),
         "--audio",
-        common::repo("tests/fixtures/speech/demoEnglish.wav").to_str().unwrap(),
+        common::repo("tests/fixtures/speech/demoEnglish.wav")
+            .to_str()
+            .unwrap(),
         "--audio-offset",
         "-0.2",
         "--video",
@@ -181,7 +213,11 @@ fn click_wav(path: &std::path::Path, seconds: f64, click: f64) {
     let at = (click * 16_000.0) as usize;
     for i in 0..(seconds * 16_000.0) as usize {
         // A 2 ms burst: AAC keeps a burst, not a lone sample.
-        let s = if (at..at + 32).contains(&i) { 30_000 } else { 0 };
+        let s = if (at..at + 32).contains(&i) {
+            30_000
+        } else {
+            0
+        };
         w.write_sample(s as i16).unwrap();
     }
     w.finalize().unwrap();
@@ -223,21 +259,38 @@ fn a_click_and_the_jaw_opening_at_the_same_time_stay_within_one_frame_in_the_vid
             .arg("-")
             .output()
             .unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         out.stdout
     };
     let pcm = decode(&["-map", "0:a", "-f", "s16le", "-ac", "1", "-ar", "16000"]);
-    let samples: Vec<i16> = pcm.chunks_exact(2).map(|b| i16::from_le_bytes([b[0], b[1]])).collect();
-    let loudest = (0..samples.len()).max_by_key(|&i| samples[i].unsigned_abs()).unwrap();
+    let samples: Vec<i16> = pcm
+        .chunks_exact(2)
+        .map(|b| i16::from_le_bytes([b[0], b[1]]))
+        .collect();
+    let loudest = (0..samples.len())
+        .max_by_key(|&i| samples[i].unsigned_abs())
+        .unwrap();
     let heard = loudest as f64 / 16_000.0;
     let gray = decode(&["-map", "0:v", "-f", "rawvideo", "-pix_fmt", "gray"]);
     let frames: Vec<&[u8]> = gray.chunks_exact(64 * 64).collect();
-    let differs = |a: &[u8], b: &[u8]| a.iter().zip(b).filter(|(x, y)| x.abs_diff(**y) > 24).count();
+    let differs = |a: &[u8], b: &[u8]| {
+        a.iter()
+            .zip(b)
+            .filter(|(x, y)| x.abs_diff(**y) > 24)
+            .count()
+    };
     let opened = (1..frames.len())
         .find(|&k| differs(frames[k], frames[0]) > 8)
         .expect("the mouth opens");
     let seen = opened as f64 / 25.0;
     println!("click heard at {heard:.3} s, mouth open from frame {opened} ({seen:.3} s)");
     assert!((heard - click).abs() < 0.03, "the click moved to {heard}");
-    assert!((seen - heard).abs() <= 1.0 / 25.0 + 1e-6, "open at {seen} s, click at {heard} s");
+    assert!(
+        (seen - heard).abs() <= 1.0 / 25.0 + 1e-6,
+        "open at {seen} s, click at {heard} s"
+    );
 }

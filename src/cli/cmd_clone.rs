@@ -123,7 +123,8 @@ pub fn run_export(args: ExportArgs, warn: &mut dyn FnMut(&str)) -> Result<(), Cl
     for path in &args.animation {
         let s = faplay::fap::read_fap_file(path)?;
         s.warnings.iter().for_each(|w| warn(w));
-        let tl = faplay::fap::Timeline::new(&s, args.stream.policy(), args.stream.mirror_lips, None);
+        let tl =
+            faplay::fap::Timeline::new(&s, args.stream.policy(), args.stream.mirror_lips, None);
         let times = faplay::player::frame_schedule(&tl, args.fps, 0, None);
         options.animations.push(WeightAnimation {
             name: path
@@ -136,7 +137,10 @@ pub fn run_export(args: ExportArgs, warn: &mut dyn FnMut(&str)) -> Result<(), Cl
     if !json {
         let (metres, how) = match args.unit {
             Some(u) => (u.metres(), "as given"),
-            None => (faplay::fat::guess_unit(&rig.head).0, "guessed from the head's height; --unit sets it"),
+            None => (
+                faplay::fat::guess_unit(&rig.head).0,
+                "guessed from the head's height; --unit sets it",
+            ),
         };
         eprintln!("unit: {metres} m per file unit ({how})");
     }

@@ -11,8 +11,8 @@ use clap::Args;
 use faplay::fap;
 use faplay::gpu::Gpu;
 use faplay::player::{
-    self, FrameSink, FrameSource, LiveSource, OffscreenRenderer, Player, PlayerError, PngSink,
-    AudioTrack, RenderSettings, Schedule, ServerOptions, SocketServer, VideoSink,
+    self, AudioTrack, FrameSink, FrameSource, LiveSource, OffscreenRenderer, Player, PlayerError,
+    PngSink, RenderSettings, Schedule, ServerOptions, SocketServer, VideoSink,
 };
 use faplay::rig::{Rig, RigRequest};
 use std::net::SocketAddr;
@@ -252,11 +252,16 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
             match found {
                 Some(a) => Some(a.stream),
                 None => {
-                    let names: Vec<&str> = loaded.animations.iter().map(|a| a.name.as_str()).collect();
+                    let names: Vec<&str> =
+                        loaded.animations.iter().map(|a| a.name.as_str()).collect();
                     return Err(CliError::Usage(format!(
                         "--animation {name:?}: {} has {}",
                         path.display(),
-                        if names.is_empty() { "no FAP animation".to_string() } else { format!("animations {}", names.join(", ")) }
+                        if names.is_empty() {
+                            "no FAP animation".to_string()
+                        } else {
+                            format!("animations {}", names.join(", "))
+                        }
                     )));
                 }
             }
@@ -286,7 +291,10 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
         }
         (None, Some(_)) | (None, None) if animation.is_some() || args.stream.is_some() => {
             let (s, path) = match (&animation, &args.stream) {
-                (Some(a), _) => (a.clone(), PathBuf::from(args.animation.clone().unwrap_or_default())),
+                (Some(a), _) => (
+                    a.clone(),
+                    PathBuf::from(args.animation.clone().unwrap_or_default()),
+                ),
                 (None, Some(p)) => (fap::read_fap_file(p)?, p.clone()),
                 (None, None) => unreachable!("guarded"),
             };

@@ -16,7 +16,11 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Args)]
 pub struct SayArgs {
     /// What to say (spoken by festival); or give --phones.
-    #[arg(value_name = "TEXT", required_unless_present = "phones", conflicts_with = "phones")]
+    #[arg(
+        value_name = "TEXT",
+        required_unless_present = "phones",
+        conflicts_with = "phones"
+    )]
     pub text: Option<String>,
     /// Phone timings instead of TEXT: festival .segs/.lab, Crystal's phone files, MBROLA
     /// (Xface) .pho, a Praat TextGrid's phones tier, Rhubarb's mouth shapes (TSV or JSON), or
@@ -75,7 +79,11 @@ pub enum FormatArg {
 }
 
 pub fn run(args: SayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
-    if args.text.as_deref().is_some_and(|t| !t.chars().any(char::is_alphanumeric)) {
+    if args
+        .text
+        .as_deref()
+        .is_some_and(|t| !t.chars().any(char::is_alphanumeric))
+    {
         // festival crashes on text with nothing to say.
         return Err(CliError::Usage("say: TEXT has no word to speak".into()));
     }
@@ -140,13 +148,23 @@ pub fn run(args: SayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
     );
     if let Some(out) = &args.output {
         let header = stream.header.as_ref().expect("a made stream has a header");
-        faplay::io_atomic::write_atomic_with(out, |w| faplay::fap::write_fap(w, header, &stream.frames))
-            .map_err(|e| CliError::write(out, e))?;
-        eprintln!("wrote {} ({} frames at {} fps)", out.display(), stream.frames.len(), args.fps);
+        faplay::io_atomic::write_atomic_with(out, |w| {
+            faplay::fap::write_fap(w, header, &stream.frames)
+        })
+        .map_err(|e| CliError::write(out, e))?;
+        eprintln!(
+            "wrote {} ({} frames at {} fps)",
+            out.display(),
+            stream.frames.len(),
+            args.fps
+        );
     }
     if let (Some(out), Some(wav)) = (&args.wav, &sound) {
-        faplay::io_atomic::write_atomic(out, &std::fs::read(wav).map_err(|e| CliError::write(out, e))?)
-            .map_err(|e| CliError::write(out, e))?;
+        faplay::io_atomic::write_atomic(
+            out,
+            &std::fs::read(wav).map_err(|e| CliError::write(out, e))?,
+        )
+        .map_err(|e| CliError::write(out, e))?;
         eprintln!("wrote {}", out.display());
     }
     if let Some(video) = &args.video {
@@ -164,8 +182,21 @@ pub fn run(args: SayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
             offset: args.audio_offset,
             length: times.len() as f64 / args.fps as f64,
         });
-        let frames = render_video(&rig, &args.view, timeline, times, video, args.fps, audio.as_ref())?;
-        eprintln!("wrote {} ({frames} frames at {} fps, with sound: {})", video.display(), args.fps, audio.is_some());
+        let frames = render_video(
+            &rig,
+            &args.view,
+            timeline,
+            times,
+            video,
+            args.fps,
+            audio.as_ref(),
+        )?;
+        eprintln!(
+            "wrote {} ({frames} frames at {} fps, with sound: {})",
+            video.display(),
+            args.fps,
+            audio.is_some()
+        );
     }
     Ok(())
 }

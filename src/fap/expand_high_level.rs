@@ -30,8 +30,8 @@ pub const EXPRESSIONS: usize = 7;
 /// Names of the MPEG-4 visemes, in their order (Oculus uses the same order:
 /// `viseme_sil`, `viseme_PP`, … `viseme_U`).
 pub const VISEME_NAMES: [&str; VISEMES] = [
-    "none", "p b m", "f v", "T D", "t d", "k g", "tS dZ S", "s z", "n l", "r", "A:", "e", "I",
-    "Q", "U",
+    "none", "p b m", "f v", "T D", "t d", "k g", "tS dZ S", "s z", "n l", "r", "A:", "e", "I", "Q",
+    "U",
 ];
 
 /// Names of the MPEG-4 expressions, in their order.
@@ -47,7 +47,10 @@ pub const VISEME_RECORDS: [(usize, &str); VISEMES] = [
     (13, "b1,p1,m1: lips closed"),
     (14, "f: lower lip to the upper teeth"),
     // Mandarin has no dental fricative: the tongue-tip stop with spread lips is nearest.
-    (1, "d1,t1,n1 (Mandarin lacks th/dh: the nearest tongue-tip consonant)"),
+    (
+        1,
+        "d1,t1,n1 (Mandarin lacks th/dh: the nearest tongue-tip consonant)",
+    ),
     (1, "d1,t1,n1"),
     (5, "g1,k1,h1"),
     // English sh/ch/j protrude the lips: the rounded retroflex record.
@@ -268,7 +271,11 @@ mod tests {
         assert!(h.visemes[0].iter().all(|&v| v == 0.0), "none is neutral");
         // p b m close the jaw; every vowel opens it.
         assert_eq!(h.visemes[1][jaw], 0.0);
-        assert!([10, 11, 12, 13, 14].iter().all(|&v| h.visemes[v][jaw] > 50.0));
+        assert!(
+            [10, 11, 12, 13, 14]
+                .iter()
+                .all(|&v| h.visemes[v][jaw] > 50.0)
+        );
         // Joy raises the lip corners (FAP 12 raise_l_cornerlip); neutral is all 0.
         assert!(h.expressions[1][fap_slot("raise_l_cornerlip").unwrap()] > 0.0);
         assert!(h.expressions[0].iter().all(|&v| v == 0.0));
@@ -288,7 +295,11 @@ mod tests {
         // Blend 0 is all of the second viseme, not Xface 1.0's 50/50.
         assert_eq!(h.viseme(&viseme(10.0, 12.0, 0.0))[jaw], i);
         assert_eq!(h.viseme(&viseme(10.0, 12.0, 99.0))[jaw], a, "clamped to 63");
-        assert_eq!(h.viseme(&viseme(99.0, 2.5, 63.0)), [0.0; NUM_FAPS], "out of range");
+        assert_eq!(
+            h.viseme(&viseme(99.0, 2.5, 63.0)),
+            [0.0; NUM_FAPS],
+            "out of range"
+        );
     }
 
     #[test]

@@ -103,7 +103,13 @@ pub struct WeightAnimation {
 /// Units a head file is likely in, by its height against a human head's (about 0.25 m with
 /// the neck): the one that brings it nearest, as (metres per unit, name).
 pub fn guess_unit(head: &Head) -> (f32, &'static str) {
-    const UNITS: [(f32, &str); 5] = [(1.0, "m"), (0.1, "dm"), (0.0254, "in"), (0.01, "cm"), (0.001, "mm")];
+    const UNITS: [(f32, &str); 5] = [
+        (1.0, "m"),
+        (0.1, "dm"),
+        (0.0254, "in"),
+        (0.01, "cm"),
+        (0.001, "mm"),
+    ];
     let height = head.bounds().map_or(0.0, |(lo, hi)| hi.y - lo.y);
     if !(height.is_finite() && height > 0.0) {
         return UNITS[0];
@@ -172,38 +178,50 @@ pub fn gltf_document_with(
     };
     // A sparse accessor over `v`: zeros but for the non-zero vectors, stored as (index, value)
     // pairs; min and max over all of `v` (glTF requires them for POSITION, zeros included).
-    let sparse_vec3 = |v: &[Vec3], tiny: f32, push: &mut dyn FnMut(&[u8], Option<u32>, Value) -> usize| {
-        // NOTE: entries shorter than `tiny` are left out (feathered tables and smoothed clones
-        // have long tails far below anything visible; a test bounds the pose difference).
-        let nonzero: Vec<u32> = (0..v.len() as u32).filter(|&i| v[i as usize].length() > tiny).collect();
-        let v: Vec<Vec3> = (0..v.len())
-            .map(|i| if v[i].length() > tiny { v[i] } else { Vec3::ZERO })
-            .collect();
-        let v = v.as_slice();
-        if nonzero.is_empty() {
-            return vec3(v, push);
-        }
-        let lo = v.iter().fold(Vec3::splat(f32::MAX), |a, b| a.min(*b));
-        let hi = v.iter().fold(Vec3::splat(f32::MIN), |a, b| a.max(*b));
-        let values: Vec<Vec3> = nonzero.iter().map(|&i| v[i as usize]).collect();
-        // 16-bit indices where the mesh allows them: a quarter of each entry's bytes.
-        let (indices, index_type) = if v.len() <= u16::MAX as usize + 1 {
-            let short: Vec<u16> = nonzero.iter().map(|&i| i as u16).collect();
-            (push(bytemuck::cast_slice(&short), None, Value::Null), 5123)
-        } else {
-            (push(bytemuck::cast_slice(&nonzero), None, Value::Null), 5125)
-        };
-        let values = push(bytemuck::cast_slice(&values), None, Value::Null);
-        push(
-            &[],
-            None,
-            json!({"componentType": 5126, "count": v.len(), "type": "VEC3",
+    let sparse_vec3 =
+        |v: &[Vec3], tiny: f32, push: &mut dyn FnMut(&[u8], Option<u32>, Value) -> usize| {
+            // NOTE: entries shorter than `tiny` are left out (feathered tables and smoothed clones
+            // have long tails far below anything visible; a test bounds the pose difference).
+            let nonzero: Vec<u32> = (0..v.len() as u32)
+                .filter(|&i| v[i as usize].length() > tiny)
+                .collect();
+            let v: Vec<Vec3> = (0..v.len())
+                .map(|i| {
+                    if v[i].length() > tiny {
+                        v[i]
+                    } else {
+                        Vec3::ZERO
+                    }
+                })
+                .collect();
+            let v = v.as_slice();
+            if nonzero.is_empty() {
+                return vec3(v, push);
+            }
+            let lo = v.iter().fold(Vec3::splat(f32::MAX), |a, b| a.min(*b));
+            let hi = v.iter().fold(Vec3::splat(f32::MIN), |a, b| a.max(*b));
+            let values: Vec<Vec3> = nonzero.iter().map(|&i| v[i as usize]).collect();
+            // 16-bit indices where the mesh allows them: a quarter of each entry's bytes.
+            let (indices, index_type) = if v.len() <= u16::MAX as usize + 1 {
+                let short: Vec<u16> = nonzero.iter().map(|&i| i as u16).collect();
+                (push(bytemuck::cast_slice(&short), None, Value::Null), 5123)
+            } else {
+                (
+                    push(bytemuck::cast_slice(&nonzero), None, Value::Null),
+                    5125,
+                )
+            };
+            let values = push(bytemuck::cast_slice(&values), None, Value::Null);
+            push(
+                &[],
+                None,
+                json!({"componentType": 5126, "count": v.len(), "type": "VEC3",
                    "min": lo.to_array(), "max": hi.to_array(),
                    "sparse": {"count": nonzero.len(),
                               "indices": {"bufferView": indices, "componentType": index_type},
                               "values": {"bufferView": values}}}),
-        )
-    };
+            )
+        };
     let mut meshes = Vec::new();
     let mut nodes = Vec::new();
     // The FAPs of each mesh's targets, in target order, for the animations.
@@ -266,11 +284,18 @@ pub fn gltf_document_with(
         }
         let seams = split_seams(mesh);
         let tiny_motion = {
-            let lo = mesh.positions.iter().fold(Vec3::splat(f32::MAX), |a, b| a.min(*b));
-            let hi = mesh.positions.iter().fold(Vec3::splat(f32::MIN), |a, b| a.max(*b));
+            let lo = mesh
+                .positions
+                .iter()
+                .fold(Vec3::splat(f32::MAX), |a, b| a.min(*b));
+            let hi = mesh
+                .positions
+                .iter()
+                .fold(Vec3::splat(f32::MIN), |a, b| a.max(*b));
             1e-6 * (hi - lo).length().max(0.0)
         };
-        let spread = |v: &[Vec3]| -> Vec<Vec3> { seams.of.iter().map(|&o| v[o as usize]).collect() };
+        let spread =
+            |v: &[Vec3]| -> Vec<Vec3> { seams.of.iter().map(|&o| v[o as usize]).collect() };
         let position = vec3(&spread(&mesh.positions), &mut push);
         let rest_normals = crate::geometry::vertex_normals(&mesh.positions, &mesh.triangles);
         let normal = vec3(&spread(&rest_normals), &mut push);
@@ -288,7 +313,11 @@ pub fn gltf_document_with(
             .map(|t| {
                 let posed: Vec<Vec3> = mesh.positions.iter().zip(t).map(|(p, d)| *p + *d).collect();
                 let normals = crate::geometry::vertex_normals(&posed, &mesh.triangles);
-                let dn: Vec<Vec3> = normals.iter().zip(&rest_normals).map(|(n, r)| *n - *r).collect();
+                let dn: Vec<Vec3> = normals
+                    .iter()
+                    .zip(&rest_normals)
+                    .map(|(n, r)| *n - *r)
+                    .collect();
                 // Positions to a millionth of the mesh's size; normals to 1e-3 (0.06°, below
                 // anything shading shows).
                 json!({"POSITION": sparse_vec3(&spread(t), tiny_motion, &mut push),
@@ -328,7 +357,11 @@ pub fn gltf_document_with(
                 .material_ranges
                 .iter()
                 .filter(|r| r.material as usize == k)
-                .flat_map(|r| seams.triangles[r.start as usize..r.end as usize].iter().flatten())
+                .flat_map(|r| {
+                    seams.triangles[r.start as usize..r.end as usize]
+                        .iter()
+                        .flatten()
+                })
                 .copied()
                 .collect();
             if indices.is_empty() && k > 0 {
@@ -353,7 +386,8 @@ pub fn gltf_document_with(
             if let Some(i) = texture_of[m][k] {
                 pbr["baseColorTexture"] = json!({"index": i});
             }
-            materials.push(json!({"name": mat.name, "pbrMetallicRoughness": pbr, "doubleSided": true}));
+            materials
+                .push(json!({"name": mat.name, "pbrMetallicRoughness": pbr, "doubleSided": true}));
             let mut primitive = json!({"attributes": attributes, "indices": index, "material": materials.len() - 1, "mode": 4});
             if !morph.is_empty() {
                 primitive["targets"] = json!(morph);
@@ -376,7 +410,8 @@ pub fn gltf_document_with(
     let mut animations = Vec::new();
     for anim in &options.animations {
         if anim.times.is_empty() || anim.times.len() != anim.values.len() {
-            animations.push(json!({"name": anim.name, "samplers": [], "channels": [], "_input": null}));
+            animations
+                .push(json!({"name": anim.name, "samplers": [], "channels": [], "_input": null}));
             continue;
         }
         let lo = anim.times.iter().cloned().fold(f32::MAX, f32::min);
@@ -402,9 +437,13 @@ pub fn gltf_document_with(
                 json!({"componentType": 5126, "count": weights.len(), "type": "SCALAR"}),
             );
             samplers.push(json!({"input": input, "output": output, "interpolation": "LINEAR"}));
-            channels.push(json!({"sampler": samplers.len() - 1, "target": {"node": m, "path": "weights"}}));
+            channels.push(
+                json!({"sampler": samplers.len() - 1, "target": {"node": m, "path": "weights"}}),
+            );
         }
-        animations.push(json!({"name": anim.name, "samplers": samplers, "channels": channels, "_input": input}));
+        animations.push(
+            json!({"name": anim.name, "samplers": samplers, "channels": channels, "_input": input}),
+        );
     }
     // Meshes the FAT turns (eyeballs, the head) hang under a motion node of their own, at
     // rest the identity, that the animations turn about the pivots: `mesh_transforms` without
@@ -479,8 +518,10 @@ pub fn gltf_document_with(
     let heads: Vec<usize> = (0..head.meshes.len())
         .map(|m| motion_of[m].unwrap_or(m))
         .collect();
-    nodes.push(json!({"name": "faplay_unit", "scale": [metres, metres, metres], "children": heads,
-                      "extras": {"faplayUnit": {"metresPerUnit": metres, "unit": unit}}}));
+    nodes.push(
+        json!({"name": "faplay_unit", "scale": [metres, metres, metres], "children": heads,
+                      "extras": {"faplayUnit": {"metresPerUnit": metres, "unit": unit}}}),
+    );
     let root = nodes.len() - 1;
     let mut image_json = Vec::new();
     for tex in &images {

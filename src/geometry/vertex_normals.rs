@@ -14,7 +14,9 @@ pub fn vertex_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
             n[i as usize] += face;
         }
     }
-    n.into_iter().map(|v| v.try_normalize().unwrap_or(Vec3::Z)).collect()
+    n.into_iter()
+        .map(|v| v.try_normalize().unwrap_or(Vec3::Z))
+        .collect()
 }
 
 #[cfg(test)]

@@ -94,7 +94,11 @@ fn mesh_extras(mesh: &gltf::Mesh) -> MeshExtras {
             .and_then(|a| a.as_array())
             .map_or(Vec::new(), |a| {
                 a.iter()
-                    .map(|x| x.as_u64().and_then(|x| u32::try_from(x).ok()).unwrap_or(u32::MAX))
+                    .map(|x| {
+                        x.as_u64()
+                            .and_then(|x| u32::try_from(x).ok())
+                            .unwrap_or(u32::MAX)
+                    })
                     .collect()
             }),
         target_names: strings("targetNames"),
@@ -301,9 +305,7 @@ impl Loader<'_> {
             }
             // In faplay's export, primitives that share the first one's vertices (one per
             // material) are one mesh with material ranges.
-            let shared = |p: &gltf::Primitive| {
-                p.get(&gltf::Semantic::Positions).map(|a| a.index())
-            };
+            let shared = |p: &gltf::Primitive| p.get(&gltf::Semantic::Positions).map(|a| a.index());
             let first_positions = mesh.primitives().next().and_then(|p| shared(&p));
             let mut merged_into: Option<usize> = None;
             for (k, prim) in mesh.primitives().enumerate() {
@@ -592,7 +594,11 @@ impl Loader<'_> {
         let mut morphs = Vec::new();
         for (k, (target, _, _)) in reader
             .read_morph_targets()
-            .take(if morphs_ok && with_morphs { usize::MAX } else { 0 })
+            .take(if morphs_ok && with_morphs {
+                usize::MAX
+            } else {
+                0
+            })
             .enumerate()
         {
             let Some(it) = target else { continue };
@@ -642,12 +648,17 @@ impl Loader<'_> {
     /// amplitude at every keyframe (LINEAR or STEP; a CUBICSPLINE one is read at its keyframe
     /// values). Turns of nodes (eyes, head) and weights of targets that name no FAP are not
     /// read back, and say so.
-    fn animations(&mut self, doc: &gltf::Document) -> Result<Vec<super::load_head::HeadAnimation>, HeadError> {
+    fn animations(
+        &mut self,
+        doc: &gltf::Document,
+    ) -> Result<Vec<super::load_head::HeadAnimation>, HeadError> {
         use crate::fap::{FapFrame, FapHeader, FapStream};
         use gltf::accessor::{DataType as D, Dimensions};
         let mut out = Vec::new();
         for (a, anim) in doc.animations().enumerate() {
-            let name = anim.name().map_or_else(|| format!("animation{a}"), str::to_string);
+            let name = anim
+                .name()
+                .map_or_else(|| format!("animation{a}"), str::to_string);
             let mut times: Option<Vec<f32>> = None;
             // (FAP, value per keyframe)
             let mut tracks: Vec<(u8, Vec<f32>)> = Vec::new();
@@ -689,8 +700,11 @@ impl Loader<'_> {
                 let per = targets.len();
                 let cubic = sampler.interpolation() == gltf::animation::Interpolation::CubicSpline;
                 let stride = if cubic { 3 } else { 1 };
-                if t.is_empty() || per == 0 || w.len() != t.len() * per * stride
-                    || t.iter().any(|x| !x.is_finite()) || w.iter().any(|x| !x.is_finite())
+                if t.is_empty()
+                    || per == 0
+                    || w.len() != t.len() * per * stride
+                    || t.iter().any(|x| !x.is_finite())
+                    || w.iter().any(|x| !x.is_finite())
                 {
                     self.warnings.push(format!(
                         "{}: animation {name}: weights do not match the keyframes and targets; skipped",
@@ -707,7 +721,8 @@ impl Loader<'_> {
                 }
                 times.get_or_insert(t.clone());
                 for (j, target) in targets.iter().enumerate() {
-                    let Some(fap) = crate::mpeg4::fap_by_name(&target.name).map(|f| f.number) else {
+                    let Some(fap) = crate::mpeg4::fap_by_name(&target.name).map(|f| f.number)
+                    else {
                         continue;
                     };
                     if fap <= 2 || tracks.iter().any(|(f, _)| *f == fap) {
@@ -715,7 +730,13 @@ impl Loader<'_> {
                     }
                     // Keyframe k holds `per` weights, or for a cubic spline `per` in-tangents,
                     // `per` values and `per` out-tangents.
-                    let at = |k: usize| if cubic { k * 3 * per + per + j } else { k * per + j };
+                    let at = |k: usize| {
+                        if cubic {
+                            k * 3 * per + per + j
+                        } else {
+                            k * per + j
+                        }
+                    };
                     let values = (0..t.len()).map(|k| w[at(k)] * target.amplitude).collect();
                     tracks.push((fap, values));
                 }
@@ -736,7 +757,11 @@ impl Loader<'_> {
                 let f = (times.len() - 1) as f32 / span;
                 // NOTE: f32 keyframe times leave 25 fps as 24.999998; a rate that close to a
                 // whole number is that number.
-                if (f - f.round()).abs() < 1e-3 { f.round() } else { f }
+                if (f - f.round()).abs() < 1e-3 {
+                    f.round()
+                } else {
+                    f
+                }
             } else {
                 25.0
             };
@@ -787,7 +812,13 @@ impl Loader<'_> {
             ));
             return;
         }
-        let original = |v: u32| if (v as usize) < n { v } else { seams[v as usize - n] };
+        let original = |v: u32| {
+            if (v as usize) < n {
+                v
+            } else {
+                seams[v as usize - n]
+            }
+        };
         if mesh.triangle_uvs.len() != mesh.triangles.len() {
             mesh.triangle_uvs.clear();
         }

@@ -60,7 +60,10 @@ mod tests {
         let mut hold = FaceState::new(MaskedPolicy::Hold);
         hold.apply(&frame(&[(3, 100.0), (19, 50.0)]));
         hold.apply(&frame(&[(3, 200.0)]));
-        let (jaw, blink) = (fap_slot("open_jaw").unwrap(), fap_slot("close_t_l_eyelid").unwrap());
+        let (jaw, blink) = (
+            fap_slot("open_jaw").unwrap(),
+            fap_slot("close_t_l_eyelid").unwrap(),
+        );
         assert_eq!((hold.values[jaw], hold.values[blink]), (200.0, 50.0));
         let mut zero = FaceState::new(MaskedPolicy::Zero);
         zero.apply(&frame(&[(3, 100.0), (19, 50.0)]));

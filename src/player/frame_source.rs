@@ -116,7 +116,11 @@ impl LiveSource {
         if self.mirror_lips {
             mirror_lips(&mut v);
         }
-        HighLevel::faplay().add_to(&mut v, self.state.viseme.as_ref(), self.state.expression.as_ref());
+        HighLevel::faplay().add_to(
+            &mut v,
+            self.state.viseme.as_ref(),
+            self.state.expression.as_ref(),
+        );
         v
     }
 

@@ -4,9 +4,9 @@ mod face_state;
 mod frame_schedule;
 mod frame_sink;
 mod frame_source;
+mod read_wav;
 #[cfg(feature = "gpu")]
 mod render_offscreen;
-mod read_wav;
 mod run_player;
 mod send_stream;
 mod sink_png;
@@ -20,9 +20,9 @@ pub use face_state::FaceState;
 pub use frame_schedule::{Schedule, follow_sound, frame_schedule};
 pub use frame_sink::{FrameSink, SinkError};
 pub use frame_source::{FrameSource, LiveSource, LiveStats, Received};
+pub use read_wav::{WavError, WavInfo, read_wav_info};
 #[cfg(feature = "gpu")]
 pub use render_offscreen::{OffscreenRenderer, RenderSettings, render_video};
-pub use read_wav::{WavError, WavInfo, read_wav_info};
 pub use run_player::{Due, Next, Player, PlayerError, PlayerReport, StopReason, run_player};
 pub use send_stream::{SendReport, send_stream};
 pub use sink_png::{PngSink, existing_frames, frame_path, is_frame_name};

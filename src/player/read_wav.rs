@@ -64,7 +64,10 @@ mod tests {
         let bad = dir.join("bad.wav");
         std::fs::write(&bad, b"not a riff").unwrap();
         let e = read_wav_info(&bad).unwrap_err().to_string();
-        assert!(e.starts_with(&format!("{}: not a readable WAV", bad.display())), "{e}");
+        assert!(
+            e.starts_with(&format!("{}: not a readable WAV", bad.display())),
+            "{e}"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

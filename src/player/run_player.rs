@@ -540,7 +540,10 @@ mod tests {
         let Next::Frame(due) = player.next(Instant::now(), Duration::ZERO, &stop) else {
             panic!("a frame is due at 1000 fps");
         };
-        assert_eq!(due.values[crate::mpeg4::fap_slot("open_jaw").unwrap()], 300.0);
+        assert_eq!(
+            due.values[crate::mpeg4::fap_slot("open_jaw").unwrap()],
+            300.0
+        );
     }
 
     #[test]

@@ -121,8 +121,10 @@ fn audio_args(a: &AudioTrack) -> Vec<String> {
     }
     v.extend(["-i".into(), a.path.display().to_string()]);
     v.extend(
-        ["-map", "0:v:0", "-map", "1:a:0", "-c:a", "aac", "-af", "apad", "-t"]
-            .map(String::from),
+        [
+            "-map", "0:v:0", "-map", "1:a:0", "-c:a", "aac", "-af", "apad", "-t",
+        ]
+        .map(String::from),
     );
     v.push(format!("{:.6}", a.length));
     v

@@ -214,7 +214,10 @@ mod tests {
         let s = fap_stream_from_visemes(&segs, &Coarticulation::default(), h, None, false, "t");
         let k = (0.315f64 * 25.0).round() as usize;
         assert_eq!(s.frames[k].values[2..], h.visemes[1][2..]);
-        assert_eq!(s.header.as_ref().unwrap().frame_count, s.frames.len() as u64);
+        assert_eq!(
+            s.header.as_ref().unwrap().frame_count,
+            s.frames.len() as u64
+        );
         // Viseme frames name the closure too.
         let v = fap_stream_from_visemes(&segs, &Coarticulation::default(), h, None, true, "t");
         assert_eq!(v.frames[k].viseme.unwrap().select1, 1.0);

@@ -123,13 +123,19 @@ pub fn read_phones(text: &str, file: &str, format: PhoneFormat) -> Result<Timing
     let number = |s: &str, line: usize, what: &str| -> Result<f64, SpeechError> {
         match s.parse::<f64>() {
             Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
-            _ => Err(syntax(line, format!("{what} {s:?} is not a time in seconds"))),
+            _ => Err(syntax(
+                line,
+                format!("{what} {s:?} is not a time in seconds"),
+            )),
         }
     };
     let timing = match format {
         PhoneFormat::Segs => {
             let mut phones: Vec<Phone> = Vec::new();
-            let body = text.lines().enumerate().skip_while(|(_, l)| l.trim() != "#");
+            let body = text
+                .lines()
+                .enumerate()
+                .skip_while(|(_, l)| l.trim() != "#");
             let mut seen_header = false;
             for (i, line) in body {
                 if !seen_header {
@@ -287,29 +293,34 @@ fn read_rhubarb(text: &str, file: &str) -> Result<Vec<VisemeSegment>, SpeechErro
         message,
     };
     let shape = |v: &str, line: usize| {
-        rhubarb_viseme(v).ok_or_else(|| syntax(line, format!("{v:?} is no Rhubarb mouth shape (A–H, X)")))
+        rhubarb_viseme(v)
+            .ok_or_else(|| syntax(line, format!("{v:?} is no Rhubarb mouth shape (A–H, X)")))
     };
     if text.trim_start().starts_with('{') {
-        let json: serde_json::Value = serde_json::from_str(text).map_err(|e| SpeechError::Syntax {
-            file: file.into(),
-            line: e.line(),
-            message: e.to_string(),
-        })?;
-        let cues = json["mouthCues"].as_array().ok_or_else(|| SpeechError::File {
-            file: file.into(),
-            message: "no \"mouthCues\" array".into(),
-        })?;
+        let json: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| SpeechError::Syntax {
+                file: file.into(),
+                line: e.line(),
+                message: e.to_string(),
+            })?;
+        let cues = json["mouthCues"]
+            .as_array()
+            .ok_or_else(|| SpeechError::File {
+                file: file.into(),
+                message: "no \"mouthCues\" array".into(),
+            })?;
         return cues
             .iter()
             .enumerate()
             .map(|(k, c)| {
                 let field = |name: &str| {
-                    c[name].as_f64().filter(|v| v.is_finite() && *v >= 0.0).ok_or_else(|| {
-                        SpeechError::File {
+                    c[name]
+                        .as_f64()
+                        .filter(|v| v.is_finite() && *v >= 0.0)
+                        .ok_or_else(|| SpeechError::File {
                             file: file.into(),
                             message: format!("mouthCues[{k}].{name}: expected seconds"),
-                        }
-                    })
+                        })
                 };
                 let value = c["value"].as_str().unwrap_or("");
                 Ok(VisemeSegment {
@@ -317,7 +328,9 @@ fn read_rhubarb(text: &str, file: &str) -> Result<Vec<VisemeSegment>, SpeechErro
                     end: field("end")?,
                     viseme: rhubarb_viseme(value).ok_or_else(|| SpeechError::File {
                         file: file.into(),
-                        message: format!("mouthCues[{k}].value: {value:?} is no Rhubarb mouth shape"),
+                        message: format!(
+                            "mouthCues[{k}].value: {value:?} is no Rhubarb mouth shape"
+                        ),
                     })?,
                     phone: value.to_string(),
                 })
@@ -460,8 +473,12 @@ mod tests {
 
     #[test]
     fn festival_segs_chain_end_times() {
-        let t = read_phones("EST_File\n#\n0.22 100 pau\n0.3 100 hh\n", "a.segs", PhoneFormat::Segs)
-            .unwrap();
+        let t = read_phones(
+            "EST_File\n#\n0.22 100 pau\n0.3 100 hh\n",
+            "a.segs",
+            PhoneFormat::Segs,
+        )
+        .unwrap();
         assert_eq!(
             phones(t),
             [(0.0, 0.22, "pau".into()), (0.22, 0.3, "hh".into())]
@@ -474,7 +491,10 @@ mod tests {
         let p = phones(read_phones(text, "c.txt", PhoneFormat::Crystal).unwrap());
         assert_eq!(p.len(), 3);
         assert_eq!(p[0].2, "pau");
-        assert!((p[2].0 - 0.29).abs() < 1e-9 && (p[2].1 - 0.38).abs() < 1e-9, "{p:?}");
+        assert!(
+            (p[2].0 - 0.29).abs() < 1e-9 && (p[2].1 - 0.38).abs() < 1e-9,
+            "{p:?}"
+        );
     }
 
     #[test]
@@ -500,7 +520,10 @@ item [2]:
         xmax = 0.3
         text = "AA1"
 "#;
-        assert_eq!(detect_format(Path::new("x.txt"), text), PhoneFormat::TextGrid);
+        assert_eq!(
+            detect_format(Path::new("x.txt"), text),
+            PhoneFormat::TextGrid
+        );
         let p = phones(read_phones(text, "x", PhoneFormat::TextGrid).unwrap());
         assert_eq!(p, [(0.0, 0.1, "B".into()), (0.1, 0.3, "AA1".into())]);
     }
@@ -508,7 +531,10 @@ item [2]:
     #[test]
     fn viseme_timelines_take_numbers_and_oculus_names() {
         let text = "0.0 sil\n0.1 viseme_PP\n0.25 10\n";
-        assert_eq!(detect_format(Path::new("v.txt"), text), PhoneFormat::Visemes);
+        assert_eq!(
+            detect_format(Path::new("v.txt"), text),
+            PhoneFormat::Visemes
+        );
         let Timing::Visemes(v) = read_phones(text, "v.txt", PhoneFormat::Visemes).unwrap() else {
             panic!()
         };
@@ -533,23 +559,39 @@ item [2]:
         let Timing::Visemes(v) = read_phones(tsv, "r.txt", PhoneFormat::Rhubarb).unwrap() else {
             panic!()
         };
-        assert_eq!(v.iter().map(|s| s.viseme).collect::<Vec<_>>(), [0, 1, 10, 2]);
+        assert_eq!(
+            v.iter().map(|s| s.viseme).collect::<Vec<_>>(),
+            [0, 1, 10, 2]
+        );
         let json = r#"{"metadata": {}, "mouthCues": [{"start": 0.0, "end": 0.1, "value": "X"},
             {"start": 0.1, "end": 0.3, "value": "F"}]}"#;
-        assert_eq!(detect_format(Path::new("r.json"), json), PhoneFormat::Rhubarb);
+        assert_eq!(
+            detect_format(Path::new("r.json"), json),
+            PhoneFormat::Rhubarb
+        );
         let Timing::Visemes(v) = read_phones(json, "r.json", PhoneFormat::Rhubarb).unwrap() else {
             panic!()
         };
         assert_eq!((v[1].viseme, v[1].end), (14, 0.3));
-        let e = read_phones(r#"{"mouthCues": [{"start": 0, "end": 1, "value": "Q"}]}"#, "q.json", PhoneFormat::Rhubarb)
-            .unwrap_err();
-        assert!(e.to_string().starts_with("q.json: mouthCues[0].value"), "{e}");
+        let e = read_phones(
+            r#"{"mouthCues": [{"start": 0, "end": 1, "value": "Q"}]}"#,
+            "q.json",
+            PhoneFormat::Rhubarb,
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string().starts_with("q.json: mouthCues[0].value"),
+            "{e}"
+        );
     }
 
     #[test]
     fn malformed_files_name_file_and_line() {
         let e = read_phones("#\n0.2 100 pau\nzz 1 b\n", "a.segs", PhoneFormat::Segs).unwrap_err();
-        assert_eq!(e.to_string(), "a.segs:3: end time \"zz\" is not a time in seconds");
+        assert_eq!(
+            e.to_string(),
+            "a.segs:3: end time \"zz\" is not a time in seconds"
+        );
         let e = read_phones("0.0 sil\n0.1 blah\n", "v.txt", PhoneFormat::Visemes).unwrap_err();
         assert!(e.to_string().starts_with("v.txt:2: \"blah\""), "{e}");
         let e = read_phones("g 0.2\n", "c.txt", PhoneFormat::Crystal).unwrap_err();

@@ -71,7 +71,10 @@ pub fn say_with_festival(
     };
     if !out.status.success() || !wav.exists() || !segs.exists() {
         let err = String::from_utf8_lossy(&out.stderr);
-        let why = err.lines().find(|l| !l.trim().is_empty()).unwrap_or("no output");
+        let why = err
+            .lines()
+            .find(|l| !l.trim().is_empty())
+            .unwrap_or("no output");
         return Err(failed(format!("{} ({why})", out.status)));
     }
     let text = std::fs::read_to_string(&segs).map_err(|e| failed(e.to_string()))?;
