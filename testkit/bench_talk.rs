@@ -4,7 +4,7 @@
 use super::BenchError;
 use faplay::fap::{HighLevel, MaskedPolicy, Timeline};
 use faplay::gpu::{Camera, Gpu};
-use faplay::player::{self, AudioTrack, RenderSettings};
+use faplay::player::{self, RenderSettings};
 use faplay::speech::{self, Coarticulation};
 use std::fmt;
 use std::time::{Duration, Instant};
@@ -78,15 +78,10 @@ pub fn bench_talk(gpu: &Gpu, size: (u32, u32)) -> Result<TalkBench, BenchError> 
     let length = player::read_wav_info(&spoken.wav)
         .map_err(|e| BenchError::Options(e.to_string()))?
         .duration;
-    let times = player::follow_sound(
-        player::frame_schedule(&timeline, Some(options.fps), 0, None),
-        options.fps,
-        length,
-    );
-    let audio = AudioTrack {
+    let sound = player::Sound {
         path: spoken.wav.clone(),
         offset: 0.0,
-        length: times.len() as f64 / options.fps as f64,
+        duration: length,
     };
     let settings = RenderSettings {
         width: size.0,
@@ -100,10 +95,9 @@ pub fn bench_talk(gpu: &Gpu, size: (u32, u32)) -> Result<TalkBench, BenchError> 
         &rig.fat,
         settings,
         timeline,
-        times,
-        &dir.join("talk.mp4"),
         options.fps,
-        Some(&audio),
+        &dir.join("talk.mp4"),
+        Some(&sound),
         &faplay::progress::no_progress,
     )?;
     let video = start.elapsed();

@@ -294,3 +294,22 @@ fn a_click_and_the_jaw_opening_at_the_same_time_stay_within_one_frame_in_the_vid
         "open at {seen} s, click at {heard} s"
     );
 }
+
+#[test]
+fn without_festival_say_says_how_to_install_it_and_exits_2() {
+    let dir = common::scratch("say-no-festival");
+    let out = dir.join("x.fap");
+    // A PATH with nothing on it: festival cannot be found.
+    let run = common::faplay()
+        .args(["say", "hello", "-o", out.to_str().unwrap()])
+        .env("PATH", &dir)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("apt-get install festival festvox-kallpc16k"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}

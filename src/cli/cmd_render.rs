@@ -268,6 +268,11 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
         }
         _ => None,
     };
+    // The WAV is read once, before any work: it must be a WAV, and may set the length.
+    let sound_duration = match &args.audio.audio {
+        Some(path) => Some(player::read_wav_info(path)?.duration),
+        None => None,
+    };
     let (source, schedule, video_fps) = match (&args.listen, &args.stream) {
         (Some(addr), _) => {
             let addr = *addr;
@@ -316,9 +321,8 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
             );
             let mut times = player::frame_schedule(&tl, args.fps, args.start, args.frames);
             let fps = args.fps.unwrap_or(tl.fps());
-            if let (Some(wav), Length::Audio) = (&args.audio.audio, args.audio.length) {
-                let sound = player::read_wav_info(wav)?.duration + args.audio.audio_offset;
-                times = player::follow_sound(times, fps, sound);
+            if let (Some(d), Length::Audio) = (sound_duration, args.audio.length) {
+                times = player::follow_sound(times, fps, d + args.audio.audio_offset);
             }
             (Source::File(tl), Schedule::Fixed(times), fps)
         }
@@ -328,21 +332,15 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
             args.fps.unwrap_or(25.0),
         ),
     };
-    let audio = match &args.audio.audio {
-        Some(path) => {
-            player::read_wav_info(path)?;
-            let frames = match &schedule {
-                Schedule::Fixed(t) => t.len(),
-                _ => 0,
-            };
-            Some(AudioTrack {
-                path: path.clone(),
-                offset: args.audio.audio_offset,
-                length: frames as f64 / video_fps as f64,
-            })
-        }
-        None => None,
+    let frames = match &schedule {
+        Schedule::Fixed(t) => t.len(),
+        _ => 0,
     };
+    let audio = args
+        .audio
+        .audio
+        .as_deref()
+        .map(|path| AudioTrack::beside(path, args.audio.audio_offset, frames, video_fps));
     Ok(RenderConfig {
         rig,
         source,

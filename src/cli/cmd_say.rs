@@ -9,7 +9,7 @@ use super::progress_bar::ProgressBar;
 use super::shared_args::{HeadArgs, ViewArgs};
 use clap::{Args, ValueEnum};
 use faplay::fap::{EXPRESSION_NAMES, Expression, HighLevel, MaskedPolicy, Timeline};
-use faplay::player::{self, AudioTrack};
+use faplay::player;
 use faplay::speech::{self, Coarticulation, PhoneFormat, Timing};
 use std::path::{Path, PathBuf};
 
@@ -171,45 +171,32 @@ pub fn run(args: SayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
         let rig = load_rig(&args.head.rig_request())?;
         rig.warnings.iter().for_each(|w| warn(w));
         let timeline = Timeline::new(&stream, MaskedPolicy::Hold, false, None);
-        // The video lasts as long as the sound (with its offset), else as the stream.
-        let times = player::frame_schedule(&timeline, Some(args.fps), 0, None);
-        let times = match sound_length {
-            Some(len) => player::follow_sound(times, args.fps, len + args.audio_offset),
-            None => times,
-        };
-        let audio = sound.as_ref().map(|path| AudioTrack {
-            path: path.clone(),
-            offset: args.audio_offset,
-            length: times.len() as f64 / args.fps as f64,
-        });
-        let frames = render_video(
-            &rig,
-            &args.view,
-            timeline,
-            times,
-            video,
-            args.fps,
-            audio.as_ref(),
-        )?;
+        let sound = sound
+            .zip(sound_length)
+            .map(|(path, duration)| player::Sound {
+                path,
+                offset: args.audio_offset,
+                duration,
+            });
+        let frames = render_video(&rig, &args.view, timeline, video, args.fps, sound.as_ref())?;
         eprintln!(
             "wrote {} ({frames} frames at {} fps, with sound: {})",
             video.display(),
             args.fps,
-            audio.is_some()
+            sound.is_some()
         );
     }
     Ok(())
 }
 
-/// Renders `times` of `timeline` into a video at `fps`, with the sound if any.
+/// Renders `timeline` into a video at `fps`, with the sound if any, and a progress bar.
 fn render_video(
     rig: &faplay::rig::Rig,
     view: &ViewArgs,
     timeline: Timeline,
-    times: Vec<f64>,
     video: &Path,
     fps: f32,
-    audio: Option<&AudioTrack>,
+    sound: Option<&player::Sound>,
 ) -> Result<usize, CliError> {
     let gpu = faplay::gpu::Gpu::headless()?;
     let bar = ProgressBar::new("render");
@@ -219,10 +206,9 @@ fn render_video(
         &rig.fat,
         view.settings(rig),
         timeline,
-        times,
-        video,
         fps,
-        audio,
+        video,
+        sound,
         &|p| bar.update(p),
     );
     bar.finish();

@@ -819,9 +819,6 @@ impl Loader<'_> {
                 seams[v as usize - n]
             }
         };
-        if mesh.triangle_uvs.len() != mesh.triangles.len() {
-            mesh.triangle_uvs.clear();
-        }
         // UVs stay per written vertex: each corner keeps the UV it was written with.
         if !mesh.uvs.is_empty() {
             mesh.triangle_uvs = mesh.triangles.clone();

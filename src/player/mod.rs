@@ -22,7 +22,7 @@ pub use frame_sink::{FrameSink, SinkError};
 pub use frame_source::{FrameSource, LiveSource, LiveStats, Received};
 pub use read_wav::{WavError, WavInfo, read_wav_info};
 #[cfg(feature = "gpu")]
-pub use render_offscreen::{OffscreenRenderer, RenderSettings, render_video};
+pub use render_offscreen::{OffscreenRenderer, RenderSettings, Sound, render_video};
 pub use run_player::{Due, Next, Player, PlayerError, PlayerReport, StopReason, run_player};
 pub use send_stream::{SendReport, send_stream};
 pub use sink_png::{PngSink, existing_frames, frame_path, is_frame_name};

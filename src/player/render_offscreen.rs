@@ -1,6 +1,6 @@
 //! Offscreen rendering for the player loop: FAP values → deformed, rendered, read back.
 
-use super::frame_schedule::Schedule;
+use super::frame_schedule::{Schedule, follow_sound, frame_schedule};
 use super::frame_sink::FrameSink;
 use super::frame_source::FrameSource;
 use super::run_player::{Player, PlayerError, run_player};
@@ -60,8 +60,18 @@ impl<'a> OffscreenRenderer<'a> {
     }
 }
 
-/// Offline, fixed step: the stream times `times` of `timeline` rendered into a video at `fps`,
-/// with a sound beside it if given. Returns the frames written.
+/// A sound to lay beside a video: its file, its start after the first frame (seconds,
+/// negative: before) and its length (seconds).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sound {
+    pub path: std::path::PathBuf,
+    pub offset: f64,
+    pub duration: f64,
+}
+
+/// Offline, fixed step: `timeline` from its start at `fps` rendered into a video, with
+/// `sound` beside it; the video lasts as long as the sound (with its offset) when there is
+/// one, the face holding its last frame, else as the stream. Returns the frames written.
 #[allow(clippy::too_many_arguments)]
 pub fn render_video(
     gpu: &Gpu,
@@ -69,12 +79,18 @@ pub fn render_video(
     fat: &Fat,
     settings: RenderSettings,
     timeline: Timeline,
-    times: Vec<f64>,
-    video: &std::path::Path,
     fps: f32,
-    audio: Option<&AudioTrack>,
+    video: &std::path::Path,
+    sound: Option<&Sound>,
     progress: &dyn Fn(crate::progress::Progress),
 ) -> Result<usize, PlayerError> {
+    let times = frame_schedule(&timeline, Some(fps), 0, None);
+    let times = match sound {
+        Some(s) => follow_sound(times, fps, s.duration + s.offset),
+        None => times,
+    };
+    let audio = sound.map(|s| AudioTrack::beside(&s.path, s.offset, times.len(), fps));
+    let audio = audio.as_ref();
     let renderer = OffscreenRenderer::new(gpu, head, fat, settings).map_err(PlayerError::render)?;
     let sinks: Vec<Box<dyn FrameSink>> = vec![Box::new(VideoSink::start_with_audio(
         video,

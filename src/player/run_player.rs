@@ -66,7 +66,8 @@ pub struct Player {
     /// Live input: stop after this long with no client connected.
     pub idle: Option<Duration>,
     index: usize,
-    /// Start of the wall-clock schedule.
+    /// Start of the wall-clock schedule for sources other than live input (which starts at
+    /// its first frame).
     start: Option<Instant>,
     /// Set once stopping: queued live frames are still shown, one image each.
     draining: Option<StopReason>,
@@ -138,28 +139,25 @@ impl Player {
                 }
             }
             &Schedule::Wall { fps } => {
-                if self.source.live().is_none() {
-                    self.start.get_or_insert(now);
+                // The clock starts at the first call, or for live input at its first frame.
+                let start = match self.source.live() {
+                    None => *self.start.get_or_insert(now),
+                    Some(live) => match live.stats.first_frame {
+                        Some(first) => first,
+                        None => return self.receive_for(wait),
+                    },
+                };
+                let t = self.index as f64 / fps as f64;
+                let due = start + Duration::from_secs_f64(t);
+                if now < due {
+                    return self.receive_for(wait.min(due - now));
                 }
-                let start = self
-                    .start
-                    .or_else(|| self.source.live().and_then(|l| l.stats.first_frame));
-                if let Some(start) = start {
-                    self.start = Some(start);
-                    let t = self.index as f64 / fps as f64;
-                    if now >= start + Duration::from_secs_f64(t) {
-                        // The newest state: when rendering lags the rate, due frames follow
-                        // each other with no wait in which input would otherwise be read.
-                        if let Some(live) = self.source.live_mut() {
-                            live.drain();
-                        }
-                        return self.due(t, None);
-                    }
-                    let until = start + Duration::from_secs_f64(t);
-                    let wait = wait.min(until.saturating_duration_since(now));
-                    return self.receive_for(wait);
+                // The newest state: when rendering lags the rate, due frames follow each
+                // other with no wait in which input would otherwise be read.
+                if let Some(live) = self.source.live_mut() {
+                    live.drain();
                 }
-                self.receive_for(wait)
+                self.due(t, None)
             }
         }
     }

@@ -34,6 +34,18 @@ pub struct AudioTrack {
     pub length: f64,
 }
 
+impl AudioTrack {
+    /// The sound at `path`, `offset` s after the first frame, beside a video of `frames`
+    /// frames at `fps`.
+    pub fn beside(path: &Path, offset: f64, frames: usize, fps: f32) -> AudioTrack {
+        AudioTrack {
+            path: path.to_path_buf(),
+            offset,
+            length: frames as f64 / fps as f64,
+        }
+    }
+}
+
 impl VideoSink {
     /// Starts ffmpeg writing H.264 to a temporary name beside `output` (renamed on `finish`).
     pub fn start(output: &Path, width: u32, height: u32, fps: f32) -> Result<VideoSink, SinkError> {
