@@ -55,6 +55,20 @@ fn run_child(test: &str, xvfb: bool, remove_display: bool) {
     );
 }
 
+/// In the test process: runs `test` in a child on a display (this one, or Xvfb when there is
+/// none: `xvfb xauth`, which scripts/setup installs) and says so; in the child: false.
+fn ran_in_a_child_on_a_display(test: &str) -> bool {
+    if std::env::var_os(INNER).is_some() {
+        return false;
+    }
+    if display_set() {
+        run_child(test, false, false);
+    } else if common::require_tool("xvfb-run") {
+        run_child(test, true, false);
+    }
+    true
+}
+
 fn display_set() -> bool {
     std::env::var_os("DISPLAY").is_some_and(|d| !d.is_empty())
 }
@@ -84,16 +98,8 @@ fn jaw_timeline() -> Timeline {
 
 #[test]
 fn the_window_plays_and_shows_the_face() {
-    let name = "the_window_plays_and_shows_the_face";
-    if std::env::var_os(INNER).is_none() {
-        if display_set() {
-            return run_child(name, false, false);
-        }
-        // Without a display it runs under Xvfb (`xvfb xauth`, which scripts/setup installs).
-        if !common::require_tool("xvfb-run") {
-            return;
-        }
-        return run_child(name, true, false);
+    if ran_in_a_child_on_a_display("the_window_plays_and_shows_the_face") {
+        return;
     }
     assert!(display_set(), "inner run without DISPLAY");
     let rig = song(Default::default()).unwrap();
@@ -177,4 +183,99 @@ fn without_a_display_the_error_says_what_to_do() {
         msg.contains("DISPLAY") && msg.contains("xvfb-run") && msg.contains("faplay render"),
         "{msg}"
     );
+}
+
+/// A sound that is always heard at one stream time, paused or not, and records what the
+/// window told it.
+struct StuckSound {
+    at: f64,
+    told: std::sync::Arc<std::sync::Mutex<Vec<String>>>,
+}
+
+impl faplay::player::SoundClock for StuckSound {
+    fn time(&self, _now: std::time::Instant) -> f64 {
+        self.at
+    }
+    fn period(&self) -> f64 {
+        1.0
+    }
+    fn set_playing(&self, playing: bool, _now: std::time::Instant) {
+        self.told.lock().unwrap().push(format!("playing {playing}"));
+    }
+    fn seek(&self, t: f64) {
+        self.told.lock().unwrap().push(format!("seek {t}"));
+    }
+}
+
+#[test]
+fn the_window_shows_the_stream_time_its_sound_is_heard_at() {
+    if ran_in_a_child_on_a_display("the_window_shows_the_stream_time_its_sound_is_heard_at") {
+        return;
+    }
+    // The jaw opens only from 0.8 s to 0.92 s; the window closes after 3 frames, long before
+    // its monotonic clock gets there, so an open jaw on screen is the sound's time.
+    let heard = 0.86;
+    let rig = song(Default::default()).unwrap();
+    let camera = Camera::framing(&rig.head, Some(&rig.feature_points));
+    let shot: PathBuf =
+        std::env::temp_dir().join(format!("faplay_sound_clock_{}.png", std::process::id()));
+    let told = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let stream = FapStream {
+        header: Some(FapHeader {
+            version: "2.1".into(),
+            name: "late jaw".into(),
+            fps: 25.0,
+            frame_count: 25,
+        }),
+        frames: (0..25)
+            .map(|k| {
+                let mut f = FapFrame::new(k);
+                f.set_value(3, if (20..=23).contains(&k) { 600.0 } else { 0.0 });
+                f
+            })
+            .collect(),
+        warnings: vec![],
+    };
+    let timeline = Timeline::new(&stream, MaskedPolicy::Hold, false, None);
+    let (open, closed) = (timeline.sample(heard), timeline.sample(0.0));
+    let job = PlayJob {
+        background: BACKGROUND,
+        width: 256,
+        height: 256,
+        exit_after_frames: Some(3),
+        screenshot: Some(shot.clone()),
+        sound: Some(Box::new(StuckSound {
+            at: heard,
+            told: told.clone(),
+        })),
+        ..PlayJob::new(rig.clone(), FrameSource::File(timeline), camera)
+    };
+    play_window_stats(job).unwrap();
+    assert_eq!(
+        told.lock().unwrap().first().map(String::as_str),
+        Some("playing true")
+    );
+    let shown = image::open(&shot).unwrap().to_rgba8();
+    std::fs::remove_file(&shot).unwrap();
+    let gpu = common::gpu();
+    let settings = faplay::player::RenderSettings {
+        width: 256,
+        height: 256,
+        camera,
+        background: BACKGROUND,
+    };
+    let renderer =
+        faplay::player::OffscreenRenderer::new(&gpu, &rig.head, &rig.fat, settings).unwrap();
+    let differs = |a: &image::RgbaImage, b: &image::RgbaImage| {
+        a.pixels()
+            .zip(b.pixels())
+            .filter(|(p, q)| (0..3).any(|i| (p[i] as i32 - q[i] as i32).abs() > 8))
+            .count()
+    };
+    let (to_open, to_closed) = (
+        differs(&shown, &renderer.render(&open).unwrap()),
+        differs(&shown, &renderer.render(&closed).unwrap()),
+    );
+    println!("pixels off: {to_open} from the heard time's face, {to_closed} from t = 0");
+    assert!(to_open * 20 < to_closed, "{to_open} vs {to_closed}");
 }

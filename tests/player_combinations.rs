@@ -85,3 +85,63 @@ fn a_window_and_a_video_play_one_file_at_once() {
         format!("64,64,25/1,{recorded}")
     );
 }
+
+/// Whether this machine has a sound card at all (servers and CI have none).
+fn has_sound_card() -> bool {
+    std::path::Path::new("/dev/snd").exists()
+}
+
+/// `play --audio` and `say --play` under Xvfb: the sound plays on the device, or, with none,
+/// a warning says so and the window still plays on the monotonic clock.
+#[test]
+fn a_window_plays_with_its_sound_or_warns_that_no_device_can() {
+    if !common::require_tool("xvfb-run") {
+        return;
+    }
+    let wav = common::repo("tests/fixtures/speech/demoEnglish.wav");
+    let phones = common::repo("tests/fixtures/speech/demoEnglish.txt");
+    let stream = common::scratch("window-sound").join("demo.fap");
+    common::faplay_ok(&[
+        "say",
+        "--phones",
+        phones.to_str().unwrap(),
+        "-o",
+        stream.to_str().unwrap(),
+    ]);
+    let runs: [Vec<&str>; 2] = [
+        vec![
+            "play",
+            stream.to_str().unwrap(),
+            "--audio",
+            wav.to_str().unwrap(),
+        ],
+        vec![
+            "say",
+            "--phones",
+            phones.to_str().unwrap(),
+            "--audio",
+            wav.to_str().unwrap(),
+            "--play",
+        ],
+    ];
+    for args in runs {
+        let out = std::process::Command::new("xvfb-run")
+            .args(["-a", "-s", "-screen 0 640x480x24"])
+            .arg(env!("CARGO_BIN_EXE_faplay"))
+            .args(&args)
+            .args(["--size", "64x64", "--exit-after", "10"])
+            .env_remove("DISPLAY")
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{args:?}: {err}");
+        let warned = err.contains("no audio device to play the sound on")
+            && err.contains("the face keeps the monotonic clock");
+        let played = err.contains("sound: ") && err.contains(" on ");
+        if has_sound_card() {
+            assert!(warned || played, "{args:?}: {err}");
+        } else {
+            assert!(warned, "{args:?}: without a sound card it warns: {err}");
+        }
+    }
+}

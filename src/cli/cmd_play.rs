@@ -10,11 +10,11 @@ use super::shared_args::{HeadArgs, StreamArgs, ViewArgs};
 use clap::Args;
 use faplay::fap;
 use faplay::player::{
-    FrameSink, FrameSource, LiveSource, PlayJob, Player, Schedule, SocketServer, VideoSink,
+    self, FrameSink, FrameSource, LiveSource, PlayJob, Player, Schedule, SocketServer, VideoSink,
 };
 use faplay::rig::RigRequest;
 use std::net::SocketAddr;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Debug, Args)]
 pub struct PlayArgs {
@@ -43,6 +43,14 @@ pub struct PlayArgs {
     /// Close after presenting N frames (smoke tests).
     #[arg(long, value_name = "N", hide = true)]
     pub exit_after: Option<u32>,
+    /// A WAV to play with the stream, clocked by the audio device: the face shows the time
+    /// being heard. Without a device (servers, CI) a warning, and the monotonic clock.
+    #[arg(long, value_name = "WAV", requires = "stream")]
+    pub audio: Option<PathBuf>,
+    /// Seconds the sound starts after the stream (negative: before; it is then cut).
+    #[arg(long, value_name = "SECONDS", requires = "audio", allow_hyphen_values = true,
+          default_value_t = 0.0, value_parser = parse_value::offset)]
+    pub audio_offset: f64,
     /// Save the last presented frame as PNG when the window closes.
     #[arg(long, value_name = "OUT.png")]
     pub screenshot: Option<PathBuf>,
@@ -90,6 +98,10 @@ pub fn run(args: PlayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
         (None, None) => FrameSource::Neutral,
     };
     rig.warnings.iter().for_each(|w| warn(w));
+    let sound = match &args.audio {
+        Some(wav) => open_sound(wav, args.audio_offset, source.duration(), warn)?,
+        None => None,
+    };
     let fps = args.fps.or(source.fps()).unwrap_or(25.0);
     let (width, height) = (args.view.size.width, args.view.size.height);
     let mut sinks: Vec<Box<dyn FrameSink>> = Vec::new();
@@ -106,6 +118,7 @@ pub fn run(args: PlayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
         height,
         exit_after_frames: args.exit_after,
         screenshot: args.screenshot,
+        sound,
         ..PlayJob::new(rig, FrameSource::Neutral, camera)
     };
     let stats = faplay::player::play_window_stats(job)?;
@@ -117,4 +130,30 @@ pub fn run(args: PlayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
         );
     }
     Ok(())
+}
+
+/// The sound of `wav` on the audio device, `offset` s after the stream starts, looping with
+/// a stream of `stream_duration` s over the longer of the two; `None` with a warning when no
+/// device can play it, so the face runs on the monotonic clock instead.
+pub fn open_sound(
+    wav: &Path,
+    offset: f64,
+    stream_duration: f64,
+    warn: &mut dyn FnMut(&str),
+) -> Result<Option<Box<dyn player::SoundClock>>, CliError> {
+    let clip = player::read_wav_samples(wav)?;
+    let period = stream_duration.max(offset + clip.duration());
+    match player::SoundOut::open(&clip, offset, period) {
+        Ok(out) => {
+            eprintln!("sound: {} on {}", wav.display(), out.device);
+            Ok(Some(Box::new(out)))
+        }
+        Err(e) => {
+            warn(&format!(
+                "{e}; {} is not played, and the face keeps the monotonic clock",
+                wav.display()
+            ));
+            Ok(None)
+        }
+    }
 }

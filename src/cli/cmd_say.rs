@@ -1,15 +1,17 @@
 //! `faplay say`: text (spoken by festival) or phone timings → a talking head: a `.fap` of
 //! coarticulated visemes, its sound, and a video with the sound in sync.
 
+use super::cmd_play::open_sound;
 use super::cmd_render::check_video;
 use super::error::CliError;
+use super::interrupt::interrupt_flag;
 use super::load::load_rig;
 use super::parse_value;
 use super::progress_bar::ProgressBar;
 use super::shared_args::{HeadArgs, ViewArgs};
 use clap::{Args, ValueEnum};
 use faplay::fap::{EXPRESSION_NAMES, Expression, HighLevel, MaskedPolicy, Timeline};
-use faplay::player;
+use faplay::player::{self, FrameSource};
 use faplay::speech::{self, Coarticulation, PhoneFormat, Timing};
 use std::path::{Path, PathBuf};
 
@@ -46,6 +48,13 @@ pub struct SayArgs {
     /// Render a video with the sound.
     #[arg(long, value_name = "OUT.mp4")]
     pub video: Option<PathBuf>,
+    /// Play it in a window with its sound (clocked by the audio device; without one, a
+    /// warning and the monotonic clock), after writing the other outputs.
+    #[arg(long)]
+    pub play: bool,
+    /// With --play: close after presenting N frames (smoke tests).
+    #[arg(long, value_name = "N", requires = "play", hide = true)]
+    pub exit_after: Option<u32>,
     /// A festival voice (default: festival's, kal_diphone with Debian's festvox-kallpc16k).
     #[arg(long, value_name = "V")]
     pub voice: Option<String>,
@@ -87,9 +96,9 @@ pub fn run(args: SayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
         // festival crashes on text with nothing to say.
         return Err(CliError::Usage("say: TEXT has no word to speak".into()));
     }
-    if args.output.is_none() && args.wav.is_none() && args.video.is_none() {
+    if args.output.is_none() && args.wav.is_none() && args.video.is_none() && !args.play {
         return Err(CliError::Usage(
-            "say needs -o OUT.fap, --wav OUT.wav and/or --video OUT.mp4".into(),
+            "say needs -o OUT.fap, --wav OUT.wav, --video OUT.mp4 and/or --play".into(),
         ));
     }
     for out in [&args.output, &args.wav].into_iter().flatten() {
@@ -167,24 +176,50 @@ pub fn run(args: SayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
         .map_err(|e| CliError::write(out, e))?;
         eprintln!("wrote {}", out.display());
     }
-    if let Some(video) = &args.video {
-        let rig = load_rig(&args.head.rig_request())?;
-        rig.warnings.iter().for_each(|w| warn(w));
+    let rig = match args.video.is_some() || args.play {
+        true => {
+            let rig = load_rig(&args.head.rig_request())?;
+            rig.warnings.iter().for_each(|w| warn(w));
+            Some(rig)
+        }
+        false => None,
+    };
+    if let (Some(video), Some(rig)) = (&args.video, &rig) {
         let timeline = Timeline::new(&stream, MaskedPolicy::Hold, false, None);
         let sound = sound
+            .clone()
             .zip(sound_length)
             .map(|(path, duration)| player::Sound {
                 path,
                 offset: args.audio_offset,
                 duration,
             });
-        let frames = render_video(&rig, &args.view, timeline, video, args.fps, sound.as_ref())?;
+        let frames = render_video(rig, &args.view, timeline, video, args.fps, sound.as_ref())?;
         eprintln!(
             "wrote {} ({frames} frames at {} fps, with sound: {})",
             video.display(),
             args.fps,
             sound.is_some()
         );
+    }
+    if let (true, Some(rig)) = (args.play, rig) {
+        let timeline = Timeline::new(&stream, MaskedPolicy::Hold, false, None);
+        let sound = match &sound {
+            Some(wav) => open_sound(wav, args.audio_offset, timeline.duration(), warn)?,
+            None => None,
+        };
+        let camera = args.view.camera(&rig);
+        let (width, height) = (args.view.size.width, args.view.size.height);
+        let job = player::PlayJob {
+            stop: interrupt_flag(),
+            background: args.view.background,
+            width,
+            height,
+            sound,
+            exit_after_frames: args.exit_after,
+            ..player::PlayJob::new(rig, FrameSource::File(timeline), camera)
+        };
+        player::play_window(job)?;
     }
     Ok(())
 }

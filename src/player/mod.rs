@@ -4,6 +4,8 @@ mod face_state;
 mod frame_schedule;
 mod frame_sink;
 mod frame_source;
+#[cfg(feature = "audio")]
+mod play_sound;
 mod read_wav;
 #[cfg(feature = "gpu")]
 mod render_offscreen;
@@ -13,6 +15,7 @@ mod sink_png;
 mod sink_video;
 #[cfg(feature = "window")]
 mod sink_window;
+mod sound_playhead;
 mod source_socket;
 
 pub use clock::{Clock, RateMeter};
@@ -20,7 +23,9 @@ pub use face_state::FaceState;
 pub use frame_schedule::{Schedule, follow_sound, frame_schedule};
 pub use frame_sink::{FrameSink, SinkError};
 pub use frame_source::{FrameSource, LiveSource, LiveStats, Received};
-pub use read_wav::{WavError, WavInfo, read_wav_info};
+#[cfg(feature = "audio")]
+pub use play_sound::{SoundError, SoundOut};
+pub use read_wav::{WavError, WavInfo, read_wav_info, read_wav_samples};
 #[cfg(feature = "gpu")]
 pub use render_offscreen::{OffscreenRenderer, RenderSettings, Sound, render_video};
 pub use run_player::{Due, Next, Player, PlayerError, PlayerReport, StopReason, run_player};
@@ -29,6 +34,7 @@ pub use sink_png::{PngSink, existing_frames, frame_path, is_frame_name};
 pub use sink_video::{AudioTrack, VideoSink, ffmpeg_available};
 #[cfg(feature = "window")]
 pub use sink_window::{PlayError, PlayJob, PlayStats, play_window, play_window_stats};
+pub use sound_playhead::{SoundClip, SoundClock, SoundPlayhead};
 pub use source_socket::{
     DEFAULT_IDLE_TIMEOUT, Event, MAX_REPLY, ServerOptions, ServerStats, SocketError, SocketServer,
     parse_listen_addr,

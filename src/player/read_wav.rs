@@ -40,6 +40,35 @@ pub fn read_wav_info(path: &std::path::Path) -> Result<WavInfo, WavError> {
     })
 }
 
+/// The whole WAV decoded to samples in −1..=1 (integer PCM of any width, or float), for
+/// playing it (`play --audio`).
+pub fn read_wav_samples(path: &std::path::Path) -> Result<super::SoundClip, WavError> {
+    let err = |message: String| WavError {
+        file: path.display().to_string(),
+        message,
+    };
+    let mut reader = hound::WavReader::open(path).map_err(|e| err(e.to_string()))?;
+    let spec = reader.spec();
+    if spec.sample_rate == 0 || spec.channels == 0 {
+        return Err(err("zero sample rate or channels".into()));
+    }
+    let samples: Result<Vec<f32>, hound::Error> = match spec.sample_format {
+        hound::SampleFormat::Float => reader.samples::<f32>().collect(),
+        hound::SampleFormat::Int => {
+            let full_scale = (1i64 << (spec.bits_per_sample.clamp(1, 32) - 1)) as f32;
+            reader
+                .samples::<i32>()
+                .map(|s| s.map(|s| s as f32 / full_scale))
+                .collect()
+        }
+    };
+    Ok(super::SoundClip {
+        sample_rate: spec.sample_rate,
+        channels: spec.channels,
+        samples: samples.map_err(|e| err(e.to_string()))?,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -61,6 +90,11 @@ mod tests {
         }
         w.finalize().unwrap();
         assert_eq!(read_wav_info(&wav).unwrap().duration, 0.5);
+        let clip = read_wav_samples(&wav).unwrap();
+        assert_eq!(
+            (clip.sample_rate, clip.channels, clip.duration()),
+            (8000, 1, 0.5)
+        );
         let bad = dir.join("bad.wav");
         std::fs::write(&bad, b"not a riff").unwrap();
         let e = read_wav_info(&bad).unwrap_err().to_string();
@@ -68,6 +102,7 @@ mod tests {
             e.starts_with(&format!("{}: not a readable WAV", bad.display())),
             "{e}"
         );
+        assert!(read_wav_samples(&bad).is_err());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

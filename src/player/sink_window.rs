@@ -12,6 +12,7 @@ use super::frame_schedule::Schedule;
 use super::frame_sink::{FrameSink, SinkError};
 use super::frame_source::FrameSource;
 use super::run_player::{Next, Player};
+use super::sound_playhead::SoundClock;
 use crate::fat::FapValues;
 use crate::gpu::{
     Camera, DeformerOptions, Gpu, GpuError, HeadPipeline, OffscreenTarget, read_buffer,
@@ -58,6 +59,9 @@ pub struct PlayJob {
     pub exit_after_frames: Option<u32>,
     /// On closing, save the last presented frame here (PNG).
     pub screenshot: Option<PathBuf>,
+    /// A sound played with the stream: the window's stream time is the time heard from it
+    /// (picture follows sound), and pausing or stepping moves both.
+    pub sound: Option<Box<dyn SoundClock>>,
 }
 
 impl PlayJob {
@@ -75,6 +79,7 @@ impl PlayJob {
             height: 800,
             exit_after_frames: None,
             screenshot: None,
+            sound: None,
         }
     }
 }
@@ -233,13 +238,20 @@ struct App {
 impl App {
     fn new(job: PlayJob) -> App {
         let now = Instant::now();
-        let period = job.player.source.duration();
+        // With a sound, picture and sound loop together over the longer of the two.
+        let period = match &job.sound {
+            Some(sound) => sound.period(),
+            None => job.player.source.duration(),
+        };
         let name = std::path::Path::new(&job.rig.head.source)
             .file_name()
             .map_or_else(
                 || job.rig.head.source.clone(),
                 |n| n.to_string_lossy().into_owned(),
             );
+        if let Some(sound) = &job.sound {
+            sound.set_playing(true, now);
+        }
         App {
             camera: job.camera,
             job,
@@ -264,6 +276,29 @@ impl App {
             self.error = Some(error);
         }
         event_loop.exit();
+    }
+
+    /// The stream time shown at `now`: the sound's when one plays, else the monotonic clock's.
+    fn stream_time(&self, now: Instant) -> f64 {
+        match &self.job.sound {
+            Some(sound) => sound.time(now),
+            None => self.clock.time(now),
+        }
+    }
+
+    /// Runs a pause or a step on the clock from where the sound is, then moves the sound to
+    /// the clock's new state.
+    fn control(&mut self, now: Instant, change: impl FnOnce(&mut Clock)) {
+        if let Some(sound) = &self.job.sound {
+            let heard = sound.time(now);
+            self.clock.seek(heard, now);
+        }
+        change(&mut self.clock);
+        if let Some(sound) = &self.job.sound {
+            sound.seek(self.clock.time(now));
+            sound.set_playing(self.clock.is_playing(), now);
+        }
+        self.set_title();
     }
 
     fn fps(&self) -> f32 {
@@ -424,7 +459,7 @@ impl App {
     /// Draws and presents one frame, or none when the surface has no texture to give yet.
     fn redraw(&mut self) -> Result<(), PlayError> {
         let now = Instant::now();
-        let t = self.clock.time(now);
+        let t = self.stream_time(now);
         let values = match self.job.player.source.live_mut() {
             Some(live) => {
                 // Never waits: takes what has arrived, so a frame is on screen by the next present.
@@ -593,18 +628,9 @@ impl App {
         let fps = self.fps();
         match &event.logical_key {
             Key::Named(NamedKey::Escape) => event_loop.exit(),
-            Key::Named(NamedKey::Space) if !event.repeat => {
-                self.clock.toggle(now);
-                self.set_title();
-            }
-            Key::Named(NamedKey::ArrowLeft) => {
-                self.clock.step(-1, fps, now);
-                self.set_title();
-            }
-            Key::Named(NamedKey::ArrowRight) => {
-                self.clock.step(1, fps, now);
-                self.set_title();
-            }
+            Key::Named(NamedKey::Space) if !event.repeat => self.control(now, |c| c.toggle(now)),
+            Key::Named(NamedKey::ArrowLeft) => self.control(now, |c| c.step(-1, fps, now)),
+            Key::Named(NamedKey::ArrowRight) => self.control(now, |c| c.step(1, fps, now)),
             Key::Named(NamedKey::ArrowUp) => self.zoom_by(1.0 / ZOOM_STEP),
             Key::Named(NamedKey::ArrowDown) => self.zoom_by(ZOOM_STEP),
             Key::Character(c) => match c.as_str() {
