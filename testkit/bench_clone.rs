@@ -554,6 +554,8 @@ pub struct CloneBenchReport {
     pub machine: String,
     pub cases: Vec<CaseReport>,
     pub tears: super::bench_tears::TearReport,
+    /// Song and ICT-FaceKit as sources, head by head (not with `--quick`).
+    pub sources: Option<super::bench_tears::SourceComparison>,
     pub speed: Vec<SpeedRow>,
 }
 
@@ -571,6 +573,10 @@ impl fmt::Display for CloneBenchReport {
         }
         writeln!(f)?;
         write!(f, "{}", self.tears)?;
+        if let Some(s) = &self.sources {
+            writeln!(f)?;
+            write!(f, "{s}")?;
+        }
         writeln!(f)?;
         writeln!(f, "### Speed (every source FAT, seconds per stage)")?;
         writeln!(f)?;
@@ -654,6 +660,11 @@ pub fn run_clone_bench(options: &CloneBenchOptions) -> Result<CloneBenchReport, 
     drop(case);
     let ict = ict_target()?;
     let tears = run_tear_cases(options, &song, &ict, detail)?;
+    let sources = if options.quick {
+        None
+    } else {
+        Some(run_source_comparison(&song, &ict, false, detail)?)
+    };
     let mut speed = Vec::new();
     for distance in [Distance::Euclidean, Distance::Surface] {
         let o = CloneOptions { distance, ..detail };
@@ -688,8 +699,46 @@ pub fn run_clone_bench(options: &CloneBenchOptions) -> Result<CloneBenchReport, 
         machine: format!("{}, {} cores", super::cpu_model(), super::core_count()),
         cases,
         tears,
+        sources,
         speed,
     })
+}
+
+/// Song and ICT-FaceKit compared as sources (issue 16): tears on ICT neutral, the shared ICT
+/// identities and the Surrey identities (`quick`: ICT neutral and one Surrey identity), and
+/// fidelity on the ground truth neither source made (Surrey expressions), plus each on the
+/// other's warped head.
+pub fn run_source_comparison(
+    song: &Rig,
+    ict: &Rig,
+    quick: bool,
+    clone: CloneOptions,
+) -> Result<super::bench_tears::SourceComparison, super::BenchError> {
+    let mut heads = vec![(
+        "ICT-FaceKit neutral".to_string(),
+        ict.head.clone(),
+        ict.feature_points.clone(),
+    )];
+    if !quick {
+        for (name, head) in super::bench_tears::shared_ict_identities() {
+            heads.push((
+                format!("ICT-FaceKit {name}"),
+                head,
+                ict.feature_points.clone(),
+            ));
+        }
+    }
+    let model = super::SfmModel::read(std::path::Path::new(SFM_MODEL)).map_err(sfm_error)?;
+    let mut truths = Vec::new();
+    for (k, coefficients) in sfm_identities(quick).iter().enumerate() {
+        let head = model
+            .head(&model.identity(coefficients))
+            .map_err(sfm_error)?;
+        let points = super::sfm_feature_points(&head).map_err(sfm_error)?;
+        heads.push((format!("Surrey identity {}", k + 1), head, points));
+        truths.push(sfm_case(k + 1, coefficients)?);
+    }
+    super::bench_tears::compare_sources(song, &heads, truths, &clone)
 }
 
 /// The tear cases: Song (exact and feathered) → ICT neutral, then the default Song → the

@@ -410,3 +410,194 @@ pub fn shared_smile_right(ict: &Rig) -> Option<faplay::fat::FaceDefMesh> {
         displacements,
     })
 }
+
+/// One source against the others on one head: the tear case and, where there is ground truth
+/// not made by that source, the fidelity (median Σ|error| / Σ|truth| over the FAPs it has).
+pub struct SourceRow {
+    pub source: String,
+    pub case: TearCase,
+}
+
+/// The bundled sources compared head by head (issue 16: the default source chosen from the
+/// numbers): tears on every tear head, fidelity on ground truth neither made.
+pub struct SourceComparison {
+    pub rows: Vec<SourceRow>,
+    /// (case, source, FAPs scored, median rel. error, max rel. error).
+    pub fidelity: Vec<(String, String, Vec<u8>, f32, f32)>,
+    /// The ICT source's amplitudes (FAP, signed value playing its shapes in full).
+    pub amplitudes: Vec<faplay::fat::ShapeAmplitude>,
+}
+
+/// Song (the default tables and cloning) and ICT-FaceKit's shapes, each cloned onto `heads`
+/// with `clone` and measured at its own poses ([`tear_poses`]: its FAPs at the bench's
+/// amplitude, the smile, joy frame 35); fidelity on `truths`.
+pub fn compare_sources(
+    song: &Rig,
+    heads: &[(String, Head, FeaturePoints)],
+    truths: Vec<super::FidelityCase>,
+    clone: &CloneOptions,
+) -> Result<SourceComparison, super::BenchError> {
+    let (ict, amplitudes) = faplay::rig::ict()?;
+    let sources = [("Song", song), ("ICT", &ict)];
+    let mut rows = Vec::new();
+    for (name, head, points) in heads {
+        for (label, source) in sources {
+            let poses = tear_poses(source);
+            rows.push(SourceRow {
+                source: label.into(),
+                case: tear_case(
+                    &format!("{label} → {name}"),
+                    source,
+                    head,
+                    points,
+                    &poses,
+                    None,
+                    clone,
+                    false,
+                ),
+            });
+        }
+    }
+    let mut fidelity = Vec::new();
+    // Both are scored on the FAPs both have, so the medians compare.
+    let (song_faps, ict_faps) = (super::skin_faps(song), super::skin_faps(&ict));
+    let has: Vec<u8> = song_faps
+        .into_iter()
+        .filter(|f| ict_faps.contains(f))
+        .collect();
+    for mut case in truths {
+        for (label, source) in sources {
+            let mut c = super::FidelityCase {
+                name: case.name.clone(),
+                source_name: label.into(),
+                target_name: case.target_name.clone(),
+                truth_name: case.truth_name.clone(),
+                source: source.clone(),
+                target: case.target.clone(),
+                target_points: case.target_points.clone(),
+                truths: std::mem::take(&mut case.truths),
+                best_scale: true,
+            };
+            let kept: Vec<_> = c
+                .truths
+                .iter()
+                .filter(|t| has.contains(&t.fap))
+                .cloned()
+                .collect();
+            let all = std::mem::replace(&mut c.truths, kept);
+            let score = super::score_case(&c, clone);
+            let mut r: Vec<f32> = score.faps.iter().map(|f| f.relative).collect();
+            r.sort_by(f32::total_cmp);
+            fidelity.push((
+                case.name.clone(),
+                label.to_string(),
+                score.faps.iter().map(|f| f.fap).collect(),
+                score.median_relative(),
+                r.last().copied().unwrap_or(f32::NAN),
+            ));
+            case.truths = all;
+        }
+    }
+    Ok(SourceComparison {
+        rows,
+        fidelity,
+        amplitudes,
+    })
+}
+
+impl fmt::Display for SourceComparison {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "### Sources compared: Song and ICT-FaceKit")?;
+        table_head(
+            f,
+            "| target | source | poses | goal met | flipped: target / source (sum) | worst p99.9 ratio | smile: flips, p99.9 | joy 35: flips, p99.9 |",
+            "|---|---|---:|---:|---:|---:|---:|---:|",
+        )?;
+        for r in &self.rows {
+            let c = &r.case;
+            if let Some(why) = &c.failed {
+                writeln!(
+                    f,
+                    "| {} | {} | cloning failed: {why} | | | | | |",
+                    c.name, r.source
+                )?;
+                continue;
+            }
+            let met = c.rows.iter().filter(|r| r.meets_goal()).count();
+            let flips: usize = c.rows.iter().map(|r| r.target.flipped).sum();
+            let source_flips: usize = c.rows.iter().map(|r| r.source.flipped).sum();
+            let worst = c
+                .rows
+                .iter()
+                .map(|r| {
+                    (
+                        r.target.strain_p999 / r.reference().strain_p999.max(1e-6),
+                        &r.pose,
+                    )
+                })
+                .max_by(|a, b| a.0.total_cmp(&b.0));
+            let pose = |p: &str| {
+                c.rows
+                    .iter()
+                    .find(|r| r.pose.starts_with(p))
+                    .map_or("—".into(), |r| {
+                        format!("{}, {:.2}", r.target.flipped, r.target.strain_p999)
+                    })
+            };
+            writeln!(
+                f,
+                "| {} | {} | {} | {met} | {flips} / {source_flips} | {:.2} ({}) | {} | {} |",
+                c.name,
+                r.source,
+                c.rows.len(),
+                worst.map_or(0.0, |w| w.0),
+                worst.map_or("", |w| w.1.as_str()),
+                pose("smile"),
+                pose("joy")
+            )?;
+        }
+        table_head(
+            f,
+            "| ground truth | source | FAPs scored | median rel. error | max rel. error |",
+            "|---|---|---|---:|---:|",
+        )?;
+        for (case, source, faps, median, max) in &self.fidelity {
+            writeln!(
+                f,
+                "| {case} | {source} | {faps:?} | {:.1} % | {:.1} % |",
+                100.0 * median,
+                100.0 * max
+            )?;
+        }
+        writeln!(f)?;
+        write!(f, "ICT amplitudes (FAP: value playing its shapes in full):")?;
+        for a in &self.amplitudes {
+            write!(f, " {}: {}", a.fap, a.amplitude)?;
+        }
+        writeln!(f)?;
+        for r in &self.rows {
+            if r.case.name.ends_with("ICT-FaceKit neutral") {
+                writeln!(f)?;
+                write!(
+                    f,
+                    "{}",
+                    TearCase {
+                        detail: true,
+                        ..clone_case(&r.case)
+                    }
+                )?;
+            }
+        }
+        Ok(())
+    }
+}
+
+fn clone_case(c: &TearCase) -> TearCase {
+    TearCase {
+        name: c.name.clone(),
+        vertices: c.vertices,
+        rows: c.rows.clone(),
+        failed: c.failed.clone(),
+        detail: c.detail,
+    }
+}

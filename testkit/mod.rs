@@ -18,8 +18,8 @@ mod warp_head;
 
 pub use bench_clone::{
     CaseReport, CloneBenchOptions, CloneBenchReport, ComboScore, FapScore, FidelityCase, SpeedRow,
-    Truth, combinations, run_case, run_clone_bench, score_case, skin_faps, song_with_nose_bottom,
-    source_motion, time_clone, value_moving, warped_case,
+    Truth, combinations, run_case, run_clone_bench, run_source_comparison, score_case, skin_faps,
+    song_with_nose_bottom, source_motion, time_clone, value_moving, warped_case,
 };
 pub use bench_player::{
     BenchError, BenchOptions, MIN_RENDER_FRAMES, RENDER_BUDGET, WARMUP_FRAMES, run_bench,

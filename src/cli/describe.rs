@@ -203,6 +203,7 @@ pub fn describe_head(
         FatOrigin::Json(f) => format!("FAT JSON {f}"),
         FatOrigin::Cloned(f) => format!("cloned at load time from {f}"),
         FatOrigin::Morphs(f) => format!("FAP-named morph targets in {f}"),
+        FatOrigin::Shapes(f) => f.clone(),
         FatOrigin::Neutral => "nowhere: no feature points, shown neutral".into(),
     };
     let faps = rig.fat.faps();

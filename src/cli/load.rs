@@ -17,7 +17,7 @@ pub fn load_rig(request: &RigRequest) -> Result<Rig, CliError> {
     let from = request
         .source
         .as_deref()
-        .map_or_else(|| rig::SONG_NAME.to_string(), file);
+        .map_or_else(|| request.bundled.name().to_string(), file);
     let onto = request
         .head
         .as_ref()

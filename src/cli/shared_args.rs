@@ -6,7 +6,7 @@ use faplay::clone::{CloneOptions, Distance, Interpolator, Motion};
 use faplay::fap::MaskedPolicy;
 use faplay::fat::{FdpInfluence, FdpTables, XfaceVariant};
 use faplay::gpu::{Camera, View};
-use faplay::rig::{Rig, RigRequest};
+use faplay::rig::{BundledSource, Rig, RigRequest};
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Args, Clone)]
@@ -27,9 +27,11 @@ pub struct HeadArgs {
     /// feathered over the surface until its weight is zero (no tear at a ragged list).
     #[arg(long, value_enum, default_value_t = InfluenceArg::Feathered)]
     pub fdp_influence: InfluenceArg,
-    /// Head to clone FATs from when --head has none (default: the bundled Song).
-    #[arg(long, value_name = "SOURCE")]
-    pub source: Option<PathBuf>,
+    /// What to clone FATs from when --head has none: `song` (bundled Song, Xface tables),
+    /// `ict` (bundled ICT-FaceKit, artist-made shapes), or a head file with tables
+    /// (default: song).
+    #[arg(long, value_name = "SOURCE", value_parser = parse_source)]
+    pub source: Option<SourceArg>,
     /// Feature points of --source (.json or Xface .fdp); default: SOURCE.fp.json.
     #[arg(long, value_name = "F")]
     pub source_fp: Option<PathBuf>,
@@ -62,8 +64,14 @@ impl HeadArgs {
             motion: Motion::Difference,
             ..CloneOptions::default()
         };
+        let (source, bundled) = match &self.source {
+            None => (None, BundledSource::default()),
+            Some(SourceArg::Bundled(b)) => (None, *b),
+            Some(SourceArg::Head(p)) => (Some(p.clone()), BundledSource::default()),
+        };
         RigRequest {
-            source: self.source.clone(),
+            source,
+            bundled,
             source_fp: self.source_fp.clone(),
             clone,
             head: self.head.clone(),
@@ -95,6 +103,23 @@ impl HeadArgs {
         };
         same(&self.head) || same(&self.fp) || same(&self.fat)
     }
+}
+
+/// `--source`: a bundled source by name, or a head file.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum SourceArg {
+    Bundled(BundledSource),
+    Head(PathBuf),
+}
+
+/// `song` and `ict` name the bundled sources (a head file always has an extension, so neither
+/// can be one); anything else is a head file's path.
+fn parse_source(s: &str) -> Result<SourceArg, String> {
+    Ok(match s.to_ascii_lowercase().as_str() {
+        "song" => SourceArg::Bundled(BundledSource::Song),
+        "ict" => SourceArg::Bundled(BundledSource::Ict),
+        _ => SourceArg::Head(PathBuf::from(s)),
+    })
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]

@@ -42,8 +42,30 @@ pub enum FatOrigin {
     Cloned(String),
     /// FAP-named morph targets in the head file.
     Morphs(String),
+    /// Expression shapes mapped to FAPs (the bundled ICT-FaceKit).
+    Shapes(String),
     /// None: a head without feature points, shown neutral ([`RigRequest::neutral_without_points`]).
     Neutral,
+}
+
+/// The sources faplay ships, cloned from when a head has no tables and no `--source` file.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum BundledSource {
+    /// Song: Xface FDP tables (Crystal.TTVS), feathered by default.
+    #[default]
+    Song,
+    /// ICT-FaceKit's artist-made ARKit shapes mapped to FAPs.
+    Ict,
+}
+
+impl BundledSource {
+    /// The name it is shown by.
+    pub fn name(self) -> &'static str {
+        match self {
+            BundledSource::Song => super::bundled_song::SONG_NAME,
+            BundledSource::Ict => super::bundled_ict::ICT_NAME,
+        }
+    }
 }
 
 /// What to load: a head file, optional feature points, optional FAT JSON.
@@ -55,8 +77,10 @@ pub struct RigRequest {
     pub feature_points: Option<PathBuf>,
     /// `--fat FILE`.
     pub fat: Option<PathBuf>,
-    /// Source head to clone FATs from when the head has none (`None`: the bundled Song).
+    /// Source head to clone FATs from when the head has none (`None`: `bundled`).
     pub source: Option<PathBuf>,
+    /// The bundled source cloned from when `source` is `None`.
+    pub bundled: BundledSource,
     /// Feature points of `source`.
     pub source_fp: Option<PathBuf>,
     pub clone: crate::clone::CloneOptions,
@@ -77,6 +101,8 @@ pub enum RigError {
     Fdp(#[from] xface::FdpError),
     #[error(transparent)]
     Fat(#[from] fat::FatJsonError),
+    #[error(transparent)]
+    Shapes(#[from] fat::ShapesError),
     #[error(
         "{head}: no feature points: give --fp FILE (.json or Xface .fdp) or put them in {sidecar}"
     )]
@@ -103,6 +129,7 @@ impl crate::exit::ExitCode for RigError {
             | RigError::FeaturePoints(_)
             | RigError::Fdp(_)
             | RigError::Fat(_)
+            | RigError::Shapes(_)
             | RigError::NoFeaturePoints { .. }
             | RigError::Fapu { .. }
             | RigError::NoSourceFat { .. } => crate::exit::INPUT,
@@ -259,16 +286,21 @@ pub fn load_rig(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig
     }
 }
 
-/// The head FATs are cloned from: `--source` (with `--source-fp` or its sidecar), else Song.
+/// The head FATs are cloned from: `--source` (with `--source-fp` or its sidecar), else the
+/// bundled one `request.bundled` names.
 pub fn load_source(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig, RigError> {
     match &request.source {
-        None => super::bundled_song::song(request.variant),
+        None => match request.bundled {
+            BundledSource::Song => super::bundled_song::song(request.variant),
+            BundledSource::Ict => super::bundled_ict::ict().map(|(rig, _)| rig),
+        },
         Some(path) => load_rig(
             &RigRequest {
                 head: Some(path.clone()),
                 feature_points: request.source_fp.clone(),
                 fat: None,
                 source: None,
+                bundled: request.bundled,
                 source_fp: None,
                 variant: request.variant,
                 clone: request.clone,
