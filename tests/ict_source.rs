@@ -53,7 +53,11 @@ fn each_fap_moves_its_point_by_its_value_in_fapu() {
 #[test]
 fn the_smile_fap_plays_icts_authored_smile() {
     let (rig, amplitudes) = faplay::rig::ict().unwrap();
-    let a = amplitudes.iter().find(|a| a.fap == 12).unwrap().amplitude;
+    let a = amplitudes
+        .iter()
+        .find(|a| a.fap == 12 && a.amplitude > 0.0)
+        .unwrap()
+        .amplitude;
     // mouthSmile_L's largest-moving vertex, as `FaceXModel/mouthSmile_L.obj` @ da5f95a (MIT)
     // has it (tests/ict_shapes.rs); the bundled file keeps 16 bits and drops motion under
     // 1/1000 of the largest (1.576).
