@@ -101,3 +101,25 @@ fn ict_clones_onto_song() {
         300.0 * unit
     );
 }
+
+#[test]
+fn clone_with_source_ict_carries_icts_faps_not_songs() {
+    let dir = common::scratch("ict-source-cli");
+    let out = dir.join("cloned.json");
+    let head = common::repo("assets/ict-facekit/generic_neutral_mesh.obj");
+    common::faplay_ok(&[
+        "clone",
+        "--head",
+        head.to_str().unwrap(),
+        "--source",
+        "ict",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    let target = faplay::head::load_head(&head).unwrap().head;
+    let fat = faplay::fat::read_fat_json(&out, &target).unwrap();
+    let faps = fat.faps();
+    // ICT's mapping has the smile but no outer-lip FAPs (51–60), which Song has.
+    assert!(faps.contains(&12), "{faps:?}");
+    assert!(!faps.contains(&51), "{faps:?}");
+}

@@ -228,3 +228,19 @@ pub enum Masked {
     Hold,
     Zero,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn source_names_a_bundled_source_or_a_head_file() {
+        let bundled = |b| Ok(SourceArg::Bundled(b));
+        assert_eq!(parse_source("ict"), bundled(BundledSource::Ict));
+        assert_eq!(parse_source("Song"), bundled(BundledSource::Song));
+        assert_eq!(
+            parse_source("heads/ict.obj"),
+            Ok(SourceArg::Head(PathBuf::from("heads/ict.obj")))
+        );
+    }
+}
