@@ -99,30 +99,35 @@ pub(super) fn smooth_jumps(
             continue;
         };
         let (su, tu) = (source.fat.fapu.for_fap(def.fap), fapu_t.for_fap(def.fap));
-        let sd = dense(sdef, s_rest.len(), 0, su);
-        let s_strain = vertex_strain(
-            s_rest.len(),
-            &s_edges,
-            &edge_strains(&s_rest, &s_edges, &sd),
-        );
-        let floor = 0.01 * s_strain.iter().fold(0.0f32, |a, &b| a.max(b));
-        let td = dense(def, n, 0, tu);
-        let t_strain = vertex_strain(n, &t_edges, &edge_strains(&t_rest, &t_edges, &td));
-        let rough: Vec<bool> = (0..n)
-            .map(|v| {
+        // Interval by interval: cloning keeps the source's borders, and a two-sided table (the
+        // ICT source's smile and frown) may be smooth on one side and rough on the other.
+        let mut rough = vec![false; n];
+        for k in 0..def.interval_count().min(sdef.interval_count()) {
+            let sd = dense(sdef, s_rest.len(), k, su);
+            let s_strain = vertex_strain(
+                s_rest.len(),
+                &s_edges,
+                &edge_strains(&s_rest, &s_edges, &sd),
+            );
+            let floor = 0.01 * s_strain.iter().fold(0.0f32, |a, &b| a.max(b));
+            let td = dense(def, n, k, tu);
+            let t_strain = vertex_strain(n, &t_edges, &edge_strains(&t_rest, &t_edges, &td));
+            for (v, r) in rough.iter_mut().enumerate() {
                 let Some(a) = anchors.get(v).copied().flatten() else {
-                    return false;
+                    continue;
                 };
                 if a.point.mesh != source_skin {
-                    return false;
+                    continue;
                 }
                 let here = smesh.triangles[a.point.triangle as usize]
                     .iter()
                     .map(|&c| s_strain[c as usize])
                     .fold(0.0f32, f32::max);
-                t_strain[v] > ROUGHER * here + floor
-            })
-            .collect();
+                *r |= t_strain[v] > ROUGHER * here + floor;
+            }
+        }
+        // Which lip a FAP holds still is read off its last (positive) interval.
+        let td = dense(def, n, def.interval_count() - 1, tu);
         // The rough vertices and their neighbours move; the rest, and a still lip, hold.
         let still = lips
             .as_ref()
