@@ -17,6 +17,9 @@ const STREAM: &[u8] = include_bytes!("../fap_streams/xface/joy.fap");
 /// Frames rendered before timing starts (pipelines, caches, lazy allocations).
 pub const WARMUP_FRAMES: usize = 5;
 
+/// Warm-up frames of the per-pass and PNG-sink measurements, which follow the whole frames.
+const EXTRA_WARMUP: usize = 2;
+
 /// A head's render + readback loop stops early once it has run this long (warm-up included)
 /// and timed at least [`MIN_RENDER_FRAMES`]: the dense head takes seconds per frame on
 /// lavapipe, and the whole bench should stay near a minute there.
@@ -262,6 +265,20 @@ fn measure_head(
         }
     }
 
+    // As many frames as the whole-frame loop timed, after fewer warm-ups: the shaders are
+    // compiled by now, and the dense head takes seconds a frame.
+    let again = &values[WARMUP_FRAMES - EXTRA_WARMUP..WARMUP_FRAMES + frame.len()];
+    let passes = super::bench_passes::measure_passes(
+        gpu,
+        rig,
+        again,
+        EXTRA_WARMUP,
+        options.size,
+        BACKGROUND,
+        RENDER_BUDGET,
+    )?;
+    let png_sink_fps = png_sink_fps(gpu, rig, again, options)?;
+
     // The CPU reference, one thread and all of them.
     let cpu = |f: &dyn Fn(&FapValues)| {
         warm.iter().for_each(f);
@@ -289,7 +306,45 @@ fn measure_head(
         png_ms: mean(&png),
         cpu_deform_ms,
         cpu_deform_threads_ms,
+        passes,
+        png_sink_fps,
     })
+}
+
+/// Frames per second of `render`'s own path, PNG sink included: the offscreen renderer's
+/// frames pushed into a [`PngSink`] writing a scratch folder (removed after), from the first
+/// push until every file is written; the first [`EXTRA_WARMUP`] rendered untimed.
+fn png_sink_fps(
+    gpu: &Gpu,
+    rig: &Rig,
+    values: &[FapValues],
+    options: &BenchOptions,
+) -> Result<f64, BenchError> {
+    use faplay::player::{FrameSink, OffscreenRenderer, PngSink, RenderSettings};
+    let settings = RenderSettings {
+        width: options.size.0,
+        height: options.size.1,
+        camera: Camera::framing(&rig.head, Some(&rig.feature_points)),
+        background: BACKGROUND,
+    };
+    let renderer = OffscreenRenderer::new(gpu, &rig.head, &rig.fat, settings)?;
+    let dir = std::env::temp_dir().join(format!("faplay-bench-png-{}", std::process::id()));
+    let png = |e: faplay::player::SinkError| BenchError::Png(e.to_string());
+    let mut sink = Box::new(PngSink::create(&dir, PngSink::default_workers()).map_err(png)?);
+    let (warm, timed) = values.split_at(EXTRA_WARMUP.min(values.len()));
+    for v in warm {
+        renderer.render(v)?;
+    }
+    let start = Instant::now();
+    for (k, v) in timed.iter().enumerate() {
+        sink.push(k, &std::sync::Arc::new(renderer.render(v)?))
+            .map_err(png)?;
+    }
+    let finished = sink.finish(true).map_err(png);
+    let elapsed = start.elapsed().as_secs_f64();
+    let _ = std::fs::remove_dir_all(&dir);
+    finished?;
+    Ok(timed.len() as f64 / elapsed)
 }
 
 /// Mean GPU time of (deformation + normals, deformation pass alone) over the timed frames:

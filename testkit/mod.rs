@@ -5,6 +5,7 @@
 //! `#[path = "../testkit/mod.rs"] mod testkit;`.
 #![allow(dead_code, unused_imports)]
 mod bench_clone;
+mod bench_passes;
 mod bench_player;
 mod bench_socket;
 mod bench_talk;
@@ -21,6 +22,7 @@ pub use bench_clone::{
     Truth, combinations, run_case, run_clone_bench, score_case, skin_faps, song_with_nose_bottom,
     source_motion, time_clone, value_moving, warped_case,
 };
+pub use bench_passes::{PassTimes, measure_passes};
 pub use bench_player::{
     BenchError, BenchOptions, MIN_RENDER_FRAMES, RENDER_BUDGET, WARMUP_FRAMES, run_bench,
 };

@@ -39,6 +39,10 @@ pub struct HeadResult {
     pub cpu_deform_ms: f64,
     /// The same pose over [`BenchReport::threads`] threads, ms per frame.
     pub cpu_deform_threads_ms: f64,
+    /// Each pass of a frame alone (split submissions, wall clock).
+    pub passes: super::bench_passes::PassTimes,
+    /// `render`'s path with its PNG sink: frames written per second into a scratch folder.
+    pub png_sink_fps: f64,
 }
 
 impl HeadResult {
@@ -172,6 +176,42 @@ impl fmt::Display for BenchReport {
             row(&self.heads, "CPU/GPU deform (1 thread)", |h| {
                 format!("{:.2}×", h.cpu_gpu_ratio())
             }),
+            row(&self.heads, "render with PNGs written, frames/s", |h| {
+                format!("{:.1}", h.png_sink_fps)
+            }),
+            row(&self.heads, "  … over render + readback", |h| {
+                format!("{:.0} %", 100.0 * h.png_sink_fps / h.fps())
+            }),
+            ("per pass, each submitted alone, ms".into(), vec![]),
+            row(&self.heads, "  frames timed", |h| {
+                h.passes.frames.to_string()
+            }),
+            row(&self.heads, "  deformation compute (GPU)", |h| {
+                ms(h.passes.deform_gpu_ms)
+            }),
+            row(&self.heads, "  normals compute (GPU)", |h| {
+                ms(h.passes.normals_gpu_ms)
+            }),
+            row(&self.heads, "  deform + normals on CPU + upload", |h| {
+                ms(h.passes.deform_cpu_ms)
+            }),
+            row(&self.heads, "  draw: vertex + fragment (MSAA)", |h| {
+                ms(h.passes.draw_ms)
+            }),
+            row(&self.heads, "  MSAA resolve", |h| ms(h.passes.resolve_ms)),
+            row(&self.heads, "  copy to readback buffer", |h| {
+                ms(h.passes.copy_ms)
+            }),
+            row(&self.heads, "  map + rows out", |h| ms(h.passes.map_ms)),
+            row(&self.heads, "  empty submit + wait", |h| {
+                ms(h.passes.wait_ms)
+            }),
+            row(&self.heads, "  whole frame, GPU deform", |h| {
+                ms(h.passes.frame_gpu_deform_ms)
+            }),
+            row(&self.heads, "  whole frame, CPU deform", |h| {
+                ms(h.passes.frame_cpu_deform_ms)
+            }),
         ]);
         let label_w = rows.iter().map(|r| r.0.chars().count()).max().unwrap_or(0);
         let col_w = rows
@@ -235,6 +275,8 @@ mod tests {
             png_ms: 3.0,
             cpu_deform_ms: 1.0,
             cpu_deform_threads_ms: 0.6,
+            passes: Default::default(),
+            png_sink_fps: 40.0,
         }
     }
 

@@ -112,18 +112,6 @@ fn morph_names_may_be_aliases_or_numbers_in_any_case() {
     }
 }
 
-/// The shipped ICT-FaceKit head, its tables cloned from Song.
-fn ict_cloned() -> faplay::rig::Rig {
-    load_rig(
-        &RigRequest {
-            head: Some(common::repo("assets/ict-facekit/generic_neutral_mesh.obj")),
-            ..Default::default()
-        },
-        &faplay::progress::no_progress,
-    )
-    .unwrap()
-}
-
 /// The Khronos glTF Validator's verdict on `file`: (errors, warnings, messages).
 fn validate(file: &std::path::Path) -> (u64, u64, String) {
     let out = std::process::Command::new("node")
@@ -160,7 +148,7 @@ fn exports_pass_the_khronos_validator_with_normals_and_sparse_targets() {
     }
     let dir = common::scratch("gltf-validate");
     let song = song(Default::default()).unwrap();
-    let ict = ict_cloned();
+    let ict = common::ict_cloned();
     for (rig, name) in [(&song, "song.glb"), (&song, "song.gltf"), (&ict, "ict.glb")] {
         let path = dir.join(name);
         write_gltf(&path, &rig.fat, &rig.head, &rig.feature_points).unwrap();
@@ -189,7 +177,7 @@ fn exports_pass_the_khronos_validator_with_normals_and_sparse_targets() {
 
 #[test]
 fn a_head_of_many_materials_and_uv_seams_exports_one_primitive_per_material_and_imports_the_same() {
-    let ict = ict_cloned();
+    let ict = common::ict_cloned();
     let dir = common::scratch("gltf-materials");
     let path = dir.join("ict.glb");
     write_gltf(&path, &ict.fat, &ict.head, &ict.feature_points).unwrap();

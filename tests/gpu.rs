@@ -3,7 +3,10 @@
 mod common;
 
 use faplay::fat::{FapValues, FatCsr, mesh_transforms, pose};
-use faplay::gpu::{Camera, Deformer, DeformerOptions, HeadPipeline, OffscreenTarget};
+use faplay::gpu::{
+    Camera, DeformOn, Deformer, DeformerOptions, HeadPipeline, OFFSCREEN_FORMAT, OffscreenTarget,
+    read_buffer,
+};
 use faplay::rig::{Rig, song};
 use glam::{Vec3, Vec4};
 
@@ -92,6 +95,62 @@ fn check_gpu_equals_cpu(options: DeformerOptions, expect_chunks: impl Fn(usize) 
 #[test]
 fn gpu_deformation_equals_the_cpu_reference_for_random_fap_vectors() {
     check_gpu_equals_cpu(DeformerOptions::default(), |c| c == 1);
+}
+
+/// Posed positions and normals as `pipeline` leaves them in its deformer's buffers.
+fn deformed_rows(
+    gpu: &faplay::gpu::Gpu,
+    pipeline: &HeadPipeline,
+    rig: &Rig,
+    values: &FapValues,
+) -> Vec<Vec4> {
+    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+    pipeline.encode_deformation(gpu, &mut encoder, &rig.fat, values);
+    let bytes = pipeline.deformer.rows() as u64 * 16;
+    let staging = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: None,
+        size: 2 * bytes,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    encoder.copy_buffer_to_buffer(pipeline.deformer.positions(), 0, &staging, 0, bytes);
+    encoder.copy_buffer_to_buffer(pipeline.deformer.normals(), 0, &staging, bytes, bytes);
+    gpu.queue.submit([encoder.finish()]);
+    bytemuck::cast_slice(&read_buffer(gpu, &staging).unwrap()).to_vec()
+}
+
+#[test]
+fn deformation_on_the_cpu_fills_the_buffers_the_gpu_passes_fill() {
+    let gpu = common::gpu();
+    let rig = rig();
+    let make = |on| {
+        HeadPipeline::deforming_on(
+            &gpu,
+            &rig.head,
+            &rig.fat,
+            OFFSCREEN_FORMAT,
+            DeformerOptions::default(),
+            on,
+        )
+        .unwrap()
+    };
+    let (on_gpu, on_cpu) = (make(DeformOn::Gpu), make(DeformOn::Cpu));
+    assert!(on_cpu.deforms_on_cpu() && !on_gpu.deforms_on_cpu());
+    let rows = on_gpu.deformer.rows() as usize;
+    let tolerance = 1e-5 * rig.head.diagonal();
+    for seed in 1..=3 {
+        let values = random_values(seed);
+        let (g, c) = (
+            deformed_rows(&gpu, &on_gpu, &rig, &values),
+            deformed_rows(&gpu, &on_cpu, &rig, &values),
+        );
+        let worst =
+            |range: std::ops::Range<usize>| range.map(|i| g[i].distance(c[i])).fold(0.0, f32::max);
+        let (p, n) = (worst(0..rows), worst(rows..2 * rows));
+        assert!(p < tolerance, "seed {seed}: positions differ by {p}");
+        assert!(n < 1e-3, "seed {seed}: normals differ by {n}");
+        assert!(c[..rows].iter().all(|p| p.w == 1.0) && c[rows..].iter().all(|n| n.w == 0.0));
+    }
 }
 
 #[test]
@@ -299,6 +358,73 @@ fn render_writes_one_png_per_frame_at_the_stream_rate_or_at_fps() {
         );
         assert!(a == b, "{name} differs between two identical runs");
     }
+}
+
+#[test]
+fn render_of_several_streams_writes_each_into_its_own_folder_as_a_lone_render_would() {
+    let a = common::repo("fap_streams/song/basic_emotion.fap");
+    let b = common::repo("fap_streams/faplay/showcase.fap");
+    let small = ["--size", "64x48", "--frames", "3"];
+    let out = common::scratch("render-batch");
+    let mut args = vec!["render", a.to_str().unwrap(), b.to_str().unwrap()];
+    args.extend(["-o", out.to_str().unwrap(), "--jobs", "2"]);
+    args.extend(small);
+    let (code, _, err) = common::faplay_output(&args);
+    assert_eq!(code, 0, "{err}");
+    for name in ["basic_emotion", "showcase"] {
+        assert_eq!(
+            faplay::player::existing_frames(&out.join(name)),
+            3,
+            "{name}"
+        );
+    }
+    // The same frames as the stream rendered alone.
+    let alone = common::scratch("render-batch-alone");
+    let mut args = vec!["render", b.to_str().unwrap(), "-o", alone.to_str().unwrap()];
+    args.extend(small);
+    let (code, _, err) = common::faplay_output(&args);
+    assert_eq!(code, 0, "{err}");
+    for k in 0..3 {
+        let name = format!("{k:06}.png");
+        let (x, y) = (
+            image::open(out.join("showcase").join(&name))
+                .unwrap()
+                .to_rgba8(),
+            image::open(alone.join(&name)).unwrap().to_rgba8(),
+        );
+        assert!(x == y, "{name}: the batch and a lone render differ");
+    }
+    // Frames already there are not overwritten, and two streams may not share a folder.
+    let (code, _, err) = common::faplay_output(
+        &[
+            &[
+                "render",
+                a.to_str().unwrap(),
+                b.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+            ][..],
+            &small[..],
+        ]
+        .concat(),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--force"), "{err}");
+    let (code, _, err) = common::faplay_output(
+        &[
+            &[
+                "render",
+                a.to_str().unwrap(),
+                a.to_str().unwrap(),
+                "-o",
+                alone.to_str().unwrap(),
+            ][..],
+            &small[..],
+        ]
+        .concat(),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("also named"), "{err}");
 }
 
 #[test]

@@ -24,6 +24,14 @@ pub struct RenderArgs {
     /// FAP stream to render; none: one neutral frame.
     #[arg(value_name = "STREAM.fap", conflicts_with = "animation")]
     pub stream: Option<PathBuf>,
+    /// More streams, rendered in one process with the same head and view: each into its own
+    /// folder `DIR/<stream name>/` (a batch; see `--jobs`).
+    #[arg(value_name = "MORE.fap", requires = "output",
+          conflicts_with_all = ["animation", "video", "listen", "audio"])]
+    pub more: Vec<PathBuf>,
+    /// A batch's streams rendered at once (default: the machine's cores).
+    #[arg(long, value_name = "N", requires = "more", value_parser = parse_value::count)]
+    pub jobs: Option<usize>,
     /// Render an animation the glTF head carries (its FAP-named morph weights), by name.
     #[arg(long, value_name = "NAME", requires = "head")]
     pub animation: Option<String>,
@@ -135,6 +143,9 @@ enum Source {
 }
 
 pub fn run(args: RenderArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
+    if !args.more.is_empty() {
+        return run_batch(args, warn);
+    }
     let config = configure(args)?;
     config.rig.warnings.iter().for_each(|w| warn(w));
     let gpu = Gpu::headless()?;
@@ -209,6 +220,83 @@ pub fn run(args: RenderArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError>
             gpu.adapter_name(),
         );
     }
+    Ok(())
+}
+
+/// Several streams, one head: `player::render_batch` into `DIR/<stream name>/`.
+fn run_batch(args: RenderArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
+    let out = args.output.clone().unwrap_or_default();
+    let streams: Vec<PathBuf> = args.stream.iter().chain(&args.more).cloned().collect();
+    let mut rig = load_rig(&RigRequest {
+        neutral_without_points: true,
+        ..args.head.rig_request()
+    })?;
+    let settings = args.view.settings(&rig);
+    let mut jobs = Vec::new();
+    let mut names = std::collections::HashSet::new();
+    for path in &streams {
+        let name = path
+            .file_stem()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        if !names.insert(name.clone()) {
+            return Err(CliError::Usage(format!(
+                "{}: another stream is also named {name:?}; each goes to {}/<name>/",
+                path.display(),
+                out.display()
+            )));
+        }
+        let s = fap::read_fap_file(path)?;
+        check_start(args.start, path, &s)?;
+        rig.warnings.extend(
+            s.warnings
+                .iter()
+                .map(|w| format!("{}: {w}", path.display())),
+        );
+        let dir = out.join(&name);
+        check_frames_dir(&dir, args.force)?;
+        let timeline = fap::Timeline::new(
+            &s,
+            args.stream_args.policy(),
+            args.stream_args.mirror_lips,
+            None,
+        );
+        let times = player::frame_schedule(&timeline, args.fps, args.start, args.frames);
+        jobs.push(player::BatchJob {
+            timeline,
+            times,
+            dir,
+        });
+    }
+    rig.warnings.iter().for_each(|w| warn(w));
+    let gpu = Gpu::headless()?;
+    let parallel = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let bar = ProgressBar::new("render");
+    let report = player::render_batch(
+        &gpu,
+        &rig.head,
+        &rig.fat,
+        settings,
+        jobs,
+        parallel,
+        &interrupt_flag(),
+        &|p| bar.update(p),
+    );
+    bar.finish();
+    let report = report?;
+    eprintln!(
+        "rendered {} frames of {} streams, {}x{}, {} at once, on {} → {}/: {:.1} frames/s",
+        report.frames.iter().sum::<usize>(),
+        streams.len(),
+        settings.width,
+        settings.height,
+        parallel.min(streams.len()),
+        gpu.adapter_name(),
+        out.display(),
+        report.frames_per_second()
+    );
     Ok(())
 }
 
@@ -304,14 +392,7 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
                 (None, None) => unreachable!("guarded"),
             };
             let path = &path;
-            if args.start >= s.frames.len().max(1) {
-                return Err(CliError::Usage(format!(
-                    "--start {}: {} has {} frames (0-based)",
-                    args.start,
-                    path.display(),
-                    s.frames.len()
-                )));
-            }
+            check_start(args.start, path, &s)?;
             rig.warnings.extend(s.warnings.iter().cloned());
             let tl = fap::Timeline::new(
                 &s,
@@ -353,6 +434,18 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
         video: args.video.map(|v| (v, video_fps)),
         rate: video_fps,
     })
+}
+
+/// `--start` must name one of the stream's frames.
+fn check_start(start: usize, path: &Path, s: &fap::FapStream) -> Result<(), CliError> {
+    if start >= s.frames.len().max(1) {
+        return Err(CliError::Usage(format!(
+            "--start {start}: {} has {} frames (0-based)",
+            path.display(),
+            s.frames.len()
+        )));
+    }
+    Ok(())
 }
 
 /// A frames folder must be a folder, and hold no frames unless `--force`.

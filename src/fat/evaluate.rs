@@ -67,7 +67,22 @@ pub fn pose_vertex(
 ) -> Vec3 {
     let mesh = &head.meshes[m];
     let row = csr.mesh_offsets[m] as usize + v;
-    let mut q = mesh.head_from_mesh.transform_point3(mesh.positions[v]);
+    let rest = mesh.head_from_mesh.transform_point3(mesh.positions[v]);
+    pose_row(csr, values, row, rest, transform)
+}
+
+/// Row `row` of `csr` (meshes concatenated) from its rest position `rest` (head frame, model
+/// units): `transform · (rest + Σ_entries Σ_k w_k(F) · d_k)`, the arithmetic of
+/// `shaders/deform.wgsl`.
+#[inline]
+pub fn pose_row(
+    csr: &FatCsr,
+    values: &FapValues,
+    row: usize,
+    rest: Vec3,
+    transform: &Mat4,
+) -> Vec3 {
+    let mut q = rest;
     for e in &csr.entries[csr.row_offsets[row] as usize..csr.row_offsets[row + 1] as usize] {
         let f = values[e.fap as usize];
         if f == 0.0 {

@@ -11,7 +11,7 @@ mod table;
 
 pub use add_rigid_parts::{RigidParts, add_rigid_parts};
 pub use compile_csr::{FatCsr, FatEntry};
-pub use evaluate::{FapValues, mesh_transforms, pose, pose_once, pose_vertex};
+pub use evaluate::{FapValues, mesh_transforms, pose, pose_once, pose_row, pose_vertex};
 pub use from_fdp::{FEATHER_WIDTH, FdpInfluence, FdpTables, XfaceVariant, fat_from_fdp};
 pub use from_morphs::fat_from_morphs;
 pub use io_gltf::{

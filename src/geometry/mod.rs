@@ -1,4 +1,5 @@
-//! General mesh geometry: fitting, connectivity, curvature, normals, surface distances, parallel maps.
+//! General mesh geometry: fitting, connectivity, closed surfaces, curvature, normals, surface distances, parallel maps.
+mod closed_surface;
 mod connected_components;
 mod edge_paths;
 mod fast_marching;
@@ -8,6 +9,7 @@ mod tear_metrics;
 mod umbrella_curvature;
 mod vertex_normals;
 
+pub use closed_surface::is_closed_outward;
 pub use connected_components::connected_components;
 pub use edge_paths::EdgeGraph;
 pub use fast_marching::FastMarching;

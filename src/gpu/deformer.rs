@@ -127,6 +127,25 @@ impl ChunkParams {
     }
 }
 
+/// Vertex → incident triangles as CSR, for the normals gather: #rows + 1 offsets into the
+/// triangle indices (in triangle order) of each row; `triangles` holds 3 rows per triangle.
+pub(super) fn vertex_triangles(rows: usize, triangles: &[u32]) -> (Vec<u32>, Vec<u32>) {
+    let mut offsets = vec![0u32; rows + 1];
+    for &v in triangles {
+        offsets[v as usize + 1] += 1;
+    }
+    for r in 0..rows {
+        offsets[r + 1] += offsets[r];
+    }
+    let mut fill = offsets.clone();
+    let mut incident = vec![0u32; triangles.len()];
+    for (i, &v) in triangles.iter().enumerate() {
+        incident[fill[v as usize] as usize] = (i / 3) as u32;
+        fill[v as usize] += 1;
+    }
+    (offsets, incident)
+}
+
 fn bind(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
     wgpu::BindGroupEntry {
         binding,
@@ -180,20 +199,7 @@ impl Deformer {
             "the FAT's border table",
             std::mem::size_of_val(&csr.borders[..]) as u64,
         )?;
-        // Vertex → incident triangles, for the normals gather.
-        let mut incident_offsets = vec![0u32; rows + 1];
-        for &v in &triangles {
-            incident_offsets[v as usize + 1] += 1;
-        }
-        for r in 0..rows {
-            incident_offsets[r + 1] += incident_offsets[r];
-        }
-        let mut fill = incident_offsets.clone();
-        let mut incident = vec![0u32; triangles.len()];
-        for (i, &v) in triangles.iter().enumerate() {
-            incident[fill[v as usize] as usize] = (i / 3) as u32;
-            fill[v as usize] += 1;
-        }
+        let (incident_offsets, incident) = vertex_triangles(rows, &triangles);
 
         let storage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
         let init = |label: &str, contents: &[u8], usage: wgpu::BufferUsages| {
@@ -235,8 +241,11 @@ impl Deformer {
             bytemuck::cast_slice(&triangles),
             storage,
         )?;
-        let out_usage =
-            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::VERTEX;
+        // COPY_DST: on a CPU adapter the CPU deformer writes them instead (`deform_cpu.rs`).
+        let out_usage = wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_SRC
+            | wgpu::BufferUsages::COPY_DST
+            | wgpu::BufferUsages::VERTEX;
         let deformed = init("Deformer::deformed", bytemuck::cast_slice(&rest), out_usage)?;
         gpu.check_buffer_size("Deformer::normals", (rows.max(1) * 16) as u64)?;
         let normals = device.create_buffer(&wgpu::BufferDescriptor {
@@ -463,22 +472,34 @@ impl Deformer {
         encoder: &mut wgpu::CommandEncoder,
         queries: Option<&wgpu::QuerySet>,
     ) {
-        {
-            let timestamp_writes = queries.map(|q| wgpu::ComputePassTimestampWrites {
-                query_set: q,
-                beginning_of_pass_write_index: Some(0),
-                end_of_pass_write_index: Some(1),
-            });
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("Deformer::deform_pass"),
-                timestamp_writes,
-            });
-            pass.set_pipeline(&self.deform_pipeline);
-            for c in &self.deform_chunks {
-                pass.set_bind_group(0, &c.bind_group, &[]);
-                pass.dispatch_workgroups(c.params.groups_x, c.params.groups_y, 1);
-            }
+        self.encode_deform_pass(encoder, queries);
+        self.encode_normals_pass(encoder);
+    }
+
+    /// The deformation pass alone (positions), timestamps 0 and 1 of `queries` around it.
+    pub fn encode_deform_pass(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        queries: Option<&wgpu::QuerySet>,
+    ) {
+        let timestamp_writes = queries.map(|q| wgpu::ComputePassTimestampWrites {
+            query_set: q,
+            beginning_of_pass_write_index: Some(0),
+            end_of_pass_write_index: Some(1),
+        });
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("Deformer::deform_pass"),
+            timestamp_writes,
+        });
+        pass.set_pipeline(&self.deform_pipeline);
+        for c in &self.deform_chunks {
+            pass.set_bind_group(0, &c.bind_group, &[]);
+            pass.dispatch_workgroups(c.params.groups_x, c.params.groups_y, 1);
         }
+    }
+
+    /// The normals pass alone (reads the posed positions).
+    pub fn encode_normals_pass(&self, encoder: &mut wgpu::CommandEncoder) {
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("Deformer::normals_pass"),
             timestamp_writes: None,

@@ -2,6 +2,7 @@
 
 use super::camera::Camera;
 use super::context::{Gpu, GpuError};
+use super::deform_cpu::CpuDeformer;
 use super::deformer::{Deformer, DeformerOptions};
 use super::offscreen::{OFFSCREEN_FORMAT, OffscreenTarget};
 use super::renderer::{HeadDraw, Renderer};
@@ -13,15 +14,53 @@ pub struct HeadPipeline {
     pub renderer: Renderer,
     pub draw: HeadDraw,
     mesh_count: usize,
+    /// Set when deformation runs on the CPU (see [`DeformOn`]); the deformer's buffers are
+    /// then written, not computed.
+    cpu: Option<CpuDeformer>,
+}
+
+/// Where a head's deformation (positions and normals) runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DeformOn {
+    /// On the CPU when the adapter is one (`wgpu::DeviceType::Cpu`: lavapipe, llvmpipe,
+    /// SwiftShader), where the compute shaders would run on the same cores 7–10× slower than
+    /// plain Rust (issue 14); on the GPU otherwise.
+    #[default]
+    Auto,
+    Gpu,
+    Cpu,
+}
+
+impl DeformOn {
+    fn on_cpu(self, gpu: &Gpu) -> bool {
+        match self {
+            DeformOn::Auto => gpu.adapter.get_info().device_type == wgpu::DeviceType::Cpu,
+            DeformOn::Gpu => false,
+            DeformOn::Cpu => true,
+        }
+    }
 }
 
 impl HeadPipeline {
+    /// A pipeline that deforms where [`DeformOn::Auto`] says.
     pub fn new(
         gpu: &Gpu,
         head: &Head,
         fat: &Fat,
         format: wgpu::TextureFormat,
         options: DeformerOptions,
+    ) -> Result<HeadPipeline, GpuError> {
+        Self::deforming_on(gpu, head, fat, format, options, DeformOn::Auto)
+    }
+
+    /// A pipeline that deforms where `on` says.
+    pub fn deforming_on(
+        gpu: &Gpu,
+        head: &Head,
+        fat: &Fat,
+        format: wgpu::TextureFormat,
+        options: DeformerOptions,
+        on: DeformOn,
     ) -> Result<HeadPipeline, GpuError> {
         let csr = FatCsr::build(head, fat);
         // Sizes are checked against the device's limits before each buffer is made; the
@@ -37,6 +76,7 @@ impl HeadPipeline {
             renderer,
             draw,
             mesh_count: head.meshes.len(),
+            cpu: on.on_cpu(gpu).then(|| CpuDeformer::new(head, csr)),
         })
     }
 
@@ -58,12 +98,34 @@ impl HeadPipeline {
         views: (&wgpu::TextureView, &wgpu::TextureView, &wgpu::TextureView),
         background: [f32; 3],
     ) {
-        let transforms = mesh_transforms(fat, self.mesh_count, values);
-        self.deformer.set_frame(gpu, values, &transforms);
+        self.encode_deformation(gpu, encoder, fat, values);
         self.renderer.set_camera(gpu, &self.draw, camera, aspect);
-        self.deformer.encode(encoder);
         self.renderer
             .encode(encoder, &self.draw, views.0, views.1, views.2, background);
+    }
+
+    /// Whether deformation runs on the CPU (see [`DeformOn`]).
+    pub fn deforms_on_cpu(&self) -> bool {
+        self.cpu.is_some()
+    }
+
+    /// This frame's deformation: posed on the CPU and uploaded, or uploaded values and the
+    /// deformer's passes recorded.
+    pub fn encode_deformation(
+        &self,
+        gpu: &Gpu,
+        encoder: &mut wgpu::CommandEncoder,
+        fat: &Fat,
+        values: &FapValues,
+    ) {
+        let transforms = mesh_transforms(fat, self.mesh_count, values);
+        match &self.cpu {
+            Some(cpu) => cpu.upload(gpu, &self.deformer, values, &transforms),
+            None => {
+                self.deformer.set_frame(gpu, values, &transforms);
+                self.deformer.encode(encoder);
+            }
+        }
     }
 
     /// Renders one image offscreen and reads it back (waits for the GPU).

@@ -1,6 +1,7 @@
 //! GPU: device, sparse-FAT deformer, renderer, offscreen readback.
 mod camera;
 mod context;
+mod deform_cpu;
 mod deformer;
 mod head_pipeline;
 mod offscreen;
@@ -9,8 +10,9 @@ mod renderer;
 
 pub use camera::{Camera, View};
 pub use context::{Gpu, GpuError};
+pub use deform_cpu::CpuDeformer;
 pub use deformer::{Deformer, DeformerOptions};
-pub use head_pipeline::HeadPipeline;
+pub use head_pipeline::{DeformOn, HeadPipeline};
 pub use offscreen::{OFFSCREEN_FORMAT, OffscreenTarget};
 pub use readback::read_buffer;
 pub use renderer::{DEPTH_FORMAT, HeadDraw, Renderer, SAMPLE_COUNT};

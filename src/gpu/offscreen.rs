@@ -102,6 +102,27 @@ impl OffscreenTarget {
         self.width as f32 / self.height as f32
     }
 
+    /// Records a pass that only resolves the stored MSAA samples into the resolved image
+    /// (after `Renderer::encode_draw` without a resolve target).
+    pub fn encode_resolve(&self, encoder: &mut wgpu::CommandEncoder) {
+        drop(encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("OffscreenTarget::resolve_pass"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &self.msaa,
+                depth_slice: None,
+                resolve_target: Some(&self.resolve_view),
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Load,
+                    store: wgpu::StoreOp::Discard,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        }));
+    }
+
     /// Records the copy of the resolved image into the readback buffer.
     pub fn encode_copy(&self, encoder: &mut wgpu::CommandEncoder) {
         encoder.copy_texture_to_buffer(

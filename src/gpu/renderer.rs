@@ -48,6 +48,8 @@ struct RenderVertex {
 /// Pipeline and layouts for one colour format; shared by every head and target.
 pub struct Renderer {
     pipeline: wgpu::RenderPipeline,
+    /// The same with back faces culled, for meshes that are closed surfaces.
+    pipeline_culled: wgpu::RenderPipeline,
     frame_layout: wgpu::BindGroupLayout,
     material_layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
@@ -64,6 +66,8 @@ pub struct HeadDraw {
     _textures: Vec<wgpu::Texture>,
     /// (index range, material) per draw call.
     draws: Vec<(std::ops::Range<u32>, usize)>,
+    /// Per draw: its mesh is a closed surface wound outward, so back faces are culled.
+    closed: Vec<bool>,
     /// Rest-pose centre of each draw's mesh, head frame.
     centres: Vec<Vec3>,
     /// Draws nearest the camera first, set with the camera: later, hidden fragments (the hair
@@ -130,48 +134,54 @@ impl Renderer {
             immediate_size: 0,
         });
         let attributes = wgpu::vertex_attr_array![0 => Uint32, 1 => Float32x2];
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("Renderer::pipeline"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: size_of::<RenderVertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &attributes,
-                })],
-            },
-            // No culling: Song's lashes and mouth are open, single-sided meshes.
-            primitive: wgpu::PrimitiveState {
-                cull_mode: None,
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: wgpu::MultisampleState {
-                count: SAMPLE_COUNT,
-                ..Default::default()
-            },
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let make_pipeline = |cull_mode| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("Renderer::pipeline"),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(wgpu::VertexBufferLayout {
+                        array_stride: size_of::<RenderVertex>() as u64,
+                        step_mode: wgpu::VertexStepMode::Vertex,
+                        attributes: &attributes,
+                    })],
+                },
+                primitive: wgpu::PrimitiveState {
+                    cull_mode,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: wgpu::MultisampleState {
+                    count: SAMPLE_COUNT,
+                    ..Default::default()
+                },
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        // No culling where a mesh is open (Song's lashes and mouth are single-sided): its back
+        // faces can show. A closed mesh's back faces never do, and llvmpipe would still
+        // rasterise and depth-test them.
+        let pipeline = make_pipeline(None);
+        let pipeline_culled = make_pipeline(Some(wgpu::Face::Back));
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("Renderer::sampler"),
             address_mode_u: wgpu::AddressMode::Repeat,
@@ -182,6 +192,7 @@ impl Renderer {
         });
         Renderer {
             pipeline,
+            pipeline_culled,
             frame_layout,
             material_layout,
             sampler,
@@ -202,6 +213,7 @@ impl Renderer {
         let mut indices: Vec<u32> = Vec::new();
         let mut draws = Vec::new();
         let mut centres = Vec::new();
+        let mut closed = Vec::new();
         let mut materials = Vec::new();
         let mut textures: Vec<wgpu::Texture> = Vec::new();
         let mut texture_of: HashMap<*const image::RgbaImage, usize> = HashMap::new();
@@ -287,6 +299,8 @@ impl Renderer {
             }
             let p = mesh.head_positions();
             let centre = p.iter().copied().sum::<Vec3>() / p.len().max(1) as f32;
+            // In the head frame: a mirroring head_from_mesh turns the winding over.
+            let mesh_closed = crate::geometry::is_closed_outward(&p, &mesh.triangles);
             for r in &mesh.material_ranges {
                 let range = first_index + 3 * r.start..first_index + 3 * r.end;
                 // A fully transparent material (alpha 0: MTL `d 0`, ICT's eye overlays) is
@@ -299,6 +313,7 @@ impl Renderer {
                     if !range.is_empty() && !invisible {
                         draws.push((range, m));
                         centres.push(centre);
+                        closed.push(mesh_closed);
                     }
                 }
             }
@@ -362,6 +377,7 @@ impl Renderer {
             _textures: textures,
             order: std::sync::Mutex::new((0..draws.len()).collect()),
             draws,
+            closed,
             centres,
         })
     }
@@ -406,6 +422,21 @@ impl Renderer {
         depth: &wgpu::TextureView,
         background: [f32; 3],
     ) {
+        self.encode_draw(encoder, draw, color, Some(resolve), depth, background);
+    }
+
+    /// [`encode`](Self::encode), or with no `resolve` the samples are stored in `color` for a
+    /// resolve of its own (`OffscreenTarget::encode_resolve`: the benchmark times the passes
+    /// apart).
+    pub fn encode_draw(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        draw: &HeadDraw,
+        color: &wgpu::TextureView,
+        resolve: Option<&wgpu::TextureView>,
+        depth: &wgpu::TextureView,
+        background: [f32; 3],
+    ) {
         // The clear colour is given in sRGB like `--background`; the target wants linear.
         let lin = |c: f32| {
             if c <= 0.04045 {
@@ -419,7 +450,7 @@ impl Renderer {
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
                 view: color,
                 depth_slice: None,
-                resolve_target: Some(resolve),
+                resolve_target: resolve,
                 ops: wgpu::Operations {
                     load: wgpu::LoadOp::Clear(wgpu::Color {
                         r: lin(background[0]) as f64,
@@ -427,7 +458,11 @@ impl Renderer {
                         b: lin(background[2]) as f64,
                         a: 1.0,
                     }),
-                    store: wgpu::StoreOp::Discard,
+                    store: if resolve.is_some() {
+                        wgpu::StoreOp::Discard
+                    } else {
+                        wgpu::StoreOp::Store
+                    },
                 },
             })],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
@@ -442,13 +477,17 @@ impl Renderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &draw.frame_bind_group, &[]);
         pass.set_vertex_buffer(0, draw.vertices.slice(..));
         pass.set_index_buffer(draw.indices.slice(..), wgpu::IndexFormat::Uint32);
         let order = draw.order.lock().map(|o| o.clone()).unwrap_or_default();
         for i in order {
             let (range, m) = &draw.draws[i];
+            pass.set_pipeline(if draw.closed[i] {
+                &self.pipeline_culled
+            } else {
+                &self.pipeline
+            });
             pass.set_bind_group(1, &draw.materials[*m].0, &[]);
             pass.draw_indexed(range.clone(), 0, 0..1);
         }

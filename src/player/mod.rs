@@ -6,6 +6,8 @@ mod frame_sink;
 mod frame_source;
 mod read_wav;
 #[cfg(feature = "gpu")]
+mod render_batch;
+#[cfg(feature = "gpu")]
 mod render_offscreen;
 mod run_player;
 mod send_stream;
@@ -21,6 +23,8 @@ pub use frame_schedule::{Schedule, follow_sound, frame_schedule};
 pub use frame_sink::{FrameSink, SinkError};
 pub use frame_source::{FrameSource, LiveSource, LiveStats, Received};
 pub use read_wav::{WavError, WavInfo, read_wav_info};
+#[cfg(feature = "gpu")]
+pub use render_batch::{BatchJob, BatchReport, render_batch};
 #[cfg(feature = "gpu")]
 pub use render_offscreen::{OffscreenRenderer, RenderSettings, Sound, render_video};
 pub use run_player::{Due, Next, Player, PlayerError, PlayerReport, StopReason, run_player};

@@ -105,6 +105,18 @@ pub fn fap_values(named: &[(&str, f32)]) -> [f32; 68] {
     v
 }
 
+/// The shipped ICT-FaceKit head, its tables cloned from Song.
+pub fn ict_cloned() -> faplay::rig::Rig {
+    faplay::rig::load_rig(
+        &faplay::rig::RigRequest {
+            head: Some(repo("assets/ict-facekit/generic_neutral_mesh.obj")),
+            ..Default::default()
+        },
+        &faplay::progress::no_progress,
+    )
+    .unwrap()
+}
+
 /// A headless GPU for tests (lavapipe on CI); fails with the install hint when there is none.
 pub fn gpu() -> faplay::gpu::Gpu {
     faplay::gpu::Gpu::headless().unwrap_or_else(|e| panic!("{e}"))
