@@ -8,6 +8,8 @@ mod frame_source;
 mod play_sound;
 mod read_wav;
 #[cfg(feature = "gpu")]
+mod render_batch;
+#[cfg(feature = "gpu")]
 mod render_offscreen;
 mod run_player;
 mod send_stream;
@@ -26,6 +28,8 @@ pub use frame_source::{FrameSource, LiveSource, LiveStats, Received};
 #[cfg(feature = "audio")]
 pub use play_sound::{SoundError, SoundOut};
 pub use read_wav::{WavError, WavInfo, read_wav_info, read_wav_samples};
+#[cfg(feature = "gpu")]
+pub use render_batch::{BatchJob, BatchReport, render_batch};
 #[cfg(feature = "gpu")]
 pub use render_offscreen::{OffscreenRenderer, RenderSettings, Sound, render_video};
 pub use run_player::{Due, Next, Player, PlayerError, PlayerReport, StopReason, run_player};
