@@ -21,6 +21,8 @@ pub mod geometry;
 pub mod gpu;
 pub mod head;
 pub mod io_atomic;
+#[cfg(feature = "auto-points")]
+pub mod landmarks;
 pub mod mpeg4;
 pub mod player;
 pub mod progress;

@@ -607,12 +607,9 @@ pub fn song_with_nose_bottom_as(tables: faplay::fat::FdpTables) -> Result<Rig, s
     Ok(rig)
 }
 
-/// Runs the fidelity cases and the speed cases.
-pub fn run_clone_bench(options: &CloneBenchOptions) -> Result<CloneBenchReport, super::BenchError> {
-    let detail = CloneOptions {
-        support: options.support,
-        ..CloneOptions::default()
-    };
+/// The ground-truth cases (a) Song warped, (b) Surrey identities, (c) ICT warped, as
+/// `options.quick` selects them.
+pub fn fidelity_cases(options: &CloneBenchOptions) -> Result<Vec<FidelityCase>, super::BenchError> {
     let mut cases = Vec::new();
     let song = song_with_nose_bottom()?;
     let song_faps = skin_faps(&song);
@@ -632,11 +629,11 @@ pub fn run_clone_bench(options: &CloneBenchOptions) -> Result<CloneBenchReport, 
             &|rig, fap| value_moving(rig, fap, 0.03),
             false,
         );
-        cases.push(run_case(&case, options.support, detail));
+        cases.push(case);
     }
     for (k, coefficients) in sfm_identities(options.quick).iter().enumerate() {
         let case = sfm_case(k + 1, coefficients)?;
-        cases.push(run_case(&case, options.support, detail));
+        cases.push(case);
     }
     let ict_source = ict_with_shapes()?;
     let ict_faps = skin_faps(&ict_source);
@@ -650,8 +647,21 @@ pub fn run_clone_bench(options: &CloneBenchOptions) -> Result<CloneBenchReport, 
         &|_, fap| ict_amplitude(fap),
         true,
     );
-    cases.push(run_case(&case, options.support, detail));
-    drop(case);
+    cases.push(case);
+    Ok(cases)
+}
+
+/// Runs the fidelity cases and the speed cases.
+pub fn run_clone_bench(options: &CloneBenchOptions) -> Result<CloneBenchReport, super::BenchError> {
+    let detail = CloneOptions {
+        support: options.support,
+        ..CloneOptions::default()
+    };
+    let mut cases = Vec::new();
+    let song = song_with_nose_bottom()?;
+    for case in fidelity_cases(options)? {
+        cases.push(run_case(&case, options.support, detail));
+    }
     let ict = ict_target()?;
     let tears = run_tear_cases(options, &song, &ict, detail)?;
     let mut speed = Vec::new();

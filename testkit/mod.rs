@@ -5,6 +5,8 @@
 //! `#[path = "../testkit/mod.rs"] mod testkit;`.
 #![allow(dead_code, unused_imports)]
 mod bench_clone;
+#[cfg(feature = "auto-points")]
+mod bench_fp;
 mod bench_player;
 mod bench_socket;
 mod bench_talk;
@@ -18,8 +20,13 @@ mod warp_head;
 
 pub use bench_clone::{
     CaseReport, CloneBenchOptions, CloneBenchReport, ComboScore, FapScore, FidelityCase, SpeedRow,
-    Truth, combinations, run_case, run_clone_bench, score_case, skin_faps, song_with_nose_bottom,
-    source_motion, time_clone, value_moving, warped_case,
+    Truth, combinations, fidelity_cases, run_case, run_clone_bench, score_case, skin_faps,
+    song_with_nose_bottom, source_motion, time_clone, value_moving, warped_case,
+};
+#[cfg(feature = "auto-points")]
+pub use bench_fp::{
+    CloneFpRow, FpBenchReport, FpCase, FpCaseReport, GROUPS, clone_with_auto_points, fp_cases,
+    group_of, run_fp_bench, run_fp_case, stylise,
 };
 pub use bench_player::{
     BenchError, BenchOptions, MIN_RENDER_FRAMES, RENDER_BUDGET, WARMUP_FRAMES, run_bench,

@@ -40,6 +40,17 @@ pub enum Suite {
         #[arg(long, value_name = "WxH", default_value = "512x512", value_parser = parse_value::size)]
         size: parse_value::Size,
     },
+    /// Automatic feature points against known ones (Song, ICT-FaceKit and its identities,
+    /// Surrey identities, stylised warps), and cloning with them against authored points.
+    Fp {
+        /// Song, the ICT neutral and one stylised head; one cloning case.
+        #[arg(long)]
+        quick: bool,
+        /// Data folder holding `ict-facekit/identities/identity00{1..6}.obj` (e.g.
+        /// ../shared/data); without it those cases are left out.
+        #[arg(long, value_name = "DIR")]
+        data: Option<std::path::PathBuf>,
+    },
     /// Only the socket under load: 100 clients of mixed manners on loopback; exits 6 when a
     /// requirement fails.
     SocketLoad {
@@ -89,6 +100,12 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
             duration: seconds,
             ..Default::default()
         }),
+        Suite::Fp { quick, data } => {
+            let report = testkit::run_fp_bench(data.as_deref(), quick)
+                .map_err(|e| CliError::failed(BenchError::Options(e)))?;
+            println!("{report}");
+            Ok(())
+        }
     }
 }
 

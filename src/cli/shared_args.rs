@@ -80,6 +80,7 @@ impl HeadArgs {
                 },
             },
             neutral_without_points: false,
+            auto_points: auto_points_cache(),
         }
     }
 
@@ -202,4 +203,19 @@ impl StreamArgs {
 pub enum Masked {
     Hold,
     Zero,
+}
+
+/// Where automatically placed feature points are cached: `$FAPLAY_CACHE`, else
+/// `$XDG_CACHE_HOME/faplay`, else `~/.cache/faplay`, each + `/feature-points`; `None` (no
+/// automatic placement) when none of them is set.
+pub fn auto_points_cache() -> Option<PathBuf> {
+    let var = |k: &str| {
+        std::env::var_os(k)
+            .filter(|v| !v.is_empty())
+            .map(PathBuf::from)
+    };
+    let base = var("FAPLAY_CACHE")
+        .or_else(|| var("XDG_CACHE_HOME").map(|d| d.join("faplay")))
+        .or_else(|| var("HOME").map(|d| d.join(".cache/faplay")))?;
+    Some(base.join("feature-points"))
 }

@@ -3,7 +3,9 @@
 //! JSON form (positions in the head frame, vertex indices 0-based into that mesh's positions):
 //! `{"feature_points": {"2.1": [x, y, z], "8.3": {"mesh": "name", "vertex": 123},
 //!   "9.3": {"mesh": "name", "position": [x, y, z]},
-//!   "3.5": {"mesh": "name", "triangle": 7, "barycentric": [0.2, 0.3, 0.5]}}}`. A position is
+//!   "3.5": {"mesh": "name", "triangle": 7, "barycentric": [0.2, 0.3, 0.5]}}}`. Automatic
+//! placement adds `"method"` and `"confidence"` (0 to 1) to each point and a top-level
+//! `"not_placed": ["10.1", …]`; they are checked and otherwise informational. A position is
 //! snapped to the nearest surface point of the head, or of `mesh` when given; `mesh` may be left
 //! out when the head has one mesh. A triangle (0-based) with barycentric weights is a surface
 //! point as it is: it follows the mesh, so one file serves every shape of a fixed topology
@@ -152,9 +154,12 @@ pub fn feature_points_from_json(
     let obj = root
         .as_object()
         .ok_or_else(|| json_err("expected a JSON object".into()))?;
-    if let Some(k) = obj.keys().find(|k| *k != "feature_points") {
+    if let Some(k) = obj
+        .keys()
+        .find(|k| !["feature_points", "not_placed"].contains(&k.as_str()))
+    {
         return Err(json_err(format!(
-            "unknown key {k:?} (expected only \"feature_points\")"
+            "unknown key {k:?} (expected \"feature_points\" and, from automatic placement, \"not_placed\")"
         )));
     }
     let map = obj
@@ -223,13 +228,31 @@ fn locate_json_point(
     let obj = value
         .as_object()
         .ok_or("expected [x, y, z] or {\"mesh\": ..., \"vertex\": ...}")?;
-    if let Some(k) = obj
-        .keys()
-        .find(|k| !["mesh", "vertex", "position", "triangle", "barycentric"].contains(&k.as_str()))
-    {
+    if let Some(k) = obj.keys().find(|k| {
+        ![
+            "mesh",
+            "vertex",
+            "position",
+            "triangle",
+            "barycentric",
+            "method",
+            "confidence",
+        ]
+        .contains(&k.as_str())
+    }) {
         return Err(format!(
-            "unknown key {k:?} (expected \"mesh\", \"vertex\", \"position\" or \"triangle\" + \"barycentric\")"
+            "unknown key {k:?} (expected \"mesh\", \"vertex\", \"position\" or \"triangle\" + \"barycentric\", and \"method\", \"confidence\")"
         ));
+    }
+    // How a point was placed, written by automatic placement: informational, but checked.
+    if obj.get("method").is_some_and(|m| !m.is_string()) {
+        return Err("\"method\" must be a string".into());
+    }
+    if obj
+        .get("confidence")
+        .is_some_and(|c| !c.as_f64().is_some_and(|c| (0.0..=1.0).contains(&c)))
+    {
+        return Err("\"confidence\" must be a number in [0, 1]".into());
     }
     let mesh = match obj.get("mesh") {
         Some(m) => {
@@ -525,6 +548,10 @@ mod tests {
                 "three finite numbers",
             ),
             (r#"{"points": {}}"#, "unknown key \"points\""),
+            (
+                r#"{"feature_points": {"2.1": {"mesh": "skin", "vertex": 1, "confidence": 2}}}"#,
+                "\"confidence\" must be a number in [0, 1]",
+            ),
             (
                 r#"{"feature_points": {"2.1": {"mesh": "skin", "triangle": 2, "barycentric": [1, 0, 0]}}}"#,
                 "triangle 2 is out of range",

@@ -10,6 +10,7 @@ mod load_obj;
 mod load_vrml;
 mod mesh;
 mod surface_point;
+mod write_feature_points;
 mod write_obj;
 
 pub use check_mesh::{MAX_COORDINATE, MeshStats};
@@ -30,4 +31,5 @@ pub use load_obj::{ALPHA_MAPPED_LAYERS, load_obj_str};
 pub use load_vrml::load_vrml_str;
 pub use mesh::{Head, Image, Material, MaterialRange, Mesh, Texture};
 pub use surface_point::{SurfacePoint, barycentric};
+pub use write_feature_points::{SidecarPoint, feature_points_json};
 pub use write_obj::write_obj;

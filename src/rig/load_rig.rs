@@ -65,6 +65,10 @@ pub struct RigRequest {
     /// A head with no feature points (and no `--fat`) loads with no FATs, neutral, and a
     /// warning saying how to add points, instead of an error: it can still be looked at.
     pub neutral_without_points: bool,
+    /// A head with no feature points gets them placed automatically (feature `auto-points`),
+    /// cached in this folder by the head file's content; `None`, or a build without the
+    /// feature: no automatic placement.
+    pub auto_points: Option<PathBuf>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -83,6 +87,12 @@ pub enum RigError {
     NoFeaturePoints { head: String, sidecar: String },
     #[error("{head}: {source}")]
     Fapu { head: String, source: FapuError },
+    #[cfg(feature = "auto-points")]
+    #[error("{head}: no feature points given, and placing them automatically failed: {error}")]
+    AutoPoints {
+        head: String,
+        error: super::auto_points::AutoPointsError,
+    },
     #[error("{head}: a clone source must carry FATs (an Xface FDP or --fat); this one has none")]
     NoSourceFat { head: String },
     #[error("{head}: cloning FATs from {from}: {error}")]
@@ -99,6 +109,8 @@ impl crate::exit::ExitCode for RigError {
     fn exit_code(&self) -> i32 {
         match self {
             RigError::Clone { error, .. } => crate::exit::ExitCode::exit_code(error),
+            #[cfg(feature = "auto-points")]
+            RigError::AutoPoints { error, .. } => crate::exit::ExitCode::exit_code(error),
             RigError::Head(_)
             | RigError::FeaturePoints(_)
             | RigError::Fdp(_)
@@ -165,6 +177,30 @@ pub fn load_rig(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig
         (None, None, Some(json)) => {
             let source = format!("{} (mesh.extras.featurePoints)", head_path.display());
             head::feature_points_from_json(&json.to_string(), &source, &head)?
+        }
+        #[cfg(feature = "auto-points")]
+        (None, None, None) if request.auto_points.is_some() => {
+            let cache = request.auto_points.as_deref().expect("matched Some");
+            match super::auto_points::cached_auto_points(head_path, &head, cache) {
+                Ok(auto) => {
+                    warnings.extend(auto.messages);
+                    auto.loaded
+                }
+                Err(error) => {
+                    let failed = RigError::AutoPoints {
+                        head: head_path.display().to_string(),
+                        error,
+                    };
+                    if !request.neutral_without_points {
+                        return Err(failed);
+                    }
+                    warnings.push(format!(
+                        "{failed}; give --fp FILE or put them in {}; shown neutral, FAPs move nothing",
+                        sidecar.display()
+                    ));
+                    return neutral(head, request, warnings);
+                }
+            }
         }
         (None, None, None) => {
             let missing = RigError::NoFeaturePoints {
@@ -273,6 +309,7 @@ pub fn load_source(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<
                 variant: request.variant,
                 clone: request.clone,
                 neutral_without_points: false,
+                auto_points: None,
             },
             progress,
         )

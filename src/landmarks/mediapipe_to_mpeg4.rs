@@ -1,0 +1,110 @@
+//! Which MediaPipe Face Mesh landmarks make each MPEG-4 feature point.
+//!
+//! Indices are the MediaPipe canonical face mesh's (google-ai-edge/mediapipe
+//! `mediapipe/modules/face_geometry/data/canonical_face_model_uv_visualization.png` and
+//! `mediapipe/python/solutions/face_mesh_connections.py`: FACEMESH_LIPS, FACEMESH_LEFT_EYE,
+//! FACEMESH_RIGHT_EYE, FACEMESH_LEFT_EYEBROW, FACEMESH_RIGHT_EYEBROW, FACEMESH_FACE_OVAL).
+//! MediaPipe's "left" is the subject's left, as MPEG-4's is (ISO/IEC 14496-2 Annex C,
+//! `assets/mpeg4/feature_points.csv`). A point made of several landmarks is their mean in the
+//! picture, cast onto the head as one ray.
+
+/// How a point is found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Source {
+    /// The mean of these landmarks, cast onto the head.
+    Landmarks(&'static [usize]),
+    /// A pupil: the mean of one eye's contour, cast between the lids onto the eyeball.
+    Pupil(&'static [usize]),
+}
+
+/// The right eye's 16-landmark contour (subject's right; FACEMESH_RIGHT_EYE).
+const RIGHT_EYE: &[usize] = &[
+    33, 7, 163, 144, 145, 153, 154, 155, 133, 173, 157, 158, 159, 160, 161, 246,
+];
+/// The left eye's contour (FACEMESH_LEFT_EYE).
+const LEFT_EYE: &[usize] = &[
+    263, 249, 390, 373, 374, 380, 381, 382, 362, 398, 384, 385, 386, 387, 388, 466,
+];
+
+/// MPEG-4 label → landmarks. Points not listed (cheeks 5.x, ears 10.x, hair line and skull
+/// 11.x, tongue 6.x, teeth 9.8-9.11, nose bone 9.4-9.7 and 9.12-9.14, spine 7.1, outer lids
+/// 3.9/3.10/3.13/3.14) have no landmark that marks them and are reported as not placed.
+pub const TABLE: &[(&str, Source)] = {
+    use Source::*;
+    &[
+        // Chin and jaw (FACEMESH_FACE_OVAL). 152 is the lowest point of the oval; the chin
+        // corners and jaw corners sit 4 and 7 of the oval's 10 steps from the chin to the
+        // ear (152 → 234 on the right, 152 → 454 on the left), where the 17-point iBUG jaw
+        // puts its 11 / 5 and 14 / 2.
+        ("2.1", Landmarks(&[152])),
+        ("2.10", Landmarks(&[199])),
+        ("2.11", Landmarks(&[379])),
+        ("2.12", Landmarks(&[150])),
+        ("2.13", Landmarks(&[288])),
+        ("2.14", Landmarks(&[58])),
+        // Inner lip contour (FACEMESH_LIPS, inner rings 78 … 308).
+        ("2.2", Landmarks(&[13])),
+        ("2.3", Landmarks(&[14])),
+        ("2.4", Landmarks(&[308])),
+        ("2.5", Landmarks(&[78])),
+        ("2.6", Landmarks(&[311])),
+        ("2.7", Landmarks(&[81])),
+        ("2.8", Landmarks(&[402])),
+        ("2.9", Landmarks(&[178])),
+        // Eyelids and corners: upper lid centres 386 / 159, lower 374 / 145; corners
+        // 263 / 362 (left outer / inner), 133 / 33 (right inner / outer).
+        ("3.1", Landmarks(&[386])),
+        ("3.2", Landmarks(&[159])),
+        ("3.3", Landmarks(&[374])),
+        ("3.4", Landmarks(&[145])),
+        ("3.5", Pupil(LEFT_EYE)),
+        ("3.6", Pupil(RIGHT_EYE)),
+        ("3.7", Landmarks(&[263])),
+        ("3.8", Landmarks(&[133])),
+        ("3.11", Landmarks(&[362])),
+        ("3.12", Landmarks(&[33])),
+        // Brows: the mean of the upper and the lower brow line at the inner end, the top and
+        // the outer end (FACEMESH_*_EYEBROW: upper 70 63 105 66 107, lower 46 53 52 65 55;
+        // left upper 300 293 334 296 336, lower 276 283 282 295 285).
+        ("4.1", Landmarks(&[336, 285])),
+        ("4.2", Landmarks(&[107, 55])),
+        ("4.3", Landmarks(&[334, 282])),
+        ("4.4", Landmarks(&[105, 52])),
+        ("4.5", Landmarks(&[300, 276])),
+        ("4.6", Landmarks(&[70, 46])),
+        // Outer lip contour: 0 top, 17 bottom, corners 291 / 61, Cupid's bow peaks 267 / 37,
+        // the upper midpoints 269 / 39 and the lower 405 / 181 (outer rings 61 … 291).
+        ("8.1", Landmarks(&[0])),
+        ("8.2", Landmarks(&[17])),
+        ("8.3", Landmarks(&[291])),
+        ("8.4", Landmarks(&[61])),
+        ("8.5", Landmarks(&[269])),
+        ("8.6", Landmarks(&[39])),
+        ("8.7", Landmarks(&[405])),
+        ("8.8", Landmarks(&[181])),
+        ("8.9", Landmarks(&[37])),
+        ("8.10", Landmarks(&[267])),
+        // Nose: tip 1, subnasale 2, nostril borders at the alar base 327 / 98.
+        ("9.1", Landmarks(&[327])),
+        ("9.2", Landmarks(&[98])),
+        ("9.3", Landmarks(&[1])),
+        ("9.15", Landmarks(&[2])),
+    ]
+};
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::head::Label;
+
+    #[test]
+    fn every_row_is_an_mpeg4_point_once_with_landmarks_in_range() {
+        let mut seen = std::collections::BTreeSet::new();
+        for (label, source) in TABLE {
+            let l = Label::parse(label).unwrap_or_else(|| panic!("{label}"));
+            assert!(seen.insert(l), "{label} twice");
+            let (Source::Landmarks(ix) | Source::Pupil(ix)) = source;
+            assert!(!ix.is_empty() && ix.iter().all(|&i| i < 468), "{label}");
+        }
+    }
+}

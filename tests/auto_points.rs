@@ -1,0 +1,251 @@
+//! Feature points placed automatically: the real MediaPipe models on small ray-cast renders
+//! of heads whose points are known, the CLI's `fp --auto`, placement at load time with its
+//! cache, and a head with no face.
+#![cfg(feature = "auto-points")]
+
+mod common;
+
+use common::{repo, scratch};
+use faplay::head::{FeaturePoints, Head, Mesh, feature_points_from_json, load_head};
+use faplay::landmarks::{FaceModels, PlaceError};
+use faplay::rig::auto_feature_points;
+use glam::{Mat3, Vec3};
+use std::path::Path;
+use std::sync::OnceLock;
+
+fn models() -> &'static FaceModels {
+    static MODELS: OnceLock<FaceModels> = OnceLock::new();
+    MODELS.get_or_init(|| FaceModels::load().expect("the bundled models load"))
+}
+
+fn ict() -> (Head, FeaturePoints) {
+    let path = repo("assets/ict-facekit/generic_neutral_mesh.obj");
+    let head = load_head(&path).unwrap().head;
+    let text = std::fs::read_to_string(repo("assets/ict-facekit/generic_neutral_mesh.obj.fp.json"))
+        .unwrap();
+    let truth = feature_points_from_json(&text, "ict", &head)
+        .unwrap()
+        .points;
+    (head, truth)
+}
+
+/// Errors of every placed point that the truth has, in % of the truth's ES0.
+fn errors(head: &Head, placed: &FeaturePoints, truth: &FeaturePoints) -> Vec<(String, f32)> {
+    let es0 = truth
+        .position("3.5", head)
+        .unwrap()
+        .distance(truth.position("3.6", head).unwrap());
+    placed
+        .points
+        .iter()
+        .filter_map(|(l, sp)| {
+            let t = truth.points.get(l)?;
+            let d = sp.position(head).distance(t.position(head));
+            Some((l.to_string(), 100.0 * d / es0))
+        })
+        .collect()
+}
+
+fn median(mut v: Vec<f32>) -> f32 {
+    v.sort_by(f32::total_cmp);
+    v[v.len() / 2]
+}
+
+#[test]
+fn ict_points_land_near_the_hand_checked_ones() {
+    let (head, truth) = ict();
+    let auto = auto_feature_points(&head, models()).unwrap();
+    let e = errors(&head, &auto.loaded.points, &truth);
+    assert!(
+        e.len() >= 35,
+        "{} of the truth's points placed: {e:?}",
+        e.len()
+    );
+    // NOTE: the goal is a 4 % median and 20 % at most; the test bounds are looser so
+    // that it catches a broken stage (a swapped side, a wrong table row, a lost view), not
+    // the benchmark's last percent.
+    let m = median(e.iter().map(|x| x.1).collect());
+    assert!(m < 8.0, "median {m:.1} % ES0: {e:?}");
+    let worst = e.iter().max_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+    assert!(worst.1 < 35.0, "{worst:?} of {e:?}");
+    assert!(auto.not_placed.iter().any(|l| l.to_string() == "11.4"));
+}
+
+/// A head turned to face +x with +z up: found by probing, and the points come back in the
+/// file's own (turned) coordinates.
+#[test]
+fn a_turned_head_is_found_and_its_points_stay_in_its_own_frame() {
+    let (mut head, truth) = ict();
+    // Face +z → +x, up +y → +z.
+    let turn = Mat3::from_cols(Vec3::Y, Vec3::Z, Vec3::X);
+    assert_eq!(turn * Vec3::Z, Vec3::X);
+    assert_eq!(turn * Vec3::Y, Vec3::Z);
+    for m in &mut head.meshes {
+        for p in &mut m.positions {
+            *p = turn * *p;
+        }
+    }
+    let auto = auto_feature_points(&head, models()).unwrap();
+    let e = errors(&head, &auto.loaded.points, &truth);
+    let m = median(e.iter().map(|x| x.1).collect());
+    assert!(m < 8.0, "median {m:.1} % ES0: {e:?}");
+}
+
+#[test]
+fn a_sphere_has_no_face() {
+    let sphere = sphere(1.0, 24);
+    match auto_feature_points(&sphere, models()) {
+        Err(PlaceError::NoFace { .. }) => {}
+        other => panic!("{:?}", other.map(|a| a.loaded.points.points.len())),
+    }
+}
+
+fn sphere(r: f32, n: usize) -> Head {
+    let mut positions = Vec::new();
+    let mut triangles = Vec::new();
+    for i in 0..=n {
+        let th = std::f32::consts::PI * i as f32 / n as f32;
+        for j in 0..2 * n {
+            let ph = std::f32::consts::PI * j as f32 / n as f32;
+            positions.push(r * Vec3::new(th.sin() * ph.cos(), th.cos(), th.sin() * ph.sin()));
+        }
+    }
+    let w = 2 * n as u32;
+    for i in 0..n as u32 {
+        for j in 0..w {
+            let (a, b) = (i * w + j, i * w + (j + 1) % w);
+            let (c, d) = (a + w, b + w);
+            triangles.push([a, c, b]);
+            triangles.push([b, c, d]);
+        }
+    }
+    Head {
+        source: "sphere".into(),
+        meshes: vec![Mesh::new("sphere", positions, triangles)],
+    }
+}
+
+fn write_sphere_obj(path: &Path) {
+    let s = sphere(1.0, 16);
+    let mut text = String::new();
+    for p in &s.meshes[0].positions {
+        text += &format!("v {} {} {}\n", p.x, p.y, p.z);
+    }
+    for t in &s.meshes[0].triangles {
+        text += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+fn faplay_with_cache(cache: &Path, args: &[&str]) -> (i32, String, String) {
+    let out = common::faplay()
+        .env("FAPLAY_CACHE", cache)
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn fp_auto_writes_a_sidecar_the_reader_reads_and_keeps_a_users_file() {
+    let dir = scratch("fp-auto");
+    let head = dir.join("ict.obj");
+    std::fs::copy(repo("assets/ict-facekit/generic_neutral_mesh.obj"), &head).unwrap();
+    let h = head.to_str().unwrap();
+    let cache = dir.join("cache");
+    let (code, out, err) = faplay_with_cache(&cache, &["fp", h, "--auto"]);
+    assert_eq!(code, 0, "{err}");
+    let sidecar = dir.join("ict.obj.fp.json");
+    assert!(out.contains("feature points placed"), "{out}");
+    let text = std::fs::read_to_string(&sidecar).unwrap();
+    assert!(
+        text.contains("\"method\"") && text.contains("\"confidence\""),
+        "{text}"
+    );
+    let loaded = load_head(&head).unwrap().head;
+    let back = feature_points_from_json(&text, "sidecar", &loaded).unwrap();
+    assert!(back.points.points.len() >= 35);
+    // Never over a file the user has: again without --force is refused, the file unchanged.
+    let (code, _, err) = faplay_with_cache(&cache, &["fp", h, "--auto"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("exists"), "{err}");
+    assert_eq!(std::fs::read_to_string(&sidecar).unwrap(), text);
+    // Without --auto this build has no editor to offer.
+    let (code, _, err) = faplay_with_cache(&cache, &["fp", h]);
+    assert_eq!(code, 2, "{err}");
+}
+
+#[test]
+fn no_face_found_exits_3_and_render_of_a_faceless_head_stays_neutral() {
+    let dir = scratch("fp-sphere");
+    let head = dir.join("ball.obj");
+    write_sphere_obj(&head);
+    let h = head.to_str().unwrap();
+    let cache = dir.join("cache");
+    let (code, _, err) = faplay_with_cache(&cache, &["fp", h, "--auto"]);
+    assert_eq!(code, 3, "{err}");
+    assert!(err.contains("no face found"), "{err}");
+    let o = dir.join("o.obj");
+    let (code, _, err) =
+        faplay_with_cache(&cache, &["pose", "--head", h, "-o", o.to_str().unwrap()]);
+    assert_eq!(code, 3, "{err}");
+    assert!(err.contains("no face found"), "{err}");
+}
+
+/// The "done when": a head file that comes with nothing else renders a stream, the
+/// points are placed once, said so on stderr, cached by content, and read back next time;
+/// nothing is written beside the head.
+#[test]
+fn render_places_points_on_a_bare_head_once_and_reads_them_back() {
+    let dir = scratch("render-auto");
+    let song = faplay::rig::song(Default::default()).unwrap().head;
+    // Song widened 1.1× and written as OBJ: no sidecar, no FDP.
+    let head = dir.join("song-warped.obj");
+    let warped: Vec<Vec<Vec3>> = song
+        .meshes
+        .iter()
+        .map(|m| {
+            m.head_positions()
+                .iter()
+                .map(|p| Vec3::new(1.1 * p.x, p.y, p.z))
+                .collect()
+        })
+        .collect();
+    let mut f = std::fs::File::create(&head).unwrap();
+    faplay::head::write_obj(&mut f, &song, &warped).unwrap();
+    drop(f);
+    let frames = dir.join("frames");
+    let cache = dir.join("cache");
+    let args = [
+        "render",
+        repo("fap_streams/xface/joy.fap").to_str().unwrap(),
+        "--head",
+        head.to_str().unwrap(),
+        "-o",
+        frames.to_str().unwrap(),
+        "--size",
+        "32x32",
+        "--frames",
+        "2",
+    ]
+    .map(String::from);
+    let args: Vec<&str> = args.iter().map(|s| s.as_str()).collect();
+    let (code, _, err) = faplay_with_cache(&cache, &args);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("placed") && err.contains("automatically"),
+        "{err}"
+    );
+    assert!(frames.join("000001.png").exists());
+    let cached: Vec<_> = std::fs::read_dir(&cache).unwrap().collect();
+    assert_eq!(cached.len(), 1, "{cached:?}");
+    assert!(!dir.join("song-warped.obj.fp.json").exists());
+    std::fs::remove_dir_all(&frames).unwrap();
+    let (code, _, err) = faplay_with_cache(&cache, &args);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("placed automatically before"), "{err}");
+}
