@@ -6,6 +6,8 @@
 #![allow(dead_code, unused_imports)]
 mod bench_clone;
 mod bench_passes;
+#[cfg(feature = "auto-points")]
+mod bench_fp;
 mod bench_player;
 mod bench_socket;
 mod bench_talk;
@@ -19,8 +21,13 @@ mod warp_head;
 
 pub use bench_clone::{
     CaseReport, CloneBenchOptions, CloneBenchReport, ComboScore, FapScore, FidelityCase, SpeedRow,
-    Truth, combinations, run_case, run_clone_bench, run_source_comparison, score_case, skin_faps,
+    Truth, combinations, fidelity_cases, run_case, run_clone_bench, run_source_comparison, score_case, skin_faps,
     song_with_nose_bottom, source_motion, time_clone, value_moving, warped_case,
+};
+#[cfg(feature = "auto-points")]
+pub use bench_fp::{
+    CloneFpRow, FpBenchReport, FpCase, FpCaseReport, GROUPS, clone_with_auto_points, fp_cases,
+    group_of, run_fp_bench, run_fp_case, stylise,
 };
 pub use bench_passes::{PassTimes, measure_passes};
 pub use bench_player::{
