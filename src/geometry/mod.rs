@@ -1,7 +1,8 @@
-//! General mesh geometry: fitting, connectivity, curvature, normals, surface distances, parallel maps.
+//! General mesh geometry: fitting (spheres, non-rigid ICP), connectivity, curvature, normals, surface distances, parallel maps.
 mod connected_components;
 mod edge_paths;
 mod fast_marching;
+mod fit_nonrigid_icp;
 mod fit_sphere;
 mod par_map;
 mod tear_metrics;
@@ -11,6 +12,9 @@ mod vertex_normals;
 pub use connected_components::connected_components;
 pub use edge_paths::EdgeGraph;
 pub use fast_marching::FastMarching;
+pub use fit_nonrigid_icp::{
+    LandmarkPair, NicpError, NicpFit, NicpOptions, NicpStage, fit_nonrigid_icp,
+};
 pub use fit_sphere::fit_sphere;
 pub use par_map::par_map;
 pub use tear_metrics::{
