@@ -27,6 +27,11 @@ pub enum CloneError {
         which: &'static str,
         source: RbfError,
     },
+    #[error("fitting {which}: {source}")]
+    Fit {
+        which: &'static str,
+        source: crate::geometry::NicpError,
+    },
     #[error("the {which} head's skin has no triangles")]
     NoSkin { which: &'static str },
 }

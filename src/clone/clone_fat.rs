@@ -117,7 +117,16 @@ pub fn clone_fat(
     )?;
     report.warnings.extend(w_f.into_iter().chain(w_g));
     lap(&mut report);
-    let (parts, w) = correspond(source, source_skin, target, tfp, target_skin, &pairs, &f)?;
+    let (parts, w) = correspond(
+        source,
+        source_skin,
+        target,
+        tfp,
+        target_skin,
+        &pairs,
+        &f,
+        options.fit_surface,
+    )?;
     report.warnings.extend(w);
     lap(&mut report);
     let meshes = parts

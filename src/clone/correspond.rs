@@ -4,6 +4,7 @@
 
 use super::CloneSource;
 use super::clone_error::CloneError;
+use super::correspond_by_fit::{fit_source_to_target, through_fit};
 use super::feature_pairs::Pair;
 use super::fit_mapping::Mapping;
 use super::match_pieces::{PieceMatch, match_pieces};
@@ -62,19 +63,27 @@ struct SourceFinders {
     lower: Option<ClosestPoint>,
 }
 
+/// The source skin's triangles on pieces that carry feature points: the face.
+fn face_triangles(mesh: &Mesh, pairs: &[Pair], side: fn(&Pair) -> SurfacePoint) -> Vec<u32> {
+    let (component, carries) = carrying_pieces(mesh, pairs, side);
+    (0..mesh.triangles.len() as u32)
+        .filter(|&t| carries[component[mesh.triangles[t as usize][0] as usize] as usize])
+        .collect()
+}
+
+/// The finders over `shape`, the source head or its copy fitted onto the target (same
+/// topology, so what they find are source surface points); lip sides from the source itself.
 fn source_finders(
     source: &CloneSource<'_>,
+    shape: &Head,
     source_skin: usize,
     pairs: &[Pair],
     lips: Option<Slit>,
 ) -> Result<SourceFinders, CloneError> {
     let no_skin = CloneError::NoSkin { which: "source" };
-    let mesh = &source.head.meshes[source_skin];
-    let skin = ClosestPoint::new(source_skin, mesh).ok_or(no_skin)?;
-    let (component, carries) = carrying_pieces(mesh, pairs, |p| p.source);
-    let face: Vec<u32> = (0..mesh.triangles.len() as u32)
-        .filter(|&t| carries[component[mesh.triangles[t as usize][0] as usize] as usize])
-        .collect();
+    let skin = ClosestPoint::new(source_skin, &source.head.meshes[source_skin]).ok_or(no_skin)?;
+    let mesh = &shape.meshes[source_skin];
+    let face = face_triangles(mesh, pairs, |p| p.source);
     let face_finder = ClosestPoint::over(source_skin, mesh, face.clone())
         .ok_or(CloneError::NoSkin { which: "source" })?;
     let Some(lips) = lips else {
@@ -117,6 +126,7 @@ fn correspond_skin(
     target_skin: usize,
     (component, carries): (&[u32], &[bool]),
     f: &Mapping,
+    fitted: bool,
     finders: &SourceFinders,
     sides: Option<&[SlitSide]>,
 ) -> Correspondence {
@@ -127,7 +137,12 @@ fn correspond_skin(
         if !carries[component[v] as usize] {
             return None;
         }
-        let x = f.eval(target, &sp, Vec3::ZERO);
+        // With the source fitted onto the target, the finders search the fitted copy: the
+        // vertex itself is the query.
+        let x = match fitted {
+            true => sp.position(target),
+            false => f.eval(target, &sp, Vec3::ZERO),
+        };
         let by_side = match sides.map_or(SlitSide::Neither, |s| s[v]) {
             SlitSide::Upper => finders.upper.as_ref(),
             SlitSide::Lower => finders.lower.as_ref(),
@@ -190,6 +205,7 @@ pub(super) fn correspond(
     target_skin: usize,
     pairs: &[Pair],
     f: &Mapping,
+    fit_surface: bool,
 ) -> Result<(Vec<Correspondence>, Vec<String>), CloneError> {
     let mut warnings = Vec::new();
     // Around the mouth a vertex only looks on its own side of the lip line on the source
@@ -208,8 +224,21 @@ pub(super) fn correspond(
             (None, None)
         }
     };
-    let finders = source_finders(source, source_skin, pairs, lips)?;
     let tmesh = &target.meshes[target_skin];
+    let fitted = match fit_surface {
+        true => Some(fit_source_to_target(
+            source.head,
+            source_skin,
+            &face_triangles(&source.head.meshes[source_skin], pairs, |p| p.source),
+            target,
+            target_skin,
+            &face_triangles(tmesh, pairs, |p| p.target),
+            pairs,
+        )?),
+        false => None,
+    };
+    let shape = fitted.as_ref().unwrap_or(source.head);
+    let finders = source_finders(source, shape, source_skin, pairs, lips)?;
     // Only the connected pieces of the target skin that carry feature points take the face's
     // motion: in a one-mesh head (ICT-FaceKit) the eyeballs, teeth and gums are separate
     // pieces and must not take eyelid or lip motion.
@@ -219,6 +248,7 @@ pub(super) fn correspond(
         target_skin,
         (&component, &carries),
         f,
+        fitted.is_some(),
         &finders,
         sides.as_deref(),
     );
@@ -230,6 +260,9 @@ pub(super) fn correspond(
     let f_of = |m: usize, v: usize| -> Option<Vec3> {
         let mesh = &target.meshes[m];
         let p = mesh.head_from_mesh.transform_point3(mesh.positions[v]);
+        if let Some(fitted) = &fitted {
+            return through_fit(source.head, fitted, &finders.face, p);
+        }
         let (on, _) = t_closest.query(p)?;
         Some(f.eval(target, &on, p - on.position(target)))
     };
@@ -320,7 +353,7 @@ mod tests {
         let from: Vec<SurfacePoint> = pairs.iter().map(|p| p.target).collect();
         let to: Vec<Vec3> = pairs.iter().map(|p| p.s).collect();
         let (f, _) = fit_mapping("F", &CloneOptions::default(), &head, 0, &from, &to).unwrap();
-        let (parts, warnings) = correspond(&source, 0, &head, &fp, 0, &pairs, &f).unwrap();
+        let (parts, warnings) = correspond(&source, 0, &head, &fp, 0, &pairs, &f, false).unwrap();
         assert!(warnings.is_empty(), "{warnings:?}");
         assert_eq!(parts.len(), 1);
         let positions = head.meshes[0].head_positions();

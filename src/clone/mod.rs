@@ -4,6 +4,7 @@ mod clone_error;
 mod clone_fat;
 mod clone_tables;
 mod correspond;
+mod correspond_by_fit;
 mod feature_pairs;
 mod fit_mapping;
 mod match_pieces;

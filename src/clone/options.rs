@@ -40,6 +40,9 @@ pub struct CloneOptions {
     /// Smooth the cloned skin tables where they are rougher than the source's at the
     /// corresponding places (`smooth_jumps.rs`); off reproduces the paper's steps alone.
     pub smooth_jumps: bool,
+    /// Fit the source face onto the target's by non-rigid ICP and take each target vertex's
+    /// source point from the fit (`correspond_by_fit.rs`), instead of F then closest point.
+    pub fit_surface: bool,
 }
 
 /// The defaults are what `faplay bench clone` measured best: Wendland + Euclidean with support
@@ -54,6 +57,7 @@ impl Default for CloneOptions {
             support: 1.0,
             motion: Motion::Difference,
             smooth_jumps: true,
+            fit_surface: false,
         }
     }
 }
