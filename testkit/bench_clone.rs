@@ -5,6 +5,7 @@
 //! target should show for each FAP at a stated value (head frame, model units, #meshes × #V).
 //! The cloned FAT is posed by the CPU evaluator at the same value and compared vertex by vertex.
 
+use super::ict_identity_case::{IctIdentity, SplitMix, ict_identity, read_landmark_vertices};
 use super::warp_head::{Warp, WarpKind, warp_head};
 use faplay::clone::{
     CloneError, CloneOptions, Distance, Interpolator, Slit, SlitSide as Side, clone_fat,
@@ -15,6 +16,7 @@ use faplay::mpeg4::NUM_FAPS;
 use faplay::rig::Rig;
 use glam::Vec3;
 use std::fmt;
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 /// The true displacement of one FAP at `value` (FAP units).
@@ -145,6 +147,9 @@ pub struct FapScore {
     pub bleed: Option<f32>,
     /// The applied scale (cases with [`FidelityCase::best_scale`]).
     pub scale: Option<f32>,
+    /// Where the largest error is: the nearest feature point and the vertex's depth from it
+    /// (% of the diagonal, + in front).
+    pub worst_at: String,
 }
 
 /// One interpolator × distance on one case.
@@ -152,6 +157,8 @@ pub struct FapScore {
 pub struct ComboScore {
     pub interpolator: Interpolator,
     pub distance: Distance,
+    /// The correspondence came from fitting the source face onto the target.
+    pub fit_surface: bool,
     pub faps: Vec<FapScore>,
     pub seconds: f64,
     /// Cloning failed: why.
@@ -184,19 +191,21 @@ impl ComboScore {
             .filter_map(|f| f.bleed.map(|b| (f.fap, b)))
             .max_by(|a, b| a.1.total_cmp(&b.1))
     }
-    /// Meets the issue's goal: median relative error < 5 %, no vertex off by more than 2 % of
-    /// the diagonal, bleed < 1 %.
+    /// Meets the goal of issue 15: median relative error < 3 %, no vertex off by more than
+    /// 2 % of the diagonal, bleed < 1 %.
     pub fn meets_goal(&self) -> bool {
         self.failed.is_none()
-            && self.median_relative() < 0.05
+            && self.median_relative() < 0.03
             && self.max_pct() <= 2.0
             && self.max_bleed().is_none_or(|(_, b)| b < 0.01)
     }
 }
 
 /// Every combination the benchmark compares: the four RBFs with both distances, then the
-/// B-spline (a lattice in space: Euclidean only).
-pub fn combinations() -> Vec<(Interpolator, Distance)> {
+/// B-spline (a lattice in space: Euclidean only), all with the paper's correspondence (F,
+/// then closest point); then the correspondence from fitting the source face onto the target
+/// with the Euclidean Wendland, r³ and B-spline (F then matters only off the face).
+pub fn combinations() -> Vec<(Interpolator, Distance, bool)> {
     let mut v = Vec::new();
     for i in [
         Interpolator::Wu,
@@ -204,10 +213,17 @@ pub fn combinations() -> Vec<(Interpolator, Distance)> {
         Interpolator::Multiquadric,
         Interpolator::Cubic,
     ] {
-        v.push((i, Distance::Euclidean));
-        v.push((i, Distance::Surface));
+        v.push((i, Distance::Euclidean, false));
+        v.push((i, Distance::Surface, false));
     }
-    v.push((Interpolator::Bspline, Distance::Euclidean));
+    v.push((Interpolator::Bspline, Distance::Euclidean, false));
+    for i in [
+        Interpolator::Wendland,
+        Interpolator::Cubic,
+        Interpolator::Bspline,
+    ] {
+        v.push((i, Distance::Euclidean, true));
+    }
     v
 }
 
@@ -225,6 +241,7 @@ pub fn score_case(case: &FidelityCase, options: &CloneOptions) -> ComboScore {
     let mut score = ComboScore {
         interpolator: options.interpolator,
         distance: options.distance,
+        fit_surface: options.fit_surface,
         faps: Vec::new(),
         seconds,
         failed: None,
@@ -272,7 +289,8 @@ fn score_fat(case: &FidelityCase, fat: &Fat) -> Vec<FapScore> {
             let moving = 1e-4 * diagonal;
             let (mut err, mut true_sum, mut moved_err, mut moved, mut max) =
                 (0.0f64, 0.0f64, 0.0f64, 0usize, 0.0f32);
-            for (c, t) in pairs() {
+            let mut worst = 0;
+            for (i, (c, t)) in pairs().enumerate() {
                 let e = (s * *c - *t).length();
                 err += e as f64;
                 true_sum += t.length() as f64;
@@ -280,8 +298,17 @@ fn score_fat(case: &FidelityCase, fat: &Fat) -> Vec<FapScore> {
                     moved_err += e as f64;
                     moved += 1;
                 }
-                max = max.max(e);
+                if e > max {
+                    (max, worst) = (e, i);
+                }
             }
+            let worst_at = rest
+                .iter()
+                .flatten()
+                .nth(worst)
+                .map_or(String::new(), |&p| {
+                    near_point(&case.target_points, head, p, diagonal)
+                });
             let bleed = sides
                 .iter()
                 .filter_map(|side| bleed_of(side, &cloned[skin], &truth.displacement[skin], s))
@@ -297,9 +324,28 @@ fn score_fat(case: &FidelityCase, fat: &Fat) -> Vec<FapScore> {
                 max_pct: 100.0 * max / diagonal,
                 bleed,
                 scale,
+                worst_at,
             }
         })
         .collect()
+}
+
+/// "2.3, 1.2 behind": the feature point nearest `p` and `p`'s depth from it, % of `diagonal`.
+fn near_point(points: &FeaturePoints, head: &Head, p: Vec3, diagonal: f32) -> String {
+    points
+        .points
+        .iter()
+        .map(|(l, sp)| (l, sp.position(head)))
+        .min_by(|a, b| a.1.distance(p).total_cmp(&b.1.distance(p)))
+        .map_or(String::new(), |(l, q)| {
+            let dz = 100.0 * (p.z - q.z) / diagonal;
+            let d = 100.0 * p.distance(q) / diagonal;
+            format!(
+                "{l}: {d:.1} away, {:.1} {}",
+                dz.abs(),
+                if dz < 0.0 { "behind" } else { "in front" }
+            )
+        })
 }
 
 /// Error on the still side of one slit over the true motion of the moving side, for a FAP
@@ -347,20 +393,21 @@ pub struct CaseReport {
     pub target_vertices: usize,
     pub combos: Vec<ComboScore>,
     /// Per-FAP rows of this combination are printed.
-    pub detail: (Interpolator, Distance),
+    pub detail: (Interpolator, Distance, bool),
 }
 
 /// Runs every combination on a case.
 pub fn run_case(case: &FidelityCase, support: f32, detail: CloneOptions) -> CaseReport {
     let combos = combinations()
         .into_iter()
-        .map(|(interpolator, distance)| {
+        .map(|(interpolator, distance, fit_surface)| {
             score_case(
                 case,
                 &CloneOptions {
                     interpolator,
                     distance,
                     support,
+                    fit_surface,
                     ..detail
                 },
             )
@@ -373,7 +420,7 @@ pub fn run_case(case: &FidelityCase, support: f32, detail: CloneOptions) -> Case
         truth_name: case.truth_name.clone(),
         target_vertices: case.target.vertex_count(),
         combos,
-        detail: (detail.interpolator, detail.distance),
+        detail: (detail.interpolator, detail.distance, detail.fit_surface),
     }
 }
 
@@ -384,6 +431,13 @@ fn interp_name(i: Interpolator) -> &'static str {
         Interpolator::Multiquadric => "multiquadric",
         Interpolator::Cubic => "cubic",
         Interpolator::Bspline => "bspline",
+    }
+}
+
+fn correspondence_name(fit_surface: bool) -> &'static str {
+    match fit_surface {
+        true => "fit",
+        false => "F",
     }
 }
 
@@ -406,16 +460,17 @@ impl fmt::Display for CaseReport {
         writeln!(f, "truth:  {}", self.truth_name)?;
         super::bench_tears::table_head(
             f,
-            "| interpolator | distance | median rel. error | mean error (% diag) | max error (% diag) | worst bleed | clone time | goal |",
-            "|---|---|---:|---:|---:|---:|---:|---|",
+            "| interpolator | distance | correspondence | median rel. error | mean error (% diag) | max error (% diag) | worst bleed | clone time | goal |",
+            "|---|---|---|---:|---:|---:|---:|---:|---|",
         )?;
         for c in &self.combos {
             if let Some(why) = &c.failed {
                 writeln!(
                     f,
-                    "| {} | {} | failed: {why} | | | | {:.2} s | no |",
+                    "| {} | {} | {} | failed: {why} | | | | {:.2} s | no |",
                     interp_name(c.interpolator),
                     distance_name(c.distance),
+                    correspondence_name(c.fit_surface),
                     c.seconds
                 )?;
                 continue;
@@ -425,9 +480,10 @@ impl fmt::Display for CaseReport {
             });
             writeln!(
                 f,
-                "| {} | {} | {:.1} % | {:.3} | {:.2} | {bleed} | {:.2} s | {} |",
+                "| {} | {} | {} | {:.1} % | {:.3} | {:.2} | {bleed} | {:.2} s | {} |",
                 interp_name(c.interpolator),
                 distance_name(c.distance),
+                correspondence_name(c.fit_surface),
                 100.0 * c.median_relative(),
                 c.mean_pct(),
                 c.max_pct(),
@@ -435,33 +491,33 @@ impl fmt::Display for CaseReport {
                 if c.meets_goal() { "yes" } else { "no" }
             )?;
         }
-        if let Some(c) = self
-            .combos
-            .iter()
-            .find(|c| (c.interpolator, c.distance) == self.detail && c.failed.is_none())
-        {
+        if let Some(c) = self.combos.iter().find(|c| {
+            (c.interpolator, c.distance, c.fit_surface) == self.detail && c.failed.is_none()
+        }) {
             writeln!(f)?;
             writeln!(
                 f,
-                "Per FAP, {} + {}:",
+                "Per FAP, {} + {} + {}:",
                 interp_name(c.interpolator),
-                distance_name(c.distance)
+                distance_name(c.distance),
+                correspondence_name(c.fit_surface)
             )?;
             writeln!(f)?;
             writeln!(
                 f,
-                "| FAP | name | rel. error | mean (% diag) | max (% diag) | bleed | scale |"
+                "| FAP | name | rel. error | mean (% diag) | max (% diag) | worst vertex near (% diag) | bleed | scale |"
             )?;
-            writeln!(f, "|---:|---|---:|---:|---:|---:|---:|")?;
+            writeln!(f, "|---:|---|---:|---:|---:|---|---:|---:|")?;
             for s in &c.faps {
                 let name = faplay::mpeg4::fap(s.fap).map_or("?", |i| i.name);
                 writeln!(
                     f,
-                    "| {} | {name} | {:.1} % | {:.3} | {:.2} | {} | {} |",
+                    "| {} | {name} | {:.1} % | {:.3} | {:.2} | {} | {} | {} |",
                     s.fap,
                     100.0 * s.relative,
                     s.mean_pct,
                     s.max_pct,
+                    s.worst_at,
                     s.bleed
                         .map_or("—".into(), |b| format!("{:.2} %", 100.0 * b)),
                     s.scale.map_or("—".into(), |x| format!("{x:.3}"))
@@ -529,7 +585,7 @@ impl fmt::Display for SpeedRow {
 }
 
 /// What `faplay bench clone` runs.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct CloneBenchOptions {
     /// Fewer cases and combinations, no dense heads (smoke tests).
     pub quick: bool,
@@ -537,7 +593,21 @@ pub struct CloneBenchOptions {
     pub dense_min_vertices: usize,
     /// Support of Wu and Wendland (fraction of the feature-point extent).
     pub support: f32,
+    /// The shared data folder (`data/ict-facekit/…`); cases that need it are skipped with a
+    /// note when it lacks them.
+    pub shared: PathBuf,
+    /// Which parts run, by letter: `a` Song warped, `b` Surrey, `c` ICT warped, `d` ICT
+    /// identities, `s` sensitivity of feature points (on the ICT identities), `t` tears,
+    /// `p` speed.
+    pub parts: String,
 }
+
+/// The shared data folder when none is named: `../shared` beside the checkout faplay was
+/// built in.
+pub const DEFAULT_SHARED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared");
+
+/// Every part of `bench clone`.
+pub const ALL_PARTS: &str = "abcdstp";
 
 impl Default for CloneBenchOptions {
     fn default() -> Self {
@@ -545,6 +615,8 @@ impl Default for CloneBenchOptions {
             quick: false,
             dense_min_vertices: 250_000,
             support: CloneOptions::default().support,
+            shared: PathBuf::from(DEFAULT_SHARED),
+            parts: ALL_PARTS.into(),
         }
     }
 }
@@ -553,7 +625,10 @@ impl Default for CloneBenchOptions {
 pub struct CloneBenchReport {
     pub machine: String,
     pub cases: Vec<CaseReport>,
-    pub tears: super::bench_tears::TearReport,
+    pub sensitivity: Vec<SensitivityRow>,
+    /// Parts skipped, and why.
+    pub notes: Vec<String>,
+    pub tears: Option<super::bench_tears::TearReport>,
     pub speed: Vec<SpeedRow>,
 }
 
@@ -563,14 +638,23 @@ impl fmt::Display for CloneBenchReport {
         writeln!(f)?;
         writeln!(
             f,
-            "Errors after cloning, posed by the CPU evaluator at each FAP's stated value. rel. error = Σ|error| / Σ|true displacement| over all target vertices; median over the case's FAPs. Goal: median < 5 %, max ≤ 2 % of the diagonal, bleed < 1 %."
+            "Errors after cloning, posed by the CPU evaluator at each FAP's stated value. rel. error = Σ|error| / Σ|true displacement| over all target vertices; median over the case's FAPs. Goal (issue 15): median < 3 %, max ≤ 2 % of the diagonal, bleed < 1 %. correspondence: F = the paper's (F, then the closest source point), fit = the source face fitted onto the target by non-rigid ICP."
         )?;
+        for n in &self.notes {
+            writeln!(f, "\nNote: {n}")?;
+        }
         for c in &self.cases {
             writeln!(f)?;
             write!(f, "{c}")?;
         }
-        writeln!(f)?;
-        write!(f, "{}", self.tears)?;
+        if !self.sensitivity.is_empty() {
+            writeln!(f)?;
+            write_sensitivity(f, &self.sensitivity)?;
+        }
+        if let Some(tears) = &self.tears {
+            writeln!(f)?;
+            write!(f, "{tears}")?;
+        }
         writeln!(f)?;
         writeln!(f, "### Speed (every source FAT, seconds per stage)")?;
         writeln!(f)?;
@@ -607,13 +691,16 @@ pub fn song_with_nose_bottom_as(tables: faplay::fat::FdpTables) -> Result<Rig, s
     Ok(rig)
 }
 
-/// Runs the fidelity cases and the speed cases.
+/// Runs the fidelity cases, the sensitivity of feature points, the tear cases and the speed
+/// cases (those `options.parts` names).
 pub fn run_clone_bench(options: &CloneBenchOptions) -> Result<CloneBenchReport, super::BenchError> {
     let detail = CloneOptions {
         support: options.support,
         ..CloneOptions::default()
     };
+    let part = |c: char| options.parts.contains(c);
     let mut cases = Vec::new();
+    let mut notes = Vec::new();
     let song = song_with_nose_bottom()?;
     let song_faps = skin_faps(&song);
     let warps: &[WarpKind] = if options.quick {
@@ -621,7 +708,7 @@ pub fn run_clone_bench(options: &CloneBenchOptions) -> Result<CloneBenchReport, 
     } else {
         &[WarpKind::StretchBend, WarpKind::Twist]
     };
-    for (k, &kind) in warps.iter().enumerate() {
+    for (k, &kind) in warps.iter().enumerate().filter(|_| part('a')) {
         let case = warped_case(
             &format!("(a{}) Song → Song warped ({})", k + 1, kind.name()),
             "Song (bundled, Xface FDP tables)",
@@ -634,28 +721,65 @@ pub fn run_clone_bench(options: &CloneBenchOptions) -> Result<CloneBenchReport, 
         );
         cases.push(run_case(&case, options.support, detail));
     }
-    for (k, coefficients) in sfm_identities(options.quick).iter().enumerate() {
+    for (k, coefficients) in sfm_identities(options.quick)
+        .iter()
+        .enumerate()
+        .filter(|_| part('b'))
+    {
         let case = sfm_case(k + 1, coefficients)?;
         cases.push(run_case(&case, options.support, detail));
     }
     let ict_source = ict_with_shapes()?;
     let ict_faps = skin_faps(&ict_source);
-    let case = warped_case(
-        "(c) ICT-FaceKit → ICT-FaceKit warped (stretch + bend)",
-        "ICT-FaceKit neutral with its five authored shapes as FATs (assets/ict-facekit/ict_shapes.fat.json)",
-        "ICT-FaceKit neutral",
-        ict_source,
-        WarpKind::StretchBend,
-        &ict_faps,
-        &|_, fap| ict_amplitude(fap),
-        true,
-    );
-    cases.push(run_case(&case, options.support, detail));
-    drop(case);
+    if part('c') {
+        let case = warped_case(
+            "(c) ICT-FaceKit → ICT-FaceKit warped (stretch + bend)",
+            "ICT-FaceKit neutral with its five authored shapes as FATs (assets/ict-facekit/ict_shapes.fat.json)",
+            "ICT-FaceKit neutral",
+            ict_source.clone(),
+            WarpKind::StretchBend,
+            &ict_faps,
+            &|_, fap| ict_amplitude(fap),
+            true,
+        );
+        cases.push(run_case(&case, options.support, detail));
+    }
+    let mut sensitivity = Vec::new();
+    if part('d') || part('s') {
+        match read_landmark_vertices(&options.shared) {
+            Err(e) => notes.push(format!("cases (d) and the sensitivity skipped: {e}")),
+            Ok(landmarks) => {
+                let count = if options.quick { 1 } else { 6 };
+                for k in 1..=count {
+                    let identity = match ict_identity(&options.shared, k, &ict_source, &landmarks) {
+                        Ok(i) => i,
+                        Err(e) => {
+                            notes.push(format!("identity {k} skipped: {e}"));
+                            continue;
+                        }
+                    };
+                    let case = ict_identity_case(&identity, &ict_source, &ict_faps);
+                    if part('d') {
+                        cases.push(run_case(&case, options.support, detail));
+                    }
+                    if part('s') {
+                        sensitivity.push(sensitivity_row(&case, &identity, &detail));
+                    }
+                }
+            }
+        }
+    }
+    drop(ict_source);
     let ict = ict_target()?;
-    let tears = run_tear_cases(options, &song, &ict, detail)?;
+    let tears = match part('t') {
+        true => Some(run_tear_cases(options, &song, &ict, detail)?),
+        false => None,
+    };
     let mut speed = Vec::new();
-    for distance in [Distance::Euclidean, Distance::Surface] {
+    for distance in [Distance::Euclidean, Distance::Surface]
+        .into_iter()
+        .filter(|_| part('p'))
+    {
         let o = CloneOptions { distance, ..detail };
         speed.push(
             time_clone(
@@ -668,7 +792,7 @@ pub fn run_clone_bench(options: &CloneBenchOptions) -> Result<CloneBenchReport, 
             .map_err(|e| super::BenchError::Options(e.to_string()))?,
         );
     }
-    if !options.quick {
+    if !options.quick && part('p') {
         let dense = super::subdivide_rig(&ict, options.dense_min_vertices);
         for distance in [Distance::Euclidean, Distance::Surface] {
             let o = CloneOptions { distance, ..detail };
@@ -687,9 +811,190 @@ pub fn run_clone_bench(options: &CloneBenchOptions) -> Result<CloneBenchReport, 
     Ok(CloneBenchReport {
         machine: format!("{}, {} cores", super::cpu_model(), super::core_count()),
         cases,
+        sensitivity,
+        notes,
         tears,
         speed,
     })
+}
+
+/// Case (d): the ICT neutral's authored shapes → `identity`, truth `identity + (shape −
+/// neutral)` at each new vertex.
+fn ict_identity_case(identity: &IctIdentity, source: &Rig, faps: &[u8]) -> FidelityCase {
+    let truths = faps
+        .iter()
+        .map(|&fap| {
+            let value = ict_amplitude(fap);
+            let motion = source_motion(source, fap, value);
+            Truth {
+                fap,
+                value,
+                displacement: vec![
+                    identity
+                        .origins
+                        .iter()
+                        .map(|o| o.locate(&motion[0]))
+                        .collect(),
+                ],
+            }
+        })
+        .collect();
+    FidelityCase {
+        name: format!("(d) ICT-FaceKit neutral → ICT-FaceKit {} (shared)", identity.name),
+        source_name: "ICT-FaceKit neutral with its five authored shapes as FATs".into(),
+        target_name: format!(
+            "{} re-triangulated (1→4, no vertex kept) and renumbered (shuffled), vertex-exact ICT points moved by index, pupils re-derived",
+            identity.name
+        ),
+        truth_name: "the identity plus the same shape − neutral (the model is linear; best single scale per FAP)".into(),
+        source: source.clone(),
+        target: identity.head.clone(),
+        target_points: identity.exact.clone(),
+        truths,
+        best_scale: true,
+    }
+}
+
+/// One ICT identity cloned with the default options from its vertex-exact points, the same
+/// points moved at random, and the points a landmark tool gives.
+pub struct SensitivityRow {
+    pub identity: String,
+    /// Median relative error (after the best scale) with the vertex-exact points.
+    pub exact: f32,
+    /// (% of ES0, median) with every point moved that far in a random direction and snapped
+    /// back onto its part.
+    pub moved: Vec<(f32, f32)>,
+    /// Median with the landmark-derived points, and its worst per-FAP ratio to exact.
+    pub landmarks: f32,
+    pub worst_fap: Option<(u8, f32)>,
+    /// How far snapping moved each landmark-derived lid point, % of ES0.
+    pub lid_snaps: Vec<(faplay::head::Label, f32)>,
+}
+
+/// The moves of the sensitivity, % of ES0.
+pub const SENSITIVITY_MOVES: [f32; 3] = [1.0, 2.0, 5.0];
+
+fn sensitivity_row(
+    case: &FidelityCase,
+    identity: &IctIdentity,
+    options: &CloneOptions,
+) -> SensitivityRow {
+    let with = |points: &FeaturePoints| {
+        let c = FidelityCase {
+            name: String::new(),
+            source_name: String::new(),
+            target_name: String::new(),
+            truth_name: String::new(),
+            source: case.source.clone(),
+            target: case.target.clone(),
+            target_points: points.clone(),
+            truths: case.truths.clone(),
+            best_scale: case.best_scale,
+        };
+        score_case(&c, options)
+    };
+    let exact = with(&identity.exact);
+    let head = &case.target;
+    let es0 = identity
+        .exact
+        .position("3.5", head)
+        .zip(identity.exact.position("3.6", head))
+        .map_or(0.0, |(a, b)| a.distance(b));
+    let moved = SENSITIVITY_MOVES
+        .iter()
+        .enumerate()
+        .map(|(i, &pct)| {
+            let mut rng = SplitMix(0x5E45_1000 + 16 * i as u64);
+            let given: std::collections::BTreeMap<_, _> = identity
+                .exact
+                .points
+                .iter()
+                .map(|(l, sp)| {
+                    (
+                        *l,
+                        sp.position(head) + rng.direction() * (pct / 100.0 * es0),
+                    )
+                })
+                .collect();
+            let mut points = identity.exact.clone();
+            let closest = faplay::head::ClosestPoint::new(0, &head.meshes[0]);
+            for (l, &p) in &given {
+                if let Some((sp, _)) = closest.as_ref().and_then(|c| c.query(p)) {
+                    points.points.insert(*l, sp);
+                }
+            }
+            faplay::rig::snap_to_parts(head, &mut points, &given);
+            (pct, with(&points).median_relative())
+        })
+        .collect();
+    let lm = with(&identity.from_landmarks);
+    let worst_fap = lm
+        .faps
+        .iter()
+        .zip(&exact.faps)
+        .map(|(l, e)| (l.fap, l.relative / e.relative.max(f32::MIN_POSITIVE)))
+        .max_by(|a, b| a.1.total_cmp(&b.1));
+    SensitivityRow {
+        identity: identity.name.clone(),
+        exact: exact.median_relative(),
+        moved,
+        landmarks: lm.median_relative(),
+        worst_fap,
+        lid_snaps: identity.lid_snaps.clone(),
+    }
+}
+
+fn write_sensitivity(f: &mut fmt::Formatter<'_>, rows: &[SensitivityRow]) -> fmt::Result {
+    writeln!(
+        f,
+        "### Sensitivity to feature points (ICT identities, default options)"
+    )?;
+    writeln!(f)?;
+    writeln!(
+        f,
+        "Median relative error after the best scale. moved: every point moved that share of ES0 in a random direction (fixed seed), snapped back onto its part. landmarks: 3.1-3.4 the midpoints of their iBUG lid landmarks, given as positions and snapped by anatomy (no hand fix). Goal: landmarks within 1.2× of exact."
+    )?;
+    writeln!(f)?;
+    let moves: Vec<String> = SENSITIVITY_MOVES
+        .iter()
+        .map(|m| format!("moved {m} %"))
+        .collect();
+    writeln!(
+        f,
+        "| identity | exact | {} | landmarks | ratio | worst FAP ratio | lid snaps (% ES0) | goal |",
+        moves.join(" | ")
+    )?;
+    writeln!(
+        f,
+        "|---|---:|{}---:|---:|---:|---|---|",
+        "---:|".repeat(moves.len() + 1)
+    )?;
+    for r in rows {
+        let moved: Vec<String> = r
+            .moved
+            .iter()
+            .map(|(_, m)| format!("{:.1} %", 100.0 * m))
+            .collect();
+        let ratio = r.landmarks / r.exact.max(f32::MIN_POSITIVE);
+        let snaps: Vec<String> = r
+            .lid_snaps
+            .iter()
+            .map(|(l, d)| format!("{l} {d:.1}"))
+            .collect();
+        writeln!(
+            f,
+            "| {} | {:.1} % | {} | {:.1} % | {ratio:.2} | {} | {} | {} |",
+            r.identity,
+            100.0 * r.exact,
+            moved.join(" | "),
+            100.0 * r.landmarks,
+            r.worst_fap
+                .map_or("—".into(), |(fap, x)| format!("{x:.2} (FAP {fap})")),
+            snaps.join(", "),
+            if ratio <= 1.2 { "yes" } else { "no" }
+        )?;
+    }
+    Ok(())
 }
 
 /// The tear cases: Song (exact and feathered) → ICT neutral, then the default Song → the
@@ -715,7 +1020,7 @@ fn run_tear_cases(
     })?;
     let poses = tear_poses(&exact);
     let mut authored_rig = ict_with_shapes()?;
-    if let Some(right) = shared_smile_right(&authored_rig) {
+    if let Some(right) = shared_smile_right(&authored_rig, &options.shared) {
         authored_rig.fat.meshes.push(right);
     }
     let authored = Authored {
@@ -758,7 +1063,7 @@ fn run_tear_cases(
     if options.quick {
         return Ok(report);
     }
-    for (name, head) in shared_ict_identities() {
+    for (name, head) in shared_ict_identities(&options.shared) {
         report.cases.push(tear_case(
             &format!("Song → ICT-FaceKit {name} (../shared)"),
             song,
@@ -859,10 +1164,15 @@ const SFM_BLENDSHAPES: &str = concat!(
     "/assets/eos-sfm/expression_blendshapes_3448.bin"
 );
 
+/// How many Surrey identities the full run draws.
+pub const SFM_IDENTITIES: usize = 10;
+
 /// Identities drawn from the SFM's PCA modes: every mode ~ N(0, 1) standard deviations, from a
 /// fixed seed per identity (reproducible).
 fn sfm_identities(quick: bool) -> Vec<Vec<f32>> {
-    let n = if quick { 1 } else { 3 };
+    // NOTE: ten identities, so the Surrey medians are not three samples; each clone of the
+    // 3,448-vertex model is fast.
+    let n = if quick { 1 } else { SFM_IDENTITIES };
     (0..n)
         .map(|k| {
             let mut state =

@@ -361,10 +361,10 @@ pub fn source_tears(source: &Rig, poses: &[TearPose]) -> Vec<(String, TearMetric
         .collect()
 }
 
-/// The ICT identities shared beside the checkout (the bench may read ../shared; tests never
-/// do): `../shared/data/ict-facekit/identities/identity00{1..6}.obj`, those present.
-pub fn shared_ict_identities() -> Vec<(String, Head)> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/ict-facekit/identities");
+/// The ICT identities in the shared data folder `shared` (the bench reads it; tests never
+/// do): `SHARED/data/ict-facekit/identities/identity00{1..6}.obj`, those present.
+pub fn shared_ict_identities(shared: &Path) -> Vec<(String, Head)> {
+    let dir = shared.join("data/ict-facekit/identities");
     (1..=6)
         .filter_map(|k| {
             let path = dir.join(format!("identity{k:03}.obj"));
@@ -376,9 +376,8 @@ pub fn shared_ict_identities() -> Vec<(String, Head)> {
 
 /// ICT's `mouthSmile_R` (../shared, `index dx dy dz` lines, gzip) as the FAP 13 table at
 /// amplitude 474, like `mouthSmile_L` for FAP 12; `None` when it is not there.
-pub fn shared_smile_right(ict: &Rig) -> Option<faplay::fat::FaceDefMesh> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/data/ict-facekit/shapes/mouthSmile_R.delta.gz");
+pub fn shared_smile_right(ict: &Rig, shared: &Path) -> Option<faplay::fat::FaceDefMesh> {
+    let path = shared.join("data/ict-facekit/shapes/mouthSmile_R.delta.gz");
     let out = std::process::Command::new("gzip")
         .arg("-dc")
         .arg(&path)

@@ -9,6 +9,7 @@ mod bench_player;
 mod bench_socket;
 mod bench_talk;
 pub mod bench_tears;
+mod ict_identity_case;
 pub mod load_sfm;
 mod pose_threads;
 mod socket_load;
@@ -17,9 +18,9 @@ mod table;
 mod warp_head;
 
 pub use bench_clone::{
-    CaseReport, CloneBenchOptions, CloneBenchReport, ComboScore, FapScore, FidelityCase, SpeedRow,
-    Truth, combinations, run_case, run_clone_bench, score_case, skin_faps, song_with_nose_bottom,
-    source_motion, time_clone, value_moving, warped_case,
+    ALL_PARTS, CaseReport, CloneBenchOptions, CloneBenchReport, ComboScore, DEFAULT_SHARED,
+    FapScore, FidelityCase, SpeedRow, Truth, combinations, run_case, run_clone_bench, score_case,
+    skin_faps, song_with_nose_bottom, source_motion, time_clone, value_moving, warped_case,
 };
 pub use bench_player::{
     BenchError, BenchOptions, MIN_RENDER_FRAMES, RENDER_BUDGET, WARMUP_FRAMES, run_bench,

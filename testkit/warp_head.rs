@@ -166,7 +166,10 @@ pub fn warp_head(head: &Head, points: &FeaturePoints, warp: &Warp) -> WarpedHead
 /// triangles with indices in range): the children of `subdivide_head.rs`, old vertices keeping
 /// their indices but moved into their first triangle, edge midpoints after them in first-seen
 /// order.
-fn retriangulate(vertices: usize, triangles: &[[u32; 3]]) -> (Vec<[u32; 3]>, Vec<Origin>) {
+pub(super) fn retriangulate(
+    vertices: usize,
+    triangles: &[[u32; 3]],
+) -> (Vec<[u32; 3]>, Vec<Origin>) {
     let mut origin: Vec<Origin> = (0..vertices as u32)
         .map(|v| Origin {
             corners: [v; 3],

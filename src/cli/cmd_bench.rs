@@ -32,6 +32,14 @@ pub enum Suite {
         /// Support radius of Wu/Wendland (fraction of the feature points' extent).
         #[arg(long, value_name = "R", value_parser = parse_value::positive)]
         support: Option<f32>,
+        /// The shared data folder holding `data/ict-facekit/` (default: `../shared` beside the
+        /// checkout faplay was built in).
+        #[arg(long, value_name = "DIR")]
+        shared: Option<std::path::PathBuf>,
+        /// Parts to run, by letter: a Song warped, b Surrey, c ICT warped, d ICT identities,
+        /// s sensitivity of feature points, t tears, p speed.
+        #[arg(long, value_name = "LETTERS", default_value = testkit::ALL_PARTS)]
+        parts: String,
     },
     /// Speech to a video with sound: seconds of speech per second of wall time (festival,
     /// visemes, rendering, encoding and muxing).
@@ -69,11 +77,18 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
                 ..Default::default()
             })
         }
-        Suite::Clone { quick, support } => {
+        Suite::Clone {
+            quick,
+            support,
+            shared,
+            parts,
+        } => {
             let defaults = CloneBenchOptions::default();
             let options = CloneBenchOptions {
                 quick,
                 support: support.unwrap_or(defaults.support),
+                shared: shared.unwrap_or(defaults.shared.clone()),
+                parts,
                 ..defaults
             };
             println!("{}", testkit::run_clone_bench(&options)?);
