@@ -967,7 +967,7 @@ fn write_sensitivity(f: &mut fmt::Formatter<'_>, rows: &[SensitivityRow]) -> fmt
     writeln!(
         f,
         "|---|---:|{}---:|---:|---:|---|---|",
-        "---:|".repeat(moves.len() + 1)
+        "---:|".repeat(moves.len())
     )?;
     for r in rows {
         let moved: Vec<String> = r
