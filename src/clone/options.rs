@@ -49,6 +49,9 @@ pub struct CloneOptions {
 /// 1.0 has the lowest mean of the six cases' median errors (7.5 %; Wu 7.9 %, r³ 8.0 %,
 /// multiquadric 9.2 %, B-spline 17 %, every RBF worse with surface distance) with bleed under
 /// 1 % on Song and ICT; supports 0.5 and 2.0 differ by < 0.2 points (README, Cloning).
+/// Re-measured over 19 cases with the ICT identities and ten Surrey ones: still the lowest
+/// mean of the medians (8.7 %; `fit_surface` 11.2 %), so the fitted correspondence stays off
+/// (docs/cloning.md, "Other people").
 impl Default for CloneOptions {
     fn default() -> Self {
         CloneOptions {
