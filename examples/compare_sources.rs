@@ -22,7 +22,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         },
         &faplay::progress::no_progress,
     )?;
-    let report = testkit::run_source_comparison(&song, &ict, quick, Default::default())?;
+    let report = testkit::run_source_comparison(
+        &song,
+        &ict,
+        std::path::Path::new(testkit::DEFAULT_SHARED),
+        quick,
+        Default::default(),
+    )?;
     print!("{report}");
     Ok(())
 }

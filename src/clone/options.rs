@@ -40,12 +40,18 @@ pub struct CloneOptions {
     /// Smooth the cloned skin tables where they are rougher than the source's at the
     /// corresponding places (`smooth_jumps.rs`); off reproduces the paper's steps alone.
     pub smooth_jumps: bool,
+    /// Fit the source face onto the target's by non-rigid ICP and take each target vertex's
+    /// source point from the fit (`correspond_by_fit.rs`), instead of F then closest point.
+    pub fit_surface: bool,
 }
 
 /// The defaults are what `faplay bench clone` measured best: Wendland + Euclidean with support
 /// 1.0 has the lowest mean of the six cases' median errors (7.5 %; Wu 7.9 %, r³ 8.0 %,
 /// multiquadric 9.2 %, B-spline 17 %, every RBF worse with surface distance) with bleed under
 /// 1 % on Song and ICT; supports 0.5 and 2.0 differ by < 0.2 points (README, Cloning).
+/// Re-measured over 19 cases with the ICT identities and ten Surrey ones: still the lowest
+/// mean of the medians (8.7 %; `fit_surface` 11.2 %), so the fitted correspondence stays off
+/// (docs/cloning.md, "Other people").
 impl Default for CloneOptions {
     fn default() -> Self {
         CloneOptions {
@@ -54,6 +60,7 @@ impl Default for CloneOptions {
             support: 1.0,
             motion: Motion::Difference,
             smooth_jumps: true,
+            fit_surface: false,
         }
     }
 }
