@@ -29,6 +29,10 @@ pub const TARGETS: &[(&str, fn(&[u8]))] = &[
     ("feature_points_json", feature_points_json),
     ("fdp", fdp),
     ("fat_json", fat_json),
+    ("phones", phones),
+    ("wav_header", wav_header),
+    ("auth_line", auth_line),
+    ("fdp_affects", fdp_affects),
 ];
 
 /// Whole-file `.fap` decoding, as `faplay info`/`play` read a file.
@@ -317,4 +321,143 @@ fn fat_is_extreme(fat: &crate::fat::Fat) -> bool {
         .flat_map(|m| m.displacements.iter())
         .any(|d| d.abs().max_element() > 1e30)
         || !fat.transforms.is_empty()
+}
+
+/// Phone timing files and viseme timelines, read in every format (and the one detected), then
+/// turned into visemes and blended by the coarticulation model at a few times.
+pub fn phones(data: &[u8]) {
+    use crate::speech::{Coarticulation, PhoneFormat, detect_format, read_phones};
+    let text = String::from_utf8_lossy(data);
+    let detected = detect_format(std::path::Path::new("fuzz.txt"), &text);
+    let high_level = crate::fap::HighLevel::faplay();
+    let model = Coarticulation::default();
+    for format in [
+        detected,
+        PhoneFormat::Segs,
+        PhoneFormat::Crystal,
+        PhoneFormat::TextGrid,
+        PhoneFormat::Visemes,
+        PhoneFormat::Pho,
+        PhoneFormat::Rhubarb,
+    ] {
+        let Ok(timing) = read_phones(&text, "fuzz.txt", format) else {
+            continue;
+        };
+        let end = timing.end();
+        assert!(end.is_finite(), "{format:?}: non-finite end");
+        let (segments, _) = timing.visemes();
+        for s in &segments {
+            assert!(
+                s.start.is_finite() && s.end.is_finite() && s.start <= s.end,
+                "{format:?}: segment {s:?}"
+            );
+            assert!(s.viseme <= 14, "{format:?}: viseme {}", s.viseme);
+        }
+        // A few times across the timeline, not a whole stream: the work stays bounded
+        // whatever length the file claims.
+        for k in 0..=8 {
+            let t = end * k as f64 / 8.0;
+            let v = model.values_at(&segments, high_level, t);
+            assert!(v.iter().all(|x| x.is_finite()), "{format:?}: values at {t}");
+        }
+    }
+}
+
+/// A WAV's header, as `render --audio` and `say` read it to lay a sound beside a video.
+pub fn wav_header(data: &[u8]) {
+    if let Ok(info) = crate::player::wav_info_from_bytes(data, "fuzz.wav") {
+        assert!(info.sample_rate > 0 && info.channels > 0);
+        assert!(info.duration.is_finite() && info.duration >= 0.0);
+    }
+}
+
+/// The first line of an authenticated live connection, and the token rules.
+pub fn auth_line(data: &[u8]) {
+    use crate::player::{AuthForm, AuthToken, parse_auth_line};
+    for line in data.split(|&b| b == b'\n') {
+        let Some((form, offered)) = parse_auth_line(line) else {
+            continue;
+        };
+        let Ok(token) = AuthToken::new(&offered, "fuzz") else {
+            continue;
+        };
+        // A valid token round-trips through both line forms, and matches itself only.
+        assert!(token.matches(offered.trim().as_bytes()));
+        let mut longer = offered.trim().as_bytes().to_vec();
+        longer.push(b'x');
+        assert!(!token.matches(&longer));
+        for (f, l) in [
+            (AuthForm::Json, token.json_line()),
+            (AuthForm::FapText, token.fap_line()),
+        ] {
+            let (f2, t2) = parse_auth_line(l.trim_end().as_bytes()).expect("its own line");
+            assert_eq!(f, f2);
+            assert!(token.matches(t2.as_bytes()));
+        }
+        let _ = form;
+    }
+}
+
+/// Heads an FDP's `affects` can point into: several meshes in a file none is named after,
+/// one named after the file, and a single mesh.
+fn affects_heads() -> &'static [Head; 3] {
+    static HEADS: OnceLock<[Head; 3]> = OnceLock::new();
+    HEADS.get_or_init(|| {
+        let grid = |name: &str, n: u32| {
+            let positions = (0..n * n)
+                .map(|i| Vec3::new((i % n) as f32, (i / n) as f32, 0.0))
+                .collect();
+            let triangles = (0..n - 1)
+                .flat_map(|y| (0..n - 1).map(move |x| y * n + x))
+                .flat_map(|i| [[i, i + 1, i + n + 1], [i, i + n + 1, i + n]])
+                .collect();
+            Mesh::new(name, positions, triangles)
+        };
+        let head = |source: &str, meshes: Vec<Mesh>| Head {
+            source: source.into(),
+            meshes,
+        };
+        [
+            head(
+                "dir/head.obj",
+                vec![grid("a", 8), grid("b", 6), grid("c", 4)],
+            ),
+            head("head.obj", vec![grid("head", 8), grid("eye", 4)]),
+            head("face.wrl", vec![grid("only", 8)]),
+        ]
+    })
+}
+
+/// Xface FDP `affects` variants (a mesh name, the file's name with or without extension, a
+/// file-global index on a many-mesh head) resolved onto each head, then read as feature
+/// points and tables as the rig does.
+pub fn fdp_affects(data: &[u8]) {
+    let text = String::from_utf8_lossy(data);
+    let Ok(fdp) = parse_fdp(&text, "fuzz.fdp") else {
+        return;
+    };
+    for head in affects_heads() {
+        let (resolved, _) = crate::head::resolve_fdp_meshes(&fdp, head);
+        assert_eq!(resolved.items.len(), fdp.items.len());
+        for (before, after) in fdp.items.iter().zip(&resolved.items) {
+            if after.affects != before.affects {
+                // Re-pointed items land on a mesh of the head, pivot and indices on it.
+                let m = head
+                    .mesh_index(&after.affects)
+                    .expect("re-pointed to a mesh");
+                let n = head.meshes[m].positions.len() as u32;
+                if head.meshes.len() > 1 && before.index != after.index {
+                    assert!(after.index < n, "pivot {} of {n}", after.index);
+                    assert!(after.indices.iter().all(|&i| i < n), "indices off the mesh");
+                }
+            }
+        }
+        let fp = feature_points_from_fdp(&resolved, head);
+        for sp in fp.points.points.values() {
+            assert!(sp.position(head).is_finite());
+        }
+        let fapu = Fapu::from_distances(5.0, 30.0, 25.0, 14.0, 25.0);
+        let (fat, _) = fat_from_fdp(&resolved, head, fapu, XfaceVariant::Crystal);
+        FatCsr::build(head, &fat);
+    }
 }

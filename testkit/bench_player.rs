@@ -84,6 +84,8 @@ pub enum BenchError {
     Socket(#[from] faplay::player::SocketError),
     #[error("socket load: {0} requirements failed (see the table above)")]
     SocketLoad(usize),
+    #[error("soak: {0} bounds failed (see the report above)")]
+    Soak(usize),
 }
 
 impl faplay::exit::ExitCode for BenchError {
@@ -97,7 +99,7 @@ impl faplay::exit::ExitCode for BenchError {
             // A benchmark's inputs: its streams, models and options.
             BenchError::Stream(_) | BenchError::Options(_) => exit::INPUT,
             BenchError::Png(_) => exit::OUTPUT,
-            BenchError::SocketLoad(_) => exit::NETWORK,
+            BenchError::SocketLoad(_) | BenchError::Soak(_) => exit::NETWORK,
         }
     }
 }

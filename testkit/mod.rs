@@ -6,6 +6,7 @@
 #![allow(dead_code, unused_imports)]
 mod bench_clone;
 mod bench_player;
+mod bench_soak;
 mod bench_socket;
 mod bench_talk;
 pub mod bench_tears;
@@ -24,6 +25,9 @@ pub use bench_clone::{
 pub use bench_player::{
     BenchError, BenchOptions, MIN_RENDER_FRAMES, RENDER_BUDGET, WARMUP_FRAMES, run_bench,
 };
+pub use bench_soak::{
+    SOAK_HANDLE_SLACK, SOAK_RSS_SLACK_KIB, Sample, SoakOptions, SoakReport, sample_process, soak,
+};
 pub use bench_socket::{SocketBench, bench_socket};
 pub use bench_talk::{TALK_TEXT, TalkBench, bench_talk};
 pub use load_sfm::{
@@ -32,8 +36,8 @@ pub use load_sfm::{
 };
 pub use pose_threads::pose_threads;
 pub use socket_load::{
-    LoadOptions, LoadReport, Manner, RSS_SLACK_KIB, SenderResult, per_client_bound_kib, rss_kib,
-    sender_frame, socket_load,
+    DriveReport, LOAD_TOKEN, LoadOptions, LoadReport, Manner, RSS_SLACK_KIB, SenderResult,
+    drive_load, per_client_bound_kib, rss_kib, sender_frame, socket_load,
 };
 pub use subdivide_head::subdivide_rig;
 pub use table::{BenchReport, GpuTiming, HeadResult, TARGET_FPS, core_count, cpu_model};

@@ -10,7 +10,7 @@
 //! `tests/socket_load.rs` runs [`LoadOptions::quick`] in CI; `faplay bench player` 10 s, `faplay bench socket-load` 30 s.
 
 use faplay::fap::{FapFrame, FapHeader, write_frame, write_header};
-use faplay::player::{Event, MAX_REPLY, ServerOptions, ServerStats, SocketServer};
+use faplay::player::{AuthToken, Event, MAX_REPLY, ServerOptions, ServerStats, SocketServer};
 use std::collections::HashMap;
 use std::fmt;
 use std::io::{BufRead, BufReader, Read, Write};
@@ -27,7 +27,13 @@ pub struct LoadOptions {
     pub duration: Duration,
     /// Frames per second of each well-behaved sender.
     pub rate: f64,
+    /// The server takes a token ([`LOAD_TOKEN`]): every client but the vanishers shows it,
+    /// and the vanishers' half lines must then reach nothing.
+    pub authenticated: bool,
 }
+
+/// The token of an authenticated load run.
+pub const LOAD_TOKEN: &str = "load-test-token-0123456789";
 
 impl Default for LoadOptions {
     /// The full run `faplay bench socket-load` reports.
@@ -36,6 +42,7 @@ impl Default for LoadOptions {
             clients: 100,
             duration: Duration::from_secs(30),
             rate: 60.0,
+            authenticated: false,
         }
     }
 }
@@ -96,6 +103,20 @@ pub struct SenderResult {
     pub reply_bytes: u64,
     /// A write failed: the server closed a well-behaved client.
     pub write_failed: Option<String>,
+}
+
+impl SenderResult {
+    /// Sender `i`, whose thread died before it could report.
+    fn panicked(i: usize) -> SenderResult {
+        SenderResult {
+            manner: Manner::of(i),
+            sent: 0,
+            recorded: 0,
+            mismatched: 0,
+            reply_bytes: 0,
+            write_failed: Some("its thread panicked".into()),
+        }
+    }
 }
 
 /// The outcome of a load run; [`LoadReport::failures`] lists what broke a requirement.
@@ -190,6 +211,12 @@ impl LoadReport {
                 "RSS grew by {growth} KiB (bound {} KiB)",
                 self.rss_bound_kib()
             ));
+        }
+        if self.options.authenticated {
+            // Vanishers never authenticate: each of their connections must be refused.
+            if self.stats.unauthenticated == 0 {
+                out.push("no connection was refused for lacking the token".into());
+            }
         }
         out.extend(self.problems.iter().cloned());
         out
@@ -299,8 +326,13 @@ impl fmt::Display for LoadReport {
 
 /// VmRSS of this process in KiB.
 pub fn rss_kib() -> Option<u64> {
-    let text = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = text.lines().find(|l| l.starts_with("VmRSS:"))?;
+    proc_status_field("/proc/self/status", "VmRSS:")
+}
+
+/// The number after `field` (e.g. `VmRSS:`, `Threads:`) in a /proc/PID/status file.
+pub fn proc_status_field(status: &str, field: &str) -> Option<u64> {
+    let text = std::fs::read_to_string(status).ok()?;
+    let line = text.lines().find(|l| l.starts_with(field))?;
     line.split_whitespace().nth(1)?.parse().ok()
 }
 
@@ -357,6 +389,43 @@ struct Shared {
     connections: [AtomicU64; 3],
     garbage_replies: AtomicU64,
     longest_reply: AtomicU64,
+    /// The server's token: senders, slow readers and garbage clients open with its auth line
+    /// (JSON or `.fap` form, as they speak); vanishers never do.
+    auth: Option<AuthToken>,
+}
+
+impl Shared {
+    fn new(
+        addr: SocketAddr,
+        options: &LoadOptions,
+        max_line: usize,
+        auth: Option<AuthToken>,
+    ) -> Self {
+        Shared {
+            addr,
+            deadline: Instant::now() + options.duration,
+            rate: options.rate,
+            max_line,
+            registry: Mutex::new(HashMap::new()),
+            sent_at: (0..options.clients)
+                .map(|_| Mutex::new(Vec::new()))
+                .collect(),
+            connections: Default::default(),
+            garbage_replies: AtomicU64::new(0),
+            longest_reply: AtomicU64::new(0),
+            auth,
+        }
+    }
+
+    /// A connection that has shown the token, if there is one.
+    fn connect(&self, json: bool) -> std::io::Result<TcpStream> {
+        let mut s = TcpStream::connect(self.addr)?;
+        if let Some(t) = &self.auth {
+            let line = if json { t.json_line() } else { t.fap_line() };
+            s.write_all(line.as_bytes())?;
+        }
+        Ok(s)
+    }
 }
 
 fn manner_slot(m: Manner) -> usize {
@@ -376,7 +445,7 @@ fn run_sender(sh: &Shared, i: usize, manner: Manner) -> SenderResult {
         reply_bytes: 0,
         write_failed: None,
     };
-    let mut s = match TcpStream::connect(sh.addr) {
+    let mut s = match sh.connect(manner == Manner::JsonSender) {
         Ok(s) => s,
         Err(e) => {
             r.write_failed = Some(format!("connect: {e}"));
@@ -447,7 +516,7 @@ fn run_slow_reader(sh: &Shared, i: usize) {
     );
     let burst = bad.repeat(10);
     while Instant::now() < sh.deadline {
-        let Ok(mut s) = TcpStream::connect(sh.addr) else {
+        let Ok(mut s) = sh.connect(true) else {
             std::thread::sleep(Duration::from_millis(10));
             continue;
         };
@@ -519,7 +588,7 @@ fn run_garbage(sh: &Arc<Shared>, i: usize) {
     let mut rng = Rng(0x9e37_79b9_7f4a_7c15 ^ (i as u64 + 1));
     let mut k = i as u64;
     while Instant::now() < sh.deadline {
-        let Ok(mut s) = TcpStream::connect(sh.addr) else {
+        let Ok(mut s) = sh.connect(k % 2 == 0) else {
             std::thread::sleep(Duration::from_millis(10));
             continue;
         };
@@ -650,46 +719,12 @@ fn consume(server: &SocketServer, sh: &Shared, senders: usize, finished: &Atomic
     }
 }
 
-/// Runs the load against a fresh server with the default limits.
-pub fn socket_load(options: &LoadOptions) -> Result<LoadReport, super::BenchError> {
-    if options.clients == 0 || !(options.rate > 0.0 && options.rate.is_finite()) {
-        return Err(super::BenchError::Options(
-            "socket load: at least one client and a positive rate".into(),
-        ));
-    }
-    let server_options = ServerOptions::default();
-    let mut server = SocketServer::bind(SocketAddr::from(([127, 0, 0, 1], 0)), server_options)
-        .map_err(|e| super::BenchError::Options(e.to_string()))?;
-    let rss_before = rss_kib();
-    let start = Instant::now();
-    let sh = Arc::new(Shared {
-        addr: server.local_addr(),
-        deadline: start + options.duration,
-        rate: options.rate,
-        max_line: server_options.max_line,
-        registry: Mutex::new(HashMap::new()),
-        sent_at: (0..options.clients)
-            .map(|_| Mutex::new(Vec::new()))
-            .collect(),
-        connections: Default::default(),
-        garbage_replies: AtomicU64::new(0),
-        longest_reply: AtomicU64::new(0),
-    });
-
-    let finished = Arc::new(AtomicBool::new(false));
-    let peak = Arc::new(AtomicU64::new(rss_before.unwrap_or(0)));
-    let sampler = {
-        let (finished, peak) = (finished.clone(), peak.clone());
-        std::thread::spawn(move || {
-            while !finished.load(Ordering::SeqCst) {
-                if let Some(k) = rss_kib() {
-                    peak.fetch_max(k, Ordering::Relaxed);
-                }
-                std::thread::sleep(Duration::from_millis(10));
-            }
-        })
-    };
-
+/// Starts `clients` load clients (manners by [`Manner::of`]) that run until `sh.deadline`;
+/// each well-behaved sender's thread returns its result.
+fn spawn_clients(
+    sh: &Arc<Shared>,
+    clients: usize,
+) -> Result<Vec<JoinHandle<Option<SenderResult>>>, super::BenchError> {
     let spawn = |i: usize| -> std::io::Result<JoinHandle<Option<SenderResult>>> {
         let sh = sh.clone();
         std::thread::Builder::new()
@@ -706,10 +741,110 @@ pub fn socket_load(options: &LoadOptions) -> Result<LoadReport, super::BenchErro
                 None
             })
     };
-    let handles: Vec<_> = (0..options.clients)
+    (0..clients)
         .map(spawn)
         .collect::<Result<_, _>>()
-        .map_err(|e| super::BenchError::Options(format!("socket load: {e}")))?;
+        .map_err(|e| super::BenchError::Options(format!("socket load: {e}")))
+}
+
+/// What the load clients did against a server in another process (`faplay bench --soak`),
+/// where what it recorded cannot be seen: only that no well-behaved sender was refused,
+/// closed or answered.
+#[derive(Debug, Clone)]
+pub struct DriveReport {
+    pub senders: Vec<SenderResult>,
+    pub connections: HashMap<Manner, u64>,
+    pub garbage_replies: u64,
+}
+
+impl DriveReport {
+    /// Well-behaved senders that were closed or sent an error reply.
+    pub fn failures(&self) -> Vec<String> {
+        self.senders
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| s.write_failed.is_some() || s.reply_bytes > 0 || s.sent == 0)
+            .map(|(i, s)| {
+                format!(
+                    "sender {i} ({:?}): {} frames sent, {} reply bytes, {}",
+                    s.manner,
+                    s.sent,
+                    s.reply_bytes,
+                    s.write_failed.as_deref().unwrap_or("not closed")
+                )
+            })
+            .collect()
+    }
+}
+
+/// Runs the load mix against the server at `addr` (with `token`, if it needs one) for
+/// `options.duration`; `max_line` is the server's line limit (for the overlong lines).
+pub fn drive_load(
+    addr: SocketAddr,
+    options: &LoadOptions,
+    max_line: usize,
+    token: Option<AuthToken>,
+) -> Result<DriveReport, super::BenchError> {
+    let sh = Arc::new(Shared::new(addr, options, max_line, token));
+    let senders = spawn_clients(&sh, options.clients)?
+        .into_iter()
+        .map(|h| h.join().unwrap_or(None))
+        .enumerate()
+        .filter(|&(i, _)| Manner::of(i).is_sender())
+        .map(|(i, r)| r.unwrap_or_else(|| SenderResult::panicked(i)))
+        .collect();
+    let connections = [Manner::SlowReader, Manner::Garbage, Manner::Vanisher]
+        .into_iter()
+        .map(|m| (m, sh.connections[manner_slot(m)].load(Ordering::Relaxed)))
+        .collect();
+    Ok(DriveReport {
+        senders,
+        connections,
+        garbage_replies: sh.garbage_replies.load(Ordering::Relaxed),
+    })
+}
+
+/// Runs the load against a fresh server with the default limits.
+pub fn socket_load(options: &LoadOptions) -> Result<LoadReport, super::BenchError> {
+    if options.clients == 0 || !(options.rate > 0.0 && options.rate.is_finite()) {
+        return Err(super::BenchError::Options(
+            "socket load: at least one client and a positive rate".into(),
+        ));
+    }
+    let server_options = ServerOptions::default();
+    let token = options
+        .authenticated
+        .then(|| AuthToken::new(LOAD_TOKEN, "LOAD_TOKEN").expect("a valid token"));
+    let mut server = SocketServer::bind_with(
+        SocketAddr::from(([127, 0, 0, 1], 0)),
+        server_options,
+        token.clone(),
+    )
+    .map_err(|e| super::BenchError::Options(e.to_string()))?;
+    let rss_before = rss_kib();
+    let start = Instant::now();
+    let sh = Arc::new(Shared::new(
+        server.local_addr(),
+        options,
+        server_options.max_line,
+        token,
+    ));
+
+    let finished = Arc::new(AtomicBool::new(false));
+    let peak = Arc::new(AtomicU64::new(rss_before.unwrap_or(0)));
+    let sampler = {
+        let (finished, peak) = (finished.clone(), peak.clone());
+        std::thread::spawn(move || {
+            while !finished.load(Ordering::SeqCst) {
+                if let Some(k) = rss_kib() {
+                    peak.fetch_max(k, Ordering::Relaxed);
+                }
+                std::thread::sleep(Duration::from_millis(10));
+            }
+        })
+    };
+
+    let handles = spawn_clients(&sh, options.clients)?;
 
     let consumer_done = AtomicBool::new(false);
     let consumed = std::thread::scope(|scope| {
@@ -737,14 +872,7 @@ pub fn socket_load(options: &LoadOptions) -> Result<LoadReport, super::BenchErro
         .enumerate()
         .filter(|&(i, _)| Manner::of(i).is_sender())
         .map(|(i, r)| {
-            let mut r = r.unwrap_or_else(|| SenderResult {
-                manner: Manner::of(i),
-                sent: 0,
-                recorded: 0,
-                mismatched: 0,
-                reply_bytes: 0,
-                write_failed: Some("its thread panicked".into()),
-            });
+            let mut r = r.unwrap_or_else(|| SenderResult::panicked(i));
             r.recorded = consumed.recorded[i];
             r.mismatched = consumed.mismatched[i];
             r

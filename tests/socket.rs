@@ -41,22 +41,7 @@ fn a_stream_sent_over_loopback_records_the_frames_render_makes_from_the_file() {
         "200",
     ]);
     assert_eq!(wait(child, Duration::from_secs(120)), 0);
-    let file = common::scratch("socket-file");
-    common::faplay_ok(&[
-        "render",
-        stream.to_str().unwrap(),
-        "-o",
-        file.to_str().unwrap(),
-        "--size",
-        "64x64",
-    ]);
-    assert_eq!(faplay::player::existing_frames(&live), 13);
-    for k in 0..13 {
-        let name = format!("{k:06}.png");
-        let a = image::open(live.join(&name)).unwrap().to_rgba8();
-        let b = image::open(file.join(&name)).unwrap().to_rgba8();
-        assert!(a == b, "{name}: live and file renders differ");
-    }
+    common::assert_same_as_file_render(&stream, &live, &common::scratch("socket-file"), 13);
 }
 
 #[test]

@@ -228,3 +228,24 @@ fn a_reader_that_never_reads_is_muted_once_its_buffers_fill() {
     assert_eq!(stats.replies + stats.replies_dropped, LINES, "{stats:?}");
     assert!(growth < 16 * 1024, "RSS grew by {growth} KiB");
 }
+
+/// The same mix behind a token: every client but the vanishers opens with the auth line.
+/// Every well-behaved sender is still recorded exactly, and the vanishers (who never show the
+/// token) are turned away at the auth line instead of being served.
+#[test]
+fn behind_a_token_the_mix_is_served_exactly_and_strangers_are_refused() {
+    let _turn = RSS.lock().unwrap_or_else(|e| e.into_inner());
+    let options = LoadOptions {
+        authenticated: true,
+        ..LoadOptions::quick()
+    };
+    let report = socket_load(&options).unwrap();
+    println!("{report}");
+    let failures = report.failures();
+    assert!(failures.is_empty(), "{failures:#?}\n{report}");
+    assert!(report.stats.unauthenticated >= report.connections[&Manner::Vanisher] / 2);
+    assert!(
+        report.stats.closed_for_errors > 0,
+        "slow readers got past the token"
+    );
+}

@@ -2,14 +2,46 @@
 
 use super::error::CliError;
 use super::parse_value;
-use crate::testkit::{self, BenchError, BenchOptions, CloneBenchOptions, LoadOptions};
+use crate::testkit::{self, BenchError, BenchOptions, CloneBenchOptions, LoadOptions, SoakOptions};
 use clap::{Args, Subcommand};
 use std::time::Duration;
 
 #[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true)]
 pub struct BenchArgs {
     #[command(subcommand)]
-    pub suite: Suite,
+    pub suite: Option<Suite>,
+    #[command(flatten)]
+    pub soak: SoakArgs,
+}
+
+/// `faplay bench --soak SECONDS`: `render --listen` under the load mix for a long time, its
+/// RSS, open file descriptors and threads sampled (testkit/bench_soak.rs).
+#[derive(Debug, Args)]
+pub struct SoakArgs {
+    /// Soak `render --listen` under the socket load mix for SECONDS (1..=86400), sampling its
+    /// memory, file descriptors and threads; exits 6 when a bound fails.
+    #[arg(long, value_name = "SECONDS", value_parser = soak_seconds)]
+    pub soak: Option<Duration>,
+    /// With --soak: seconds between samples.
+    #[arg(long, value_name = "SECONDS", default_value = "5", requires = "soak",
+          value_parser = parse_value::seconds)]
+    pub soak_every: Duration,
+    /// With --soak: load clients (per 20: 10 senders, 3 slow readers, 4 garbage, 3 vanishers).
+    #[arg(long, value_name = "N", default_value_t = 20, requires = "soak",
+          value_parser = parse_value::count)]
+    pub soak_clients: usize,
+    /// With --soak: the recording's image size.
+    #[arg(long, value_name = "WxH", default_value = "128x128", requires = "soak",
+          value_parser = parse_value::size)]
+    pub soak_size: parse_value::Size,
+    /// With --soak: images per second of the recording.
+    #[arg(long, value_name = "N", default_value_t = 10.0, requires = "soak",
+          value_parser = parse_value::fps)]
+    pub soak_fps: f32,
+    /// With --soak: also write every sample to this CSV file.
+    #[arg(long, value_name = "FILE", requires = "soak")]
+    pub soak_csv: Option<std::path::PathBuf>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -50,7 +82,16 @@ pub enum Suite {
 }
 
 pub fn run(args: BenchArgs) -> Result<(), CliError> {
-    match args.suite {
+    let suite = match (args.suite, args.soak.soak) {
+        (_, Some(duration)) => return soak(&args.soak, duration),
+        (Some(suite), None) => suite,
+        (None, None) => {
+            return Err(CliError::Usage(
+                "bench needs a suite (player, clone, talk, socket-load) or --soak SECONDS".into(),
+            ));
+        }
+    };
+    match suite {
         Suite::Player { quick, frames } => {
             let mut options = if quick {
                 BenchOptions::quick()
@@ -101,6 +142,33 @@ fn socket_load(options: &LoadOptions) -> Result<(), CliError> {
         return Err(BenchError::SocketLoad(failed).into());
     }
     Ok(())
+}
+
+fn soak(args: &SoakArgs, duration: Duration) -> Result<(), CliError> {
+    let faplay = std::env::current_exe()
+        .map_err(|e| CliError::Usage(format!("--soak: cannot find this program: {e}")))?;
+    let options = SoakOptions {
+        every: args.soak_every.max(Duration::from_millis(100)),
+        clients: args.soak_clients,
+        size: (args.soak_size.width, args.soak_size.height),
+        fps: args.soak_fps,
+        csv: args.soak_csv.clone(),
+        ..SoakOptions::new(duration, faplay)
+    };
+    let report = testkit::soak(&options)?;
+    println!("{report}");
+    let failed = report.failures().len();
+    if failed > 0 {
+        return Err(BenchError::Soak(failed).into());
+    }
+    Ok(())
+}
+
+fn soak_seconds(s: &str) -> Result<Duration, String> {
+    match parse_value::seconds(s) {
+        Ok(d) if d >= Duration::from_secs(1) && d <= Duration::from_secs(86_400) => Ok(d),
+        _ => Err(format!("{s:?}: seconds must be in [1, 86400]")),
+    }
 }
 
 fn load_seconds(s: &str) -> Result<Duration, String> {

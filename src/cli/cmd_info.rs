@@ -3,6 +3,7 @@
 use super::describe::{describe_head, describe_stream};
 use super::error::CliError;
 use super::load::load_rig;
+use super::shared_args::AssetsArgs;
 use clap::Args;
 use faplay::rig::{self, RigRequest};
 use std::path::PathBuf;
@@ -14,6 +15,8 @@ pub struct InfoArgs {
     /// Feature points for a head: .json sidecar form or Xface .fdp/.xml.
     #[arg(long)]
     pub fp: Option<PathBuf>,
+    #[command(flatten)]
+    pub assets: AssetsArgs,
 }
 
 pub fn run(args: InfoArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
@@ -30,6 +33,7 @@ pub fn run(args: InfoArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
             let request = RigRequest {
                 head: Some(path.clone()),
                 feature_points: args.fp,
+                assets_root: args.assets.assets_root.clone(),
                 ..Default::default()
             };
             // A head without feature points or FATs is still worth describing.
@@ -40,7 +44,7 @@ pub fn run(args: InfoArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
                     None
                 }
                 Err(_) => {
-                    let h = faplay::head::load_head(&path)?;
+                    let h = faplay::head::load_head_in(&path, args.assets.assets_root.as_deref())?;
                     h.warnings.iter().for_each(|w| warn(w));
                     Some(h)
                 }
@@ -55,7 +59,10 @@ pub fn run(args: InfoArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
             if gltf {
                 let animations = match bare {
                     Some(h) => h.animations,
-                    None => faplay::head::load_head(&path)?.animations,
+                    None => {
+                        faplay::head::load_head_in(&path, args.assets.assets_root.as_deref())?
+                            .animations
+                    }
                 };
                 for a in &animations {
                     let faps = a.stream.frames.first().map_or(0, |f| f.mask.count());

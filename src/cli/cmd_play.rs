@@ -79,7 +79,8 @@ pub fn run(args: PlayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
             ))
         }
         (None, Some(addr)) => {
-            let server = SocketServer::bind(addr, args.live.server_options())?;
+            let live = args.live.config(addr)?;
+            let server = SocketServer::bind_with(addr, live.options, live.token)?;
             eprintln!("listening on {}", server.local_addr());
             FrameSource::Live(LiveSource::new(
                 server,

@@ -11,8 +11,8 @@ use clap::Args;
 use faplay::fap;
 use faplay::gpu::Gpu;
 use faplay::player::{
-    self, AudioTrack, FrameSink, FrameSource, LiveSource, OffscreenRenderer, Player, PlayerError,
-    PngSink, RenderSettings, Schedule, ServerOptions, SocketServer, VideoSink,
+    self, AudioTrack, AuthToken, FrameSink, FrameSource, LiveSource, OffscreenRenderer, Player,
+    PlayerError, PngSink, RenderSettings, Schedule, ServerOptions, SocketServer, VideoSink,
 };
 use faplay::rig::{Rig, RigRequest};
 use std::net::SocketAddr;
@@ -96,15 +96,32 @@ pub struct LiveArgs {
     /// many seconds (default 10; 0: never), so silent connections cannot hold every slot.
     #[arg(long, value_name = "SECONDS", requires = "listen", value_parser = parse_value::seconds)]
     pub client_timeout: Option<Duration>,
+    /// With --listen: a client's first line must carry the token on FILE's first line
+    /// (`{"auth": "TOKEN"}` or `# auth TOKEN`). Default: $FAPLAY_TOKEN if set, else none.
+    #[arg(long, value_name = "FILE", requires = "listen")]
+    pub token_file: Option<PathBuf>,
+    /// With --listen: accept clients without a token on an address other machines can reach.
+    #[arg(long, requires = "listen")]
+    pub insecure: bool,
+}
+
+/// What `--listen` serves with, checked.
+pub struct LiveConfig {
+    pub options: ServerOptions,
+    pub token: Option<AuthToken>,
 }
 
 impl LiveArgs {
-    pub fn server_options(&self) -> ServerOptions {
+    /// The server's options and token for listening on `addr`: the token read, and a
+    /// non-loopback `addr` refused without one (unless `--insecure`).
+    pub fn config(&self, addr: SocketAddr) -> Result<LiveConfig, CliError> {
         let mut options = ServerOptions::default();
         if let Some(t) = self.client_timeout {
             options.idle_timeout = t;
         }
-        options
+        let token = AuthToken::from_file_or_env(self.token_file.as_deref())?;
+        player::check_listen(addr, token.as_ref(), self.insecure)?;
+        Ok(LiveConfig { options, token })
     }
 }
 
@@ -128,7 +145,7 @@ enum Source {
     File(fap::Timeline),
     Listen {
         addr: SocketAddr,
-        options: ServerOptions,
+        live: LiveConfig,
         policy: fap::MaskedPolicy,
         mirror_lips: bool,
     },
@@ -162,11 +179,11 @@ pub fn run(args: RenderArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError>
         Source::File(timeline) => FrameSource::File(timeline),
         Source::Listen {
             addr,
-            options,
+            live,
             policy,
             mirror_lips,
         } => {
-            let server = SocketServer::bind(addr, options)?;
+            let server = SocketServer::bind_with(addr, live.options, live.token)?;
             eprintln!(
                 "listening on {} (Ctrl-C to stop); recording to {}",
                 server.local_addr(),
@@ -247,7 +264,7 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
     let mut rig = rig;
     let animation = match (&args.animation, &args.head.head) {
         (Some(name), Some(path)) => {
-            let loaded = faplay::head::load_head(path)?;
+            let loaded = faplay::head::load_head_in(path, args.head.assets.assets_root.as_deref())?;
             let found = loaded.animations.iter().find(|a| &a.name == name).cloned();
             match found {
                 Some(a) => Some(a.stream),
@@ -288,7 +305,7 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
             };
             let source = Source::Listen {
                 addr,
-                options: args.live.server_options(),
+                live: args.live.config(addr)?,
                 policy: args.stream_args.policy(),
                 mirror_lips: args.stream_args.mirror_lips,
             };

@@ -62,6 +62,7 @@ from_library_errors!(
     faplay::fat::FatJsonError,
     faplay::gpu::GpuError,
     faplay::player::SocketError,
+    faplay::player::AuthError,
     faplay::player::SinkError,
     faplay::player::PlayerError,
     faplay::player::PlayError,

@@ -3,6 +3,16 @@
 use std::net::SocketAddr;
 use std::time::Duration;
 
+/// A folder that exists (`--assets-root`).
+pub fn existing_dir(s: &str) -> Result<std::path::PathBuf, String> {
+    let p = std::path::PathBuf::from(s);
+    if p.is_dir() {
+        Ok(p)
+    } else {
+        Err(format!("{s:?}: not a folder"))
+    }
+}
+
 /// An image size in pixels, `WxH`, each side 1..=8192.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Size {

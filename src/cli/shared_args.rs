@@ -42,6 +42,17 @@ pub struct HeadArgs {
     /// Support radius of Wu/Wendland, as a fraction of the feature points' extent.
     #[arg(long, value_name = "R", default_value_t = 1.0, value_parser = parse_value::positive)]
     pub support: f32,
+    #[command(flatten)]
+    pub assets: AssetsArgs,
+}
+
+/// Where the files a head names may lie.
+#[derive(Debug, Args, Clone)]
+pub struct AssetsArgs {
+    /// Folder the textures, buffers and MTL files a head names must lie in (default: the
+    /// head's own folder); allows absolute paths and `..` references into it.
+    #[arg(long, value_name = "DIR", value_parser = parse_value::existing_dir)]
+    pub assets_root: Option<PathBuf>,
 }
 
 impl HeadArgs {
@@ -80,6 +91,7 @@ impl HeadArgs {
                 },
             },
             neutral_without_points: false,
+            assets_root: self.assets.assets_root.clone(),
         }
     }
 

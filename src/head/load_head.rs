@@ -1,6 +1,8 @@
 //! Format dispatch, the module's error type, and the texture cache shared by the loaders.
 
 use super::mesh::{Head, Texture};
+use super::resolve_asset::{AssetRefusal, AssetRoot};
+use std::cell::RefCell;
 use std::collections::HashMap;
 use std::path::Path;
 use std::sync::Arc;
@@ -77,6 +79,13 @@ pub enum HeadError {
     /// A binary or JSON format (glTF) is malformed; `what` names the element.
     #[error("{file}: {what}")]
     Invalid { file: String, what: String },
+    /// The head names a file outside its asset root, or a remote URI (see [`super::resolve_asset`]).
+    #[error("{file}: {refusal}")]
+    AssetRefused {
+        file: String,
+        #[source]
+        refusal: AssetRefusal,
+    },
 }
 
 impl crate::exit::ExitCode for HeadError {
@@ -107,8 +116,16 @@ impl HeadError {
 pub type Resources<'a> = &'a dyn Fn(&str) -> Option<Vec<u8>>;
 
 /// Loads a head file, choosing the loader by extension (`.wrl`, `.obj`, `.gltf`, `.glb`, any
-/// case). Textures and MTL files are looked up relative to the file's folder.
+/// case). The textures, buffers and MTL files it names are read from its folder or below; see
+/// [`load_head_in`] to widen that.
 pub fn load_head(path: &Path) -> Result<LoadedHead, HeadError> {
+    load_head_in(path, None)
+}
+
+/// [`load_head`], with the files the head names confined to `assets_root` (`--assets-root`)
+/// instead of the head's folder. A reference outside the root (absolute, `..`, a symlink out)
+/// or a remote URI fails the load with [`HeadError::AssetRefused`], and nothing is read.
+pub fn load_head_in(path: &Path, assets_root: Option<&Path>) -> Result<LoadedHead, HeadError> {
     let file = path.file_name().map_or_else(
         || path.display().to_string(),
         |n| n.to_string_lossy().into_owned(),
@@ -120,11 +137,24 @@ pub fn load_head(path: &Path) -> Result<LoadedHead, HeadError> {
         source,
     })?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let resources = move |name: &str| -> Option<Vec<u8>> {
-        let name = name.strip_prefix("file://").unwrap_or(name);
-        std::fs::read(dir.join(name)).ok()
+    let root = AssetRoot::new(&dir, assets_root);
+    // The loaders see a refused reference as missing (so nothing of it is read); the first
+    // refusal then replaces whatever the loader made of the head without it.
+    let refused: RefCell<Option<AssetRefusal>> = RefCell::new(None);
+    let resources = |name: &str| -> Option<Vec<u8>> {
+        match root.resolve(name, &dir) {
+            Ok(found) => std::fs::read(found?).ok(),
+            Err(r) => {
+                refused.borrow_mut().get_or_insert(r);
+                None
+            }
+        }
     };
-    load_head_bytes(&bytes, &file, &resources)
+    let loaded = load_head_bytes(&bytes, &file, &resources);
+    match refused.into_inner() {
+        Some(refusal) => Err(HeadError::AssetRefused { file, refusal }),
+        None => loaded,
+    }
 }
 
 /// Loads a head from memory (e.g. `include_bytes!`), choosing the loader by the extension of

@@ -406,6 +406,19 @@ fn index(
 /// (alpha 0), which the renderer leaves out; their vertices stay and deform as every other.
 pub const ALPHA_MAPPED_LAYERS: [&str; 3] = ["M_EyeOcclusion", "M_EyeBlend", "M_EyeLashes"];
 
+/// A `map_Kd` name as the loader's resources take it (relative to the OBJ): relative names are
+/// relative to the MTL's folder `dir`; absolute ones and URIs stand as written.
+fn texture_path(dir: &str, file: &str) -> String {
+    let absolute = file.starts_with(['/', '\\'])
+        || file.contains("://")
+        || file.as_bytes().get(1) == Some(&b':');
+    if absolute {
+        file.to_string()
+    } else {
+        format!("{dir}{file}")
+    }
+}
+
 /// Materials of one MTL file; `lib` is its path relative to the OBJ, so textures it names
 /// are looked up relative to it.
 fn parse_mtl(
@@ -466,7 +479,7 @@ fn parse_mtl(
             "map_Kd" => {
                 // Options (-s, -o, ...) come first; the file name is last.
                 if let Some(file) = words.last() {
-                    m.texture = textures.get(&format!("{dir}{file}"), warnings);
+                    m.texture = textures.get(&texture_path(dir, file), warnings);
                 }
             }
             _ => {}

@@ -9,6 +9,7 @@ mod load_head;
 mod load_obj;
 mod load_vrml;
 mod mesh;
+mod resolve_asset;
 mod surface_point;
 mod write_obj;
 
@@ -25,9 +26,11 @@ pub use feature_points::{
 pub use load_gltf::load_gltf_slice;
 pub use load_head::{
     HeadAnimation, HeadError, LoadedHead, Morph, Resources, load_head, load_head_bytes,
+    load_head_in,
 };
 pub use load_obj::{ALPHA_MAPPED_LAYERS, load_obj_str};
 pub use load_vrml::load_vrml_str;
 pub use mesh::{Head, Image, Material, MaterialRange, Mesh, Texture};
+pub use resolve_asset::{AssetRefusal, AssetRoot};
 pub use surface_point::{SurfacePoint, barycentric};
 pub use write_obj::write_obj;

@@ -1,4 +1,5 @@
 //! The player: frame sources on a schedule into sinks, in one loop (see `run_player.rs`).
+mod auth_token;
 mod clock;
 mod face_state;
 mod frame_schedule;
@@ -15,12 +16,16 @@ mod sink_video;
 mod sink_window;
 mod source_socket;
 
+pub use auth_token::{
+    AuthError, AuthForm, AuthToken, MAX_TOKEN_LEN, MIN_TOKEN_LEN, TOKEN_ENV, check_listen,
+    parse_auth_line,
+};
 pub use clock::{Clock, RateMeter};
 pub use face_state::FaceState;
 pub use frame_schedule::{Schedule, follow_sound, frame_schedule};
 pub use frame_sink::{FrameSink, SinkError};
 pub use frame_source::{FrameSource, LiveSource, LiveStats, Received};
-pub use read_wav::{WavError, WavInfo, read_wav_info};
+pub use read_wav::{WavError, WavInfo, read_wav_info, wav_info_from_bytes};
 #[cfg(feature = "gpu")]
 pub use render_offscreen::{OffscreenRenderer, RenderSettings, Sound, render_video};
 pub use run_player::{Due, Next, Player, PlayerError, PlayerReport, StopReason, run_player};

@@ -23,11 +23,25 @@ impl crate::exit::ExitCode for WavError {
 }
 
 pub fn read_wav_info(path: &std::path::Path) -> Result<WavInfo, WavError> {
+    let file = path.display().to_string();
+    let f = std::fs::File::open(path).map_err(|e| WavError {
+        file: file.clone(),
+        message: e.to_string(),
+    })?;
+    wav_info_from_reader(std::io::BufReader::new(f), &file)
+}
+
+/// [`read_wav_info`] of bytes in memory; `file` names them in errors.
+pub fn wav_info_from_bytes(bytes: &[u8], file: &str) -> Result<WavInfo, WavError> {
+    wav_info_from_reader(std::io::Cursor::new(bytes), file)
+}
+
+fn wav_info_from_reader(reader: impl std::io::Read, file: &str) -> Result<WavInfo, WavError> {
     let err = |message: String| WavError {
-        file: path.display().to_string(),
+        file: file.to_string(),
         message,
     };
-    let reader = hound::WavReader::open(path).map_err(|e| err(e.to_string()))?;
+    let reader = hound::WavReader::new(reader).map_err(|e| err(e.to_string()))?;
     let spec = reader.spec();
     if spec.sample_rate == 0 || spec.channels == 0 {
         return Err(err("zero sample rate or channels".into()));

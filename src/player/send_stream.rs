@@ -1,5 +1,6 @@
 //! `faplay send`: a `.fap` file paced at its frame rate to a listening faplay.
 
+use super::auth_token::AuthToken;
 use super::source_socket::SocketError;
 use crate::fap::{FapStream, write_frame, write_header};
 use std::io::{BufRead, BufReader, Write};
@@ -17,11 +18,13 @@ pub struct SendReport {
 
 /// Sends `stream` to `addr`, frame k at `k / fps` seconds after the start (monotonic clock,
 /// no drift), forever with `looped` until `stop` is set. `fps` `None`: the header's rate.
+/// With `token`, the first line is its `# auth TOKEN` line.
 pub fn send_stream(
     stream: &FapStream,
     addr: SocketAddr,
     fps: Option<f32>,
     looped: bool,
+    token: Option<&AuthToken>,
     stop: &AtomicBool,
 ) -> Result<SendReport, SocketError> {
     let io = |source| SocketError::Io { addr, source };
@@ -53,6 +56,9 @@ pub fn send_stream(
         frame_count: stream.frames.len() as u64,
     });
     let mut out = std::io::BufWriter::new(&socket);
+    if let Some(token) = token {
+        out.write_all(token.fap_line().as_bytes()).map_err(io)?;
+    }
     let count = if looped {
         0
     } else {
@@ -69,31 +75,45 @@ pub fn send_stream(
     .map_err(io)?;
     let start = Instant::now();
     let mut sent = 0usize;
-    'outer: loop {
-        for frame in &stream.frames {
-            if stop.load(Ordering::SeqCst) {
-                break 'outer;
+    let written = (|| -> std::io::Result<()> {
+        'outer: loop {
+            for frame in &stream.frames {
+                if stop.load(Ordering::SeqCst) {
+                    break 'outer;
+                }
+                let due = start + Duration::from_secs_f64(sent as f64 / rate as f64);
+                let now = Instant::now();
+                if due > now {
+                    out.flush()?;
+                    std::thread::sleep(due - now);
+                }
+                write_frame(&mut out, frame)?;
+                sent += 1;
             }
-            let due = start + Duration::from_secs_f64(sent as f64 / rate as f64);
-            let now = Instant::now();
-            if due > now {
-                out.flush().map_err(io)?;
-                std::thread::sleep(due - now);
+            if !looped || stream.frames.is_empty() {
+                break;
             }
-            write_frame(&mut out, frame).map_err(io)?;
-            sent += 1;
         }
-        if !looped || stream.frames.is_empty() {
-            break;
-        }
-    }
-    out.flush().map_err(io)?;
+        out.flush()
+    })();
     drop(out);
     // Half-close, then wait for the server's last replies until it closes its side.
     let _ = socket.shutdown(Shutdown::Write);
     let _ = socket.set_read_timeout(Some(Duration::from_secs(2)));
     let _ = reader.join();
     let replies = replies.lock().map(|r| r.clone()).unwrap_or_default();
+    // A server that closed on us said why in its last reply; an auth failure accepted nothing.
+    let refused = replies
+        .iter()
+        .find(|r| r.starts_with("error: authentication"))
+        .or(written.as_ref().err().and(replies.last()));
+    if let Some(reply) = refused {
+        return Err(SocketError::Refused {
+            addr,
+            reply: reply.clone(),
+        });
+    }
+    written.map_err(io)?;
     Ok(SendReport {
         frames: sent,
         replies,

@@ -8,6 +8,11 @@
 //! to that client only; replies have a write timeout, and a client that never reads them
 //! stops getting them (they are dropped), so it harms no one else.
 //!
+//! With a token ([`SocketServer::bind_authenticated`]) a client's first line must carry it
+//! (`{"auth": "TOKEN"}` or `# auth TOKEN`, see `auth_token.rs`) within the idle timeout; one
+//! that does not is sent one `error:` line and closed before the player hears of it: no
+//! `Connected` event, no frame.
+//!
 //! A client must keep completing lines (JSON) or frames (`.fap`): one that completes none for
 //! [`ServerOptions::idle_timeout`] is told why and closed, so silent or trickling connections
 //! cannot hold the `max_clients` slots forever.
@@ -16,6 +21,7 @@
 //! most [`ServerOptions::max_line`] bytes (the `.fap` decoder caps its own at
 //! [`crate::fap::MAX_LINE_LEN`]), and one reply of at most [`MAX_REPLY`] bytes at a time.
 
+use super::auth_token::{AuthForm, AuthToken, MAX_TOKEN_LEN, parse_auth_line};
 use crate::fap::{FapDecoder, FapFrame, decode_json_line};
 use crate::mpeg4;
 use crossbeam_channel::{Receiver, SendTimeoutError, Sender, bounded};
@@ -69,6 +75,9 @@ pub struct ServerStats {
     pub closed_for_errors: u64,
     /// Clients disconnected for completing no line or frame in `idle_timeout`.
     pub closed_idle: u64,
+    /// Clients closed for a missing, malformed or wrong auth line (counted in no other field
+    /// but `connections`).
+    pub unauthenticated: u64,
 }
 
 #[derive(Default)]
@@ -81,6 +90,7 @@ struct Counters {
     replies_dropped: AtomicU64,
     closed_for_errors: AtomicU64,
     closed_idle: AtomicU64,
+    unauthenticated: AtomicU64,
 }
 
 impl Counters {
@@ -99,6 +109,7 @@ impl Counters {
             replies_dropped: get(&self.replies_dropped),
             closed_for_errors: get(&self.closed_for_errors),
             closed_idle: get(&self.closed_idle),
+            unauthenticated: get(&self.unauthenticated),
         }
     }
 }
@@ -154,6 +165,9 @@ pub enum SocketError {
     Connect { addr: SocketAddr, source: io::Error },
     #[error("{addr}: {source}")]
     Io { addr: SocketAddr, source: io::Error },
+    /// The server turned the sender away (its reply, e.g. a failed authentication).
+    #[error("{addr}: the server refused the stream: {reply}")]
+    Refused { addr: SocketAddr, reply: String },
 }
 
 impl crate::exit::ExitCode for SocketError {
@@ -192,7 +206,26 @@ pub struct SocketServer {
 }
 
 impl SocketServer {
+    /// A server any client may drive (check [`super::check_listen`] before binding beyond
+    /// loopback).
     pub fn bind(addr: SocketAddr, options: ServerOptions) -> Result<SocketServer, SocketError> {
+        Self::bind_with(addr, options, None)
+    }
+
+    /// A server only clients whose first line carries `token` may drive.
+    pub fn bind_authenticated(
+        addr: SocketAddr,
+        options: ServerOptions,
+        token: AuthToken,
+    ) -> Result<SocketServer, SocketError> {
+        Self::bind_with(addr, options, Some(token))
+    }
+
+    pub fn bind_with(
+        addr: SocketAddr,
+        options: ServerOptions,
+        token: Option<AuthToken>,
+    ) -> Result<SocketServer, SocketError> {
         let listener =
             TcpListener::bind(addr).map_err(|source| SocketError::Bind { addr, source })?;
         let addr = listener
@@ -209,7 +242,7 @@ impl SocketServer {
             let (stop, counters) = (stop.clone(), counters.clone());
             std::thread::Builder::new()
                 .name("faplay-accept".into())
-                .spawn(move || accept_loop(listener, tx, stop, counters, options))
+                .spawn(move || accept_loop(listener, tx, stop, counters, options, token))
                 .map_err(|source| SocketError::Io { addr, source })?
         };
         Ok(SocketServer {
@@ -255,7 +288,9 @@ fn accept_loop(
     stop: Arc<AtomicBool>,
     counters: Arc<Counters>,
     options: ServerOptions,
+    token: Option<AuthToken>,
 ) {
+    let token = token.map(Arc::new);
     let active = Arc::new(AtomicUsize::new(0));
     let mut readers: Vec<JoinHandle<()>> = Vec::new();
     let mut next_id = 0u64;
@@ -276,13 +311,14 @@ fn accept_loop(
                 next_id += 1;
                 Counters::add(&counters.connections);
                 let (tx, stop, active) = (tx.clone(), stop.clone(), active.clone());
-                let counters = counters.clone();
+                let (counters, token) = (counters.clone(), token.clone());
                 active.fetch_add(1, Ordering::SeqCst);
                 let client = next_id;
                 let spawned = std::thread::Builder::new()
                     .name(format!("faplay-client-{client}"))
                     .spawn(move || {
-                        serve_client(client, peer, stream, &tx, &stop, &counters, options);
+                        let auth = token.as_deref();
+                        serve_client(client, peer, stream, &tx, &stop, &counters, options, auth);
                         active.fetch_sub(1, Ordering::SeqCst);
                     });
                 match spawned {
@@ -308,7 +344,7 @@ fn accept_loop(
 /// reader fails once `timeout` has passed without any.
 struct Idle {
     /// `None`: never.
-    timeout: Option<Duration>,
+    timeout: Cell<Option<Duration>>,
     last: Cell<Instant>,
     expired: Cell<bool>,
 }
@@ -316,7 +352,7 @@ struct Idle {
 impl Idle {
     fn new(timeout: Duration) -> Rc<Idle> {
         Rc::new(Idle {
-            timeout: (!timeout.is_zero()).then_some(timeout),
+            timeout: Cell::new((!timeout.is_zero()).then_some(timeout)),
             last: Cell::new(Instant::now()),
             expired: Cell::new(false),
         })
@@ -327,8 +363,13 @@ impl Idle {
         self.last.set(Instant::now());
     }
 
+    /// From now on, `timeout` (zero: never).
+    fn set_timeout(&self, timeout: Duration) {
+        self.timeout.set((!timeout.is_zero()).then_some(timeout));
+    }
+
     fn check(&self) -> io::Result<()> {
-        match self.timeout {
+        match self.timeout.get() {
             Some(t) if self.last.get().elapsed() >= t => {
                 self.expired.set(true);
                 Err(io::Error::new(io::ErrorKind::TimedOut, "idle timeout"))
@@ -341,6 +382,7 @@ impl Idle {
     fn poll(&self) -> Duration {
         let poll = Duration::from_millis(100);
         self.timeout
+            .get()
             .map_or(poll, |t| t.min(poll))
             .max(Duration::from_millis(1))
     }
@@ -433,6 +475,7 @@ fn reply_line(reason: &str) -> String {
     line
 }
 
+#[allow(clippy::too_many_arguments)]
 fn serve_client(
     client: u64,
     peer: SocketAddr,
@@ -441,8 +484,15 @@ fn serve_client(
     stop: &Arc<AtomicBool>,
     counters: &Arc<Counters>,
     options: ServerOptions,
+    token: Option<&AuthToken>,
 ) {
-    let idle = Idle::new(options.idle_timeout);
+    // A token server never waits for good on a client that has not shown it: without an idle
+    // timeout of its own, the default bounds the auth line.
+    let auth_timeout = match (token, options.idle_timeout.is_zero()) {
+        (Some(_), true) => DEFAULT_IDLE_TIMEOUT,
+        _ => options.idle_timeout,
+    };
+    let idle = Idle::new(auth_timeout);
     let _ = stream.set_read_timeout(Some(idle.poll()));
     let Ok(write_half) = stream.try_clone() else {
         return;
@@ -454,6 +504,31 @@ fn serve_client(
         errors: 0,
         counters: counters.clone(),
     };
+    let mut reader = BufReader::new(StopAwareReader {
+        stream,
+        stop: stop.clone(),
+        idle: idle.clone(),
+    });
+    // The auth line (either form) is replayed to a `.fap` decoder as the comment it is in
+    // `.fap` text, and counted by the JSON reader, so replies number lines as the client sent.
+    let mut replay = Vec::new();
+    let mut json_lines_before = 0;
+    if let Some(token) = token {
+        match authenticate(&mut reader, token, &idle) {
+            Ok(_) => {
+                json_lines_before = 1;
+                replay = token.fap_line().into_bytes();
+            }
+            Err(reason) => {
+                Counters::add(&counters.unauthenticated);
+                replies.send(&reason);
+                close_after_reply(reader.get_mut());
+                return;
+            }
+        }
+        idle.progress();
+        idle.set_timeout(options.idle_timeout);
+    }
     let send = |event: Event| -> bool {
         let is_frame = matches!(event, Event::Frame { .. });
         let mut event = event;
@@ -473,11 +548,6 @@ fn serve_client(
     if !send(Event::Connected { client, peer }) {
         return;
     }
-    let mut reader = BufReader::new(StopAwareReader {
-        stream,
-        stop: stop.clone(),
-        idle: idle.clone(),
-    });
     let first = match reader.fill_buf() {
         Ok(b) => b.first().copied(),
         Err(_) => None,
@@ -485,8 +555,24 @@ fn serve_client(
     let name = format!("tcp:{peer}");
     match first {
         None => {}
-        Some(b'{') => serve_json(client, &mut reader, &idle, &mut replies, &send, options),
-        Some(_) => serve_fap_text(client, reader, &name, &idle, &mut replies, &send, options),
+        Some(b'{') => serve_json(
+            client,
+            &mut reader,
+            json_lines_before,
+            &idle,
+            &mut replies,
+            &send,
+            options,
+        ),
+        Some(_) => serve_fap_text(
+            client,
+            io::Cursor::new(replay).chain(reader),
+            &name,
+            &idle,
+            &mut replies,
+            &send,
+            options,
+        ),
     }
     if idle.expired.get() {
         Counters::add(&counters.closed_idle);
@@ -496,6 +582,60 @@ fn serve_client(
         ));
     }
     let _ = send(Event::Disconnected { client });
+}
+
+/// Reads the first line and checks the token it offers; `Err` is the reply.
+fn authenticate(
+    reader: &mut BufReader<StopAwareReader>,
+    token: &AuthToken,
+    idle: &Idle,
+) -> Result<AuthForm, String> {
+    const EXPECTED: &str =
+        "the first line must be {\"auth\": \"TOKEN\"} (JSON lines) or # auth TOKEN (.fap text)";
+    let mut line = Vec::new();
+    // The longest auth line is the JSON form around the longest token, with some spaces.
+    match read_bounded_line(reader, &mut line, MAX_TOKEN_LEN + 64) {
+        Ok(LineRead::Line) => {}
+        Ok(LineRead::TooLong) => return Err(format!("authentication failed: {EXPECTED}")),
+        Ok(LineRead::End) => return Err(format!("authentication required: {EXPECTED}")),
+        Err(_) if idle.expired.get() => {
+            return Err(format!(
+                "authentication required: no auth line in {} s; {EXPECTED}",
+                idle.timeout.get().unwrap_or_default().as_secs_f64()
+            ));
+        }
+        Err(e) => return Err(format!("authentication failed: {e}")),
+    }
+    match parse_auth_line(&line) {
+        None => Err(format!("authentication failed: {EXPECTED}")),
+        Some((form, offered)) if token.matches(offered.as_bytes()) => Ok(form),
+        Some(_) => Err("authentication failed: wrong token".into()),
+    }
+}
+
+/// Lets a reply reach a client that is still sending: closing with unread input makes the
+/// kernel reset the connection, which can discard the reply before the client reads it. So
+/// half-close, then read and drop what is in flight for a moment (bounded in time and bytes).
+fn close_after_reply(stream: &mut StopAwareReader) {
+    let _ = stream.stream.shutdown(std::net::Shutdown::Write);
+    let until = Instant::now() + Duration::from_millis(200);
+    let mut sink = [0u8; 4096];
+    let mut left = 256 * 1024usize;
+    let _ = stream
+        .stream
+        .set_read_timeout(Some(Duration::from_millis(20)));
+    while Instant::now() < until && left > 0 {
+        match stream.stream.read(&mut sink) {
+            Ok(0) => break,
+            Ok(n) => left = left.saturating_sub(n),
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut
+                ) => {}
+            Err(_) => break,
+        }
+    }
 }
 
 fn too_many(replies: &mut Replies, options: &ServerOptions) -> bool {
@@ -512,7 +652,7 @@ fn too_many(replies: &mut Replies, options: &ServerOptions) -> bool {
 
 fn serve_fap_text(
     client: u64,
-    reader: BufReader<StopAwareReader>,
+    reader: impl BufRead,
     name: &str,
     idle: &Idle,
     replies: &mut Replies,
@@ -556,9 +696,11 @@ fn serve_fap_text(
     }
 }
 
+/// `lines_before`: lines already read (the auth line), so replies number lines as sent.
 fn serve_json(
     client: u64,
     reader: &mut BufReader<StopAwareReader>,
+    lines_before: usize,
     idle: &Idle,
     replies: &mut Replies,
     send: &dyn Fn(Event) -> bool,
@@ -566,7 +708,7 @@ fn serve_json(
 ) {
     let mut line = Vec::new();
     let mut number = 0i64;
-    let mut line_no = 0usize;
+    let mut line_no = lines_before;
     loop {
         line_no += 1;
         match read_bounded_line(reader, &mut line, options.max_line) {

@@ -65,6 +65,9 @@ pub struct RigRequest {
     /// A head with no feature points (and no `--fat`) loads with no FATs, neutral, and a
     /// warning saying how to add points, instead of an error: it can still be looked at.
     pub neutral_without_points: bool,
+    /// `--assets-root DIR`: the folder the files a head names (textures, buffers, MTL) must
+    /// lie in; `None`: the head's own folder (see [`crate::head::load_head_in`]).
+    pub assets_root: Option<PathBuf>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -121,7 +124,7 @@ pub fn load_rig(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig
         }
         return Ok(rig);
     };
-    let mut loaded = head::load_head(head_path)?;
+    let mut loaded = head::load_head_in(head_path, request.assets_root.as_deref())?;
     let mut warnings = std::mem::take(&mut loaded.warnings);
     let head = std::mem::replace(
         &mut loaded.head,
@@ -273,6 +276,7 @@ pub fn load_source(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<
                 variant: request.variant,
                 clone: request.clone,
                 neutral_without_points: false,
+                assets_root: request.assets_root.clone(),
             },
             progress,
         )

@@ -276,9 +276,17 @@ pub fn probe_video(video: &Path) -> String {
 /// Starts `faplay args…` and returns it with the address it printed after "listening on ";
 /// its standard error keeps being drained so it never blocks on a full pipe.
 pub fn spawn_listening(args: &[&str]) -> (std::process::Child, std::net::SocketAddr) {
+    let mut command = faplay();
+    command.args(args);
+    spawn_listening_command(command)
+}
+
+/// [`spawn_listening`] for a command set up by the caller (its environment, say).
+pub fn spawn_listening_command(
+    mut command: std::process::Command,
+) -> (std::process::Child, std::net::SocketAddr) {
     use std::io::BufRead;
-    let mut child = faplay()
-        .args(args)
+    let mut child = command
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
@@ -295,6 +303,26 @@ pub fn spawn_listening(args: &[&str]) -> (std::process::Child, std::net::SocketA
             std::thread::spawn(move || for _ in err.lines() {});
             return (child, addr);
         }
+    }
+}
+
+/// `render STREAM -o file_dir --size 64x64` must have made exactly the `frames` images found in
+/// `live_dir`, pixel for pixel.
+pub fn assert_same_as_file_render(stream: &Path, live_dir: &Path, file_dir: &Path, frames: usize) {
+    faplay_ok(&[
+        "render",
+        stream.to_str().unwrap(),
+        "-o",
+        file_dir.to_str().unwrap(),
+        "--size",
+        "64x64",
+    ]);
+    assert_eq!(faplay::player::existing_frames(live_dir), frames);
+    for k in 0..frames {
+        let name = format!("{k:06}.png");
+        let a = image::open(live_dir.join(&name)).unwrap().to_rgba8();
+        let b = image::open(file_dir.join(&name)).unwrap().to_rgba8();
+        assert!(a == b, "{name}: live and file renders differ");
     }
 }
 
