@@ -323,9 +323,16 @@ fn read_rhubarb(text: &str, file: &str) -> Result<Vec<VisemeSegment>, SpeechErro
                         })
                 };
                 let value = c["value"].as_str().unwrap_or("");
+                let (start, end) = (field("start")?, field("end")?);
+                if end < start {
+                    return Err(SpeechError::File {
+                        file: file.into(),
+                        message: format!("mouthCues[{k}]: ends ({end}) before it starts ({start})"),
+                    });
+                }
                 Ok(VisemeSegment {
-                    start: field("start")?,
-                    end: field("end")?,
+                    start,
+                    end,
                     viseme: rhubarb_viseme(value).ok_or_else(|| SpeechError::File {
                         file: file.into(),
                         message: format!(
@@ -351,6 +358,9 @@ fn read_rhubarb(text: &str, file: &str) -> Result<Vec<VisemeSegment>, SpeechErro
             .ok()
             .filter(|t| t.is_finite() && *t >= 0.0)
             .ok_or_else(|| syntax(i + 1, format!("{t:?} is not a time in seconds")))?;
+        if cues.last().is_some_and(|c| t < c.0) {
+            return Err(syntax(i + 1, "times must not decrease".into()));
+        }
         cues.push((t, shape(v, i + 1)?, v.to_string()));
     }
     Ok(cues
@@ -596,5 +606,20 @@ item [2]:
         assert!(e.to_string().starts_with("v.txt:2: \"blah\""), "{e}");
         let e = read_phones("g 0.2\n", "c.txt", PhoneFormat::Crystal).unwrap_err();
         assert!(e.to_string().starts_with("c.txt:1:"), "{e}");
+    }
+
+    /// Found by the `phones` fuzz target: a Rhubarb cue out of order made a segment that ends
+    /// before it starts (TSV), and a JSON cue could say so itself.
+    #[test]
+    fn regression_rhubarb_cues_out_of_order_are_errors() {
+        let e = read_phones("0.0\tX\n0.5\tA\n0.2\tD\n", "r.tsv", PhoneFormat::Rhubarb);
+        assert!(
+            e.unwrap_err()
+                .to_string()
+                .contains("r.tsv:3: times must not decrease")
+        );
+        let json = r#"{"mouthCues": [{"start": 0.4, "end": 0.3, "value": "F"}]}"#;
+        let e = read_phones(json, "r.json", PhoneFormat::Rhubarb).unwrap_err();
+        assert!(e.to_string().contains("mouthCues[0]: ends"), "{e}");
     }
 }
