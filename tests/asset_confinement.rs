@@ -148,7 +148,7 @@ fn assert_refused(r: Result<LoadedHead, HeadError>, reference: &str, case: &str)
     let msg = e.to_string();
     match &e {
         HeadError::AssetRefused { refusal, .. } => {
-            let named = match refusal {
+            let named = match refusal.as_ref() {
                 AssetRefusal::Remote { reference } | AssetRefusal::Outside { reference, .. } => {
                     reference
                 }
@@ -157,7 +157,7 @@ fn assert_refused(r: Result<LoadedHead, HeadError>, reference: &str, case: &str)
                 named.ends_with(reference),
                 "{case}: refusal names {named:?}, not {reference:?}"
             );
-            if matches!(refusal, AssetRefusal::Outside { .. }) {
+            if matches!(refusal.as_ref(), AssetRefusal::Outside { .. }) {
                 assert!(msg.contains("--assets-root"), "{case}: {msg}");
             } else {
                 assert!(msg.contains("never fetches"), "{case}: {msg}");

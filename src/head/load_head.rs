@@ -80,11 +80,13 @@ pub enum HeadError {
     #[error("{file}: {what}")]
     Invalid { file: String, what: String },
     /// The head names a file outside its asset root, or a remote URI (see [`super::resolve_asset`]).
+    /// Boxed: every parser frame returns a `HeadError`, and the VRML parser's depth limit is
+    /// sized for the error as it was (tests/hostile_files.rs runs it on a 512 KiB stack).
     #[error("{file}: {refusal}")]
     AssetRefused {
         file: String,
         #[source]
-        refusal: AssetRefusal,
+        refusal: Box<AssetRefusal>,
     },
 }
 
@@ -152,7 +154,10 @@ pub fn load_head_in(path: &Path, assets_root: Option<&Path>) -> Result<LoadedHea
     };
     let loaded = load_head_bytes(&bytes, &file, &resources);
     match refused.into_inner() {
-        Some(refusal) => Err(HeadError::AssetRefused { file, refusal }),
+        Some(refusal) => Err(HeadError::AssetRefused {
+            file,
+            refusal: Box::new(refusal),
+        }),
         None => loaded,
     }
 }
