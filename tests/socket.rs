@@ -535,3 +535,36 @@ fn silent_connections_cannot_lock_out_a_client_that_retries_when_the_server_is_f
     assert!(stats.connections > max_clients as u64, "{stats:?}");
     assert_eq!(stats.closed_idle, stats.connections - 1, "{stats:?}");
 }
+
+/// Found by the one-hour soak: while the player stopped taking frames (a 90 s stall), the
+/// readers blocked on the full queue, and once it drained each well-behaved sender was closed as
+/// idle, though it was the server that had not read. Blocked time is not the client's.
+#[test]
+fn regression_a_sender_held_back_by_a_full_queue_is_not_closed_as_idle() {
+    let server = SocketServer::bind(
+        "127.0.0.1:0".parse().unwrap(),
+        ServerOptions {
+            queue: 1,
+            idle_timeout: Duration::from_millis(300),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut s = TcpStream::connect(server.local_addr()).unwrap();
+    for i in 0..5 {
+        writeln!(s, "{{\"faps\": {{\"open_jaw\": {i}}}}}").unwrap();
+    }
+    // Nobody takes frames for 3 idle timeouts.
+    std::thread::sleep(Duration::from_millis(1000));
+    let events = collect(&server, 5);
+    let frames = events
+        .iter()
+        .filter(|e| matches!(e, Event::Frame { .. }))
+        .count();
+    assert_eq!(frames, 5, "{events:?}");
+    s.set_read_timeout(Some(Duration::from_millis(100)))
+        .unwrap();
+    let mut reply = String::new();
+    let _ = s.read_to_string(&mut reply);
+    assert!(!reply.contains("idle"), "{reply}");
+}

@@ -537,6 +537,10 @@ fn serve_client(
                 Ok(()) => {
                     if is_frame {
                         Counters::add(&counters.frames);
+                        // Time spent blocked on a full queue is the player's, not the client's:
+                        // without this a sender held back by back-pressure for the idle timeout
+                        // was closed as idle (found by the one-hour soak).
+                        idle.progress();
                     }
                     return true;
                 }
