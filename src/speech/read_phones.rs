@@ -450,6 +450,14 @@ fn read_textgrid(text: &str, file: &str) -> Result<Vec<Phone>, SpeechError> {
                     message: "an interval's text before its xmin and xmax".into(),
                 });
             };
+            // Found by the `phones` fuzz target: an interval ending before it starts.
+            if !(start.is_finite() && end.is_finite() && start <= end) {
+                return Err(SpeechError::Syntax {
+                    file: file.into(),
+                    line: i + 1,
+                    message: format!("an interval from {start} to {end} s"),
+                });
+            }
             tier.1.push(Phone {
                 start,
                 end,
