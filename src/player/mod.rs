@@ -1,4 +1,5 @@
 //! The player: frame sources on a schedule into sinks, in one loop (see `run_player.rs`).
+mod auth_token;
 mod clock;
 mod face_state;
 mod frame_schedule;
@@ -20,6 +21,10 @@ mod sink_window;
 mod sound_playhead;
 mod source_socket;
 
+pub use auth_token::{
+    AuthError, AuthForm, AuthToken, MAX_TOKEN_LEN, MIN_TOKEN_LEN, TOKEN_ENV, check_listen,
+    parse_auth_line,
+};
 pub use clock::{Clock, RateMeter};
 pub use face_state::FaceState;
 pub use frame_schedule::{Schedule, follow_sound, frame_schedule};
@@ -27,7 +32,7 @@ pub use frame_sink::{FrameSink, SinkError};
 pub use frame_source::{FrameSource, LiveSource, LiveStats, Received};
 #[cfg(feature = "audio")]
 pub use play_sound::{SoundError, SoundOut};
-pub use read_wav::{WavError, WavInfo, read_wav_info, read_wav_samples};
+pub use read_wav::{WavError, WavInfo, read_wav_info, read_wav_samples, wav_info_from_bytes};
 #[cfg(feature = "gpu")]
 pub use render_batch::{BatchJob, BatchReport, render_batch};
 #[cfg(feature = "gpu")]

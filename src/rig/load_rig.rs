@@ -93,6 +93,9 @@ pub struct RigRequest {
     /// cached in this folder by the head file's content; `None`, or a build without the
     /// feature: no automatic placement.
     pub auto_points: Option<PathBuf>,
+    /// `--assets-root DIR`: the folder the files a head names (textures, buffers, MTL) must
+    /// lie in; `None`: the head's own folder (see [`crate::head::load_head_in`]).
+    pub assets_root: Option<PathBuf>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -160,7 +163,7 @@ pub fn load_rig(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig
         }
         return Ok(rig);
     };
-    let mut loaded = head::load_head(head_path)?;
+    let mut loaded = head::load_head_in(head_path, request.assets_root.as_deref())?;
     let mut warnings = std::mem::take(&mut loaded.warnings);
     let head = std::mem::replace(
         &mut loaded.head,
@@ -342,6 +345,7 @@ pub fn load_source(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<
                 clone: request.clone,
                 neutral_without_points: false,
                 auto_points: None,
+                assets_root: request.assets_root.clone(),
             },
             progress,
         )
