@@ -5,9 +5,9 @@
 //! `#[path = "../testkit/mod.rs"] mod testkit;`.
 #![allow(dead_code, unused_imports)]
 mod bench_clone;
-mod bench_passes;
 #[cfg(feature = "auto-points")]
 mod bench_fp;
+mod bench_passes;
 mod bench_player;
 mod bench_soak;
 mod bench_socket;
@@ -23,8 +23,9 @@ mod warp_head;
 
 pub use bench_clone::{
     ALL_PARTS, CaseReport, CloneBenchOptions, CloneBenchReport, ComboScore, DEFAULT_SHARED,
-    FapScore, FidelityCase, SpeedRow, Truth, combinations, fidelity_cases, run_case, run_clone_bench, run_source_comparison, score_case,
-    skin_faps, song_with_nose_bottom, source_motion, time_clone, value_moving, warped_case,
+    FapScore, FidelityCase, SpeedRow, Truth, combinations, fidelity_cases, run_case,
+    run_clone_bench, run_source_comparison, score_case, skin_faps, song_with_nose_bottom,
+    source_motion, time_clone, value_moving, warped_case,
 };
 #[cfg(feature = "auto-points")]
 pub use bench_fp::{

@@ -40,8 +40,9 @@ pub const TABLE: &[(&str, Source)] = {
         ("2.10", Landmarks(&[199])),
         ("2.11", Landmarks(&[379])),
         ("2.12", Landmarks(&[150])),
-        ("2.13", Landmarks(&[288])),
-        ("2.14", Landmarks(&[58])),
+        // NOTE: the jaw corners 2.13 / 2.14 (MediaPipe 288 / 58) are left unplaced: their rays
+        // graze the silhouette and landed 49–55 % of ES0 off on ICT, worse than no point
+        // (cloning works without them). They come back with a template fit of the jaw.
         // Inner lip contour (FACEMESH_LIPS, inner rings 78 … 308).
         ("2.2", Landmarks(&[13])),
         ("2.3", Landmarks(&[14])),

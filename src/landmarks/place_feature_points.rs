@@ -237,7 +237,7 @@ fn find_face(
             })?;
         let Some(d) = found else { continue };
         best = best.max(d.score);
-        if d.score < MIN_FACE_SCORE {
+        if d.score < MIN_FACE_SCORE || !upright(&d) {
             continue;
         }
         // MediaPipe crops the landmark input at 1.5× the detection box, square.
@@ -250,6 +250,15 @@ fn find_face(
         head: name.to_string(),
         best,
     })
+}
+
+/// Whether a detection is an upright face: BlazeFace also fires on faces turned a quarter or
+/// half turn in the image, which would label the chin as the brows. Upright: the eye line is
+/// more horizontal than vertical and lies above the box's centre (image y grows down).
+fn upright(d: &super::face_models::Detection) -> bool {
+    let [a, b] = d.eyes;
+    let line = b - a;
+    line.x.abs() > line.y.abs() && 0.5 * (a.y + b.y) < d.center.y
 }
 
 /// Landmarks in `view`, then once more in the view reframed on them (their box's centre,

@@ -1,19 +1,19 @@
 //! Load time: a head, its feature points and its FATs, bundled or from files.
-mod bundled_ict;
 #[cfg(feature = "auto-points")]
 mod auto_points;
+mod bundled_ict;
 mod bundled_song;
 mod fdp_placement;
 mod load_rig;
 mod paint_eyes;
 mod snap_to_parts;
 
-pub use bundled_ict::{ICT_FAPS, ICT_NAME, ICT_SHAPES, ict, ict_shape_names};
 #[cfg(feature = "auto-points")]
 pub use auto_points::{
     AutoPoints, AutoPointsError, CachedAutoPoints, auto_feature_points, cache_path,
     cached_auto_points, describe_doubts,
 };
+pub use bundled_ict::{ICT_FAPS, ICT_NAME, ICT_SHAPES, ict, ict_shape_names};
 pub use bundled_song::{SONG_FDP, SONG_NAME, SONG_WRL, reference_points, song};
 pub use load_rig::{
     BundledSource, FatOrigin, Rig, RigError, RigRequest, is_head_file, load_rig, load_source,
