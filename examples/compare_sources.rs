@@ -1,13 +1,19 @@
 //! Song and ICT-FaceKit compared as clone sources (the table `faplay bench clone` prints under
-//! "Sources compared"), alone: `cargo run --release --example compare_sources [-- --quick]`.
-//! Reads `../shared` for the ICT identities when it is there.
+//! "Sources compared"), alone: `cargo run --release --example compare_sources [-- --quick]
+//! [--data DIR]`, DIR holding `ict-facekit/identities/` (without it: no identities).
 
 #[path = "../testkit/mod.rs"]
 #[allow(dead_code)]
 mod testkit;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let quick = std::env::args().any(|a| a == "--quick");
+    let args: Vec<String> = std::env::args().collect();
+    let quick = args.iter().any(|a| a == "--quick");
+    let data = args
+        .iter()
+        .position(|a| a == "--data")
+        .and_then(|i| args.get(i + 1))
+        .map(std::path::PathBuf::from);
     let song = testkit::song_with_nose_bottom()?;
     let ict = faplay::rig::load_rig(
         &faplay::rig::RigRequest {
@@ -22,13 +28,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         },
         &faplay::progress::no_progress,
     )?;
-    let report = testkit::run_source_comparison(
-        &song,
-        &ict,
-        std::path::Path::new(testkit::DEFAULT_SHARED),
-        quick,
-        Default::default(),
-    )?;
+    let report =
+        testkit::run_source_comparison(&song, &ict, data.as_deref(), quick, Default::default())?;
     print!("{report}");
     Ok(())
 }

@@ -593,18 +593,15 @@ pub struct CloneBenchOptions {
     pub dense_min_vertices: usize,
     /// Support of Wu and Wendland (fraction of the feature-point extent).
     pub support: f32,
-    /// The shared data folder (`data/ict-facekit/…`); cases that need it are skipped with a
-    /// note when it lacks them.
-    pub shared: PathBuf,
+    /// The data folder holding `ict-facekit/` (identities, shapes, `vertex_indices.json`;
+    /// `faplay bench clone --data DIR`); without it, or when it lacks them, the cases that need
+    /// it are left out with a note.
+    pub data: Option<PathBuf>,
     /// Which parts run, by letter: `a` Song warped, `b` Surrey, `c` ICT warped, `d` ICT
     /// identities, `s` sensitivity of feature points (on the ICT identities), `t` tears,
     /// `p` speed.
     pub parts: String,
 }
-
-/// The shared data folder when none is named: `../shared` beside the checkout faplay was
-/// built in.
-pub const DEFAULT_SHARED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared");
 
 /// Every part of `bench clone`.
 pub const ALL_PARTS: &str = "abcdstp";
@@ -615,7 +612,7 @@ impl Default for CloneBenchOptions {
             quick: false,
             dense_min_vertices: 250_000,
             support: CloneOptions::default().support,
-            shared: PathBuf::from(DEFAULT_SHARED),
+            data: None,
             parts: ALL_PARTS.into(),
         }
     }
@@ -800,12 +797,17 @@ pub fn run_clone_bench(options: &CloneBenchOptions) -> Result<CloneBenchReport, 
     }
     let mut sensitivity = Vec::new();
     if part('d') || part('s') {
-        match read_landmark_vertices(&options.shared) {
+        match options
+            .data
+            .as_deref()
+            .ok_or_else(|| "no --data DIR holding ict-facekit/".to_string())
+            .and_then(|data| Ok((data, read_landmark_vertices(data)?)))
+        {
             Err(e) => notes.push(format!("cases (d) and the sensitivity skipped: {e}")),
-            Ok(landmarks) => {
+            Ok((data, landmarks)) => {
                 let count = if options.quick { 1 } else { 6 };
                 for k in 1..=count {
-                    let identity = match ict_identity(&options.shared, k, &ict_source, &landmarks) {
+                    let identity = match ict_identity(data, k, &ict_source, &landmarks) {
                         Ok(i) => i,
                         Err(e) => {
                             notes.push(format!("identity {k} skipped: {e}"));
@@ -833,7 +835,7 @@ pub fn run_clone_bench(options: &CloneBenchOptions) -> Result<CloneBenchReport, 
         true => Some(run_source_comparison(
             &song,
             &ict,
-            &options.shared,
+            options.data.as_deref(),
             false,
             detail,
         )?),
@@ -1085,7 +1087,7 @@ fn run_tear_cases(
     })?;
     let poses = tear_poses(&exact);
     let mut authored_rig = ict_with_shapes()?;
-    if let Some(right) = shared_smile_right(&authored_rig, &options.shared) {
+    if let Some(right) = shared_smile_right(&authored_rig, options.data.as_deref()) {
         authored_rig.fat.meshes.push(right);
     }
     let authored = Authored {
@@ -1128,9 +1130,9 @@ fn run_tear_cases(
     if options.quick {
         return Ok(report);
     }
-    for (name, head) in shared_ict_identities(&options.shared) {
+    for (name, head) in shared_ict_identities(options.data.as_deref()) {
         report.cases.push(tear_case(
-            &format!("Song → ICT-FaceKit {name} (../shared)"),
+            &format!("Song → ICT-FaceKit {name} (--data)"),
             song,
             &head,
             &ict.feature_points,
@@ -1330,7 +1332,7 @@ fn sfm_case(k: usize, coefficients: &[f32]) -> Result<FidelityCase, super::Bench
 pub fn run_source_comparison(
     song: &Rig,
     ict: &Rig,
-    shared: &std::path::Path,
+    data: Option<&std::path::Path>,
     quick: bool,
     clone: CloneOptions,
 ) -> Result<super::bench_tears::SourceComparison, super::BenchError> {
@@ -1340,7 +1342,7 @@ pub fn run_source_comparison(
         ict.feature_points.clone(),
     )];
     if !quick {
-        for (name, head) in super::bench_tears::shared_ict_identities(shared) {
+        for (name, head) in super::bench_tears::shared_ict_identities(data) {
             heads.push((
                 format!("ICT-FaceKit {name}"),
                 head,

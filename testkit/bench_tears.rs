@@ -361,10 +361,13 @@ pub fn source_tears(source: &Rig, poses: &[TearPose]) -> Vec<(String, TearMetric
         .collect()
 }
 
-/// The ICT identities in the shared data folder `shared` (the bench reads it; tests never
-/// do): `SHARED/data/ict-facekit/identities/identity00{1..6}.obj`, those present.
-pub fn shared_ict_identities(shared: &Path) -> Vec<(String, Head)> {
-    let dir = shared.join("data/ict-facekit/identities");
+/// The ICT identities in the bench's data folder (tests never read it):
+/// `DATA/ict-facekit/identities/identity00{1..6}.obj`, those present; none without a folder.
+pub fn shared_ict_identities(data: Option<&Path>) -> Vec<(String, Head)> {
+    let Some(data) = data else {
+        return Vec::new();
+    };
+    let dir = data.join("ict-facekit/identities");
     (1..=6)
         .filter_map(|k| {
             let path = dir.join(format!("identity{k:03}.obj"));
@@ -374,10 +377,10 @@ pub fn shared_ict_identities(shared: &Path) -> Vec<(String, Head)> {
         .collect()
 }
 
-/// ICT's `mouthSmile_R` (../shared, `index dx dy dz` lines, gzip) as the FAP 13 table at
-/// amplitude 474, like `mouthSmile_L` for FAP 12; `None` when it is not there.
-pub fn shared_smile_right(ict: &Rig, shared: &Path) -> Option<faplay::fat::FaceDefMesh> {
-    let path = shared.join("data/ict-facekit/shapes/mouthSmile_R.delta.gz");
+/// ICT's `mouthSmile_R` (`DATA/ict-facekit/shapes/`, `index dx dy dz` lines, gzip) as the
+/// FAP 13 table at amplitude 474, like `mouthSmile_L` for FAP 12; `None` when it is not there.
+pub fn shared_smile_right(ict: &Rig, data: Option<&Path>) -> Option<faplay::fat::FaceDefMesh> {
+    let path = data?.join("ict-facekit/shapes/mouthSmile_R.delta.gz");
     let out = std::process::Command::new("gzip")
         .arg("-dc")
         .arg(&path)

@@ -53,8 +53,8 @@ const PUPIL_FORWARD: f32 = 0.3;
 
 /// The iBUG landmark vertices of the ICT topology (`vertex_indices.json` →
 /// `idx_to_landmark_verts`, 68 entries).
-pub fn read_landmark_vertices(shared: &Path) -> Result<Vec<u32>, String> {
-    let path = shared.join("data/ict-facekit/vertex_indices.json");
+pub fn read_landmark_vertices(data: &Path) -> Result<Vec<u32>, String> {
+    let path = data.join("ict-facekit/vertex_indices.json");
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let v: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
@@ -102,13 +102,13 @@ impl SplitMix {
 /// Loads identity `k` (1-based) and builds its target; `neutral` is the ICT neutral rig
 /// (one mesh) whose points are moved by vertex index.
 pub fn ict_identity(
-    shared: &Path,
+    data: &Path,
     k: usize,
     neutral: &Rig,
     landmarks: &[u32],
 ) -> Result<IctIdentity, String> {
     let name = format!("identity{k:03}");
-    let path = shared.join(format!("data/ict-facekit/identities/{name}.obj"));
+    let path = data.join(format!("ict-facekit/identities/{name}.obj"));
     let loaded = faplay::head::load_head(&path).map_err(|e| e.to_string())?;
     let src = &neutral.head.meshes[0];
     let [mesh] = &loaded.head.meshes[..] else {

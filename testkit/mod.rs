@@ -22,10 +22,10 @@ mod table;
 mod warp_head;
 
 pub use bench_clone::{
-    ALL_PARTS, CaseReport, CloneBenchOptions, CloneBenchReport, ComboScore, DEFAULT_SHARED,
-    FapScore, FidelityCase, SpeedRow, Truth, combinations, fidelity_cases, run_case,
-    run_clone_bench, run_source_comparison, score_case, skin_faps, song_with_nose_bottom,
-    source_motion, time_clone, value_moving, warped_case,
+    ALL_PARTS, CaseReport, CloneBenchOptions, CloneBenchReport, ComboScore, FapScore, FidelityCase,
+    SpeedRow, Truth, combinations, fidelity_cases, run_case, run_clone_bench,
+    run_source_comparison, score_case, skin_faps, song_with_nose_bottom, source_motion, time_clone,
+    value_moving, warped_case,
 };
 #[cfg(feature = "auto-points")]
 pub use bench_fp::{

@@ -327,12 +327,12 @@ fn cloning_adds_no_tear_to_a_smile_on_ictfacekit() {
 
 #[test]
 fn bench_clone_reads_shared_data_from_the_folder_it_is_given_and_says_what_it_skipped() {
-    // The ICT identities come from --shared; an empty folder skips case (d) and the
-    // sensitivity with a note instead of reading a fixed path.
+    // The ICT identities come from --data; an empty folder skips case (d) and the
+    // sensitivity with a note naming what is missing, instead of reading a fixed path.
     let empty = common::scratch("bench-shared");
     let report = testkit::run_clone_bench(&testkit::CloneBenchOptions {
         quick: true,
-        shared: empty.clone(),
+        data: Some(empty.clone()),
         parts: "ds".into(),
         ..Default::default()
     })
@@ -340,7 +340,7 @@ fn bench_clone_reads_shared_data_from_the_folder_it_is_given_and_says_what_it_sk
     assert!(report.cases.is_empty() && report.sensitivity.is_empty());
     assert!(
         report.notes.iter().any(|n| n.contains("skipped")
-            && n.contains(&empty.join("data").display().to_string())),
+            && n.contains(&empty.join("ict-facekit").display().to_string())),
         "{:?}",
         report.notes
     );

@@ -64,10 +64,10 @@ pub enum Suite {
         /// Support radius of Wu/Wendland (fraction of the feature points' extent).
         #[arg(long, value_name = "R", value_parser = parse_value::positive)]
         support: Option<f32>,
-        /// The shared data folder holding `data/ict-facekit/` (default: `../shared` beside the
-        /// checkout faplay was built in).
+        /// Data folder holding `ict-facekit/` (identities, shapes, `vertex_indices.json`);
+        /// without it the cases that need it are left out, with a note.
         #[arg(long, value_name = "DIR")]
-        shared: Option<std::path::PathBuf>,
+        data: Option<std::path::PathBuf>,
         /// Parts to run, by letter: a Song warped, b Surrey, c ICT warped, d ICT identities,
         /// s sensitivity of feature points, t tears, p speed.
         #[arg(long, value_name = "LETTERS", default_value = testkit::ALL_PARTS)]
@@ -86,8 +86,8 @@ pub enum Suite {
         /// Song, the ICT neutral and one stylised head; one cloning case.
         #[arg(long)]
         quick: bool,
-        /// Data folder holding `ict-facekit/identities/identity00{1..6}.obj` (e.g.
-        /// ../shared/data); without it those cases are left out.
+        /// Data folder holding `ict-facekit/identities/identity00{1..6}.obj`; without it
+        /// those cases are left out.
         #[arg(long, value_name = "DIR")]
         data: Option<std::path::PathBuf>,
     },
@@ -132,14 +132,14 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
         Suite::Clone {
             quick,
             support,
-            shared,
+            data,
             parts,
         } => {
             let defaults = CloneBenchOptions::default();
             let options = CloneBenchOptions {
                 quick,
                 support: support.unwrap_or(defaults.support),
-                shared: shared.unwrap_or(defaults.shared.clone()),
+                data,
                 parts,
                 ..defaults
             };
