@@ -753,48 +753,11 @@ pub fn run_clone_bench(options: &CloneBenchOptions) -> Result<CloneBenchReport, 
     let mut cases = Vec::new();
     let mut notes = Vec::new();
     let song = song_with_nose_bottom()?;
-    let song_faps = skin_faps(&song);
-    let warps: &[WarpKind] = if options.quick {
-        &[WarpKind::StretchBend]
-    } else {
-        &[WarpKind::StretchBend, WarpKind::Twist]
-    };
-    for (k, &kind) in warps.iter().enumerate().filter(|_| part('a')) {
-        let case = warped_case(
-            &format!("(a{}) Song → Song warped ({})", k + 1, kind.name()),
-            "Song (bundled, Xface FDP tables)",
-            "Song",
-            song.clone(),
-            kind,
-            &song_faps,
-            &|rig, fap| value_moving(rig, fap, 0.03),
-            false,
-        );
-        cases.push(run_case(&case, options.support, detail));
-    }
-    for (k, coefficients) in sfm_identities(options.quick)
-        .iter()
-        .enumerate()
-        .filter(|_| part('b'))
-    {
-        let case = sfm_case(k + 1, coefficients)?;
+    for case in fidelity_cases(options)? {
         cases.push(run_case(&case, options.support, detail));
     }
     let ict_source = ict_with_shapes()?;
     let ict_faps = skin_faps(&ict_source);
-    if part('c') {
-        let case = warped_case(
-            "(c) ICT-FaceKit → ICT-FaceKit warped (stretch + bend)",
-            "ICT-FaceKit neutral with its five authored shapes as FATs (assets/ict-facekit/ict_shapes.fat.json)",
-            "ICT-FaceKit neutral",
-            ict_source.clone(),
-            WarpKind::StretchBend,
-            &ict_faps,
-            &|_, fap| ict_amplitude(fap),
-            true,
-        );
-        cases.push(run_case(&case, options.support, detail));
-    }
     let mut sensitivity = Vec::new();
     if part('d') || part('s') {
         match options
