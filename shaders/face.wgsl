@@ -17,10 +17,6 @@ struct FrameUniforms {
 
 struct MaterialUniforms {
     base_color: vec4<f32>,
-    has_texture: u32,
-    _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
 };
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;
@@ -50,11 +46,15 @@ fn vs_main(@location(0) row: u32, @location(1) uv: vec2<f32>) -> VertexOut {
 
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    var albedo = material.base_color;
-    if (material.has_texture != 0u) {
-        // Mesh v is bottom-up; texture rows are top-down.
-        albedo = albedo * textureSample(base_texture, base_sampler, vec2<f32>(in.uv.x, 1.0 - in.uv.y));
-    }
+    // NOTE: no branch on a uniform here. Mesa's lavapipe 22.3 (Debian 12, CI) "inlines" a
+    // uniform that an `if` tests: on every bind of a material it compiles a new fragment
+    // shader with the value folded in and never frees it (lvp_execute.c,
+    // update_inline_shader_state), about 0.45 MB and an LLVM compile per draw. An untextured
+    // material binds a 1×1 white texture, so sampling it always gives the same colour.
+    // tests/gpu.rs (no_shader_branches_on_uniforms_alone) keeps every shader so.
+    // Mesh v is bottom-up; texture rows are top-down.
+    let albedo = material.base_color
+        * textureSample(base_texture, base_sampler, vec2<f32>(in.uv.x, 1.0 - in.uv.y));
     var n = normalize(in.normal);
     if (!front) { n = -n; } // open meshes (lashes, mouth) are seen from both sides
     let v = normalize(frame.eye.xyz - in.position);

@@ -186,6 +186,116 @@ fn every_wgsl_file_validates_with_naga() {
     assert_eq!(n, 3, "deform, normals, face");
 }
 
+/// The branches of `source` whose condition is computed from uniforms (or immediates) and
+/// constants alone, as "function: condition" lines.
+fn branches_on_uniforms_alone(source: &str) -> Vec<String> {
+    use naga::{AddressSpace, Expression as E, Function, Handle, Module, Statement as S};
+    // A local variable's load counts as varying: a loop counted up to a uniform is not seen
+    // here (the RSS regression test in tests/render_memory.rs catches its effect on lavapipe).
+    fn uniform(m: &Module, f: &Function, e: Handle<E>) -> bool {
+        let u = |e: &Handle<E>| uniform(m, f, *e);
+        match &f.expressions[e] {
+            E::Literal(_) | E::Constant(_) | E::Override(_) | E::ZeroValue(_) => true,
+            E::GlobalVariable(g) => matches!(
+                m.global_variables[*g].space,
+                AddressSpace::Uniform | AddressSpace::Immediate
+            ),
+            E::Load { pointer: x }
+            | E::AccessIndex { base: x, .. }
+            | E::Splat { value: x, .. }
+            | E::Swizzle { vector: x, .. }
+            | E::Unary { expr: x, .. }
+            | E::As { expr: x, .. }
+            | E::Relational { argument: x, .. } => u(x),
+            E::Access { base, index } => u(base) && u(index),
+            E::Binary { left, right, .. } => u(left) && u(right),
+            E::Select {
+                condition,
+                accept,
+                reject,
+            } => u(condition) && u(accept) && u(reject),
+            E::Compose { components, .. } => components.iter().all(u),
+            E::Math {
+                arg,
+                arg1,
+                arg2,
+                arg3,
+                ..
+            } => u(arg) && [arg1, arg2, arg3].into_iter().flatten().all(u),
+            _ => false,
+        }
+    }
+    fn walk(m: &Module, f: &Function, block: &naga::Block, out: &mut Vec<String>) {
+        let mut flag = |e: Handle<E>| {
+            if uniform(m, f, e) {
+                out.push(format!(
+                    "{}: {:?}",
+                    f.name.as_deref().unwrap_or("?"),
+                    f.expressions[e]
+                ));
+            }
+        };
+        let mut nested = Vec::new();
+        for s in block.iter() {
+            match s {
+                S::If {
+                    condition,
+                    accept,
+                    reject,
+                } => {
+                    flag(*condition);
+                    nested.extend([accept, reject]);
+                }
+                S::Switch { selector, cases } => {
+                    flag(*selector);
+                    nested.extend(cases.iter().map(|c| &c.body));
+                }
+                S::Loop {
+                    body,
+                    continuing,
+                    break_if,
+                } => {
+                    break_if.map(&mut flag);
+                    nested.extend([body, continuing]);
+                }
+                S::Block(b) => nested.push(b),
+                _ => {}
+            }
+        }
+        for b in nested {
+            walk(m, f, b, out);
+        }
+    }
+    let module = naga::front::wgsl::parse_str(source).unwrap();
+    let mut out = Vec::new();
+    let functions = module.functions.iter().map(|(_, f)| f);
+    for f in functions.chain(module.entry_points.iter().map(|e| &e.function)) {
+        walk(&module, f, &f.body, &mut out);
+    }
+    out
+}
+
+/// Mesa's lavapipe 22.3 (CI's driver) compiles a new shader, and keeps it, for every bind of
+/// a uniform buffer that a branch tests alone (shaders/face.wgsl, NOTE): about 6 MB per image.
+#[test]
+fn no_shader_branches_on_uniforms_alone() {
+    for name in ["deform.wgsl", "normals.wgsl", "face.wgsl"] {
+        let source = std::fs::read_to_string(common::repo("shaders").join(name)).unwrap();
+        let found = branches_on_uniforms_alone(&source);
+        assert!(found.is_empty(), "{name}: {found:#?}");
+    }
+    // The branch face.wgsl had, and a varying one beside it that must not be flagged.
+    let before = "struct M { base_color: vec4<f32>, has_texture: u32 };
+        @group(0) @binding(0) var<uniform> material: M;
+        @fragment fn fs(@location(0) x: f32) -> @location(0) vec4<f32> {
+            var c = material.base_color;
+            if (material.has_texture != 0u) { c = c * 0.5; }
+            if (x > material.base_color.x) { c = c * 2.0; }
+            return c;
+        }";
+    assert_eq!(branches_on_uniforms_alone(before).len(), 1);
+}
+
 struct Scene {
     gpu: faplay::gpu::Gpu,
     rig: Rig,

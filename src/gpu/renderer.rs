@@ -31,8 +31,6 @@ struct FrameUniforms {
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 struct MaterialUniforms {
     base_color: [f32; 4],
-    has_texture: u32,
-    _pad: [u32; 3],
 }
 
 /// One corner of the drawn mesh: which deformed row it shows and its UV. Rows repeat where
@@ -243,10 +241,9 @@ impl Renderer {
                         textures.len() - 1
                     }
                 };
+                // Untextured: the white texel, so the shader need not branch (face.wgsl).
                 let uniforms = MaterialUniforms {
                     base_color: mat.base_color,
-                    has_texture: mat.texture.is_some() as u32,
-                    _pad: [0; 3],
                 };
                 let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some("HeadDraw::material_uniforms"),
