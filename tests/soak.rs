@@ -14,9 +14,10 @@ fn sixty_seconds_of_mixed_clients_leave_memory_fds_and_threads_flat() {
     if !common::require_tool("ffmpeg") {
         return;
     }
-    // One image at the first frame and none after (0.01 fps): lavapipe keeps about 6 MB per
-    // image the bundled head renders (README, "Trust boundaries"), which would bury what this
-    // test watches: the live-input path under a minute of load.
+    // One image at the first frame and none after (0.01 fps): this test watches the
+    // live-input path under a minute of load. Rendering's own memory is
+    // tests/render_memory.rs's (lavapipe 22.3 kept about 6 MB per image until face.wgsl
+    // stopped branching on a uniform: README, "Memory of a long render").
     let options = SoakOptions {
         every: Duration::from_secs(2),
         fps: 0.01,
