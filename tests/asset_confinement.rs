@@ -8,10 +8,7 @@ use faplay::head::{AssetRefusal, HeadError, LoadedHead, load_head, load_head_in}
 use std::path::{Path, PathBuf};
 
 fn png(w: u32, h: u32) -> Vec<u8> {
-    let img = image::RgbaImage::from_pixel(w, h, image::Rgba([200, 10, 10, 255]));
-    let mut out = std::io::Cursor::new(Vec::new());
-    img.write_to(&mut out, image::ImageFormat::Png).unwrap();
-    out.into_inner()
+    common::png(w, h, [200, 10, 10, 255])
 }
 
 /// Positions (4 × VEC3) and indices (6 × u16) of two triangles.

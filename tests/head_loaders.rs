@@ -16,10 +16,7 @@ fn no_files(_: &str) -> Option<Vec<u8>> {
 }
 
 fn png(w: u32, h: u32) -> Vec<u8> {
-    let img = image::RgbaImage::from_pixel(w, h, image::Rgba([255, 0, 0, 255]));
-    let mut out = std::io::Cursor::new(Vec::new());
-    img.write_to(&mut out, image::ImageFormat::Png).unwrap();
-    out.into_inner()
+    common::png(w, h, [255, 0, 0, 255])
 }
 
 fn err_text(r: Result<LoadedHead, HeadError>) -> String {

@@ -2,6 +2,7 @@
 //! kind of bad input answered while the server keeps serving, clean shutdown.
 mod common;
 
+use common::socket_client::{loopback_server, read_until_closed};
 use faplay::player::{Event, ServerOptions, SocketServer};
 use std::io::{Read, Write};
 use std::net::{Shutdown, SocketAddr, TcpStream};
@@ -91,14 +92,10 @@ fn idle_stops_a_recorder_that_no_client_visits() {
 }
 
 fn server() -> SocketServer {
-    SocketServer::bind(
-        "127.0.0.1:0".parse().unwrap(),
-        ServerOptions {
-            max_line: 4096,
-            ..Default::default()
-        },
-    )
-    .unwrap()
+    loopback_server(ServerOptions {
+        max_line: 4096,
+        ..Default::default()
+    })
 }
 
 /// Collects events until `frames` frames arrived (or a timeout).
@@ -153,13 +150,10 @@ fn concurrent_clients_each_arrive_complete_and_in_order() {
 
 /// Sends `bytes` on a fresh connection, half-closes, returns the server's reply lines.
 fn exchange(addr: SocketAddr, bytes: &[u8]) -> Vec<String> {
-    let mut s = TcpStream::connect(addr).unwrap();
-    s.write_all(bytes).unwrap();
-    s.shutdown(Shutdown::Write).unwrap();
-    s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
-    let mut text = String::new();
-    let _ = s.read_to_string(&mut text);
-    text.lines().map(str::to_string).collect()
+    common::socket_client::exchange(addr, bytes, true, Duration::from_secs(10))
+        .lines()
+        .map(str::to_string)
+        .collect()
 }
 
 #[test]
@@ -356,22 +350,10 @@ fn render_listen_never_writes_into_a_folder_holding_frames_without_force() {
 }
 
 fn server_with_idle_timeout(idle_timeout: Duration) -> SocketServer {
-    SocketServer::bind(
-        "127.0.0.1:0".parse().unwrap(),
-        ServerOptions {
-            idle_timeout,
-            ..Default::default()
-        },
-    )
-    .unwrap()
-}
-
-/// Reads what the server sends until it closes the connection (bounded by `limit`).
-fn read_until_closed(s: &mut TcpStream, limit: Duration) -> String {
-    s.set_read_timeout(Some(limit)).unwrap();
-    let mut bytes = Vec::new();
-    let _ = s.read_to_end(&mut bytes);
-    String::from_utf8_lossy(&bytes).into_owned()
+    loopback_server(ServerOptions {
+        idle_timeout,
+        ..Default::default()
+    })
 }
 
 /// Silent, one byte (either protocol's first byte) and a trickle that never completes a line:

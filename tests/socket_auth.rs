@@ -5,8 +5,7 @@ mod common;
 
 use faplay::fap::{FapFrame, FapHeader, write_frame, write_header};
 use faplay::player::{AuthToken, Event, ServerOptions, SocketServer};
-use std::io::{Read, Write};
-use std::net::{Shutdown, SocketAddr, TcpStream};
+use std::net::SocketAddr;
 use std::time::{Duration, Instant};
 
 const TOKEN: &str = "correct-horse-battery-staple-42";
@@ -27,18 +26,8 @@ fn server(idle_timeout: Duration) -> SocketServer {
     .unwrap()
 }
 
-/// Writes `bytes` (ignoring a reset: the server may close first), half-closes, and returns
-/// everything the server sent until it closed.
 fn exchange(addr: SocketAddr, bytes: &[u8], close: bool) -> String {
-    let mut s = TcpStream::connect(addr).unwrap();
-    let _ = s.write_all(bytes);
-    if close {
-        let _ = s.shutdown(Shutdown::Write);
-    }
-    s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
-    let mut out = Vec::new();
-    let _ = s.read_to_end(&mut out);
-    String::from_utf8_lossy(&out).into_owned()
+    common::socket_client::exchange(addr, bytes, close, Duration::from_secs(20))
 }
 
 /// A `.fap` header for `frames` frames at 25 fps.
