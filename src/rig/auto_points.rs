@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 /// Version of the placement written into cache names: bump it when placement changes, so a
 /// cache never hands back points an older placement made.
-const PLACEMENT_VERSION: u32 = 1;
+const PLACEMENT_VERSION: u32 = 2;
 
 /// Points placed automatically, ready for load time and for writing as a sidecar.
 #[derive(Debug, Clone)]
@@ -57,27 +57,36 @@ fn from_placed(head: &Head, placed: &PlacedPoints) -> AutoPoints {
         points: placed.points.iter().map(|(l, p)| (*l, p.surface)).collect(),
         anchors: Vec::new(),
         declared_fapu: None,
-        snapped: BTreeMap::new(),
+        // Placed points are positions, not trusted vertices: their pieces do not make skin.
+        snapped: placed.points.keys().map(|l| (*l, 0.0)).collect(),
     };
-    let pupils: BTreeMap<Label, glam::Vec3> = placed
+    // Every point is snapped by anatomy, not only the pupils: a ray cast toward a lid margin
+    // often meets the eyeball bulging between the lids first (on Song every lid point landed
+    // on an eyeball, and cloning with them was 30x worse than with authored points).
+    let given: BTreeMap<Label, glam::Vec3> = placed
         .points
         .iter()
-        .filter(|(_, p)| p.method.starts_with("pupil"))
         .map(|(l, p)| (*l, p.position))
         .collect();
-    let notes = super::snap_to_parts(head, &mut points, &pupils);
+    let notes = super::snap_to_parts(head, &mut points, &given);
     let sidecar_points: Vec<SidecarPoint> = placed
         .points
         .iter()
         .map(|(l, p)| {
             let sp = points.points[l];
             let moved = points.snapped.get(l).copied().unwrap_or(0.0) > 0.0;
+            let part = super::Part::of(*l);
             SidecarPoint {
                 label: *l,
                 mesh: head.meshes[sp.mesh].name.clone(),
                 position: sp.position(head),
                 method: Some(if moved {
-                    format!("{}+eyeball", p.method)
+                    let onto = match part {
+                        super::Part::Skin => "skin",
+                        super::Part::MouthInside => "mouth",
+                        _ => "eyeball",
+                    };
+                    format!("{}+{onto}", p.method)
                 } else {
                     p.method.clone()
                 }),
