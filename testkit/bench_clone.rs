@@ -16,7 +16,7 @@ use faplay::mpeg4::NUM_FAPS;
 use faplay::rig::Rig;
 use glam::Vec3;
 use std::fmt;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 /// The true displacement of one FAP at `value` (FAP units).
@@ -229,11 +229,22 @@ pub fn combinations() -> Vec<(Interpolator, Distance, bool)> {
 
 /// Clones `case` with `options` and scores every FAP.
 pub fn score_case(case: &FidelityCase, options: &CloneOptions) -> ComboScore {
+    score_clone_with(case, &case.target_points, options)
+}
+
+/// Clones onto the case's target from `clone_points` (e.g. placed automatically), and scores
+/// against the truth with the case's own target points, which say where the skin and the
+/// slits are: the truth's frame, whatever points the clone was given.
+pub fn score_clone_with(
+    case: &FidelityCase,
+    clone_points: &FeaturePoints,
+    options: &CloneOptions,
+) -> ComboScore {
     let start = Instant::now();
     let cloned = clone_fat(
         &case.source.clone_source(),
         &case.target,
-        &case.target_points,
+        clone_points,
         options,
         &faplay::progress::no_progress,
     );
@@ -850,6 +861,20 @@ pub fn run_clone_bench(options: &CloneBenchOptions) -> Result<CloneBenchReport, 
 
 /// Case (d): the ICT neutral's authored shapes → `identity`, truth `identity + (shape −
 /// neutral)` at each new vertex.
+/// Case (d) alone: ICT-FaceKit onto each shared identity in `data` (the first only when
+/// `quick`), for sweeps that need no sensitivity rows.
+pub fn ict_identity_cases(data: &Path, quick: bool) -> Result<Vec<FidelityCase>, String> {
+    let source = ict_with_shapes().map_err(|e| e.to_string())?;
+    let faps = skin_faps(&source);
+    let landmarks = read_landmark_vertices(data)?;
+    (1..=if quick { 1 } else { 6 })
+        .map(|k| {
+            let identity = ict_identity(data, k, &source, &landmarks)?;
+            Ok(ict_identity_case(&identity, &source, &faps))
+        })
+        .collect()
+}
+
 fn ict_identity_case(identity: &IctIdentity, source: &Rig, faps: &[u8]) -> FidelityCase {
     let truths = faps
         .iter()

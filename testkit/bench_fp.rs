@@ -9,7 +9,7 @@
 //! ([`stylise`]: eyes 1.8× larger, nose 0.7×, squashed 0.9× in height), whose truth is the same
 //! surface locations on the moved vertices.
 
-use super::{CloneBenchOptions, FidelityCase, score_case};
+use super::{CloneBenchOptions, FidelityCase, score_case, score_clone_with};
 use faplay::clone::CloneOptions;
 use faplay::head::{FeaturePoints, Head, Label, feature_points_from_json, load_head};
 use faplay::landmarks::FaceModels;
@@ -277,11 +277,15 @@ pub fn clone_with_auto_points(quick: bool) -> Result<Vec<CloneFpRow>, String> {
     }
     let models = FaceModels::load().map_err(|e| e.to_string())?;
     let mut rows = Vec::new();
-    for case in &mut cases {
+    for case in &cases {
         let authored = score_case(case, &options).median_relative();
         let auto = auto_feature_points(&case.target, &models).map_err(|e| e.to_string())?;
-        case.target_points = auto.loaded.points;
-        let auto = score_case(case, &options).median_relative();
+        // As loading a head does with points it placed; scored in the authored points' frame.
+        let smoothed = CloneOptions {
+            smoothing: options.smoothing.max(faplay::rig::PLACED_POINTS_SMOOTHING),
+            ..options
+        };
+        let auto = score_clone_with(case, &auto.loaded.points, &smoothed).median_relative();
         rows.push(CloneFpRow {
             case: case.name.clone(),
             authored,

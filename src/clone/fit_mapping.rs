@@ -178,16 +178,17 @@ pub(super) fn fit_mapping(
     };
     // Wu and Wendland are positive definite for Euclidean distance only; with surface distance
     // the kernel matrix can be indefinite, so a small ridge is tried before giving up.
+    let base = options.smoothing.max(0.0) as f64;
     let ridges: &[f64] = if rows.is_some() {
         &[0.0, 1e-6, 1e-3]
     } else {
         &[0.0]
     };
     let mut last = RbfError::Singular;
-    for &ridge in ridges {
+    for ridge in ridges.iter().map(|r| base + r) {
         match Rbf::fit(kernel, &from_pos, to, &dist, ridge) {
             Ok(rbf) => {
-                let warning = (ridge > 0.0).then(|| format!("{which}: the surface-distance kernel matrix needed a ridge of {ridge} × its mean entry"));
+                let warning = (ridge > base).then(|| format!("{which}: the surface-distance kernel matrix needed a ridge of {} × its mean entry", ridge - base));
                 let mapping = Mapping {
                     fit: Fit::Rbf(rbf),
                     rows,

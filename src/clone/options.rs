@@ -43,6 +43,11 @@ pub struct CloneOptions {
     /// Fit the source face onto the target's by non-rigid ICP and take each target vertex's
     /// source point from the fit (`correspond_by_fit.rs`), instead of F then closest point.
     pub fit_surface: bool,
+    /// Ridge on the diagonal of the RBF systems of F and G, in units of the kernel matrix's
+    /// mean entry: 0 interpolates the feature points exactly (authored points); above 0 the
+    /// mappings fit them in the least-squares sense of a smoothing spline (Wahba 1990, ch. 1),
+    /// so a few misplaced points (placed automatically) cannot fold the face around them.
+    pub smoothing: f32,
 }
 
 /// The defaults are what `faplay bench clone` measured best: Wendland + Euclidean with support
@@ -61,6 +66,7 @@ impl Default for CloneOptions {
             motion: Motion::Difference,
             smooth_jumps: true,
             fit_surface: false,
+            smoothing: 0.0,
         }
     }
 }

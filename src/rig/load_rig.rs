@@ -1,11 +1,19 @@
 //! Load time: head file + feature points (+ FATs) → a rig ready to pose and play.
 
+use crate::clone::CloneOptions;
 use crate::fat::{self, Fat, FdpTables, RigidParts};
 use crate::head::{self, FeaturePoints, Head, LoadedFeaturePoints};
 use crate::mpeg4::{Fapu, FapuError};
 use crate::progress::Progress;
 use crate::xface::{self, Fdp};
 use std::path::{Path, PathBuf};
+
+/// The RBF smoothing (`CloneOptions::smoothing`) cloning takes at least when the target's
+/// points were placed automatically.
+/// NOTE: measured on the cloning benchmark's warped Song with its points placed automatically
+/// (examples/auto_points_clone.rs): median relative error 0.84 interpolating them exactly,
+/// 0.45 / 0.42 / 0.41 at 0.1 / 0.3 / 1; above 0.3 the authored points' error grows faster.
+pub const PLACED_POINTS_SMOOTHING: f32 = 0.3;
 
 /// A head with its feature points and animation tables.
 #[derive(Debug, Clone)]
@@ -197,6 +205,9 @@ pub fn load_rig(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig
         }
         _ => None,
     };
+    // Only the automatic placement below gets past the match with none of the three.
+    let placed_automatically =
+        matches!((&fdp, &fp_path, &loaded.feature_points), (None, None, None));
     let LoadedFeaturePoints {
         mut points,
         warnings: w,
@@ -305,13 +316,15 @@ pub fn load_rig(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig
         }
         (None, None) => {
             let source = load_source(request, progress)?;
-            let cloned = crate::clone::clone_fat(
-                &source.clone_source(),
-                &head,
-                &points,
-                &request.clone,
-                progress,
-            );
+            let options = match placed_automatically {
+                true => CloneOptions {
+                    smoothing: request.clone.smoothing.max(PLACED_POINTS_SMOOTHING),
+                    ..request.clone
+                },
+                false => request.clone,
+            };
+            let cloned =
+                crate::clone::clone_fat(&source.clone_source(), &head, &points, &options, progress);
             let (fat, report) = cloned.map_err(|error| RigError::Clone {
                 head: name,
                 from: source.head.source.clone(),

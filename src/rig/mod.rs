@@ -16,8 +16,8 @@ pub use auto_points::{
 pub use bundled_ict::{ICT_FAPS, ICT_NAME, ICT_SHAPES, ict, ict_shape_names};
 pub use bundled_song::{SONG_FDP, SONG_NAME, SONG_WRL, reference_points, song};
 pub use load_rig::{
-    BundledSource, FatOrigin, Rig, RigError, RigRequest, is_head_file, load_rig, load_source,
-    rig_from_fdp,
+    BundledSource, FatOrigin, PLACED_POINTS_SMOOTHING, Rig, RigError, RigRequest, is_head_file,
+    load_rig, load_source, rig_from_fdp,
 };
 pub use paint_eyes::paint_missing_eye_textures;
 pub use snap_to_parts::{Part, snap_to_parts};
