@@ -10,6 +10,8 @@
 //! long steps report through [`progress::Progress`] callbacks and every error knows its
 //! [`exit::ExitCode`].
 pub mod clone;
+#[cfg(feature = "window")]
+pub mod editor;
 pub mod exit;
 pub mod fap;
 pub mod fat;

@@ -6,6 +6,7 @@
 #![allow(dead_code, unused_imports)]
 mod bench_clone;
 mod bench_player;
+mod bench_reclone;
 mod bench_socket;
 mod bench_talk;
 pub mod bench_tears;
@@ -24,6 +25,7 @@ pub use bench_clone::{
 pub use bench_player::{
     BenchError, BenchOptions, MIN_RENDER_FRAMES, RENDER_BUDGET, WARMUP_FRAMES, run_bench,
 };
+pub use bench_reclone::{RecloneBench, RecloneEdit, bench_reclone};
 pub use bench_socket::{SocketBench, bench_socket};
 pub use bench_talk::{TALK_TEXT, TalkBench, bench_talk};
 pub use load_sfm::{

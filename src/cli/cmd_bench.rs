@@ -40,6 +40,12 @@ pub enum Suite {
         #[arg(long, value_name = "WxH", default_value = "512x512", value_parser = parse_value::size)]
         size: parse_value::Size,
     },
+    /// The feature-point editor's re-clone after an edit (incremental) against a full clone.
+    Reclone {
+        /// Head to edit (default: the shipped ICT-FaceKit head), with its feature points.
+        #[arg(value_name = "HEAD")]
+        head: Option<std::path::PathBuf>,
+    },
     /// Only the socket under load: 100 clients of mixed manners on loopback; exits 6 when a
     /// requirement fails.
     SocketLoad {
@@ -83,6 +89,10 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
             let gpu = faplay::gpu::Gpu::headless()?;
             let report = testkit::bench_talk(&gpu, (size.width, size.height))?;
             println!("GPU: {}\n{report}", gpu.adapter_name());
+            Ok(())
+        }
+        Suite::Reclone { head } => {
+            println!("{}", testkit::bench_reclone(head.as_deref())?);
             Ok(())
         }
         Suite::SocketLoad { seconds } => socket_load(&LoadOptions {

@@ -1,6 +1,7 @@
 //! The `faplay` program: typed arguments, one file per command, errors to exit codes.
 mod cmd_bench;
 mod cmd_clone;
+mod cmd_fp;
 mod cmd_info;
 mod cmd_play;
 mod cmd_pose;

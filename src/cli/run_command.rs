@@ -3,7 +3,9 @@
 //! arguments).
 
 use super::error::CliError;
-use super::{cmd_bench, cmd_clone, cmd_info, cmd_play, cmd_pose, cmd_render, cmd_say, cmd_send};
+use super::{
+    cmd_bench, cmd_clone, cmd_fp, cmd_info, cmd_play, cmd_pose, cmd_render, cmd_say, cmd_send,
+};
 use clap::{Parser, Subcommand};
 
 #[derive(Debug, Parser)]
@@ -39,6 +41,9 @@ pub enum Command {
     Export(cmd_clone::ExportArgs),
     /// Send a .fap stream to a listening faplay, paced at its frame rate.
     Send(cmd_send::SendArgs),
+    /// Place a head's MPEG-4 feature points in a window: click to place, drag to move, the head
+    /// re-cloned live from them; saves the sidecar.
+    Fp(cmd_fp::FpArgs),
 }
 
 /// Runs one command; warnings go to `warn`.
@@ -53,5 +58,6 @@ pub fn run(cli: Cli, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
         Command::Clone(args) => cmd_clone::run_clone(args, warn),
         Command::Export(args) => cmd_clone::run_export(args, warn),
         Command::Send(args) => cmd_send::run(args, warn),
+        Command::Fp(args) => cmd_fp::run(args, warn),
     }
 }

@@ -12,7 +12,7 @@ use glam::Vec3;
 
 /// The FAP-value spans a table's intervals are sampled over: its borders, the outer intervals
 /// 1024 FAP units long, so a piecewise table keeps its shape.
-fn interval_spans(def: &FaceDefMesh) -> Vec<(f32, f32)> {
+pub(super) fn interval_spans(def: &FaceDefMesh) -> Vec<(f32, f32)> {
     let n = def.interval_count();
     (0..n)
         .map(|k| {

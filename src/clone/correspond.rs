@@ -33,7 +33,7 @@ pub(super) struct Anchor {
 /// The connected pieces of `mesh` (per vertex) and whether each carries a feature point of
 /// `pairs` (`side` picks the head's point). The pupils 3.5/3.6 do not count: eyeballs are
 /// rigid parts, and in a one-mesh head (ICT-FaceKit) separate pieces of the skin mesh.
-fn carrying_pieces(
+pub(super) fn carrying_pieces(
     mesh: &Mesh,
     pairs: &[Pair],
     side: fn(&Pair) -> SurfacePoint,
@@ -50,19 +50,19 @@ fn carrying_pieces(
 }
 
 /// Closest-point finders on the source skin.
-struct SourceFinders {
+pub(super) struct SourceFinders {
     /// The whole skin: where G's surface distances are measured from.
-    skin: ClosestPoint,
+    pub skin: ClosestPoint,
     /// The face's own pieces: a one-mesh source (ICT-FaceKit) also holds eyeballs and teeth
     /// there, and upper-lid vertices must not project onto the eyeball.
-    face: ClosestPoint,
+    pub face: ClosestPoint,
     /// The face without the lower lip, for the target's upper-lip vertices, and without the
     /// upper lip, for its lower-lip ones; `None` without lips on both heads.
-    upper: Option<ClosestPoint>,
-    lower: Option<ClosestPoint>,
+    pub upper: Option<ClosestPoint>,
+    pub lower: Option<ClosestPoint>,
 }
 
-fn source_finders(
+pub(super) fn source_finders(
     source: &CloneSource<'_>,
     source_skin: usize,
     pairs: &[Pair],

@@ -83,6 +83,15 @@ enum Fit {
 }
 
 impl Mapping {
+    /// The RBF when it is evaluated by Euclidean distance alone (no surface rows, no B-spline):
+    /// then G(x) is linear in its weights for fixed centres, which re-cloning exploits.
+    pub(super) fn euclidean_rbf(&self) -> Option<&Rbf> {
+        match (&self.fit, &self.rows) {
+            (Fit::Rbf(rbf), None) => Some(rbf),
+            _ => None,
+        }
+    }
+
     /// Evaluates at a point of the domain skin (`on`), optionally offset from it by `offset`.
     /// The paper leaves G at displaced points undefined, where surface distance does not
     /// exist. Here each distance field is continued off the surface to first order: along the

@@ -9,6 +9,7 @@ mod fit_mapping;
 mod match_pieces;
 mod options;
 mod rbf;
+mod reclone_incremental;
 mod slit_side;
 mod smooth_jumps;
 #[cfg(test)]
@@ -20,5 +21,6 @@ pub use clone_fat::{CLONE_STAGES, CloneReport, CloneSource, clone_fat};
 pub use feature_pairs::MIN_PAIRS;
 pub use options::{CloneOptions, Distance, Interpolator, Motion};
 pub use rbf::{Kernel, Rbf, RbfError};
+pub use reclone_incremental::{REQUERY, RecloneReport, Recloner};
 pub use slit_side::{Slit, SlitSide, still_side};
 pub use smooth_jumps::ROUGHER;

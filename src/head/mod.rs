@@ -1,4 +1,5 @@
 //! Heads: meshes loaded from glTF, OBJ and VRML97, and their feature points.
+mod cast_ray;
 mod check_mesh;
 mod check_points;
 mod closest_point;
@@ -10,8 +11,10 @@ mod load_obj;
 mod load_vrml;
 mod mesh;
 mod surface_point;
+mod write_feature_points;
 mod write_obj;
 
+pub use cast_ray::RayCaster;
 pub use check_mesh::{MAX_COORDINATE, MeshStats};
 pub use check_points::{
     AFFINE_LIMIT_ES0, Finding, PointChecks, SNAP_LIMIT_ES0, TWINS, check_points,
@@ -30,4 +33,5 @@ pub use load_obj::{ALPHA_MAPPED_LAYERS, load_obj_str};
 pub use load_vrml::load_vrml_str;
 pub use mesh::{Head, Image, Material, MaterialRange, Mesh, Texture};
 pub use surface_point::{SurfacePoint, barycentric};
+pub use write_feature_points::feature_points_to_json;
 pub use write_obj::write_obj;

@@ -28,7 +28,7 @@ pub use send_stream::{SendReport, send_stream};
 pub use sink_png::{PngSink, existing_frames, frame_path, is_frame_name};
 pub use sink_video::{AudioTrack, VideoSink, ffmpeg_available};
 #[cfg(feature = "window")]
-pub use sink_window::{PlayError, PlayJob, PlayStats, play_window, play_window_stats};
+pub use sink_window::{PlayError, PlayJob, PlayStats, attachments, play_window, play_window_stats};
 pub use source_socket::{
     DEFAULT_IDLE_TIMEOUT, Event, MAX_REPLY, ServerOptions, ServerStats, SocketError, SocketServer,
     parse_listen_addr,

@@ -693,8 +693,8 @@ impl ApplicationHandler for App {
     }
 }
 
-/// MSAA colour and depth attachments of one size.
-fn attachments(
+/// MSAA colour and depth attachments of one size (also the feature-point editor's).
+pub fn attachments(
     gpu: &Gpu,
     format: wgpu::TextureFormat,
     width: u32,

@@ -1,0 +1,150 @@
+//! `faplay fp HEAD`: the feature-point editor. Arguments → a validated job → the editor
+//! (`faplay::editor`).
+
+use super::error::CliError;
+use super::interrupt::interrupt_flag;
+use super::load::load_rig;
+use super::shared_args::{StreamArgs, ViewArgs};
+use clap::Args;
+use faplay::clone::CloneOptions;
+use faplay::editor::{CloneSourceOwned, EditEvent, EditJob, run_editor};
+use faplay::fap;
+use faplay::player::FrameSource;
+use faplay::rig::{self, RigRequest};
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Args)]
+pub struct FpArgs {
+    /// Head file (.wrl, .obj, .gltf, .glb) whose feature points to place.
+    #[arg(value_name = "HEAD")]
+    pub head: PathBuf,
+    /// Feature points to start from: .json (sidecar form) or Xface .fdp/.xml; default:
+    /// HEAD.fp.json when it exists.
+    #[arg(long, value_name = "F")]
+    pub fp: Option<PathBuf>,
+    /// Where saving writes the points (sidecar form); default: --fp when it is .json, else
+    /// HEAD.fp.json. An existing file is replaced only after asking.
+    #[arg(short = 'o', long = "output", value_name = "OUT.fp.json")]
+    pub output: Option<PathBuf>,
+    /// A FAP stream the head plays while you edit (loops; Space pauses).
+    #[arg(long, value_name = "S.fap")]
+    pub stream: Option<PathBuf>,
+    /// Head to clone the preview's FATs from (default: the bundled Song).
+    #[arg(long, value_name = "SOURCE")]
+    pub source: Option<PathBuf>,
+    /// Feature points of --source.
+    #[arg(long, value_name = "F")]
+    pub source_fp: Option<PathBuf>,
+    #[command(flatten)]
+    pub view: ViewArgs,
+    #[command(flatten)]
+    pub stream_args: StreamArgs,
+}
+
+/// Where saving writes: `-o`, else `--fp` when it is a sidecar, else the head's sidecar.
+fn output_path(args: &FpArgs) -> PathBuf {
+    let json = |p: &&PathBuf| {
+        p.extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+    };
+    args.output
+        .clone()
+        .or_else(|| args.fp.as_ref().filter(json).cloned())
+        .unwrap_or_else(|| faplay::head::sidecar_path(&args.head))
+}
+
+pub fn run(args: FpArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
+    let output = output_path(&args);
+    let same = |a: &Path, b: &Path| {
+        a == b
+            || std::fs::canonicalize(a)
+                .ok()
+                .zip(std::fs::canonicalize(b).ok())
+                .is_some_and(|(a, b)| a == b)
+    };
+    if same(&output, &args.head) {
+        return Err(CliError::Usage(format!(
+            "-o {}: that is the head file",
+            output.display()
+        )));
+    }
+    let dir = output.parent().filter(|d| !d.as_os_str().is_empty());
+    if dir.is_some_and(|d| !d.is_dir()) {
+        return Err(CliError::Usage(format!(
+            "-o {}: no such folder {}",
+            output.display(),
+            dir.map_or_else(String::new, |d| d.display().to_string())
+        )));
+    }
+    let request = RigRequest {
+        head: Some(args.head.clone()),
+        feature_points: args.fp.clone(),
+        source: args.source.clone(),
+        source_fp: args.source_fp.clone(),
+        // A head without points opens too: placing them is what the editor is for.
+        neutral_without_points: true,
+        ..RigRequest::default()
+    };
+    let rig = load_rig(&request)?;
+    rig.warnings.iter().for_each(|w| warn(w));
+    let source = rig::load_source(&request, &|_| {})?;
+    let stream = match &args.stream {
+        Some(path) => {
+            let s = fap::read_fap_file(path)?;
+            s.warnings.iter().for_each(|w| warn(w));
+            Some(FrameSource::File(fap::Timeline::new(
+                &s,
+                args.stream_args.policy(),
+                args.stream_args.mirror_lips,
+                None,
+            )))
+        }
+        None => None,
+    };
+    let job = EditJob {
+        camera: args.view.camera(&rig),
+        head: rig.head,
+        points: rig.feature_points,
+        source: CloneSourceOwned {
+            head: source.head,
+            fat: source.fat,
+            feature_points: source.feature_points,
+        },
+        clone: CloneOptions::default(),
+        stream,
+        output,
+        background: args.view.background,
+        width: args.view.size.width,
+        height: args.view.size.height,
+        stop: interrupt_flag(),
+    };
+    let outcome = run_editor(job, &mut |e| match e {
+        EditEvent::Ready => eprintln!("editor ready"),
+        EditEvent::Placed { label, at } => eprintln!(
+            "placed {label} on mesh {} triangle {} barycentric {:?}",
+            at.mesh, at.triangle, at.barycentric
+        ),
+        EditEvent::Saved { path, points } => {
+            eprintln!("saved {points} feature points to {}", path.display())
+        }
+        EditEvent::AskOverwrite { path } => {
+            eprintln!(
+                "{} exists: Y in the window replaces it, N keeps it",
+                path.display()
+            )
+        }
+        EditEvent::Recloned {
+            ms,
+            requeried,
+            rebuilt,
+        } => eprintln!(
+            "re-cloned in {ms:.0} ms ({requeried} vertices projected again{})",
+            if *rebuilt { ", rebuilt" } else { "" }
+        ),
+        EditEvent::Note(n) => eprintln!("warning: {n}"),
+    })?;
+    if outcome.unsaved {
+        warn("the editor closed with edits not saved");
+    }
+    Ok(())
+}
