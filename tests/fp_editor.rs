@@ -14,7 +14,8 @@ use std::process::{Child, Command, Stdio};
 use std::sync::mpsc::{Receiver, channel};
 use std::time::{Duration, Instant};
 
-const SIZE: (u32, u32) = (640, 640);
+// Wide enough that the face is left of the panel (300 points on the right).
+const SIZE: (u32, u32) = (960, 640);
 /// The editor's pick radius is 10 px: test pixels stay well clear of every drawn point.
 const CLEAR_PX: f32 = 30.0;
 
@@ -163,9 +164,9 @@ fn a_click_places_the_point_on_the_triangle_under_the_pixel_a_drag_moves_one_and
         .filter_map(|sp| head_to_pixel(&camera, SIZE, sp.position(&rig.head)))
         .collect();
     let es0 = rig.feature_points.fapu(&rig.head).unwrap().es * 1024.0;
-    // A: on the left cheek, where 2.1 (the first point of the MPEG-4 list, selected at start)
+    // A: on the right cheek, where 2.1 (the first point of the MPEG-4 list, selected at start)
     // is clicked to. C: on the forehead, where 2.2 is dragged to.
-    let cheek = at("9.3").position(&rig.head) + Vec3::new(0.6 * es0, -0.2 * es0, 0.0);
+    let cheek = at("9.3").position(&rig.head) + Vec3::new(-0.6 * es0, -0.2 * es0, 0.0);
     let (a_px, a_hit) = clear_pixel(&camera, &drawn, &caster, cheek, 0.3 * es0, &[]);
     let brow = (at("4.1").position(&rig.head) + at("4.2").position(&rig.head)) * 0.5;
     let forehead = brow + Vec3::new(0.0, 0.5 * es0, 0.0);

@@ -131,7 +131,7 @@ pub fn run_editor(
         egui: None,
         error: None,
         fat: Fat {
-            fapu: Default::default(),
+            fapu: job.source.fat.fapu,
             meshes: Vec::new(),
             transforms: Vec::new(),
         },
@@ -693,7 +693,7 @@ impl App<'_, '_> {
                     ui.label(format!("FAP {} {}", fap.number, fap.name));
                     act.fap_up |= ui.button("] >").clicked();
                 });
-                ui.add(egui::Slider::new(&mut self.fap_value, -1000.0..=1000.0).text(fap.unit));
+                ui.add(egui::Slider::new(&mut self.fap_value, -1000.0..=1000.0).text("value"));
                 ui.separator();
                 ui.label(&self.status);
                 if let Some(e) = &self.clone_error {
@@ -795,12 +795,10 @@ impl App<'_, '_> {
         egui.state
             .handle_platform_output(&window, output.platform_output);
         let jobs = egui.ctx.tessellate(output.shapes, output.pixels_per_point);
-        let result = self.present(
-            &mut egui,
-            &jobs,
-            &output.textures_delta,
-            output.pixels_per_point,
-        );
+        let mut textures = output.textures_delta;
+        let result = self.present(&mut egui, &jobs, &textures, output.pixels_per_point);
+        // Applied in `present` (epaint insists a delta is marked handled).
+        textures.clear();
         self.egui = Some(egui);
         self.apply(event_loop, act);
         result?;
@@ -821,6 +819,13 @@ impl App<'_, '_> {
         let Some(s) = self.screen.as_mut() else {
             return Ok(());
         };
+        // Textures first: a frame skipped below must not lose the font atlas's update.
+        for (id, deltas) in &textures.set {
+            for delta in deltas {
+                egui.renderer
+                    .update_texture(&s.gpu.device, &s.gpu.queue, *id, delta);
+            }
+        }
         let frame = match s.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(f)
             | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
@@ -859,10 +864,6 @@ impl App<'_, '_> {
             (&s.msaa, &head_view, &s.depth),
             self.job.background,
         );
-        for (id, delta) in &textures.set {
-            egui.renderer
-                .update_texture(&s.gpu.device, &s.gpu.queue, *id, delta);
-        }
         let screen = egui_wgpu::ScreenDescriptor {
             size_in_pixels: [s.config.width, s.config.height],
             pixels_per_point: ppp,
