@@ -10,7 +10,7 @@
 //! long steps report through [`progress::Progress`] callbacks and every error knows its
 //! [`exit::ExitCode`].
 pub mod clone;
-#[cfg(feature = "window")]
+#[cfg(feature = "editor")]
 pub mod editor;
 pub mod exit;
 pub mod fap;
@@ -23,6 +23,8 @@ pub mod geometry;
 pub mod gpu;
 pub mod head;
 pub mod io_atomic;
+#[cfg(feature = "auto-points")]
+pub mod landmarks;
 pub mod mpeg4;
 pub mod player;
 pub mod progress;

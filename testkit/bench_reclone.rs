@@ -1,6 +1,6 @@
 //! `faplay bench reclone`: how fast the feature-point editor re-clones a head after an edit
-//! (`faplay::clone::Recloner`), against a full `clone_fat` of the same points, and how far
-//! the kept correspondences leave the tables from the full clone's.
+//! (`faplay::clone::Recloner`), against a full `clone_fat` of the same points, and that its
+//! tables are the full clone's.
 
 use super::BenchError;
 use faplay::clone::{CloneOptions, Recloner, clone_fat};
@@ -21,8 +21,8 @@ const STEP_ES0: f32 = 0.01;
 pub struct RecloneEdit {
     pub label: String,
     pub time: Duration,
-    pub requeried: usize,
-    pub rebuilt: bool,
+    /// Per clone stage.
+    pub stages: Vec<(&'static str, Duration)>,
 }
 
 #[derive(Debug, Clone)]
@@ -50,13 +50,17 @@ impl fmt::Display for RecloneBench {
         )?;
         writeln!(f, "  first clone (all built)   {:>8.1} ms", ms(self.first))?;
         for e in &self.edits {
+            let stages: Vec<String> = e
+                .stages
+                .iter()
+                .map(|(name, t)| format!("{name} {:.1}", ms(*t)))
+                .collect();
             writeln!(
                 f,
-                "  move {:<5}               {:>8.1} ms  ({} vertices projected again{})",
+                "  move {:<5}               {:>8.1} ms  ({})",
                 e.label,
                 ms(e.time),
-                e.requeried,
-                if e.rebuilt { ", rebuilt" } else { "" }
+                stages.join(", ")
             )?;
         }
         let mut t: Vec<f64> = self.edits.iter().map(|e| ms(e.time)).collect();
@@ -64,7 +68,7 @@ impl fmt::Display for RecloneBench {
         let median = t.get(t.len() / 2).copied().unwrap_or(f64::NAN);
         writeln!(
             f,
-            "  median edit {median:.1} ms; full clone_fat of the same points {:.1} ms ({:.1}× faster); tables within {:.2e} of the full clone's",
+            "  median edit {median:.1} ms (goal < 100 ms); full clone_fat of the same points {:.1} ms ({:.2}× the edit's time); tables within {:.2e} of the full clone's",
             ms(self.full),
             ms(self.full) / median,
             self.deviation
@@ -156,8 +160,7 @@ pub fn bench_reclone(head: Option<&Path>) -> Result<RecloneBench, BenchError> {
         edits.push(RecloneEdit {
             label: label.to_string(),
             time: start.elapsed(),
-            requeried: report.requeried,
-            rebuilt: report.rebuilt,
+            stages: report.clone.stages.clone(),
         });
         last = Some(fat);
     }

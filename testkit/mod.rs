@@ -5,11 +5,16 @@
 //! `#[path = "../testkit/mod.rs"] mod testkit;`.
 #![allow(dead_code, unused_imports)]
 mod bench_clone;
+#[cfg(feature = "auto-points")]
+mod bench_fp;
+mod bench_passes;
 mod bench_player;
 mod bench_reclone;
+mod bench_soak;
 mod bench_socket;
 mod bench_talk;
 pub mod bench_tears;
+mod ict_identity_case;
 pub mod load_sfm;
 mod pose_threads;
 mod socket_load;
@@ -18,14 +23,24 @@ mod table;
 mod warp_head;
 
 pub use bench_clone::{
-    CaseReport, CloneBenchOptions, CloneBenchReport, ComboScore, FapScore, FidelityCase, SpeedRow,
-    Truth, combinations, run_case, run_clone_bench, score_case, skin_faps, song_with_nose_bottom,
-    source_motion, time_clone, value_moving, warped_case,
+    ALL_PARTS, CaseReport, CloneBenchOptions, CloneBenchReport, ComboScore, FapScore, FidelityCase,
+    SpeedRow, Truth, combinations, fidelity_cases, run_case, run_clone_bench,
+    run_source_comparison, score_case, skin_faps, song_with_nose_bottom, source_motion, time_clone,
+    value_moving, warped_case,
 };
+#[cfg(feature = "auto-points")]
+pub use bench_fp::{
+    CloneFpRow, FpBenchReport, FpCase, FpCaseReport, GROUPS, clone_with_auto_points, fp_cases,
+    group_of, run_fp_bench, run_fp_case, stylise,
+};
+pub use bench_passes::{PassTimes, measure_passes};
 pub use bench_player::{
     BenchError, BenchOptions, MIN_RENDER_FRAMES, RENDER_BUDGET, WARMUP_FRAMES, run_bench,
 };
 pub use bench_reclone::{RecloneBench, RecloneEdit, bench_reclone};
+pub use bench_soak::{
+    SOAK_HANDLE_SLACK, SOAK_RSS_SLACK_KIB, Sample, SoakOptions, SoakReport, sample_process, soak,
+};
 pub use bench_socket::{SocketBench, bench_socket};
 pub use bench_talk::{TALK_TEXT, TalkBench, bench_talk};
 pub use load_sfm::{
@@ -34,8 +49,8 @@ pub use load_sfm::{
 };
 pub use pose_threads::pose_threads;
 pub use socket_load::{
-    LoadOptions, LoadReport, Manner, RSS_SLACK_KIB, SenderResult, per_client_bound_kib, rss_kib,
-    sender_frame, socket_load,
+    DriveReport, LOAD_TOKEN, LoadOptions, LoadReport, Manner, RSS_SLACK_KIB, SenderResult,
+    drive_load, per_client_bound_kib, rss_kib, sender_frame, socket_load,
 };
 pub use subdivide_head::subdivide_rig;
 pub use table::{BenchReport, GpuTiming, HeadResult, TARGET_FPS, core_count, cpu_model};

@@ -196,6 +196,9 @@ fn a_click_places_the_point_on_the_triangle_under_the_pixel_a_drag_moves_one_and
         .args(["--size", &size])
         .env("DISPLAY", &x.display)
         .env("XDG_RUNTIME_DIR", &xdg)
+        // Physical pixels are logical ones: the panel is its 300 points wide whatever DPI
+        // Xvfb reports.
+        .env("WINIT_X11_SCALE_FACTOR", "1")
         .env_remove("WAYLAND_DISPLAY")
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -211,24 +214,36 @@ fn a_click_places_the_point_on_the_triangle_under_the_pixel_a_drag_moves_one_and
     let mut seen = Vec::new();
     let long = Duration::from_secs(300);
     wait_for(&lines, "editor ready", long, &mut seen);
-    let window = xdotool(&x.display, &["search", "--sync", "--name", "^faplay fp"]);
+    // The first frame is presented, so the window is mapped: find it and give it the
+    // keyboard (no window manager runs on this display to do either).
+    let window = xdotool(
+        &x.display,
+        &["search", "--sync", "--onlyvisible", "--name", "^faplay fp"],
+    );
     let window = window.lines().next().unwrap().trim().to_string();
+    xdotool(&x.display, &["windowfocus", "--sync", &window]);
     let px = |p: (i32, i32)| [p.0.to_string(), p.1.to_string()];
     let [ax, ay] = px(a_px);
+    // --sync: the pointer is there (winit has had its motion) before the button goes down.
     xdotool(
         &x.display,
-        &["mousemove", "--window", &window, &ax, &ay, "click", "1"],
+        &["mousemove", "--sync", "--window", &window, &ax, &ay],
     );
+    xdotool(&x.display, &["click", "1"]);
     let placed = wait_for(&lines, "placed 2.1 ", long, &mut seen);
     // A drag: pick 2.2 up where it is drawn, let it go at C.
     xdotool(&x.display, &["key", "n"]);
     let ([bx, by], [cx, cy]) = (px(b_px), px(c_px));
-    // X delivers the press, the motion and the release in order, so no waiting between them.
+    // X delivers the press, the motion and the release in order.
     xdotool(
         &x.display,
-        &["mousemove", "--window", &window, &bx, &by, "mousedown", "1"],
+        &["mousemove", "--sync", "--window", &window, &bx, &by],
     );
-    xdotool(&x.display, &["mousemove", "--window", &window, &cx, &cy]);
+    xdotool(&x.display, &["mousedown", "1"]);
+    xdotool(
+        &x.display,
+        &["mousemove", "--sync", "--window", &window, &cx, &cy],
+    );
     xdotool(&x.display, &["mouseup", "1"]);
     let dragged = format!(
         "placed 2.2 on mesh {} triangle {}",

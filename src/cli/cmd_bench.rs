@@ -2,14 +2,46 @@
 
 use super::error::CliError;
 use super::parse_value;
-use crate::testkit::{self, BenchError, BenchOptions, CloneBenchOptions, LoadOptions};
+use crate::testkit::{self, BenchError, BenchOptions, CloneBenchOptions, LoadOptions, SoakOptions};
 use clap::{Args, Subcommand};
 use std::time::Duration;
 
 #[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true)]
 pub struct BenchArgs {
     #[command(subcommand)]
-    pub suite: Suite,
+    pub suite: Option<Suite>,
+    #[command(flatten)]
+    pub soak: SoakArgs,
+}
+
+/// `faplay bench --soak SECONDS`: `render --listen` under the load mix for a long time, its
+/// RSS, open file descriptors and threads sampled (testkit/bench_soak.rs).
+#[derive(Debug, Args)]
+pub struct SoakArgs {
+    /// Soak `render --listen` under the socket load mix for SECONDS (1..=86400), sampling its
+    /// memory, file descriptors and threads; exits 6 when a bound fails.
+    #[arg(long, value_name = "SECONDS", value_parser = soak_seconds)]
+    pub soak: Option<Duration>,
+    /// With --soak: seconds between samples.
+    #[arg(long, value_name = "SECONDS", default_value = "5", requires = "soak",
+          value_parser = parse_value::seconds)]
+    pub soak_every: Duration,
+    /// With --soak: load clients (per 20: 10 senders, 3 slow readers, 4 garbage, 3 vanishers).
+    #[arg(long, value_name = "N", default_value_t = 20, requires = "soak",
+          value_parser = parse_value::count)]
+    pub soak_clients: usize,
+    /// With --soak: the recording's image size.
+    #[arg(long, value_name = "WxH", default_value = "128x128", requires = "soak",
+          value_parser = parse_value::size)]
+    pub soak_size: parse_value::Size,
+    /// With --soak: images per second of the recording.
+    #[arg(long, value_name = "N", default_value_t = 10.0, requires = "soak",
+          value_parser = parse_value::fps)]
+    pub soak_fps: f32,
+    /// With --soak: also write every sample to this CSV file.
+    #[arg(long, value_name = "FILE", requires = "soak")]
+    pub soak_csv: Option<std::path::PathBuf>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -32,6 +64,14 @@ pub enum Suite {
         /// Support radius of Wu/Wendland (fraction of the feature points' extent).
         #[arg(long, value_name = "R", value_parser = parse_value::positive)]
         support: Option<f32>,
+        /// Data folder holding `ict-facekit/` (identities, shapes, `vertex_indices.json`);
+        /// without it the cases that need it are left out, with a note.
+        #[arg(long, value_name = "DIR")]
+        data: Option<std::path::PathBuf>,
+        /// Parts to run, by letter: a Song warped, b Surrey, c ICT warped, d ICT identities,
+        /// s sensitivity of feature points, t tears, p speed.
+        #[arg(long, value_name = "LETTERS", default_value = testkit::ALL_PARTS)]
+        parts: String,
     },
     /// Speech to a video with sound: seconds of speech per second of wall time (festival,
     /// visemes, rendering, encoding and muxing).
@@ -39,6 +79,17 @@ pub enum Suite {
         /// Image size.
         #[arg(long, value_name = "WxH", default_value = "512x512", value_parser = parse_value::size)]
         size: parse_value::Size,
+    },
+    /// Automatic feature points against known ones (Song, ICT-FaceKit and its identities,
+    /// Surrey identities, stylised warps), and cloning with them against authored points.
+    Fp {
+        /// Song, the ICT neutral and one stylised head; one cloning case.
+        #[arg(long)]
+        quick: bool,
+        /// Data folder holding `ict-facekit/identities/identity00{1..6}.obj`; without it
+        /// those cases are left out.
+        #[arg(long, value_name = "DIR")]
+        data: Option<std::path::PathBuf>,
     },
     /// The feature-point editor's re-clone after an edit (incremental) against a full clone.
     Reclone {
@@ -56,7 +107,16 @@ pub enum Suite {
 }
 
 pub fn run(args: BenchArgs) -> Result<(), CliError> {
-    match args.suite {
+    let suite = match (args.suite, args.soak.soak) {
+        (_, Some(duration)) => return soak(&args.soak, duration),
+        (Some(suite), None) => suite,
+        (None, None) => {
+            return Err(CliError::Usage(
+                "bench needs a suite (player, clone, talk, socket-load) or --soak SECONDS".into(),
+            ));
+        }
+    };
+    match suite {
         Suite::Player { quick, frames } => {
             let mut options = if quick {
                 BenchOptions::quick()
@@ -75,11 +135,18 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
                 ..Default::default()
             })
         }
-        Suite::Clone { quick, support } => {
+        Suite::Clone {
+            quick,
+            support,
+            data,
+            parts,
+        } => {
             let defaults = CloneBenchOptions::default();
             let options = CloneBenchOptions {
                 quick,
                 support: support.unwrap_or(defaults.support),
+                data,
+                parts,
                 ..defaults
             };
             println!("{}", testkit::run_clone_bench(&options)?);
@@ -99,6 +166,12 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
             duration: seconds,
             ..Default::default()
         }),
+        Suite::Fp { quick, data } => {
+            let report = testkit::run_fp_bench(data.as_deref(), quick)
+                .map_err(|e| CliError::failed(BenchError::Options(e)))?;
+            println!("{report}");
+            Ok(())
+        }
     }
 }
 
@@ -111,6 +184,33 @@ fn socket_load(options: &LoadOptions) -> Result<(), CliError> {
         return Err(BenchError::SocketLoad(failed).into());
     }
     Ok(())
+}
+
+fn soak(args: &SoakArgs, duration: Duration) -> Result<(), CliError> {
+    let faplay = std::env::current_exe()
+        .map_err(|e| CliError::Usage(format!("--soak: cannot find this program: {e}")))?;
+    let options = SoakOptions {
+        every: args.soak_every.max(Duration::from_millis(100)),
+        clients: args.soak_clients,
+        size: (args.soak_size.width, args.soak_size.height),
+        fps: args.soak_fps,
+        csv: args.soak_csv.clone(),
+        ..SoakOptions::new(duration, faplay)
+    };
+    let report = testkit::soak(&options)?;
+    println!("{report}");
+    let failed = report.failures().len();
+    if failed > 0 {
+        return Err(BenchError::Soak(failed).into());
+    }
+    Ok(())
+}
+
+fn soak_seconds(s: &str) -> Result<Duration, String> {
+    match parse_value::seconds(s) {
+        Ok(d) if d >= Duration::from_secs(1) && d <= Duration::from_secs(86_400) => Ok(d),
+        _ => Err(format!("{s:?}: seconds must be in [1, 86400]")),
+    }
 }
 
 fn load_seconds(s: &str) -> Result<Duration, String> {

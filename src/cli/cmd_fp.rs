@@ -1,5 +1,6 @@
-//! `faplay fp HEAD`: the feature-point editor. Arguments → a validated job → the editor
-//! (`faplay::editor`).
+//! `faplay fp HEAD`: a head's MPEG-4 feature points. Without `--auto`, the editor in a
+//! window (`faplay::editor`): arguments → a validated job → the editor. With `--auto`, placed
+//! automatically and written as the head's sidecar, headless.
 
 use super::error::CliError;
 use super::interrupt::interrupt_flag;
@@ -9,6 +10,7 @@ use clap::Args;
 use faplay::clone::CloneOptions;
 use faplay::editor::{CloneSourceOwned, EditEvent, EditJob, run_editor};
 use faplay::fap;
+use faplay::landmarks::FaceModels;
 use faplay::player::FrameSource;
 use faplay::rig::{self, RigRequest};
 use std::path::{Path, PathBuf};
@@ -18,27 +20,82 @@ pub struct FpArgs {
     /// Head file (.wrl, .obj, .gltf, .glb) whose feature points to place.
     #[arg(value_name = "HEAD")]
     pub head: PathBuf,
+    /// Place the points automatically (landmarks on rendered views of the head) and write
+    /// them, without a window.
+    #[arg(long)]
+    pub auto: bool,
     /// Feature points to start from: .json (sidecar form) or Xface .fdp/.xml; default:
     /// HEAD.fp.json when it exists.
-    #[arg(long, value_name = "F")]
+    #[arg(long, value_name = "F", conflicts_with = "auto")]
     pub fp: Option<PathBuf>,
-    /// Where saving writes the points (sidecar form); default: --fp when it is .json, else
-    /// HEAD.fp.json. An existing file is replaced only after asking.
+    /// Where the points are written (sidecar form); default: --fp when it is .json, else
+    /// HEAD.fp.json. An existing file is replaced only after asking in the editor, or with
+    /// --force.
     #[arg(short = 'o', long = "output", value_name = "OUT.fp.json")]
     pub output: Option<PathBuf>,
+    /// Replace OUT if it exists (the editor then saves without asking).
+    #[arg(long)]
+    pub force: bool,
     /// A FAP stream the head plays while you edit (loops; Space pauses).
-    #[arg(long, value_name = "S.fap")]
+    #[arg(long, value_name = "S.fap", conflicts_with = "auto")]
     pub stream: Option<PathBuf>,
     /// Head to clone the preview's FATs from (default: the bundled Song).
-    #[arg(long, value_name = "SOURCE")]
+    #[arg(long, value_name = "SOURCE", conflicts_with = "auto")]
     pub source: Option<PathBuf>,
     /// Feature points of --source.
-    #[arg(long, value_name = "F")]
+    #[arg(long, value_name = "F", conflicts_with = "auto")]
     pub source_fp: Option<PathBuf>,
     #[command(flatten)]
     pub view: ViewArgs,
     #[command(flatten)]
     pub stream_args: StreamArgs,
+}
+
+pub fn run(args: FpArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
+    match args.auto {
+        true => run_auto(args, warn),
+        false => run_edit(args, warn),
+    }
+}
+
+/// `--auto`: places the points and writes them, never over an existing file without --force.
+fn run_auto(args: FpArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
+    let out = args
+        .output
+        .clone()
+        .unwrap_or_else(|| faplay::head::sidecar_path(&args.head));
+    if out.exists() && !args.force {
+        return Err(CliError::Usage(format!(
+            "{}: the file exists (give -o OUT or --force)",
+            out.display()
+        )));
+    }
+    let loaded = faplay::head::load_head(&args.head)?;
+    for w in &loaded.warnings {
+        warn(w.as_str());
+    }
+    let name = args.head.display().to_string();
+    let models = FaceModels::load().map_err(CliError::failed)?;
+    let auto = faplay::rig::auto_feature_points(&loaded.head, &models).map_err(CliError::failed)?;
+    for w in auto
+        .loaded
+        .warnings
+        .iter()
+        .chain(&faplay::rig::describe_doubts(&name, &auto))
+    {
+        warn(w.as_str());
+    }
+    faplay::io_atomic::write_atomic(&out, auto.sidecar.as_bytes())
+        .map_err(|e| CliError::write(&out, e))?;
+    let not_placed: Vec<String> = auto.not_placed.iter().map(|l| l.to_string()).collect();
+    println!(
+        "{}: {} feature points placed, {} with low confidence; not placed: {}",
+        out.display(),
+        auto.loaded.points.points.len(),
+        auto.weak.len(),
+        not_placed.join(" ")
+    );
+    Ok(())
 }
 
 /// Where saving writes: `-o`, else `--fp` when it is a sidecar, else the head's sidecar.
@@ -53,7 +110,9 @@ fn output_path(args: &FpArgs) -> PathBuf {
         .unwrap_or_else(|| faplay::head::sidecar_path(&args.head))
 }
 
-pub fn run(args: FpArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
+/// The editor; fails before loading anything when there is no display to open it on.
+fn run_edit(args: FpArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
+    faplay::player::require_display()?;
     let output = output_path(&args);
     let same = |a: &Path, b: &Path| {
         a == b
@@ -113,6 +172,7 @@ pub fn run(args: FpArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
         clone: CloneOptions::default(),
         stream,
         output,
+        replace: args.force,
         background: args.view.background,
         width: args.view.size.width,
         height: args.view.size.height,
@@ -133,13 +193,9 @@ pub fn run(args: FpArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
                 path.display()
             )
         }
-        EditEvent::Recloned {
-            ms,
-            requeried,
-            rebuilt,
-        } => eprintln!(
-            "re-cloned in {ms:.0} ms ({requeried} vertices projected again{})",
-            if *rebuilt { ", rebuilt" } else { "" }
+        EditEvent::Recloned { ms, first } => eprintln!(
+            "re-cloned in {ms:.0} ms{}",
+            if *first { " (first clone)" } else { "" }
         ),
         EditEvent::Note(n) => eprintln!("warning: {n}"),
     })?;

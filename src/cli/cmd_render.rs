@@ -11,8 +11,8 @@ use clap::Args;
 use faplay::fap;
 use faplay::gpu::Gpu;
 use faplay::player::{
-    self, AudioTrack, FrameSink, FrameSource, LiveSource, OffscreenRenderer, Player, PlayerError,
-    PngSink, RenderSettings, Schedule, ServerOptions, SocketServer, VideoSink,
+    self, AudioTrack, AuthToken, FrameSink, FrameSource, LiveSource, OffscreenRenderer, Player,
+    PlayerError, PngSink, RenderSettings, Schedule, ServerOptions, SocketServer, VideoSink,
 };
 use faplay::rig::{Rig, RigRequest};
 use std::net::SocketAddr;
@@ -24,6 +24,14 @@ pub struct RenderArgs {
     /// FAP stream to render; none: one neutral frame.
     #[arg(value_name = "STREAM.fap", conflicts_with = "animation")]
     pub stream: Option<PathBuf>,
+    /// More streams, rendered in one process with the same head and view: each into its own
+    /// folder `DIR/<stream name>/` (a batch; see `--jobs`).
+    #[arg(value_name = "MORE.fap", requires = "output",
+          conflicts_with_all = ["animation", "video", "listen", "audio"])]
+    pub more: Vec<PathBuf>,
+    /// A batch's streams rendered at once (default: the machine's cores).
+    #[arg(long, value_name = "N", requires = "more", value_parser = parse_value::count)]
+    pub jobs: Option<usize>,
     /// Render an animation the glTF head carries (its FAP-named morph weights), by name.
     #[arg(long, value_name = "NAME", requires = "head")]
     pub animation: Option<String>,
@@ -96,15 +104,32 @@ pub struct LiveArgs {
     /// many seconds (default 10; 0: never), so silent connections cannot hold every slot.
     #[arg(long, value_name = "SECONDS", requires = "listen", value_parser = parse_value::seconds)]
     pub client_timeout: Option<Duration>,
+    /// With --listen: a client's first line must carry the token on FILE's first line
+    /// (`{"auth": "TOKEN"}` or `# auth TOKEN`). Default: $FAPLAY_TOKEN if set, else none.
+    #[arg(long, value_name = "FILE", requires = "listen")]
+    pub token_file: Option<PathBuf>,
+    /// With --listen: accept clients without a token on an address other machines can reach.
+    #[arg(long, requires = "listen")]
+    pub insecure: bool,
+}
+
+/// What `--listen` serves with, checked.
+pub struct LiveConfig {
+    pub options: ServerOptions,
+    pub token: Option<AuthToken>,
 }
 
 impl LiveArgs {
-    pub fn server_options(&self) -> ServerOptions {
+    /// The server's options and token for listening on `addr`: the token read, and a
+    /// non-loopback `addr` refused without one (unless `--insecure`).
+    pub fn config(&self, addr: SocketAddr) -> Result<LiveConfig, CliError> {
         let mut options = ServerOptions::default();
         if let Some(t) = self.client_timeout {
             options.idle_timeout = t;
         }
-        options
+        let token = AuthToken::from_file_or_env(self.token_file.as_deref())?;
+        player::check_listen(addr, token.as_ref(), self.insecure)?;
+        Ok(LiveConfig { options, token })
     }
 }
 
@@ -128,13 +153,16 @@ enum Source {
     File(fap::Timeline),
     Listen {
         addr: SocketAddr,
-        options: ServerOptions,
+        live: LiveConfig,
         policy: fap::MaskedPolicy,
         mirror_lips: bool,
     },
 }
 
 pub fn run(args: RenderArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
+    if !args.more.is_empty() {
+        return run_batch(args, warn);
+    }
     let config = configure(args)?;
     config.rig.warnings.iter().for_each(|w| warn(w));
     let gpu = Gpu::headless()?;
@@ -162,11 +190,11 @@ pub fn run(args: RenderArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError>
         Source::File(timeline) => FrameSource::File(timeline),
         Source::Listen {
             addr,
-            options,
+            live,
             policy,
             mirror_lips,
         } => {
-            let server = SocketServer::bind(addr, options)?;
+            let server = SocketServer::bind_with(addr, live.options, live.token)?;
             eprintln!(
                 "listening on {} (Ctrl-C to stop); recording to {}",
                 server.local_addr(),
@@ -212,6 +240,83 @@ pub fn run(args: RenderArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError>
     Ok(())
 }
 
+/// Several streams, one head: `player::render_batch` into `DIR/<stream name>/`.
+fn run_batch(args: RenderArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
+    let out = args.output.clone().unwrap_or_default();
+    let streams: Vec<PathBuf> = args.stream.iter().chain(&args.more).cloned().collect();
+    let mut rig = load_rig(&RigRequest {
+        neutral_without_points: true,
+        ..args.head.rig_request()
+    })?;
+    let settings = args.view.settings(&rig);
+    let mut jobs = Vec::new();
+    let mut names = std::collections::HashSet::new();
+    for path in &streams {
+        let name = path
+            .file_stem()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        if !names.insert(name.clone()) {
+            return Err(CliError::Usage(format!(
+                "{}: another stream is also named {name:?}; each goes to {}/<name>/",
+                path.display(),
+                out.display()
+            )));
+        }
+        let s = fap::read_fap_file(path)?;
+        check_start(args.start, path, &s)?;
+        rig.warnings.extend(
+            s.warnings
+                .iter()
+                .map(|w| format!("{}: {w}", path.display())),
+        );
+        let dir = out.join(&name);
+        check_frames_dir(&dir, args.force)?;
+        let timeline = fap::Timeline::new(
+            &s,
+            args.stream_args.policy(),
+            args.stream_args.mirror_lips,
+            None,
+        );
+        let times = player::frame_schedule(&timeline, args.fps, args.start, args.frames);
+        jobs.push(player::BatchJob {
+            timeline,
+            times,
+            dir,
+        });
+    }
+    rig.warnings.iter().for_each(|w| warn(w));
+    let gpu = Gpu::headless()?;
+    let parallel = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let bar = ProgressBar::new("render");
+    let report = player::render_batch(
+        &gpu,
+        &rig.head,
+        &rig.fat,
+        settings,
+        jobs,
+        parallel,
+        &interrupt_flag(),
+        &|p| bar.update(p),
+    );
+    bar.finish();
+    let report = report?;
+    eprintln!(
+        "rendered {} frames of {} streams, {}x{}, {} at once, on {} → {}/: {:.1} frames/s",
+        report.frames.iter().sum::<usize>(),
+        streams.len(),
+        settings.width,
+        settings.height,
+        parallel.min(streams.len()),
+        gpu.adapter_name(),
+        out.display(),
+        report.frames_per_second()
+    );
+    Ok(())
+}
+
 fn destinations(frames_dir: &Option<PathBuf>, video: &Option<(PathBuf, f32)>) -> String {
     frames_dir
         .iter()
@@ -247,7 +352,7 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
     let mut rig = rig;
     let animation = match (&args.animation, &args.head.head) {
         (Some(name), Some(path)) => {
-            let loaded = faplay::head::load_head(path)?;
+            let loaded = faplay::head::load_head_in(path, args.head.assets.assets_root.as_deref())?;
             let found = loaded.animations.iter().find(|a| &a.name == name).cloned();
             match found {
                 Some(a) => Some(a.stream),
@@ -288,7 +393,7 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
             };
             let source = Source::Listen {
                 addr,
-                options: args.live.server_options(),
+                live: args.live.config(addr)?,
                 policy: args.stream_args.policy(),
                 mirror_lips: args.stream_args.mirror_lips,
             };
@@ -304,14 +409,7 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
                 (None, None) => unreachable!("guarded"),
             };
             let path = &path;
-            if args.start >= s.frames.len().max(1) {
-                return Err(CliError::Usage(format!(
-                    "--start {}: {} has {} frames (0-based)",
-                    args.start,
-                    path.display(),
-                    s.frames.len()
-                )));
-            }
+            check_start(args.start, path, &s)?;
             rig.warnings.extend(s.warnings.iter().cloned());
             let tl = fap::Timeline::new(
                 &s,
@@ -353,6 +451,18 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
         video: args.video.map(|v| (v, video_fps)),
         rate: video_fps,
     })
+}
+
+/// `--start` must name one of the stream's frames.
+fn check_start(start: usize, path: &Path, s: &fap::FapStream) -> Result<(), CliError> {
+    if start >= s.frames.len().max(1) {
+        return Err(CliError::Usage(format!(
+            "--start {start}: {} has {} frames (0-based)",
+            path.display(),
+            s.frames.len()
+        )));
+    }
+    Ok(())
 }
 
 /// A frames folder must be a folder, and hold no frames unless `--force`.

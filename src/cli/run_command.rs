@@ -41,8 +41,9 @@ pub enum Command {
     Export(cmd_clone::ExportArgs),
     /// Send a .fap stream to a listening faplay, paced at its frame rate.
     Send(cmd_send::SendArgs),
-    /// Place a head's MPEG-4 feature points in a window: click to place, drag to move, the head
-    /// re-cloned live from them; saves the sidecar.
+    /// A head's MPEG-4 feature points in a window (click to place, drag to move, the head
+    /// re-cloned live from them; saves the sidecar), or --auto to place them and write
+    /// HEAD.fp.json.
     Fp(cmd_fp::FpArgs),
 }
 

@@ -6,7 +6,7 @@ use faplay::clone::{CloneOptions, Distance, Interpolator, Motion};
 use faplay::fap::MaskedPolicy;
 use faplay::fat::{FdpInfluence, FdpTables, XfaceVariant};
 use faplay::gpu::{Camera, View};
-use faplay::rig::{Rig, RigRequest};
+use faplay::rig::{BundledSource, Rig, RigRequest};
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Args, Clone)]
@@ -27,9 +27,11 @@ pub struct HeadArgs {
     /// feathered over the surface until its weight is zero (no tear at a ragged list).
     #[arg(long, value_enum, default_value_t = InfluenceArg::Feathered)]
     pub fdp_influence: InfluenceArg,
-    /// Head to clone FATs from when --head has none (default: the bundled Song).
-    #[arg(long, value_name = "SOURCE")]
-    pub source: Option<PathBuf>,
+    /// What to clone FATs from when --head has none: `song` (bundled Song, Xface tables),
+    /// `ict` (bundled ICT-FaceKit, artist-made shapes), or a head file with tables
+    /// (default: song).
+    #[arg(long, value_name = "SOURCE", value_parser = parse_source)]
+    pub source: Option<SourceArg>,
     /// Feature points of --source (.json or Xface .fdp); default: SOURCE.fp.json.
     #[arg(long, value_name = "F")]
     pub source_fp: Option<PathBuf>,
@@ -42,6 +44,17 @@ pub struct HeadArgs {
     /// Support radius of Wu/Wendland, as a fraction of the feature points' extent.
     #[arg(long, value_name = "R", default_value_t = 1.0, value_parser = parse_value::positive)]
     pub support: f32,
+    #[command(flatten)]
+    pub assets: AssetsArgs,
+}
+
+/// Where the files a head names may lie.
+#[derive(Debug, Args, Clone)]
+pub struct AssetsArgs {
+    /// Folder the textures, buffers and MTL files a head names must lie in (default: the
+    /// head's own folder); allows absolute paths and `..` references into it.
+    #[arg(long, value_name = "DIR", value_parser = parse_value::existing_dir)]
+    pub assets_root: Option<PathBuf>,
 }
 
 impl HeadArgs {
@@ -62,8 +75,14 @@ impl HeadArgs {
             motion: Motion::Difference,
             ..CloneOptions::default()
         };
+        let (source, bundled) = match &self.source {
+            None => (None, BundledSource::default()),
+            Some(SourceArg::Bundled(b)) => (None, *b),
+            Some(SourceArg::Head(p)) => (Some(p.clone()), BundledSource::default()),
+        };
         RigRequest {
-            source: self.source.clone(),
+            source,
+            bundled,
             source_fp: self.source_fp.clone(),
             clone,
             head: self.head.clone(),
@@ -80,6 +99,8 @@ impl HeadArgs {
                 },
             },
             neutral_without_points: false,
+            auto_points: auto_points_cache(),
+            assets_root: self.assets.assets_root.clone(),
         }
     }
 
@@ -95,6 +116,23 @@ impl HeadArgs {
         };
         same(&self.head) || same(&self.fp) || same(&self.fat)
     }
+}
+
+/// `--source`: a bundled source by name, or a head file.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum SourceArg {
+    Bundled(BundledSource),
+    Head(PathBuf),
+}
+
+/// `song` and `ict` name the bundled sources (a head file always has an extension, so neither
+/// can be one); anything else is a head file's path.
+fn parse_source(s: &str) -> Result<SourceArg, String> {
+    Ok(match s.to_ascii_lowercase().as_str() {
+        "song" => SourceArg::Bundled(BundledSource::Song),
+        "ict" => SourceArg::Bundled(BundledSource::Ict),
+        _ => SourceArg::Head(PathBuf::from(s)),
+    })
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
@@ -202,4 +240,35 @@ impl StreamArgs {
 pub enum Masked {
     Hold,
     Zero,
+}
+
+/// Where automatically placed feature points are cached: `$FAPLAY_CACHE`, else
+/// `$XDG_CACHE_HOME/faplay`, else `~/.cache/faplay`, each + `/feature-points`; `None` (no
+/// automatic placement) when none of them is set.
+pub fn auto_points_cache() -> Option<PathBuf> {
+    let var = |k: &str| {
+        std::env::var_os(k)
+            .filter(|v| !v.is_empty())
+            .map(PathBuf::from)
+    };
+    let base = var("FAPLAY_CACHE")
+        .or_else(|| var("XDG_CACHE_HOME").map(|d| d.join("faplay")))
+        .or_else(|| var("HOME").map(|d| d.join(".cache/faplay")))?;
+    Some(base.join("feature-points"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn source_names_a_bundled_source_or_a_head_file() {
+        let bundled = |b| Ok(SourceArg::Bundled(b));
+        assert_eq!(parse_source("ict"), bundled(BundledSource::Ict));
+        assert_eq!(parse_source("Song"), bundled(BundledSource::Song));
+        assert_eq!(
+            parse_source("heads/ict.obj"),
+            Ok(SourceArg::Head(PathBuf::from("heads/ict.obj")))
+        );
+    }
 }

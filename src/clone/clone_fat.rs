@@ -13,7 +13,8 @@
 //! [`Motion::Difference`]: super::Motion::Difference
 
 use super::clone_error::CloneError;
-use super::clone_tables::{clone_tables, merge_tables};
+use super::clone_memo::CloneMemo;
+use super::clone_tables::{clone_tables, merge_tables, rows_of_vertices};
 use super::correspond::correspond;
 use super::feature_pairs::{feature_pairs, target_fapu};
 use super::fit_mapping::fit_mapping;
@@ -63,6 +64,20 @@ pub fn clone_fat(
     target_points: &FeaturePoints,
     options: &CloneOptions,
     progress: &dyn Fn(Progress),
+) -> Result<(Fat, CloneReport), CloneError> {
+    let memo = CloneMemo::default();
+    clone_fat_with(source, target, target_points, options, progress, &memo)
+}
+
+/// [`clone_fat`] with what earlier clones of the same source onto the same target left in
+/// `memo` (the result is the same; see `clone_memo.rs`).
+pub(super) fn clone_fat_with(
+    source: &CloneSource<'_>,
+    target: &Head,
+    target_points: &FeaturePoints,
+    options: &CloneOptions,
+    progress: &dyn Fn(Progress),
+    memo: &CloneMemo,
 ) -> Result<(Fat, CloneReport), CloneError> {
     let report_progress = |done: usize| {
         progress(Progress {
@@ -117,12 +132,25 @@ pub fn clone_fat(
     )?;
     report.warnings.extend(w_f.into_iter().chain(w_g));
     lap(&mut report);
-    let (parts, w) = correspond(source, source_skin, target, tfp, target_skin, &pairs, &f)?;
+    let (parts, w) = correspond(
+        source,
+        source_skin,
+        target,
+        tfp,
+        target_skin,
+        &pairs,
+        &f,
+        options.fit_surface,
+        memo,
+    )?;
     report.warnings.extend(w);
     lap(&mut report);
+    let rows_of = memo
+        .source_rows
+        .get((), || rows_of_vertices(source.head, source.fat));
     let meshes = parts
         .iter()
-        .flat_map(|part| clone_tables(part, source, target, &g, fapu_t, options))
+        .flat_map(|part| clone_tables(part, source, target, &g, fapu_t, options, &rows_of))
         .collect();
     let mut out = Fat {
         fapu: fapu_t,
@@ -140,6 +168,7 @@ pub fn clone_fat(
                 target_skin,
                 &part.anchors,
                 fapu_t,
+                memo,
             );
         }
     }

@@ -2,17 +2,19 @@
 //! with G, and read the target's motion per target FAPU; then join the tables per mesh.
 
 use super::CloneSource;
-use super::correspond::Correspondence;
+use super::correspond::{Anchor, Correspondence};
 use super::fit_mapping::Mapping;
 use super::options::{CloneOptions, Motion};
-use crate::fat::{FaceDefMesh, interval_weight};
+use crate::fat::{FaceDefMesh, Fat, interval_weight};
+use crate::geometry::par_map;
 use crate::head::Head;
 use crate::mpeg4::Fapu;
 use glam::Vec3;
+use std::collections::BTreeMap;
 
 /// The FAP-value spans a table's intervals are sampled over: its borders, the outer intervals
 /// 1024 FAP units long, so a piecewise table keeps its shape.
-pub(super) fn interval_spans(def: &FaceDefMesh) -> Vec<(f32, f32)> {
+fn interval_spans(def: &FaceDefMesh) -> Vec<(f32, f32)> {
     let n = def.interval_count();
     (0..n)
         .map(|k| {
@@ -28,7 +30,7 @@ pub(super) fn interval_spans(def: &FaceDefMesh) -> Vec<(f32, f32)> {
         .collect()
 }
 
-/// What one source table is cloned with.
+/// What the source tables are cloned with.
 struct TableInputs<'a> {
     source: &'a CloneSource<'a>,
     g: &'a Mapping,
@@ -36,79 +38,90 @@ struct TableInputs<'a> {
     motion: Motion,
     /// The target mesh's rest positions (head frame), for [`Motion::Literal`].
     target_rest: &'a [Vec3],
+    /// Per source mesh, per vertex: the (table, row) pairs that move it.
+    rows_of: &'a [Vec<Vec<(u32, u32)>>],
+    /// Per source table, [`interval_spans`].
+    spans: Vec<Vec<(f32, f32)>>,
 }
 
-/// Steps 4-6 for the source table `def` over `part`'s anchors on its mesh; `g_rest` caches
-/// G(undisplaced) per target vertex across the tables. `None` when no anchor moves.
-fn clone_table(
-    def: &FaceDefMesh,
-    part: &Correspondence,
-    inputs: &TableInputs<'_>,
-    g_rest: &mut [Option<Vec3>],
-) -> Option<FaceDefMesh> {
-    let source = inputs.source;
-    let smesh = &source.head.meshes[def.mesh];
-    let (su, tu) = (
-        source.fat.fapu.for_fap(def.fap),
-        inputs.fapu_t.for_fap(def.fap),
-    );
-    let n = def.interval_count();
-    let spans = interval_spans(def);
-    let mut vertices = Vec::new();
-    let mut displacements = Vec::new();
-    for (v, anchor) in part.anchors.iter().enumerate() {
-        let Some(a) = anchor.filter(|a| a.point.mesh == def.mesh) else {
-            continue;
-        };
-        let tri = smesh.triangles[a.point.triangle as usize];
-        // Source displacements at the corresponding point, per interval (model units / FAPU).
-        let mut d = vec![Vec3::ZERO; n];
-        let mut moves = false;
-        for (c, &corner) in tri.iter().enumerate() {
-            if let Ok(i) = def.vertices.binary_search(&corner) {
-                for (k, dk) in def.displacements_of(i).iter().enumerate() {
-                    d[k] += a.point.barycentric[c] * *dk;
-                }
-                moves = true;
+/// Per source mesh, per vertex, the (table of `fat`, row) pairs that move it: each anchor finds
+/// the tables of its triangle's corners without searching every table.
+pub(super) fn rows_of_vertices(head: &Head, fat: &Fat) -> Vec<Vec<Vec<(u32, u32)>>> {
+    let mut rows: Vec<Vec<Vec<(u32, u32)>>> = head
+        .meshes
+        .iter()
+        .map(|m| vec![Vec::new(); m.positions.len()])
+        .collect();
+    for (t, def) in fat.meshes.iter().enumerate() {
+        for (i, &v) in def.vertices.iter().enumerate() {
+            if let Some(slot) = rows.get_mut(def.mesh).and_then(|m| m.get_mut(v as usize)) {
+                slot.push((t as u32, i as u32));
             }
         }
-        if !moves || d.iter().all(|x| *x == Vec3::ZERO) {
+    }
+    rows
+}
+
+/// Steps 4-6 for one target vertex `v` and its anchor `a`: for every source table moving a
+/// corner of the anchor's triangle (in table order), the motion per target FAPU on each
+/// interval; tables that leave the anchor still, or give a non-finite row, give none.
+fn vertex_rows(v: usize, a: &Anchor, inputs: &TableInputs<'_>) -> Vec<(u32, Vec<Vec3>)> {
+    let source = inputs.source;
+    let tri = source.head.meshes[a.point.mesh].triangles[a.point.triangle as usize];
+    // Source displacements at the corresponding point, per table and interval (model units /
+    // FAPU), summed over the corners in order.
+    let mut d: BTreeMap<u32, Vec<Vec3>> = BTreeMap::new();
+    for (c, &corner) in tri.iter().enumerate() {
+        for &(t, i) in &inputs.rows_of[a.point.mesh][corner as usize] {
+            let def = &source.fat.meshes[t as usize];
+            let rows = def.displacements_of(i as usize);
+            let acc = d.entry(t).or_insert_with(|| vec![Vec3::ZERO; rows.len()]);
+            for (k, dk) in rows.iter().enumerate() {
+                acc[k] += a.point.barycentric[c] * *dk;
+            }
+        }
+    }
+    let g_at = |motion: Vec3| inputs.g.eval(source.head, &a.on_skin, a.offset + motion);
+    // G(undisplaced), once per vertex across its tables.
+    let mut g_rest: Option<Vec3> = None;
+    let mut out = Vec::new();
+    for (t, d) in d {
+        if d.iter().all(|x| *x == Vec3::ZERO) {
             continue;
         }
+        let def = &source.fat.meshes[t as usize];
+        let (su, tu) = (
+            source.fat.fapu.for_fap(def.fap),
+            inputs.fapu_t.for_fap(def.fap),
+        );
         let motion_at = |value: f32| -> Vec3 {
             d.iter()
                 .enumerate()
                 .map(|(k, dk)| interval_weight(&def.interval_borders, k, value) * su * *dk)
                 .sum()
         };
-        let g_at = |motion: Vec3| inputs.g.eval(source.head, &a.on_skin, a.offset + motion);
         let rest = match inputs.motion {
-            Motion::Difference => *g_rest[v].get_or_insert_with(|| g_at(Vec3::ZERO)),
+            Motion::Difference => *g_rest.get_or_insert_with(|| g_at(Vec3::ZERO)),
             Motion::Literal => inputs.target_rest[v],
         };
-        let mut row = Vec::with_capacity(n);
-        for &(lo, hi) in &spans {
+        let mut row = Vec::with_capacity(d.len());
+        for &(lo, hi) in &inputs.spans[t as usize] {
             let pa = if lo == 0.0 { rest } else { g_at(motion_at(lo)) };
             let pb = g_at(motion_at(hi));
             row.push((pb - pa) / ((hi - lo) * tu));
         }
         // A non-finite row (a degenerate fit far from every feature point) is no motion.
         if row.iter().all(|r| r.is_finite()) {
-            vertices.push(v as u32);
-            displacements.extend(row);
+            out.push((t, row));
         }
     }
-    (!vertices.is_empty()).then(|| FaceDefMesh {
-        fap: def.fap,
-        mesh: part.target_mesh,
-        interval_borders: def.interval_borders.clone(),
-        vertices,
-        displacements,
-    })
+    out
 }
 
 /// Steps 4-6 for every source table its anchors lie on: displace each anchor's point by the
 /// table at the interval borders, map back with G, and express the motion per target FAPU.
+/// Tables in source-table order, vertices in increasing order; `rows_of` from
+/// [`rows_of_vertices`] of the source.
 pub(super) fn clone_tables(
     part: &Correspondence,
     source: &CloneSource<'_>,
@@ -116,6 +129,7 @@ pub(super) fn clone_tables(
     g: &Mapping,
     fapu_t: Fapu,
     options: &CloneOptions,
+    rows_of: &[Vec<Vec<(u32, u32)>>],
 ) -> Vec<FaceDefMesh> {
     let tmesh = &target.meshes[part.target_mesh];
     let target_rest = tmesh.head_positions();
@@ -125,19 +139,33 @@ pub(super) fn clone_tables(
         fapu_t,
         motion: options.motion,
         target_rest: &target_rest,
+        rows_of,
+        spans: source.fat.meshes.iter().map(interval_spans).collect(),
     };
-    let mut g_rest: Vec<Option<Vec3>> = vec![None; tmesh.positions.len()];
-    // Which source meshes the anchors lie on, found once rather than per table.
-    let mut anchored = vec![false; source.head.meshes.len()];
-    for a in part.anchors.iter().flatten() {
-        anchored[a.point.mesh] = true;
+    // Vertices are independent: one G evaluation per interval end each, the dominant cost.
+    let per_vertex = par_map(part.anchors.len(), |v| match &part.anchors[v] {
+        Some(a) => vertex_rows(v, a, &inputs),
+        None => Vec::new(),
+    });
+    let defs = &source.fat.meshes;
+    let mut tables: Vec<(Vec<u32>, Vec<Vec3>)> = vec![(Vec::new(), Vec::new()); defs.len()];
+    for (v, rows) in per_vertex.into_iter().enumerate() {
+        for (t, row) in rows {
+            let (vertices, displacements) = &mut tables[t as usize];
+            vertices.push(v as u32);
+            displacements.extend(row);
+        }
     }
-    source
-        .fat
-        .meshes
-        .iter()
-        .filter(|def| anchored[def.mesh])
-        .filter_map(|def| clone_table(def, part, &inputs, &mut g_rest))
+    defs.iter()
+        .zip(tables)
+        .filter(|(_, (vertices, _))| !vertices.is_empty())
+        .map(|(def, (vertices, displacements))| FaceDefMesh {
+            fap: def.fap,
+            mesh: part.target_mesh,
+            interval_borders: def.interval_borders.clone(),
+            vertices,
+            displacements,
+        })
         .collect()
 }
 

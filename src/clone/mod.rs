@@ -2,8 +2,10 @@
 mod bspline;
 mod clone_error;
 mod clone_fat;
+mod clone_memo;
 mod clone_tables;
 mod correspond;
+mod correspond_by_fit;
 mod feature_pairs;
 mod fit_mapping;
 mod match_pieces;
@@ -21,6 +23,6 @@ pub use clone_fat::{CLONE_STAGES, CloneReport, CloneSource, clone_fat};
 pub use feature_pairs::MIN_PAIRS;
 pub use options::{CloneOptions, Distance, Interpolator, Motion};
 pub use rbf::{Kernel, Rbf, RbfError};
-pub use reclone_incremental::{REQUERY, RecloneReport, Recloner};
+pub use reclone_incremental::{RecloneReport, Recloner};
 pub use slit_side::{Slit, SlitSide, still_side};
 pub use smooth_jumps::ROUGHER;

@@ -142,9 +142,14 @@ impl Rbf {
 
     /// Evaluates at `x` with Euclidean distances.
     pub fn eval(&self, x: Vec3) -> Vec3 {
+        // `eval_with`'s sum in the same order, without collecting the distances: cloning
+        // evaluates G twice per table entry and interval.
         let xd = x.as_dvec3();
-        let d: Vec<f64> = self.centers.iter().map(|c| c.distance(xd)).collect();
-        self.eval_with(x, &d)
+        let mut y = self.linear * xd + self.offset;
+        for (w, c) in self.weights.iter().zip(&self.centers) {
+            y += *w * self.kernel.eval(c.distance(xd));
+        }
+        y.as_vec3()
     }
 }
 

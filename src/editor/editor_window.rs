@@ -13,10 +13,13 @@ use super::edit_points::PointEditor;
 use super::pick_ray::{head_to_pixel, pixel_ray};
 use crate::clone::{CloneOptions, CloneSource, Recloner};
 use crate::fat::{FapValues, Fat, FatCsr, pose, pose_vertex};
-use crate::gpu::{Camera, Deformer, DeformerOptions, Gpu, HeadPipeline};
-use crate::head::{FeaturePoints, Head, Label, RayCaster, SurfacePoint, feature_points_to_json};
+use crate::gpu::{Camera, DeformerOptions, Gpu, HeadPipeline};
+use crate::head::{FeaturePoints, Head, Label, RayCaster, SurfacePoint, surface_points_json};
 use crate::mpeg4::{FAPS, FEATURE_POINTS, NUM_FAPS};
-use crate::player::{FrameSource, PlayError, attachments};
+use crate::player::{
+    FrameSource, ORBIT_DEG_PER_PX, PITCH_LIMIT_DEG, PlayError, WindowSurface, ZOOM_RANGE,
+    ZOOM_STEP, attachments, open_window_surface,
+};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -24,14 +27,12 @@ use std::time::Instant;
 use winit::application::ApplicationHandler;
 use winit::dpi::{PhysicalPosition, PhysicalSize};
 use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
-use winit::event_loop::{ActiveEventLoop, EventLoop};
+use winit::event_loop::ActiveEventLoop;
 use winit::keyboard::{Key, NamedKey};
 use winit::window::{Window, WindowId};
 
 /// A press this close (physical pixels) to a drawn point picks that point up.
 const PICK_RADIUS_PX: f32 = 10.0;
-const ORBIT_DEG_PER_PX: f32 = 0.3;
-const ZOOM_STEP: f32 = 1.1;
 /// FAP value change per key press.
 const FAP_STEP: f32 = 100.0;
 /// Width of the panel, logical points.
@@ -50,6 +51,8 @@ pub struct EditJob {
     pub stream: Option<FrameSource>,
     /// Where saving writes.
     pub output: PathBuf,
+    /// Saving may replace `output` without asking (`--force`).
+    pub replace: bool,
     pub camera: Camera,
     /// sRGB, like `--background`.
     pub background: [f32; 3],
@@ -77,12 +80,8 @@ pub enum EditEvent {
     Saved { path: PathBuf, points: usize },
     /// A save wants confirmation to replace a file.
     AskOverwrite { path: PathBuf },
-    /// A re-clone finished: milliseconds, vertices projected again, whether all was rebuilt.
-    Recloned {
-        ms: f64,
-        requeried: usize,
-        rebuilt: bool,
-    },
+    /// A re-clone finished, in this many milliseconds (`first`: nothing kept from before).
+    Recloned { ms: f64, first: bool },
     /// A note for the user (a failed clone, a failed save).
     Note(String),
 }
@@ -101,20 +100,8 @@ pub fn run_editor(
     job: EditJob,
     report: &mut dyn FnMut(&EditEvent),
 ) -> Result<EditOutcome, PlayError> {
-    if std::env::var_os("DISPLAY").is_none_or(|d| d.is_empty())
-        && std::env::var_os("WAYLAND_DISPLAY").is_none_or(|d| d.is_empty())
-    {
-        return Err(PlayError::NoDisplay("DISPLAY is not set".into()));
-    }
-    let mut builder = EventLoop::builder();
-    #[cfg(target_os = "linux")]
-    {
-        use winit::platform::x11::EventLoopBuilderExtX11;
-        builder.with_any_thread(true);
-    }
-    let event_loop = builder
-        .build()
-        .map_err(|e| PlayError::NoDisplay(e.to_string()))?;
+    crate::player::require_display()?;
+    let event_loop = crate::player::build_event_loop()?;
     let source = CloneSource {
         head: &job.source.head,
         fat: &job.source.fat,
@@ -149,7 +136,7 @@ pub fn run_editor(
         clock_start: Instant::now(),
         paused_at: 0.0,
         ask_overwrite: false,
-        overwrite_ok: false,
+        overwrite_ok: job.replace,
         ask_quit: false,
         ready: false,
         values: [0.0; NUM_FAPS],
@@ -227,44 +214,15 @@ struct App<'a, 'r> {
 
 impl App<'_, '_> {
     fn open(&mut self, event_loop: &ActiveEventLoop) -> Result<(), PlayError> {
-        let attributes = Window::default_attributes()
-            .with_title(self.title())
-            .with_inner_size(PhysicalSize::new(
-                self.job.width.max(1),
-                self.job.height.max(1),
-            ));
-        let window = Arc::new(
-            event_loop
-                .create_window(attributes)
-                .map_err(|e| PlayError::Window(e.to_string()))?,
-        );
+        let WindowSurface {
+            window,
+            instance,
+            surface,
+            adapter,
+            caps,
+            base,
+        } = open_window_surface(event_loop, self.title(), (self.job.width, self.job.height))?;
         self.window = Some(window.clone());
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
-            backends: wgpu::Backends::from_env()
-                .unwrap_or(wgpu::Backends::PRIMARY | wgpu::Backends::GL),
-            ..wgpu::InstanceDescriptor::new_with_display_handle(Box::new(
-                event_loop.owned_display_handle(),
-            ))
-        });
-        let surface = instance
-            .create_surface(window.clone())
-            .map_err(|e| PlayError::Surface(e.to_string()))?;
-        let adapter = pollster::block_on(wgpu::util::initialize_adapter_from_env_or_default(
-            &instance,
-            Some(&surface),
-        ))
-        .map_err(|e| PlayError::NoAdapter(e.to_string()))?;
-        let caps = surface.get_capabilities(&adapter);
-        let Some(&base) = caps
-            .formats
-            .iter()
-            .find(|f| f.is_srgb())
-            .or(caps.formats.first())
-        else {
-            return Err(PlayError::Surface(
-                "no surface format for this window".into(),
-            ));
-        };
         let (head_format, ui_format) = (base.add_srgb_suffix(), base.remove_srgb_suffix());
         let gpu = Gpu::from_adapter(instance, adapter)?;
         let size = window.inner_size();
@@ -357,30 +315,18 @@ impl App<'_, '_> {
                 let ms = start.elapsed().as_secs_f64() * 1e3;
                 self.clone_error = None;
                 self.doubts = r.clone.dropped.clone();
-                self.status = format!(
-                    "re-cloned in {ms:.0} ms ({} of {} vertices projected again{})",
-                    r.requeried,
-                    self.job.head.vertex_count(),
-                    if r.rebuilt { ", rebuilt" } else { "" }
-                );
+                self.status = format!("re-cloned in {ms:.0} ms");
                 self.fat = fat;
                 self.csr = Some(FatCsr::build(&self.job.head, &self.fat));
                 if let Some(s) = self.screen.as_mut() {
-                    let csr = self.csr.as_ref().expect("built above");
-                    let deformer =
-                        Deformer::new(&s.gpu, &self.job.head, csr, DeformerOptions::default())?;
-                    let draw =
-                        s.pipeline
-                            .renderer
-                            .prepare_head(&s.gpu, &self.job.head, &deformer)?;
-                    s.pipeline.deformer = deformer;
-                    s.pipeline.draw = draw;
+                    s.pipeline.set_tables(
+                        &s.gpu,
+                        &self.job.head,
+                        &self.fat,
+                        DeformerOptions::default(),
+                    )?;
                 }
-                self.say(EditEvent::Recloned {
-                    ms,
-                    requeried: r.requeried,
-                    rebuilt: r.rebuilt,
-                });
+                self.say(EditEvent::Recloned { ms, first: r.first });
             }
             Err(e) => {
                 let note = format!("not cloned (the head stays as it was): {e}");
@@ -478,18 +424,28 @@ impl App<'_, '_> {
             self.editor.select(label);
         }
         self.dragging_point = true;
-        self.place_at(pixel);
+        if !self.place_at(pixel) {
+            let note = format!(
+                "nothing of the head under the cursor at ({:.0}, {:.0})",
+                pixel.x, pixel.y
+            );
+            self.status = note.clone();
+            self.say(EditEvent::Note(note));
+        }
     }
 
-    fn place_at(&mut self, pixel: PhysicalPosition<f64>) {
-        if let Some(at) = self.hit(pixel) {
-            let before = self.editor.revision;
-            self.editor.place(at);
-            if self.editor.revision != before {
-                let label = self.editor.selected_label();
-                self.say(EditEvent::Placed { label, at });
-            }
+    /// Puts the selected point under `pixel`; false when the ray there misses the head.
+    fn place_at(&mut self, pixel: PhysicalPosition<f64>) -> bool {
+        let Some(at) = self.hit(pixel) else {
+            return false;
+        };
+        let before = self.editor.revision;
+        self.editor.place(at);
+        if self.editor.revision != before {
+            let label = self.editor.selected_label();
+            self.say(EditEvent::Placed { label, at });
         }
+        true
     }
 
     /// Writes the points (asks first when that would replace a file not written this session).
@@ -501,7 +457,7 @@ impl App<'_, '_> {
             return;
         }
         self.ask_overwrite = false;
-        let text = feature_points_to_json(&self.editor.points, &self.job.head);
+        let text = surface_points_json(&self.editor.points, &self.job.head);
         match crate::io_atomic::write_atomic(&path, text.as_bytes()) {
             Ok(()) => {
                 self.overwrite_ok = true;
@@ -976,8 +932,8 @@ impl ApplicationHandler for App<'_, '_> {
                 if let (true, Some(last)) = (self.orbiting, self.cursor) {
                     let (dx, dy) = ((position.x - last.x) as f32, (position.y - last.y) as f32);
                     self.camera.yaw_deg = (self.camera.yaw_deg - dx * ORBIT_DEG_PER_PX) % 360.0;
-                    self.camera.pitch_deg =
-                        (self.camera.pitch_deg + dy * ORBIT_DEG_PER_PX).clamp(-80.0, 80.0);
+                    self.camera.pitch_deg = (self.camera.pitch_deg + dy * ORBIT_DEG_PER_PX)
+                        .clamp(-PITCH_LIMIT_DEG, PITCH_LIMIT_DEG);
                 }
                 self.cursor = Some(position);
                 if self.dragging_point {
@@ -989,7 +945,8 @@ impl ApplicationHandler for App<'_, '_> {
                     MouseScrollDelta::LineDelta(_, y) => y,
                     MouseScrollDelta::PixelDelta(p) => p.y as f32 / 40.0,
                 };
-                self.camera.zoom = (self.camera.zoom * ZOOM_STEP.powf(-lines)).clamp(0.2, 5.0);
+                self.camera.zoom =
+                    (self.camera.zoom * ZOOM_STEP.powf(-lines)).clamp(ZOOM_RANGE.0, ZOOM_RANGE.1);
             }
             WindowEvent::RedrawRequested => {
                 if self.job.stop.load(Ordering::SeqCst) {

@@ -1,4 +1,4 @@
-//! The feature-point editor (`faplay fp`, feature `window`): points placed by clicks on the drawn head, re-cloned live.
+//! The feature-point editor (`faplay fp`, feature `editor`): points placed by clicks on the drawn head, re-cloned live.
 mod edit_points;
 mod editor_window;
 mod pick_ray;

@@ -1,16 +1,22 @@
-//! General mesh geometry: fitting, connectivity, curvature, normals, surface distances, parallel maps.
+//! General mesh geometry: fitting (spheres, non-rigid ICP), connectivity, closed surfaces, curvature, normals, surface distances, parallel maps.
+mod closed_surface;
 mod connected_components;
 mod edge_paths;
 mod fast_marching;
+mod fit_nonrigid_icp;
 mod fit_sphere;
 mod par_map;
 mod tear_metrics;
 mod umbrella_curvature;
 mod vertex_normals;
 
+pub use closed_surface::is_closed_outward;
 pub use connected_components::connected_components;
 pub use edge_paths::EdgeGraph;
 pub use fast_marching::FastMarching;
+pub use fit_nonrigid_icp::{
+    LandmarkPair, NicpError, NicpFit, NicpOptions, NicpStage, fit_nonrigid_icp,
+};
 pub use fit_sphere::fit_sphere;
 pub use par_map::par_map;
 pub use tear_metrics::{

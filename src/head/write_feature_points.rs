@@ -1,33 +1,88 @@
-//! Feature points back to the sidecar form, as surface locations.
+//! Writes feature points as the JSON sidecar [`super::read_feature_points`] reads: placed
+//! automatically, each point `{"mesh": …, "position": [x, y, z]}` in the head frame (the head
+//! file's own coordinates) with how it was found and how far to trust it beside it; placed in
+//! the editor, each point the surface location it was put on.
 
-use super::{FeaturePoints, Head};
+use super::{FeaturePoints, Head, Label};
+use glam::Vec3;
 
-/// The sidecar JSON of `points` on `head`: every point as `{"mesh", "triangle",
-/// "barycentric"}`, so it reads back as the same surface location and follows every shape of
-/// the head's topology. Anchors (an FDP's further placements) are not feature points and are
-/// not written.
-pub fn feature_points_to_json(points: &FeaturePoints, head: &Head) -> String {
+/// One point of a sidecar.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SidecarPoint {
+    pub label: Label,
+    /// The mesh's name in the head file.
+    pub mesh: String,
+    /// Head frame.
+    pub position: Vec3,
+    /// How it was placed (`landmarks:front`, `eyeball`, …); `None` for a hand-placed point.
+    pub method: Option<String>,
+    /// 0 to 1.
+    pub confidence: Option<f32>,
+}
+
+/// The sidecar's text: points in label order, then the labels that were not placed.
+pub fn feature_points_json(points: &[SidecarPoint], not_placed: &[Label]) -> String {
+    let mut map = serde_json::Map::new();
+    let mut sorted: Vec<&SidecarPoint> = points.iter().collect();
+    sorted.sort_by_key(|p| p.label);
+    for p in sorted {
+        let mut o = serde_json::Map::new();
+        o.insert("mesh".into(), p.mesh.clone().into());
+        // Rounded to 7 significant digits: f32 holds no more.
+        let c = |v: f32| serde_json::Value::from((v as f64 * 1e7).round() / 1e7);
+        o.insert(
+            "position".into(),
+            vec![c(p.position.x), c(p.position.y), c(p.position.z)].into(),
+        );
+        if let Some(m) = &p.method {
+            o.insert("method".into(), m.clone().into());
+        }
+        if let Some(k) = p.confidence {
+            o.insert(
+                "confidence".into(),
+                ((k.clamp(0.0, 1.0) as f64 * 1000.0).round() / 1000.0).into(),
+            );
+        }
+        map.insert(p.label.to_string(), o.into());
+    }
+    sidecar_text(map, not_placed)
+}
+
+/// The sidecar's text of `points` on `head`, each as `{"mesh", "triangle", "barycentric"}`: it
+/// reads back as the same surface location, exactly, and follows every shape of the head's
+/// topology. Anchors (an FDP's further placements) are not feature points and are not written.
+pub fn surface_points_json(points: &FeaturePoints, head: &Head) -> String {
     let mut map = serde_json::Map::new();
     for (label, sp) in &points.points {
-        let mut p = serde_json::Map::new();
+        let mut o = serde_json::Map::new();
         if let Some(mesh) = head.meshes.get(sp.mesh) {
-            p.insert("mesh".into(), mesh.name.clone().into());
+            o.insert("mesh".into(), mesh.name.clone().into());
         }
-        p.insert("triangle".into(), sp.triangle.into());
-        p.insert(
-            "barycentric".into(),
-            sp.barycentric
-                .iter()
-                .map(|&w| w as f64)
-                .collect::<Vec<f64>>()
-                .into(),
-        );
-        map.insert(label.to_string(), p.into());
+        o.insert("triangle".into(), sp.triangle.into());
+        // f32 → f64 exactly: the reader's f64 → f32 gives back the same weights.
+        let weights: Vec<f64> = sp.barycentric.iter().map(|&w| w as f64).collect();
+        o.insert("barycentric".into(), weights.into());
+        map.insert(label.to_string(), o.into());
     }
+    sidecar_text(map, &[])
+}
+
+/// `{"feature_points": map, "not_placed": […]}`, pretty, with a final newline.
+fn sidecar_text(map: serde_json::Map<String, serde_json::Value>, not_placed: &[Label]) -> String {
     let mut root = serde_json::Map::new();
     root.insert("feature_points".into(), map.into());
+    if !not_placed.is_empty() {
+        root.insert(
+            "not_placed".into(),
+            not_placed
+                .iter()
+                .map(|l| serde_json::Value::from(l.to_string()))
+                .collect::<Vec<_>>()
+                .into(),
+        );
+    }
     let mut text = serde_json::to_string_pretty(&serde_json::Value::Object(root))
-        .expect("a JSON value serialises");
+        .expect("a JSON value always serialises");
     text.push('\n');
     text
 }
@@ -35,12 +90,49 @@ pub fn feature_points_to_json(points: &FeaturePoints, head: &Head) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::head::{Label, Mesh, SurfacePoint, feature_points_from_json};
-    use glam::Vec3;
+    use crate::head::{Mesh, SurfacePoint, feature_points_from_json};
     use std::collections::BTreeMap;
 
     #[test]
-    fn written_points_read_back_as_the_same_surface_locations() {
+    fn a_written_sidecar_reads_back_to_the_same_points() {
+        let head = Head {
+            source: "t".into(),
+            meshes: vec![Mesh::new(
+                "skin",
+                vec![Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y],
+                vec![[0, 1, 2], [0, 2, 3]],
+            )],
+        };
+        let l = |s: &str| Label::parse(s).unwrap();
+        let points = [
+            SidecarPoint {
+                label: l("9.3"),
+                mesh: "skin".into(),
+                position: Vec3::new(0.25, 0.5, 0.0),
+                method: Some("landmarks:front".into()),
+                confidence: Some(0.91),
+            },
+            SidecarPoint {
+                label: l("2.1"),
+                mesh: "skin".into(),
+                position: Vec3::new(0.75, 0.125, 0.0),
+                method: None,
+                confidence: None,
+            },
+        ];
+        let text = feature_points_json(&points, &[l("11.4")]);
+        assert!(text.contains("\"method\": \"landmarks:front\""), "{text}");
+        assert!(text.contains("\"not_placed\""), "{text}");
+        let back = feature_points_from_json(&text, "t.fp.json", &head).unwrap();
+        for p in &points {
+            let got = back.points.position(p.label.as_str(), &head).unwrap();
+            assert!(got.distance(p.position) < 1e-6, "{} {got}", p.label);
+        }
+        assert_eq!(back.points.points.len(), 2);
+    }
+
+    #[test]
+    fn surface_points_read_back_as_the_same_surface_locations() {
         let mesh =
             |name: &str| Mesh::new(name, vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]);
         let head = Head {
@@ -62,10 +154,8 @@ mod tests {
             declared_fapu: None,
             snapped: BTreeMap::new(),
         };
-        let text = feature_points_to_json(&points, &head);
-        let back = feature_points_from_json(&text, "back", &head)
-            .unwrap()
-            .points;
-        assert_eq!(back.points, points.points);
+        let text = surface_points_json(&points, &head);
+        let back = feature_points_from_json(&text, "back", &head).unwrap();
+        assert_eq!(back.points.points, points.points);
     }
 }

@@ -12,6 +12,7 @@ use super::frame_schedule::Schedule;
 use super::frame_sink::{FrameSink, SinkError};
 use super::frame_source::FrameSource;
 use super::run_player::{Next, Player};
+use super::sound_playhead::SoundClock;
 use crate::fat::FapValues;
 use crate::gpu::{
     Camera, DeformerOptions, Gpu, GpuError, HeadPipeline, OffscreenTarget, read_buffer,
@@ -30,12 +31,12 @@ use winit::keyboard::{Key, NamedKey};
 use winit::window::{Window, WindowId};
 
 use crate::gpu::{DEPTH_FORMAT, SAMPLE_COUNT};
-const PITCH_LIMIT_DEG: f32 = 80.0;
-const ZOOM_RANGE: (f32, f32) = (0.2, 5.0);
+pub(crate) const PITCH_LIMIT_DEG: f32 = 80.0;
+pub(crate) const ZOOM_RANGE: (f32, f32) = (0.2, 5.0);
 /// Degrees of orbit per pixel of drag.
-const ORBIT_DEG_PER_PX: f32 = 0.3;
+pub(crate) const ORBIT_DEG_PER_PX: f32 = 0.3;
 /// Zoom factor per key press or wheel line.
-const ZOOM_STEP: f32 = 1.1;
+pub(crate) const ZOOM_STEP: f32 = 1.1;
 /// Consecutive frames without a surface texture before giving up instead of spinning.
 const MAX_SURFACE_FAILURES: u32 = 200;
 
@@ -58,6 +59,9 @@ pub struct PlayJob {
     pub exit_after_frames: Option<u32>,
     /// On closing, save the last presented frame here (PNG).
     pub screenshot: Option<PathBuf>,
+    /// A sound played with the stream: the window's stream time is the time heard from it
+    /// (picture follows sound), and pausing or stepping moves both.
+    pub sound: Option<Box<dyn SoundClock>>,
 }
 
 impl PlayJob {
@@ -75,6 +79,7 @@ impl PlayJob {
             height: 800,
             exit_after_frames: None,
             screenshot: None,
+            sound: None,
         }
     }
 }
@@ -143,11 +148,7 @@ pub fn play_window(job: PlayJob) -> Result<(), PlayError> {
 
 /// [`play_window`], returning what it measured.
 pub fn play_window_stats(job: PlayJob) -> Result<PlayStats, PlayError> {
-    if std::env::var_os("DISPLAY").is_none_or(|d| d.is_empty())
-        && std::env::var_os("WAYLAND_DISPLAY").is_none_or(|d| d.is_empty())
-    {
-        return Err(PlayError::NoDisplay("DISPLAY is not set".into()));
-    }
+    require_display()?;
     let event_loop = build_event_loop()?;
     let mut app = App::new(job);
     let ran = event_loop
@@ -171,7 +172,82 @@ pub fn play_window_stats(job: PlayJob) -> Result<PlayStats, PlayError> {
     }
 }
 
-fn build_event_loop() -> Result<EventLoop<()>, PlayError> {
+/// A window, its surface and an adapter that can draw to it, with the surface's preferred
+/// format (sRGB when offered).
+pub(crate) struct WindowSurface {
+    pub window: Arc<Window>,
+    pub instance: wgpu::Instance,
+    pub surface: wgpu::Surface<'static>,
+    pub adapter: wgpu::Adapter,
+    pub caps: wgpu::SurfaceCapabilities,
+    pub base: wgpu::TextureFormat,
+}
+
+/// Opens a window titled `title` of `size` (physical pixels) and finds its adapter
+/// (`WGPU_BACKEND` / `WGPU_ADAPTER_NAME` choose, as everywhere).
+pub(crate) fn open_window_surface(
+    event_loop: &ActiveEventLoop,
+    title: String,
+    size: (u32, u32),
+) -> Result<WindowSurface, PlayError> {
+    let attributes = Window::default_attributes()
+        .with_title(title)
+        .with_inner_size(PhysicalSize::new(size.0.max(1), size.1.max(1)));
+    let window = Arc::new(
+        event_loop
+            .create_window(attributes)
+            .map_err(|e| PlayError::Window(e.to_string()))?,
+    );
+    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+        backends: wgpu::Backends::from_env()
+            .unwrap_or(wgpu::Backends::PRIMARY | wgpu::Backends::GL),
+        ..wgpu::InstanceDescriptor::new_with_display_handle(Box::new(
+            event_loop.owned_display_handle(),
+        ))
+    });
+    let surface = instance
+        .create_surface(window.clone())
+        .map_err(|e| PlayError::Surface(e.to_string()))?;
+    let adapter = pollster::block_on(wgpu::util::initialize_adapter_from_env_or_default(
+        &instance,
+        Some(&surface),
+    ))
+    .map_err(|e| PlayError::NoAdapter(e.to_string()))?;
+    let caps = surface.get_capabilities(&adapter);
+    let Some(&base) = caps
+        .formats
+        .iter()
+        .find(|f| f.is_srgb())
+        .or(caps.formats.first())
+    else {
+        return Err(PlayError::Surface(format!(
+            "{} offers no format for this window",
+            adapter.get_info().name
+        )));
+    };
+    Ok(WindowSurface {
+        window,
+        instance,
+        surface,
+        adapter,
+        caps,
+        base,
+    })
+}
+
+/// An error unless DISPLAY or WAYLAND_DISPLAY names a display: checked before any loading, so
+/// a command that would open a window fails at once without one.
+pub fn require_display() -> Result<(), PlayError> {
+    if std::env::var_os("DISPLAY").is_none_or(|d| d.is_empty())
+        && std::env::var_os("WAYLAND_DISPLAY").is_none_or(|d| d.is_empty())
+    {
+        return Err(PlayError::NoDisplay("DISPLAY is not set".into()));
+    }
+    Ok(())
+}
+
+/// winit's event loop, from any thread on X11; one per process.
+pub(crate) fn build_event_loop() -> Result<EventLoop<()>, PlayError> {
     let mut builder = EventLoop::builder();
     // Tests and callers may run the player off the main thread; X11 allows it.
     #[cfg(target_os = "linux")]
@@ -233,13 +309,20 @@ struct App {
 impl App {
     fn new(job: PlayJob) -> App {
         let now = Instant::now();
-        let period = job.player.source.duration();
+        // With a sound, picture and sound loop together over the longer of the two.
+        let period = match &job.sound {
+            Some(sound) => sound.period(),
+            None => job.player.source.duration(),
+        };
         let name = std::path::Path::new(&job.rig.head.source)
             .file_name()
             .map_or_else(
                 || job.rig.head.source.clone(),
                 |n| n.to_string_lossy().into_owned(),
             );
+        if let Some(sound) = &job.sound {
+            sound.set_playing(true, now);
+        }
         App {
             camera: job.camera,
             job,
@@ -266,6 +349,29 @@ impl App {
         event_loop.exit();
     }
 
+    /// The stream time shown at `now`: the sound's when one plays, else the monotonic clock's.
+    fn stream_time(&self, now: Instant) -> f64 {
+        match &self.job.sound {
+            Some(sound) => sound.time(now),
+            None => self.clock.time(now),
+        }
+    }
+
+    /// Runs a pause or a step on the clock from where the sound is, then moves the sound to
+    /// the clock's new state.
+    fn control(&mut self, now: Instant, change: impl FnOnce(&mut Clock)) {
+        if let Some(sound) = &self.job.sound {
+            let heard = sound.time(now);
+            self.clock.seek(heard, now);
+        }
+        change(&mut self.clock);
+        if let Some(sound) = &self.job.sound {
+            sound.seek(self.clock.time(now));
+            sound.set_playing(self.clock.is_playing(), now);
+        }
+        self.set_title();
+    }
+
     fn fps(&self) -> f32 {
         self.job.player.source.fps().unwrap_or(25.0)
     }
@@ -285,45 +391,19 @@ impl App {
     }
 
     fn open(&mut self, event_loop: &ActiveEventLoop) -> Result<(), PlayError> {
-        let attributes = Window::default_attributes()
-            .with_title(format!("faplay — {}", self.name))
-            .with_inner_size(PhysicalSize::new(
-                self.job.width.max(1),
-                self.job.height.max(1),
-            ));
-        let window = Arc::new(
-            event_loop
-                .create_window(attributes)
-                .map_err(|e| PlayError::Window(e.to_string()))?,
-        );
+        let WindowSurface {
+            window,
+            instance,
+            surface,
+            adapter,
+            caps,
+            base,
+        } = open_window_surface(
+            event_loop,
+            format!("faplay — {}", self.name),
+            (self.job.width, self.job.height),
+        )?;
         self.window = Some(window.clone());
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
-            backends: wgpu::Backends::from_env()
-                .unwrap_or(wgpu::Backends::PRIMARY | wgpu::Backends::GL),
-            ..wgpu::InstanceDescriptor::new_with_display_handle(Box::new(
-                event_loop.owned_display_handle(),
-            ))
-        });
-        let surface = instance
-            .create_surface(window.clone())
-            .map_err(|e| PlayError::Surface(e.to_string()))?;
-        let adapter = pollster::block_on(wgpu::util::initialize_adapter_from_env_or_default(
-            &instance,
-            Some(&surface),
-        ))
-        .map_err(|e| PlayError::NoAdapter(e.to_string()))?;
-        let caps = surface.get_capabilities(&adapter);
-        let Some(&base) = caps
-            .formats
-            .iter()
-            .find(|f| f.is_srgb())
-            .or(caps.formats.first())
-        else {
-            return Err(PlayError::Surface(format!(
-                "{} offers no format for this window",
-                adapter.get_info().name
-            )));
-        };
         let view_format = base.add_srgb_suffix();
         let gpu = Gpu::from_adapter(instance, adapter)?;
         let gpu_failure: Arc<Mutex<Option<PlayError>>> = Arc::default();
@@ -424,7 +504,7 @@ impl App {
     /// Draws and presents one frame, or none when the surface has no texture to give yet.
     fn redraw(&mut self) -> Result<(), PlayError> {
         let now = Instant::now();
-        let t = self.clock.time(now);
+        let t = self.stream_time(now);
         let values = match self.job.player.source.live_mut() {
             Some(live) => {
                 // Never waits: takes what has arrived, so a frame is on screen by the next present.
@@ -593,18 +673,9 @@ impl App {
         let fps = self.fps();
         match &event.logical_key {
             Key::Named(NamedKey::Escape) => event_loop.exit(),
-            Key::Named(NamedKey::Space) if !event.repeat => {
-                self.clock.toggle(now);
-                self.set_title();
-            }
-            Key::Named(NamedKey::ArrowLeft) => {
-                self.clock.step(-1, fps, now);
-                self.set_title();
-            }
-            Key::Named(NamedKey::ArrowRight) => {
-                self.clock.step(1, fps, now);
-                self.set_title();
-            }
+            Key::Named(NamedKey::Space) if !event.repeat => self.control(now, |c| c.toggle(now)),
+            Key::Named(NamedKey::ArrowLeft) => self.control(now, |c| c.step(-1, fps, now)),
+            Key::Named(NamedKey::ArrowRight) => self.control(now, |c| c.step(1, fps, now)),
             Key::Named(NamedKey::ArrowUp) => self.zoom_by(1.0 / ZOOM_STEP),
             Key::Named(NamedKey::ArrowDown) => self.zoom_by(ZOOM_STEP),
             Key::Character(c) => match c.as_str() {

@@ -42,8 +42,30 @@ pub enum FatOrigin {
     Cloned(String),
     /// FAP-named morph targets in the head file.
     Morphs(String),
+    /// Expression shapes mapped to FAPs (the bundled ICT-FaceKit).
+    Shapes(String),
     /// None: a head without feature points, shown neutral ([`RigRequest::neutral_without_points`]).
     Neutral,
+}
+
+/// The sources faplay ships, cloned from when a head has no tables and no `--source` file.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum BundledSource {
+    /// Song: Xface FDP tables (Crystal.TTVS), feathered by default.
+    #[default]
+    Song,
+    /// ICT-FaceKit's artist-made ARKit shapes mapped to FAPs.
+    Ict,
+}
+
+impl BundledSource {
+    /// The name it is shown by.
+    pub fn name(self) -> &'static str {
+        match self {
+            BundledSource::Song => super::bundled_song::SONG_NAME,
+            BundledSource::Ict => super::bundled_ict::ICT_NAME,
+        }
+    }
 }
 
 /// What to load: a head file, optional feature points, optional FAT JSON.
@@ -55,8 +77,10 @@ pub struct RigRequest {
     pub feature_points: Option<PathBuf>,
     /// `--fat FILE`.
     pub fat: Option<PathBuf>,
-    /// Source head to clone FATs from when the head has none (`None`: the bundled Song).
+    /// Source head to clone FATs from when the head has none (`None`: `bundled`).
     pub source: Option<PathBuf>,
+    /// The bundled source cloned from when `source` is `None`.
+    pub bundled: BundledSource,
     /// Feature points of `source`.
     pub source_fp: Option<PathBuf>,
     pub clone: crate::clone::CloneOptions,
@@ -65,6 +89,13 @@ pub struct RigRequest {
     /// A head with no feature points (and no `--fat`) loads with no FATs, neutral, and a
     /// warning saying how to add points, instead of an error: it can still be looked at.
     pub neutral_without_points: bool,
+    /// A head with no feature points gets them placed automatically (feature `auto-points`),
+    /// cached in this folder by the head file's content; `None`, or a build without the
+    /// feature: no automatic placement.
+    pub auto_points: Option<PathBuf>,
+    /// `--assets-root DIR`: the folder the files a head names (textures, buffers, MTL) must
+    /// lie in; `None`: the head's own folder (see [`crate::head::load_head_in`]).
+    pub assets_root: Option<PathBuf>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -77,12 +108,20 @@ pub enum RigError {
     Fdp(#[from] xface::FdpError),
     #[error(transparent)]
     Fat(#[from] fat::FatJsonError),
+    #[error(transparent)]
+    Shapes(#[from] fat::ShapesError),
     #[error(
         "{head}: no feature points: give --fp FILE (.json or Xface .fdp) or put them in {sidecar}"
     )]
     NoFeaturePoints { head: String, sidecar: String },
     #[error("{head}: {source}")]
     Fapu { head: String, source: FapuError },
+    #[cfg(feature = "auto-points")]
+    #[error("{head}: no feature points given, and placing them automatically failed: {error}")]
+    AutoPoints {
+        head: String,
+        error: super::auto_points::AutoPointsError,
+    },
     #[error("{head}: a clone source must carry FATs (an Xface FDP or --fat); this one has none")]
     NoSourceFat { head: String },
     #[error("{head}: cloning FATs from {from}: {error}")]
@@ -99,10 +138,13 @@ impl crate::exit::ExitCode for RigError {
     fn exit_code(&self) -> i32 {
         match self {
             RigError::Clone { error, .. } => crate::exit::ExitCode::exit_code(error),
+            #[cfg(feature = "auto-points")]
+            RigError::AutoPoints { error, .. } => crate::exit::ExitCode::exit_code(error),
             RigError::Head(_)
             | RigError::FeaturePoints(_)
             | RigError::Fdp(_)
             | RigError::Fat(_)
+            | RigError::Shapes(_)
             | RigError::NoFeaturePoints { .. }
             | RigError::Fapu { .. }
             | RigError::NoSourceFat { .. } => crate::exit::INPUT,
@@ -121,7 +163,7 @@ pub fn load_rig(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig
         }
         return Ok(rig);
     };
-    let mut loaded = head::load_head(head_path)?;
+    let mut loaded = head::load_head_in(head_path, request.assets_root.as_deref())?;
     let mut warnings = std::mem::take(&mut loaded.warnings);
     let head = std::mem::replace(
         &mut loaded.head,
@@ -165,6 +207,30 @@ pub fn load_rig(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig
         (None, None, Some(json)) => {
             let source = format!("{} (mesh.extras.featurePoints)", head_path.display());
             head::feature_points_from_json(&json.to_string(), &source, &head)?
+        }
+        #[cfg(feature = "auto-points")]
+        (None, None, None) if request.auto_points.is_some() => {
+            let cache = request.auto_points.as_deref().expect("matched Some");
+            match super::auto_points::cached_auto_points(head_path, &head, cache) {
+                Ok(auto) => {
+                    warnings.extend(auto.messages);
+                    auto.loaded
+                }
+                Err(error) => {
+                    let failed = RigError::AutoPoints {
+                        head: head_path.display().to_string(),
+                        error,
+                    };
+                    if !request.neutral_without_points {
+                        return Err(failed);
+                    }
+                    warnings.push(format!(
+                        "{failed}; give --fp FILE or put them in {}; shown neutral, FAPs move nothing",
+                        sidecar.display()
+                    ));
+                    return neutral(head, request, warnings);
+                }
+            }
         }
         (None, None, None) => {
             let missing = RigError::NoFeaturePoints {
@@ -259,20 +325,27 @@ pub fn load_rig(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig
     }
 }
 
-/// The head FATs are cloned from: `--source` (with `--source-fp` or its sidecar), else Song.
+/// The head FATs are cloned from: `--source` (with `--source-fp` or its sidecar), else the
+/// bundled one `request.bundled` names.
 pub fn load_source(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig, RigError> {
     match &request.source {
-        None => super::bundled_song::song(request.variant),
+        None => match request.bundled {
+            BundledSource::Song => super::bundled_song::song(request.variant),
+            BundledSource::Ict => super::bundled_ict::ict().map(|(rig, _)| rig),
+        },
         Some(path) => load_rig(
             &RigRequest {
                 head: Some(path.clone()),
                 feature_points: request.source_fp.clone(),
                 fat: None,
                 source: None,
+                bundled: request.bundled,
                 source_fp: None,
                 variant: request.variant,
                 clone: request.clone,
                 neutral_without_points: false,
+                auto_points: None,
+                assets_root: request.assets_root.clone(),
             },
             progress,
         )
