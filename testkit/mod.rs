@@ -9,6 +9,7 @@ mod bench_clone;
 mod bench_fp;
 mod bench_passes;
 mod bench_player;
+mod bench_reclone;
 mod bench_soak;
 mod bench_socket;
 mod bench_talk;
@@ -36,6 +37,7 @@ pub use bench_passes::{PassTimes, measure_passes};
 pub use bench_player::{
     BenchError, BenchOptions, MIN_RENDER_FRAMES, RENDER_BUDGET, WARMUP_FRAMES, run_bench,
 };
+pub use bench_reclone::{RecloneBench, RecloneEdit, bench_reclone};
 pub use bench_soak::{
     SOAK_HANDLE_SLACK, SOAK_RSS_SLACK_KIB, Sample, SoakOptions, SoakReport, sample_process, soak,
 };

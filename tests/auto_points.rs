@@ -174,9 +174,18 @@ fn fp_auto_writes_a_sidecar_the_reader_reads_and_keeps_a_users_file() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("exists"), "{err}");
     assert_eq!(std::fs::read_to_string(&sidecar).unwrap(), text);
-    // Without --auto this build has no editor to offer.
-    let (code, _, err) = faplay_with_cache(&cache, &["fp", h]);
-    assert_eq!(code, 2, "{err}");
+    // Without --auto it is the editor, which needs a display: without one it says so at once
+    // (exit 2) rather than loading the head first.
+    let out = common::faplay()
+        .env("FAPLAY_CACHE", &cache)
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .args(["fp", h])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("no display"), "{err}");
 }
 
 #[test]

@@ -4,14 +4,16 @@
 
 use super::CloneSource;
 use super::clone_error::CloneError;
+use super::clone_memo::CloneMemo;
 use super::correspond_by_fit::{fit_source_to_target, through_fit};
 use super::feature_pairs::Pair;
 use super::fit_mapping::Mapping;
 use super::match_pieces::{PieceMatch, match_pieces};
 use super::slit_side::{Slit, SlitSide};
 use crate::geometry::{connected_components, par_map};
-use crate::head::{ClosestPoint, FeaturePoints, Head, Mesh, SurfacePoint};
+use crate::head::{ClosestPoint, FeaturePoints, Head, Label, Mesh, SurfacePoint};
 use glam::Vec3;
+use std::sync::Arc;
 
 /// Where a target mesh's vertices read the source's motion.
 pub(super) struct Correspondence {
@@ -40,6 +42,17 @@ fn carrying_pieces(
     side: fn(&Pair) -> SurfacePoint,
 ) -> (Vec<u32>, Vec<bool>) {
     let component = connected_components(mesh.positions.len(), &mesh.triangles);
+    let carries = pieces_carrying(mesh, &component, pairs, side);
+    (component, carries)
+}
+
+/// [`carrying_pieces`]' second half: per piece of `component`, whether it carries a point.
+fn pieces_carrying(
+    mesh: &Mesh,
+    component: &[u32],
+    pairs: &[Pair],
+    side: fn(&Pair) -> SurfacePoint,
+) -> Vec<bool> {
     let mut carries = vec![false; mesh.positions.len()];
     for p in pairs {
         if !["3.5", "3.6"].contains(&p.label.as_str()) {
@@ -47,11 +60,11 @@ fn carrying_pieces(
             carries[component[v] as usize] = true;
         }
     }
-    (component, carries)
+    carries
 }
 
 /// Closest-point finders on the source skin.
-struct SourceFinders {
+pub(super) struct SourceFinders {
     /// The whole skin: where G's surface distances are measured from.
     skin: ClosestPoint,
     /// The face's own pieces: a one-mesh source (ICT-FaceKit) also holds eyeballs and teeth
@@ -170,14 +183,10 @@ fn correspond_skin(
 fn correspond_piece(
     source: &CloneSource<'_>,
     piece: &PieceMatch,
+    finder: &ClosestPoint,
     f_of: &(dyn Fn(usize, usize) -> Option<Vec3> + Sync),
     skin: &ClosestPoint,
 ) -> Option<Vec<Option<Anchor>>> {
-    let smesh = &source.head.meshes[piece.source_mesh];
-    let finder = match &piece.source_triangles {
-        Some(t) => ClosestPoint::over(piece.source_mesh, smesh, t.clone()),
-        None => ClosestPoint::new(piece.source_mesh, smesh),
-    }?;
     Some(par_map(piece.vertices.len(), |i| {
         f_of(piece.target_mesh, piece.vertices[i] as usize)
             .and_then(|x| finder.query(x))
@@ -195,6 +204,15 @@ fn correspond_piece(
     }))
 }
 
+/// Closest points on a matched source piece; `None` for one without triangles.
+fn piece_finder(source: &CloneSource<'_>, piece: &PieceMatch) -> Option<ClosestPoint> {
+    let smesh = &source.head.meshes[piece.source_mesh];
+    match &piece.source_triangles {
+        Some(t) => ClosestPoint::over(piece.source_mesh, smesh, t.clone()),
+        None => ClosestPoint::new(piece.source_mesh, smesh),
+    }
+}
+
 /// Steps 2-3 for every target mesh: the skin's face pieces, then the other meshes and skin
 /// pieces matched by role. Also returns the warnings.
 pub(super) fn correspond(
@@ -206,6 +224,7 @@ pub(super) fn correspond(
     pairs: &[Pair],
     f: &Mapping,
     fit_surface: bool,
+    memo: &CloneMemo,
 ) -> Result<(Vec<Correspondence>, Vec<String>), CloneError> {
     let mut warnings = Vec::new();
     // Around the mouth a vertex only looks on its own side of the lip line on the source
@@ -216,7 +235,14 @@ pub(super) fn correspond(
         Slit::lips(tfp, target),
     );
     let (lips, sides) = match (s_lips, t_lips) {
-        (Some(s), Some(t)) => (Some(s), Some(t.vertex_sides(tfp, target, target_skin))),
+        (Some(s), Some(t)) => {
+            let at = |l: &str| Label::parse(l).and_then(|l| tfp.points.get(&l).copied());
+            let key = (t, target_skin, at("2.2"), at("2.3"));
+            let sides = memo
+                .target_lip_sides
+                .get(key, || t.vertex_sides(tfp, target, target_skin));
+            (Some(s), Some(sides))
+        }
         _ => {
             warnings.push(
                 "feature points 2.2-2.5 missing on one head: the lips are not kept apart".into(),
@@ -237,12 +263,26 @@ pub(super) fn correspond(
         )?),
         false => None,
     };
-    let shape = fitted.as_ref().unwrap_or(source.head);
-    let finders = source_finders(source, shape, source_skin, pairs, lips)?;
+    let finders = match &fitted {
+        Some(shape) => Arc::new(source_finders(source, shape, source_skin, pairs, lips)?),
+        None => {
+            let key = (
+                source_skin,
+                pairs.iter().map(|p| (p.label, p.source)).collect(),
+                lips,
+            );
+            memo.source_finders.try_get(key, || {
+                source_finders(source, source.head, source_skin, pairs, lips)
+            })?
+        }
+    };
     // Only the connected pieces of the target skin that carry feature points take the face's
     // motion: in a one-mesh head (ICT-FaceKit) the eyeballs, teeth and gums are separate
     // pieces and must not take eyelid or lip motion.
-    let (component, carries) = carrying_pieces(tmesh, pairs, |p| p.target);
+    let component = memo.target_components.get(target_skin, || {
+        connected_components(tmesh.positions.len(), &tmesh.triangles)
+    });
+    let carries = pieces_carrying(tmesh, &component, pairs, |p| p.target);
     let skin = correspond_skin(
         target,
         target_skin,
@@ -250,13 +290,17 @@ pub(super) fn correspond(
         f,
         fitted.is_some(),
         &finders,
-        sides.as_deref(),
+        sides.as_ref().map(|s| s.as_slice()),
     );
     let mut parts = vec![skin];
     // Other meshes (eyelids, lashes, tongue, teeth) take the tables of the source mesh of the
     // same role: the same name, else the one F maps them onto.
-    let t_closest =
-        ClosestPoint::new(target_skin, tmesh).ok_or(CloneError::NoSkin { which: "target" })?;
+    let t_closest = memo
+        .target_closest
+        .get(target_skin, || ClosestPoint::new(target_skin, tmesh));
+    let t_closest = (*t_closest)
+        .as_ref()
+        .ok_or(CloneError::NoSkin { which: "target" })?;
     let f_of = |m: usize, v: usize| -> Option<Vec3> {
         let mesh = &target.meshes[m];
         let p = mesh.head_from_mesh.transform_point3(mesh.positions[v]);
@@ -277,10 +321,19 @@ pub(super) fn correspond(
         &component,
         &free,
         &f_of,
+        &memo.source_pieces,
     );
     warnings.extend(w);
     for piece in pieces {
-        let Some(found) = correspond_piece(source, &piece, &f_of, &finders.skin) else {
+        let finder = memo
+            .piece_finders
+            .get((piece.source_mesh, piece.source_triangles.clone()), || {
+                piece_finder(source, &piece)
+            });
+        let Some(finder) = finder.as_ref() else {
+            continue;
+        };
+        let Some(found) = correspond_piece(source, &piece, finder, &f_of, &finders.skin) else {
             continue;
         };
         let i = match parts
@@ -353,7 +406,18 @@ mod tests {
         let from: Vec<SurfacePoint> = pairs.iter().map(|p| p.target).collect();
         let to: Vec<Vec3> = pairs.iter().map(|p| p.s).collect();
         let (f, _) = fit_mapping("F", &CloneOptions::default(), &head, 0, &from, &to).unwrap();
-        let (parts, warnings) = correspond(&source, 0, &head, &fp, 0, &pairs, &f, false).unwrap();
+        let (parts, warnings) = correspond(
+            &source,
+            0,
+            &head,
+            &fp,
+            0,
+            &pairs,
+            &f,
+            false,
+            &CloneMemo::default(),
+        )
+        .unwrap();
         assert!(warnings.is_empty(), "{warnings:?}");
         assert_eq!(parts.len(), 1);
         let positions = head.meshes[0].head_positions();

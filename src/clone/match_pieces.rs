@@ -2,6 +2,7 @@
 //! points — paired by role with the source parts whose tables they take.
 
 use super::CloneSource;
+use super::clone_memo::Keyed;
 use crate::fat::Fat;
 use crate::geometry::connected_components;
 use crate::head::{ClosestPoint, Head, SurfacePoint};
@@ -19,7 +20,7 @@ pub(super) struct PieceMatch {
 }
 
 /// One connected piece of a source mesh.
-struct SourcePiece {
+pub(super) struct SourcePiece {
     mesh: usize,
     triangles: Vec<u32>,
     finder: ClosestPoint,
@@ -126,13 +127,14 @@ pub(super) fn match_pieces(
     skin_component: &[u32],
     free: &[u32],
     f_of: &dyn Fn(usize, usize) -> Option<Vec3>,
+    memo: &Keyed<usize, Vec<SourcePiece>>,
 ) -> (Vec<PieceMatch>, Vec<String>) {
     if !(0..source.head.meshes.len()).any(|m| m != source_skin && has_tables(source.fat, m, None))
         && free.is_empty()
     {
         return (Vec::new(), Vec::new());
     }
-    let pieces = source_pieces(source, source_skin);
+    let pieces = memo.get(source_skin, || source_pieces(source, source_skin));
     let limit = 0.02 * source.head.diagonal();
     // A match by place, with its warning.
     let take = |tm: usize, vertices: Vec<u32>, within: Option<usize>, what: String| {
@@ -236,7 +238,16 @@ mod tests {
         let skin = &th.meshes[0];
         let component = connected_components(skin.positions.len(), &skin.triangles);
         let f_of = |m: usize, v: usize| Some(th.meshes[m].positions[v]);
-        match_pieces(&source, 0, &th, 0, &component, &[], &f_of)
+        match_pieces(
+            &source,
+            0,
+            &th,
+            0,
+            &component,
+            &[],
+            &f_of,
+            &Keyed::default(),
+        )
     }
 
     #[test]

@@ -7,13 +7,15 @@
 //! sides move apart by design).
 
 use super::CloneSource;
+use super::clone_memo::CloneMemo;
 use super::correspond::Anchor;
 use super::slit_side::{Slit, SlitSide, still_side};
 use crate::fat::FaceDefMesh;
 use crate::geometry::{edge_strains, mesh_edges, vertex_strain};
-use crate::head::{FeaturePoints, Head};
+use crate::head::{FeaturePoints, Head, Label};
 use crate::mpeg4::Fapu;
 use glam::Vec3;
+use std::sync::Arc;
 
 /// How much rougher than the source a cloned vertex may be before it is smoothed.
 pub const ROUGHER: f32 = 1.5;
@@ -27,9 +29,16 @@ fn slit_sides(
     points: &FeaturePoints,
     head: &Head,
     mesh: usize,
-) -> (Option<Vec<SlitSide>>, Vec<Vec<SlitSide>>) {
+    memo: &CloneMemo,
+) -> (Option<Arc<Vec<SlitSide>>>, Vec<Vec<SlitSide>>) {
     let rest = head.meshes[mesh].head_positions();
-    let lips = Slit::lips(points, head).map(|lips| lips.vertex_sides(points, head, mesh));
+    let at = |l: &str| Label::parse(l).and_then(|l| points.points.get(&l).copied());
+    let lips = Slit::lips(points, head).map(|lips| {
+        memo.target_lip_sides
+            .get((lips, mesh, at("2.2"), at("2.3")), || {
+                lips.vertex_sides(points, head, mesh)
+            })
+    });
     let eyes = [
         (["3.11", "3.7"], ["3.1", "3.3"]),
         (["3.12", "3.8"], ["3.2", "3.4"]),
@@ -62,14 +71,21 @@ pub(super) fn smooth_jumps(
     target_skin: usize,
     anchors: &[Option<Anchor>],
     fapu_t: Fapu,
+    memo: &CloneMemo,
 ) -> usize {
     let smesh = &source.head.meshes[source_skin];
-    let (s_rest, s_edges) = (smesh.head_positions(), mesh_edges(&smesh.triangles));
+    let s_rest = smesh.head_positions();
+    let s_edges = memo
+        .edges
+        .get((false, source_skin), || mesh_edges(&smesh.triangles));
     let tmesh = &target.meshes[target_skin];
-    let (t_rest, t_edges) = (tmesh.head_positions(), mesh_edges(&tmesh.triangles));
+    let t_rest = tmesh.head_positions();
+    let t_edges = memo
+        .edges
+        .get((true, target_skin), || mesh_edges(&tmesh.triangles));
     let n = t_rest.len();
     let mut neighbours: Vec<Vec<u32>> = vec![Vec::new(); n];
-    let (lips, eyes) = slit_sides(target_points, target, target_skin);
+    let (lips, eyes) = slit_sides(target_points, target, target_skin, memo);
     // Edges from lip to lip or lid to lid are cut. Around the corners a lip still reaches the
     // other through vertices off the lips, so a FAP that moves one lip (4:1, as the bench's
     // bleed) holds the other still: that moved a closed Surrey lower lip by 3 % of FAP 9.
@@ -82,7 +98,7 @@ pub(super) fn smooth_jumps(
     let across = |a: usize, b: usize| {
         lips.as_ref().is_some_and(|s| cut(s, a, b)) || eyes.iter().any(|s| cut(s, a, b))
     };
-    for &(a, b) in &t_edges {
+    for &(a, b) in t_edges.iter() {
         if !across(a as usize, b as usize) {
             neighbours[a as usize].push(b);
             neighbours[b as usize].push(a);
@@ -90,11 +106,12 @@ pub(super) fn smooth_jumps(
     }
     let mut smoothed = 0;
     for def in tables.iter_mut().filter(|d| d.mesh == target_skin) {
-        let Some(sdef) = source
+        let Some((s_index, sdef)) = source
             .fat
             .meshes
             .iter()
-            .find(|s| s.mesh == source_skin && s.fap == def.fap)
+            .enumerate()
+            .find(|(_, s)| s.mesh == source_skin && s.fap == def.fap)
         else {
             continue;
         };
@@ -103,13 +120,18 @@ pub(super) fn smooth_jumps(
         // ICT source's smile and frown) may be smooth on one side and rough on the other.
         let mut rough = vec![false; n];
         for k in 0..def.interval_count().min(sdef.interval_count()) {
-            let sd = dense(sdef, s_rest.len(), k, su);
-            let s_strain = vertex_strain(
-                s_rest.len(),
-                &s_edges,
-                &edge_strains(&s_rest, &s_edges, &sd),
-            );
-            let floor = 0.01 * s_strain.iter().fold(0.0f32, |a, &b| a.max(b));
+            // The source's side depends on the source alone: the same for every clone.
+            let source_strain = memo.source_strain.get((s_index, k), || {
+                let sd = dense(sdef, s_rest.len(), k, su);
+                let s_strain = vertex_strain(
+                    s_rest.len(),
+                    &s_edges,
+                    &edge_strains(&s_rest, &s_edges, &sd),
+                );
+                let floor = 0.01 * s_strain.iter().fold(0.0f32, |a, &b| a.max(b));
+                (s_strain, floor)
+            });
+            let (s_strain, floor) = (&source_strain.0, source_strain.1);
             let td = dense(def, n, k, tu);
             let t_strain = vertex_strain(n, &t_edges, &edge_strains(&t_rest, &t_edges, &td));
             for (v, r) in rough.iter_mut().enumerate() {

@@ -80,6 +80,30 @@ impl HeadPipeline {
         })
     }
 
+    /// New tables for the same head (the feature-point editor re-clones after an edit): the
+    /// deformer, the draw's bindings and the CPU deformer are made again, the renderer kept.
+    pub fn set_tables(
+        &mut self,
+        gpu: &Gpu,
+        head: &Head,
+        fat: &Fat,
+        options: DeformerOptions,
+    ) -> Result<(), GpuError> {
+        let csr = FatCsr::build(head, fat);
+        let renderer = &self.renderer;
+        let (deformer, draw) = gpu.scoped("the head's GPU buffers", || {
+            let deformer = Deformer::new(gpu, head, &csr, options)?;
+            let draw = renderer.prepare_head(gpu, head, &deformer)?;
+            Ok::<_, GpuError>((deformer, draw))
+        })??;
+        self.deformer = deformer;
+        self.draw = draw;
+        if self.cpu.is_some() {
+            self.cpu = Some(CpuDeformer::new(head, csr));
+        }
+        Ok(())
+    }
+
     /// Offscreen pipeline in the offscreen format.
     pub fn offscreen(gpu: &Gpu, head: &Head, fat: &Fat) -> Result<HeadPipeline, GpuError> {
         Self::new(gpu, head, fat, OFFSCREEN_FORMAT, DeformerOptions::default())

@@ -1,8 +1,9 @@
-//! Writes feature points as the JSON sidecar [`super::read_feature_points`] reads, each point
-//! `{"mesh": …, "position": [x, y, z]}` in the head frame (the head file's own coordinates),
-//! with how it was found and how far to trust it beside it.
+//! Writes feature points as the JSON sidecar [`super::read_feature_points`] reads: placed
+//! automatically, each point `{"mesh": …, "position": [x, y, z]}` in the head frame (the head
+//! file's own coordinates) with how it was found and how far to trust it beside it; placed in
+//! the editor, each point the surface location it was put on.
 
-use super::Label;
+use super::{FeaturePoints, Head, Label};
 use glam::Vec3;
 
 /// One point of a sidecar.
@@ -44,6 +45,30 @@ pub fn feature_points_json(points: &[SidecarPoint], not_placed: &[Label]) -> Str
         }
         map.insert(p.label.to_string(), o.into());
     }
+    sidecar_text(map, not_placed)
+}
+
+/// The sidecar's text of `points` on `head`, each as `{"mesh", "triangle", "barycentric"}`: it
+/// reads back as the same surface location, exactly, and follows every shape of the head's
+/// topology. Anchors (an FDP's further placements) are not feature points and are not written.
+pub fn surface_points_json(points: &FeaturePoints, head: &Head) -> String {
+    let mut map = serde_json::Map::new();
+    for (label, sp) in &points.points {
+        let mut o = serde_json::Map::new();
+        if let Some(mesh) = head.meshes.get(sp.mesh) {
+            o.insert("mesh".into(), mesh.name.clone().into());
+        }
+        o.insert("triangle".into(), sp.triangle.into());
+        // f32 → f64 exactly: the reader's f64 → f32 gives back the same weights.
+        let weights: Vec<f64> = sp.barycentric.iter().map(|&w| w as f64).collect();
+        o.insert("barycentric".into(), weights.into());
+        map.insert(label.to_string(), o.into());
+    }
+    sidecar_text(map, &[])
+}
+
+/// `{"feature_points": map, "not_placed": […]}`, pretty, with a final newline.
+fn sidecar_text(map: serde_json::Map<String, serde_json::Value>, not_placed: &[Label]) -> String {
     let mut root = serde_json::Map::new();
     root.insert("feature_points".into(), map.into());
     if !not_placed.is_empty() {
@@ -65,7 +90,8 @@ pub fn feature_points_json(points: &[SidecarPoint], not_placed: &[Label]) -> Str
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::head::{Head, Mesh, feature_points_from_json};
+    use crate::head::{Mesh, SurfacePoint, feature_points_from_json};
+    use std::collections::BTreeMap;
 
     #[test]
     fn a_written_sidecar_reads_back_to_the_same_points() {
@@ -103,5 +129,33 @@ mod tests {
             assert!(got.distance(p.position) < 1e-6, "{} {got}", p.label);
         }
         assert_eq!(back.points.points.len(), 2);
+    }
+
+    #[test]
+    fn surface_points_read_back_as_the_same_surface_locations() {
+        let mesh =
+            |name: &str| Mesh::new(name, vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]);
+        let head = Head {
+            source: "two".into(),
+            meshes: vec![mesh("face"), mesh("eye")],
+        };
+        let sp = |mesh, barycentric| SurfacePoint {
+            mesh,
+            triangle: 0,
+            barycentric,
+        };
+        let points = FeaturePoints {
+            source: "test".into(),
+            points: BTreeMap::from([
+                (Label::parse("2.1").unwrap(), sp(0, [0.2, 0.3, 0.5])),
+                (Label::parse("3.5").unwrap(), sp(1, [1.0, 0.0, 0.0])),
+            ]),
+            anchors: Vec::new(),
+            declared_fapu: None,
+            snapped: BTreeMap::new(),
+        };
+        let text = surface_points_json(&points, &head);
+        let back = feature_points_from_json(&text, "back", &head).unwrap();
+        assert_eq!(back.points.points, points.points);
     }
 }

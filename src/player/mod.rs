@@ -41,8 +41,15 @@ pub use run_player::{Due, Next, Player, PlayerError, PlayerReport, StopReason, r
 pub use send_stream::{SendReport, send_stream};
 pub use sink_png::{PngSink, existing_frames, frame_path, is_frame_name};
 pub use sink_video::{AudioTrack, VideoSink, ffmpeg_available};
+#[cfg(feature = "editor")]
+pub(crate) use sink_window::{
+    ORBIT_DEG_PER_PX, PITCH_LIMIT_DEG, WindowSurface, ZOOM_RANGE, ZOOM_STEP, build_event_loop,
+    open_window_surface,
+};
 #[cfg(feature = "window")]
-pub use sink_window::{PlayError, PlayJob, PlayStats, play_window, play_window_stats};
+pub use sink_window::{
+    PlayError, PlayJob, PlayStats, attachments, play_window, play_window_stats, require_display,
+};
 pub use sound_playhead::{SoundClip, SoundClock, SoundPlayhead};
 pub use source_socket::{
     DEFAULT_IDLE_TIMEOUT, Event, MAX_REPLY, ServerOptions, ServerStats, SocketError, SocketServer,
