@@ -368,6 +368,11 @@ impl fmt::Display for FpBenchReport {
             (false, "human: all ≤ 4, each group ≤ 8, max ≤ 20"),
             (true, "stylised: all ≤ 8"),
         ] {
+            if !self.cases.iter().any(|c| c.stylised == stylised) {
+                let which = if stylised { "stylised" } else { "human" };
+                writeln!(f, "\nNo {which} heads in this run.")?;
+                continue;
+            }
             writeln!(
                 f,
                 "\n{} heads, % of ES0 (goal {goal}):",
