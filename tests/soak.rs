@@ -1,5 +1,5 @@
 //! The CI soak: `faplay render --listen` (with a token) under the load mix for 60 s, sampled
-//! from /proc every 2 s, recording one image. After the 10 s warm-up its RSS stays within the stated bound and its
+//! from /proc every 2 s, recording two images a second. After the 10 s warm-up its RSS stays within the stated bound and its
 //! file descriptors and threads within one or two per client of idle. The one-hour run is
 //! `faplay bench --soak 3600` (its curve is in the README).
 mod common;
@@ -14,13 +14,13 @@ fn sixty_seconds_of_mixed_clients_leave_memory_fds_and_threads_flat() {
     if !common::require_tool("ffmpeg") {
         return;
     }
-    // One image at the first frame and none after (0.01 fps): this test watches the
-    // live-input path under a minute of load. Rendering's own memory is
-    // tests/render_memory.rs's (lavapipe 22.3 kept about 6 MB per image until face.wgsl
-    // stopped branching on a uniform: README, "Memory of a long render").
+    // Two images a second (about 120 at 128²): the recording under load is part of what
+    // must stay flat. Lavapipe 22.3 kept about 6 MB per image until face.wgsl stopped
+    // branching on a uniform (README, "Memory of a long render"), which this bound would
+    // catch at the second sample; tests/render_memory.rs bounds rendering alone.
     let options = SoakOptions {
         every: Duration::from_secs(2),
-        fps: 0.01,
+        fps: 2.0,
         ..SoakOptions::new(Duration::from_secs(60), env!("CARGO_BIN_EXE_faplay").into())
     };
     let report = soak(&options).unwrap();
