@@ -57,8 +57,7 @@ fn from_placed(head: &Head, placed: &PlacedPoints) -> AutoPoints {
         points: placed.points.iter().map(|(l, p)| (*l, p.surface)).collect(),
         anchors: Vec::new(),
         declared_fapu: None,
-        // Placed points are positions, not trusted vertices: their pieces do not make skin.
-        snapped: placed.points.keys().map(|l| (*l, 0.0)).collect(),
+        snapped: BTreeMap::new(),
     };
     // Every point is snapped by anatomy, not only the pupils: a ray cast toward a lid margin
     // often meets the eyeball bulging between the lids first (on Song every lid point landed

@@ -157,7 +157,9 @@ pub fn snap_to_parts(
         .filter(|(l, _)| Part::of(**l) == Part::Skin)
     {
         let Some(p) = piece_of(l) else { continue };
-        let trusted = !points.snapped.contains_key(l);
+        // Trusted: given on the mesh by vertex or surface location, neither snapped nor a bare
+        // position (points placed automatically come only as `given`).
+        let trusted = !points.snapped.contains_key(l) && !given.contains_key(l);
         if !skin.contains(&p) && (trusted || !excluded(p)) {
             skin.push(p);
         }
