@@ -214,36 +214,22 @@ struct App<'a, 'r> {
 
 impl App<'_, '_> {
     fn open(&mut self, event_loop: &ActiveEventLoop) -> Result<(), PlayError> {
+        let opened =
+            open_window_surface(event_loop, self.title(), (self.job.width, self.job.height))?;
+        let (head_format, ui_format) = (
+            opened.base.add_srgb_suffix(),
+            opened.base.remove_srgb_suffix(),
+        );
+        let config = opened.configuration(wgpu::TextureUsages::empty(), &[head_format, ui_format]);
         let WindowSurface {
             window,
             instance,
             surface,
             adapter,
-            caps,
-            base,
-        } = open_window_surface(event_loop, self.title(), (self.job.width, self.job.height))?;
+            ..
+        } = opened;
         self.window = Some(window.clone());
-        let (head_format, ui_format) = (base.add_srgb_suffix(), base.remove_srgb_suffix());
         let gpu = Gpu::from_adapter(instance, adapter)?;
-        let size = window.inner_size();
-        let config = wgpu::SurfaceConfiguration {
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            format: base,
-            width: size.width.max(1),
-            height: size.height.max(1),
-            present_mode: wgpu::PresentMode::AutoVsync,
-            desired_maximum_frame_latency: 2,
-            color_space: wgpu::SurfaceColorSpace::Auto,
-            alpha_mode: caps
-                .alpha_modes
-                .first()
-                .copied()
-                .unwrap_or(wgpu::CompositeAlphaMode::Auto),
-            view_formats: [head_format, ui_format]
-                .into_iter()
-                .filter(|f| *f != base)
-                .collect(),
-        };
         surface.configure(&gpu.device, &config);
         let pipeline = HeadPipeline::new(
             &gpu,

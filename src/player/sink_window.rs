@@ -183,6 +183,39 @@ pub(crate) struct WindowSurface {
     pub base: wgpu::TextureFormat,
 }
 
+impl WindowSurface {
+    /// The surface's configuration at the window's size: `base` format, vsync, two frames of
+    /// latency, the first alpha mode offered; `usage` beyond RENDER_ATTACHMENT and the other
+    /// view formats (those equal to `base` are dropped) are the caller's.
+    pub fn configuration(
+        &self,
+        usage: wgpu::TextureUsages,
+        view_formats: &[wgpu::TextureFormat],
+    ) -> wgpu::SurfaceConfiguration {
+        let size = self.window.inner_size();
+        wgpu::SurfaceConfiguration {
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | usage,
+            format: self.base,
+            width: size.width.max(1),
+            height: size.height.max(1),
+            present_mode: wgpu::PresentMode::AutoVsync,
+            desired_maximum_frame_latency: 2,
+            color_space: wgpu::SurfaceColorSpace::Auto,
+            alpha_mode: self
+                .caps
+                .alpha_modes
+                .first()
+                .copied()
+                .unwrap_or(wgpu::CompositeAlphaMode::Auto),
+            view_formats: view_formats
+                .iter()
+                .copied()
+                .filter(|f| *f != self.base)
+                .collect(),
+        }
+    }
+}
+
 /// Opens a window titled `title` of `size` (physical pixels) and finds its adapter
 /// (`WGPU_BACKEND` / `WGPU_ADAPTER_NAME` choose, as everywhere).
 pub(crate) fn open_window_surface(
@@ -391,20 +424,35 @@ impl App {
     }
 
     fn open(&mut self, event_loop: &ActiveEventLoop) -> Result<(), PlayError> {
+        let opened = open_window_surface(
+            event_loop,
+            format!("faplay — {}", self.name),
+            (self.job.width, self.job.height),
+        )?;
+        let base = opened.base;
+        let view_format = base.add_srgb_suffix();
+        let copy_src = self.job.screenshot.is_some()
+            && opened.caps.usages.contains(wgpu::TextureUsages::COPY_SRC)
+            && matches!(
+                base.remove_srgb_suffix(),
+                wgpu::TextureFormat::Rgba8Unorm | wgpu::TextureFormat::Bgra8Unorm
+            );
+        let config = opened.configuration(
+            if copy_src {
+                wgpu::TextureUsages::COPY_SRC
+            } else {
+                wgpu::TextureUsages::empty()
+            },
+            &[view_format],
+        );
         let WindowSurface {
             window,
             instance,
             surface,
             adapter,
-            caps,
-            base,
-        } = open_window_surface(
-            event_loop,
-            format!("faplay — {}", self.name),
-            (self.job.width, self.job.height),
-        )?;
+            ..
+        } = opened;
         self.window = Some(window.clone());
-        let view_format = base.add_srgb_suffix();
         let gpu = Gpu::from_adapter(instance, adapter)?;
         let gpu_failure: Arc<Mutex<Option<PlayError>>> = Arc::default();
         {
@@ -422,37 +470,6 @@ impl App {
                     }
                 }));
         }
-        let copy_src = self.job.screenshot.is_some()
-            && caps.usages.contains(wgpu::TextureUsages::COPY_SRC)
-            && matches!(
-                base.remove_srgb_suffix(),
-                wgpu::TextureFormat::Rgba8Unorm | wgpu::TextureFormat::Bgra8Unorm
-            );
-        let size = window.inner_size();
-        let config = wgpu::SurfaceConfiguration {
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                | if copy_src {
-                    wgpu::TextureUsages::COPY_SRC
-                } else {
-                    wgpu::TextureUsages::empty()
-                },
-            format: base,
-            width: size.width.max(1),
-            height: size.height.max(1),
-            present_mode: wgpu::PresentMode::AutoVsync,
-            desired_maximum_frame_latency: 2,
-            color_space: wgpu::SurfaceColorSpace::Auto,
-            alpha_mode: caps
-                .alpha_modes
-                .first()
-                .copied()
-                .unwrap_or(wgpu::CompositeAlphaMode::Auto),
-            view_formats: if view_format != base {
-                vec![view_format]
-            } else {
-                vec![]
-            },
-        };
         surface.configure(&gpu.device, &config);
         let pipeline = HeadPipeline::new(
             &gpu,
