@@ -11,26 +11,12 @@ fn png(w: u32, h: u32) -> Vec<u8> {
     common::png(w, h, [200, 10, 10, 255])
 }
 
-/// Positions (4 × VEC3) and indices (6 × u16) of two triangles.
+/// Positions (4 × VEC3), UVs and indices (6 × u16) of two triangles.
 fn mesh_bin() -> Vec<u8> {
-    let mut bin = Vec::new();
-    for p in [
-        [0.0f32, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [1.0, 1.0, 0.0],
-    ] {
-        p.iter()
-            .for_each(|x| bin.extend_from_slice(&x.to_le_bytes()));
-    }
-    for uv in [[0.0f32, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]] {
-        uv.iter()
-            .for_each(|x| bin.extend_from_slice(&x.to_le_bytes()));
-    }
-    for i in [0u16, 1, 2, 2, 1, 3] {
-        bin.extend_from_slice(&i.to_le_bytes());
-    }
-    bin
+    common::quad_bin(
+        [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]],
+        [0, 1, 2, 2, 1, 3],
+    )
 }
 
 /// A glTF whose buffer is `buffer` and whose one image is `image` (references as written).

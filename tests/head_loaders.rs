@@ -268,23 +268,10 @@ fn glb_fixture() -> Vec<u8> {
 
 /// (JSON, binary buffer); with `glb` the buffer has no URI (it is the BIN chunk).
 fn gltf_parts(index: u16, glb: bool) -> (Vec<u8>, Vec<u8>) {
-    let mut bin = Vec::new();
-    for p in [
-        [0.0f32, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [1.0, 1.0, 0.0],
-    ] {
-        p.iter()
-            .for_each(|x| bin.extend_from_slice(&x.to_le_bytes()));
-    }
-    for uv in [[0.0f32, 0.0], [1.0, 0.0], [0.0, 0.25], [1.0, 1.0]] {
-        uv.iter()
-            .for_each(|x| bin.extend_from_slice(&x.to_le_bytes()));
-    }
-    for i in [0u16, 1, 2, 2, 1, index] {
-        bin.extend_from_slice(&i.to_le_bytes());
-    }
+    let bin = common::quad_bin(
+        [[0.0, 0.0], [1.0, 0.0], [0.0, 0.25], [1.0, 1.0]],
+        [0, 1, 2, 2, 1, index],
+    );
     let image = format!("data:image/png;base64,{}", common::base64(&png(2, 8)));
     let mut json = serde_json::json!({
         "asset": {"version": "2.0"},

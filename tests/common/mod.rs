@@ -5,6 +5,25 @@ use std::path::{Path, PathBuf};
 
 pub mod socket_client;
 
+/// A glTF buffer of one unit quad in z = 0: 4 VEC3 positions (0,0 1,0 0,1 1,1), then the 4 VEC2
+/// `uvs`, then 6 u16 `indices`, little-endian.
+pub fn quad_bin(uvs: [[f32; 2]; 4], indices: [u16; 6]) -> Vec<u8> {
+    let positions = [
+        [0.0f32, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [1.0, 1.0, 0.0],
+    ];
+    let mut bin: Vec<u8> = positions
+        .iter()
+        .flatten()
+        .chain(uvs.iter().flatten())
+        .flat_map(|x| x.to_le_bytes())
+        .collect();
+    bin.extend(indices.iter().flat_map(|i| i.to_le_bytes()));
+    bin
+}
+
 /// A `w` × `h` PNG of one colour, as file bytes.
 pub fn png(w: u32, h: u32, rgba: [u8; 4]) -> Vec<u8> {
     let img = image::RgbaImage::from_pixel(w, h, image::Rgba(rgba));
