@@ -5,7 +5,7 @@
 // Keep in sync with src/gpu/deformer.rs (`DeformParams`) and src/fat/compile_csr.rs (`FatEntry`).
 
 struct FatEntry {
-    fap: u32,                // FAP index 0..68
+    fap: u32,                // channel index 0..90: FAP number − 1, then visemes, expressions
     border_start: u32,       // into `borders`
     border_count: u32,       // interior borders; border_count + 1 displacements
     displacement_start: u32, // into `displacements`, relative to this chunk
@@ -19,7 +19,7 @@ struct DeformParams {
 };
 
 @group(0) @binding(0) var<uniform> params: DeformParams;
-@group(0) @binding(1) var<storage, read> faps: array<f32>;                 // 68 values, FAP units
+@group(0) @binding(1) var<storage, read> faps: array<f32>;                 // per channel: 68 FAPs (FAP units), then head viseme/expression weights (mpeg4::Channel)
 @group(0) @binding(2) var<storage, read> transforms: array<mat4x4<f32>>;   // per mesh, posed_from_deformed
 @group(0) @binding(3) var<storage, read> vertex_mesh: array<u32>;          // per row: mesh index
 @group(0) @binding(4) var<storage, read> rest: array<vec4<f32>>;           // per row: head-frame rest position

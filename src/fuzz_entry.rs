@@ -303,7 +303,7 @@ pub fn fat_json(data: &[u8]) {
     if let Ok(fat) = fat_from_json(&text, "fuzz.fat.json", head) {
         // A table that passed the checks must be usable: compile it and pose a frame.
         FatCsr::build(head, &fat);
-        let mut values: crate::fat::FapValues = [0.0; crate::mpeg4::NUM_FAPS];
+        let mut values: crate::fat::FapValues = [0.0; crate::mpeg4::NUM_CHANNELS];
         for f in fat.faps() {
             values[f as usize - 1] = 100.0;
         }

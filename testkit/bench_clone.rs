@@ -276,7 +276,7 @@ fn score_fat(case: &FidelityCase, fat: &Fat) -> Vec<FapScore> {
     case.truths
         .iter()
         .map(|truth| {
-            let mut values: FapValues = [0.0; NUM_FAPS];
+            let mut values: FapValues = [0.0; faplay::mpeg4::NUM_CHANNELS];
             values[truth.fap as usize - 1] = truth.value;
             let posed = pose_once(head, fat, &values);
             let cloned: Vec<Vec<Vec3>> = posed

@@ -478,8 +478,13 @@ fn ict_cloned() -> Result<Rig, BenchError> {
 fn every_fap_values(n: usize) -> Vec<FapValues> {
     (0..n)
         .map(|k| {
-            let mut v: FapValues = [0.0; faplay::mpeg4::NUM_FAPS];
-            for (i, x) in v.iter_mut().enumerate().skip(2) {
+            let mut v: FapValues = [0.0; faplay::mpeg4::NUM_CHANNELS];
+            for (i, x) in v
+                .iter_mut()
+                .enumerate()
+                .take(faplay::mpeg4::NUM_FAPS)
+                .skip(2)
+            {
                 let range = faplay::mpeg4::CODING_RANGE[i];
                 let phase = 0.37 * k as f32 + 0.61 * i as f32;
                 // NOTE: 0.1 keeps the swing off zero, so the evaluator skips no entry.

@@ -37,7 +37,7 @@ pub fn tear_poses(source: &Rig) -> Vec<TearPose> {
             }
         })
         .collect();
-    let mut smile = [0.0; NUM_FAPS];
+    let mut smile = [0.0; faplay::mpeg4::NUM_CHANNELS];
     smile[11] = 300.0;
     smile[12] = 300.0;
     poses.push(TearPose {
@@ -120,7 +120,7 @@ impl Authored {
     /// every one of them; `None` otherwise.
     fn field(&self, values: &FapValues) -> Option<Vec<Vec3>> {
         let faps = self.rig.fat.faps();
-        let mut authored = [0.0; NUM_FAPS];
+        let mut authored = [0.0; faplay::mpeg4::NUM_CHANNELS];
         for (k, &v) in values.iter().enumerate() {
             let fap = k as u8 + 1;
             if v != 0.0 {

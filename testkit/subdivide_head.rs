@@ -474,8 +474,13 @@ mod tests {
             assert_eq!(b.positions.len(), a.positions.len() + e, "{}", a.name);
             assert_eq!(b.triangles.len(), 4 * a.triangles.len());
         }
-        let mut values: FapValues = [0.0; NUM_FAPS];
-        for (i, v) in values.iter_mut().enumerate().skip(2) {
+        let mut values: FapValues = [0.0; faplay::mpeg4::NUM_CHANNELS];
+        for (i, v) in values
+            .iter_mut()
+            .enumerate()
+            .take(faplay::mpeg4::NUM_FAPS)
+            .skip(2)
+        {
             *v = ((i * 37) % 200) as f32 - 100.0;
         }
         values[2] = 400.0; // open_jaw moves the lower teeth too

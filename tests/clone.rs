@@ -303,7 +303,7 @@ fn ict_smile_tears(smooth_jumps: bool) -> faplay::geometry::TearMetrics {
         &faplay::progress::no_progress,
     )
     .unwrap();
-    let mut smile = [0.0; 68];
+    let mut smile = [0.0; faplay::mpeg4::NUM_CHANNELS];
     smile[11] = 300.0;
     smile[12] = 300.0;
     faplay::fat::skin_tears(&ict.head, &fat, ict.skin, &smile)

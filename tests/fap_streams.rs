@@ -103,7 +103,11 @@ fn shipped_timeline_spans_the_stream() {
     let t = Timeline::new(&s, MaskedPolicy::Hold, true, None);
     assert_eq!(t.frame_count(), 224);
     assert!((t.duration() - 223.0 / 25.0).abs() < 1e-9);
-    assert_eq!(t.sample(0.0), [0.0; 68], "frame 0 is neutral");
+    assert_eq!(
+        t.sample(0.0),
+        [0.0; faplay::mpeg4::NUM_CHANNELS],
+        "frame 0 is neutral"
+    );
 }
 
 #[test]

@@ -6,7 +6,7 @@ use faplay::fat::{FapValues, pose_once, write_gltf};
 use faplay::rig::{FatOrigin, RigRequest, load_rig, song};
 
 fn values() -> FapValues {
-    let mut v = [0.0; 68];
+    let mut v = [0.0; faplay::mpeg4::NUM_CHANNELS];
     for (f, x) in [
         (3, 500.0),
         (4, -200.0),

@@ -23,8 +23,8 @@ fn random_values(seed: u64) -> FapValues {
         s ^= s << 17;
         (s >> 11) as f32 / (1u64 << 53) as f32
     };
-    let mut v = [0.0; 68];
-    for (i, x) in v.iter_mut().enumerate().skip(2) {
+    let mut v = [0.0; faplay::mpeg4::NUM_CHANNELS];
+    for (i, x) in v.iter_mut().enumerate().take(68).skip(2) {
         let range = if (22..26).contains(&i) || (47..50).contains(&i) {
             20000.0
         } else {
@@ -371,7 +371,7 @@ fn region_difference(a: &image::RgbaImage, b: &image::RgbaImage, at: (i32, i32),
 #[test]
 fn golden_neutral_frame_of_the_bundled_head() {
     let s = scene(256);
-    let image = s.render(&[0.0; 68]);
+    let image = s.render(&[0.0; faplay::mpeg4::NUM_CHANNELS]);
     // Tolerance: lavapipe builds and LLVM versions round shading differently; 2 % of pixels may
     // differ by more than 8/255 (anti-aliased edges), the rest must match.
     common::assert_golden(
@@ -385,7 +385,7 @@ fn golden_neutral_frame_of_the_bundled_head() {
 #[test]
 fn jaw_open_changes_the_mouth_and_leaves_the_forehead() {
     let s = scene(256);
-    let neutral = s.render(&[0.0; 68]);
+    let neutral = s.render(&[0.0; faplay::mpeg4::NUM_CHANNELS]);
     // raise_b_midlip down: the lips part.
     let v = common::fap_values(&[("open_jaw", 800.0), ("raise_b_midlip", -600.0)]);
     let open = s.render(&v);
@@ -413,7 +413,7 @@ fn head_yaw_moves_the_silhouette() {
             .map(|p| p[0] > 40 || p[1] > 40 || p[2] > 40)
             .collect()
     };
-    let neutral = mask(&s.render(&[0.0; 68]));
+    let neutral = mask(&s.render(&[0.0; faplay::mpeg4::NUM_CHANNELS]));
     // 0.35 rad to the face's left.
     let v = common::fap_values(&[("head_yaw", 35000.0)]);
     let turned = mask(&s.render(&v));
@@ -586,7 +586,7 @@ fn dark_pixels_around_the_eyes(scene: &Scene) -> usize {
         pixels.iter().map(|p| p.1).max().unwrap(),
     );
     let (gx, gy) = ((x1 - x0) / 4, (y1 - y0).max(8) / 2 + 4);
-    let image = scene.render(&[0.0; 68]);
+    let image = scene.render(&[0.0; faplay::mpeg4::NUM_CHANNELS]);
     let mut dark = 0;
     for y in (y0 - gy).max(0)..(y1 + gy).min(image.height() as i32) {
         for x in (x0 - gx).max(0)..(x1 + gx).min(image.width() as i32) {

@@ -125,7 +125,7 @@ fn a_lost_device_is_an_error_not_a_hang_or_a_panic() {
     let pipeline = HeadPipeline::offscreen(&gpu, &rig.head, &rig.fat).unwrap();
     let target = OffscreenTarget::new(&gpu, 32, 32);
     let camera = Camera::framing(&rig.head, Some(&rig.feature_points));
-    let values = [0.0; 68];
+    let values = [0.0; faplay::mpeg4::NUM_CHANNELS];
     let bg = [0.0; 3];
     pipeline
         .render_image(&gpu, &target, &rig.fat, &values, &camera, bg)

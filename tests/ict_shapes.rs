@@ -30,7 +30,7 @@ fn rig() -> Rig {
 }
 
 fn posed_at(rig: &Rig, fap: u8, value: f32) -> Vec<Vec3> {
-    let mut v = [0.0; 68];
+    let mut v = [0.0; faplay::mpeg4::NUM_CHANNELS];
     v[fap as usize - 1] = value;
     faplay::fat::pose_once(&rig.head, &rig.fat, &v).remove(0)
 }

@@ -6,7 +6,7 @@ use faplay::head::Label;
 use glam::Vec3;
 
 fn posed(rig: &faplay::rig::Rig, fap: u8, value: f32) -> Vec<Vec3> {
-    let mut v = [0.0; 68];
+    let mut v = [0.0; faplay::mpeg4::NUM_CHANNELS];
     v[fap as usize - 1] = value;
     faplay::fat::pose_once(&rig.head, &rig.fat, &v).swap_remove(rig.skin)
 }
@@ -84,7 +84,7 @@ fn ict_clones_onto_song() {
         &faplay::progress::no_progress,
     )
     .unwrap();
-    let mut v = [0.0; 68];
+    let mut v = [0.0; faplay::mpeg4::NUM_CHANNELS];
     v[11] = 300.0;
     let p = faplay::fat::pose_once(&song.head, &fat, &v);
     let corner = song.feature_points.points[&Label::parse("2.4").unwrap()];

@@ -12,7 +12,7 @@ fn rig() -> Rig {
 }
 
 fn values(pairs: &[(u8, f32)]) -> FapValues {
-    let mut v = [0.0; 68];
+    let mut v = [0.0; faplay::mpeg4::NUM_CHANNELS];
     for &(f, x) in pairs {
         v[f as usize - 1] = x;
     }

@@ -123,8 +123,13 @@ pub fn run_export(args: ExportArgs, warn: &mut dyn FnMut(&str)) -> Result<(), Cl
     for path in &args.animation {
         let s = faplay::fap::read_fap_file(path)?;
         s.warnings.iter().for_each(|w| warn(w));
-        let tl =
-            faplay::fap::Timeline::new(&s, args.stream.policy(), args.stream.mirror_lips, None);
+        let tl = faplay::fap::Timeline::new_with(
+            &s,
+            args.stream.policy(),
+            args.stream.mirror_lips,
+            None,
+            &rig.high_level(),
+        );
         let times = faplay::player::frame_schedule(&tl, args.fps, 0, None);
         options.animations.push(WeightAnimation {
             name: path

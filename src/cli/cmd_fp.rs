@@ -151,11 +151,12 @@ fn run_edit(args: FpArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
         Some(path) => {
             let s = fap::read_fap_file(path)?;
             s.warnings.iter().for_each(|w| warn(w));
-            Some(FrameSource::File(fap::Timeline::new(
+            Some(FrameSource::File(fap::Timeline::new_with(
                 &s,
                 args.stream_args.policy(),
                 args.stream_args.mirror_lips,
                 None,
+                &rig.high_level(),
             )))
         }
         None => None,

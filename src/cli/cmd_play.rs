@@ -79,22 +79,26 @@ pub fn run(args: PlayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
         (Some(path), _) => {
             let s = fap::read_fap_file(path)?;
             rig.warnings.extend(s.warnings.iter().cloned());
-            FrameSource::File(fap::Timeline::new(
+            FrameSource::File(fap::Timeline::new_with(
                 &s,
                 args.stream_args.policy(),
                 args.stream_args.mirror_lips,
                 None,
+                &rig.high_level(),
             ))
         }
         (None, Some(addr)) => {
             let live = args.live.config(addr)?;
             let server = SocketServer::bind_with(addr, live.options, live.token)?;
             eprintln!("listening on {}", server.local_addr());
-            FrameSource::Live(LiveSource::new(
-                server,
-                args.stream_args.policy(),
-                args.stream_args.mirror_lips,
-            ))
+            FrameSource::Live(
+                LiveSource::new(
+                    server,
+                    args.stream_args.policy(),
+                    args.stream_args.mirror_lips,
+                )
+                .with_high_level(rig.high_level()),
+            )
         }
         (None, None) => FrameSource::Neutral,
     };

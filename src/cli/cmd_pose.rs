@@ -6,7 +6,7 @@ use super::shared_args::{HeadArgs, StreamArgs};
 use clap::Args;
 use faplay::fap;
 use faplay::fat::{FapValues, pose_once};
-use faplay::mpeg4::{self, NUM_FAPS};
+use faplay::mpeg4::{self, NUM_CHANNELS};
 use faplay::rig::Rig;
 use std::path::{Path, PathBuf};
 
@@ -62,7 +62,7 @@ pub fn run(args: PoseArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
 fn configure(args: PoseArgs) -> Result<PoseConfig, CliError> {
     check_output(&args.output, args.force, &args.head)?;
     let rig = load_rig(&args.head.rig_request())?;
-    let mut values = [0.0; NUM_FAPS];
+    let mut values = [0.0; NUM_CHANNELS];
     let mut label = String::from("neutral");
     if let Some(path) = &args.fap_file {
         let s = fap::read_fap_file(path)?;
@@ -75,7 +75,12 @@ fn configure(args: PoseArgs) -> Result<PoseConfig, CliError> {
             )));
         }
         // Resolve up to N so masked FAPs carry forward; mirroring comes after overrides.
-        values = fap::resolve(&s.frames[..=n], args.stream.policy(), false)[n];
+        values = fap::resolve_with(
+            &s.frames[..=n],
+            args.stream.policy(),
+            false,
+            &rig.high_level(),
+        )[n];
         label = format!("{} frame {n}", path.display());
     }
     if let Some(list) = &args.fap {

@@ -200,7 +200,10 @@ pub fn run(args: RenderArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError>
                 server.local_addr(),
                 destinations(&config.frames_dir, &config.video)
             );
-            FrameSource::Live(LiveSource::new(server, policy, mirror_lips))
+            FrameSource::Live(
+                LiveSource::new(server, policy, mirror_lips)
+                    .with_high_level(config.rig.high_level()),
+            )
         }
     };
     let mut player = Player::new(source, config.schedule);
@@ -272,11 +275,12 @@ fn run_batch(args: RenderArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliErro
         );
         let dir = out.join(&name);
         check_frames_dir(&dir, args.force)?;
-        let timeline = fap::Timeline::new(
+        let timeline = fap::Timeline::new_with(
             &s,
             args.stream_args.policy(),
             args.stream_args.mirror_lips,
             None,
+            &rig.high_level(),
         );
         let times = player::frame_schedule(&timeline, args.fps, args.start, args.frames);
         jobs.push(player::BatchJob {
@@ -411,11 +415,12 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
             let path = &path;
             check_start(args.start, path, &s)?;
             rig.warnings.extend(s.warnings.iter().cloned());
-            let tl = fap::Timeline::new(
+            let tl = fap::Timeline::new_with(
                 &s,
                 args.stream_args.policy(),
                 args.stream_args.mirror_lips,
                 None,
+                &rig.high_level(),
             );
             let mut times = player::frame_schedule(&tl, args.fps, args.start, args.frames);
             let fps = args.fps.unwrap_or(tl.fps());

@@ -12,6 +12,7 @@ use super::shared_args::{HeadArgs, ViewArgs};
 use clap::{Args, ValueEnum};
 use faplay::fap::{EXPRESSION_NAMES, Expression, HighLevel, MaskedPolicy, Timeline};
 use faplay::player::{self, FrameSource};
+use faplay::rig::Rig;
 use faplay::speech::{self, Coarticulation, PhoneFormat, Timing};
 use std::path::{Path, PathBuf};
 
@@ -147,14 +148,32 @@ pub fn run(args: SayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
         ..Default::default()
     };
     let name = args.text.clone().unwrap_or_else(|| "faplay say".into());
+    let rig = match args.video.is_some() || args.play {
+        true => {
+            let rig = load_rig(&args.head.rig_request())?;
+            rig.warnings.iter().for_each(|w| warn(w));
+            Some(rig)
+        }
+        false => None,
+    };
+    let high_level = rig.as_ref().map(Rig::high_level);
+    // A head with visemes of its own speaks with them: FAP 1 selects them, where low-level
+    // FAPs would play faplay's definitions through its tables.
+    let own_visemes = high_level
+        .as_ref()
+        .is_some_and(|h| h.head_visemes.iter().any(|&d| d));
+    if own_visemes && !args.visemes {
+        warn("the head defines its own visemes (viseme_* morph targets): speaking with FAP 1");
+    }
     let stream = speech::fap_stream_from_visemes(
         &segments,
         &options,
         HighLevel::faplay(),
         args.expression,
-        args.visemes,
+        args.visemes || own_visemes,
         &name,
     );
+    let high_level = high_level.unwrap_or_else(|| HighLevel::faplay().clone());
     if let Some(out) = &args.output {
         let header = stream.header.as_ref().expect("a made stream has a header");
         faplay::io_atomic::write_atomic_with(out, |w| {
@@ -176,16 +195,8 @@ pub fn run(args: SayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
         .map_err(|e| CliError::write(out, e))?;
         eprintln!("wrote {}", out.display());
     }
-    let rig = match args.video.is_some() || args.play {
-        true => {
-            let rig = load_rig(&args.head.rig_request())?;
-            rig.warnings.iter().for_each(|w| warn(w));
-            Some(rig)
-        }
-        false => None,
-    };
     if let (Some(video), Some(rig)) = (&args.video, &rig) {
-        let timeline = Timeline::new(&stream, MaskedPolicy::Hold, false, None);
+        let timeline = Timeline::new_with(&stream, MaskedPolicy::Hold, false, None, &high_level);
         let sound = sound
             .clone()
             .zip(sound_length)
@@ -203,7 +214,7 @@ pub fn run(args: SayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
         );
     }
     if let (true, Some(rig)) = (args.play, rig) {
-        let timeline = Timeline::new(&stream, MaskedPolicy::Hold, false, None);
+        let timeline = Timeline::new_with(&stream, MaskedPolicy::Hold, false, None, &high_level);
         let sound = match &sound {
             Some(wav) => open_sound(wav, args.audio_offset, timeline.duration(), warn)?,
             None => None,

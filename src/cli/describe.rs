@@ -206,7 +206,11 @@ pub fn describe_head(
         FatOrigin::Shapes(f) => f.clone(),
         FatOrigin::Neutral => "nowhere: no feature points, shown neutral".into(),
     };
-    let faps = rig.fat.faps();
+    let (faps, own): (Vec<u8>, Vec<u8>) = rig
+        .fat
+        .faps()
+        .into_iter()
+        .partition(|&n| matches!(mpeg4::Channel::of(n), Some(mpeg4::Channel::Fap(_))));
     let _ = writeln!(
         o,
         "  FATs        {} FAPs, {} vertex entries, {} transforms, from {origin}",
@@ -221,10 +225,27 @@ pub fn describe_head(
     for chunk in list.chunks(4) {
         let _ = writeln!(o, "    {}", chunk.join(", "));
     }
+    let high_level = rig.high_level();
+    let own_names: Vec<String> = own
+        .iter()
+        .filter_map(|&n| mpeg4::Channel::of(n))
+        .map(|c| c.name())
+        .collect();
+    let rest = match high_level.has_head_definitions() {
+        true => "the others",
+        false => "visemes and expressions",
+    };
+    if !own_names.is_empty() {
+        let _ = writeln!(
+            o,
+            "  FAP 1, 2    the head's own tables (morph targets): {}",
+            own_names.join(", ")
+        );
+    }
     let _ = writeln!(
         o,
-        "  FAP 1, 2    visemes and expressions as low-level FAPs: {}",
-        faplay::fap::HighLevel::faplay().source
+        "  FAP 1, 2    {rest} as low-level FAPs: {}",
+        high_level.source
     );
     let tears = faplay::fat::fap_tears(head, &rig.fat, rig.skin);
     if !tears.is_empty() {

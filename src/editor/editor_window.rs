@@ -139,7 +139,7 @@ pub fn run_editor(
         overwrite_ok: job.replace,
         ask_quit: false,
         ready: false,
-        values: [0.0; NUM_FAPS],
+        values: [0.0; crate::mpeg4::NUM_CHANNELS],
     };
     let ran = event_loop
         .run_app(&mut app)
@@ -339,7 +339,7 @@ impl App<'_, '_> {
             };
             return stream.values(t);
         }
-        let mut v = [0.0; NUM_FAPS];
+        let mut v = [0.0; crate::mpeg4::NUM_CHANNELS];
         v[self.fap as usize - 1] = self.fap_value;
         v
     }
@@ -573,7 +573,8 @@ impl App<'_, '_> {
                     let faps: Vec<String> = info
                         .moved_by
                         .iter()
-                        .map(|f| format!("{f} {}", FAPS[*f as usize - 1].name))
+                        .filter_map(|&f| crate::mpeg4::Channel::of(f))
+                        .map(|c| format!("{} {}", c.number(), c.name()))
                         .collect();
                     ui.small(format!("FAPs defined here: {}", faps.join(", ")));
                 }

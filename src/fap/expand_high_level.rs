@@ -19,13 +19,14 @@
 
 use super::decode_text::decode_all;
 use super::frame::{Expression, Viseme};
-use crate::mpeg4::NUM_FAPS;
+use crate::mpeg4::{Channel, NUM_CHANNELS, NUM_FAPS};
+pub use crate::mpeg4::{EXPRESSIONS, VISEMES};
 use std::sync::OnceLock;
 
-/// MPEG-4 visemes 0..=14.
-pub const VISEMES: usize = 15;
-/// MPEG-4 expressions 0..=6.
-pub const EXPRESSIONS: usize = 7;
+/// The values a head shows, one per table channel ([`crate::mpeg4::Channel`]): FAP n at
+/// `n − 1` in its FAPU (slots 0 and 1, FAPs 1 and 2, stay 0), then a weight in 0..=1 per viseme
+/// and per expression the head defines itself.
+pub type FapValues = [f32; NUM_CHANNELS];
 
 /// Names of the MPEG-4 visemes, in their order (Oculus uses the same order:
 /// `viseme_sil`, `viseme_PP`, … `viseme_U`).
@@ -67,13 +68,17 @@ pub const VISEME_RECORDS: [(usize, &str); VISEMES] = [
 ];
 
 /// Definitions of every viseme and expression as low-level FAP vectors (index `fap − 1`, in
-/// each FAP's FAPU; slots 0 and 1 stay 0).
+/// each FAP's FAPU; slots 0 and 1 stay 0), and which of them the head defines itself.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HighLevel {
     pub visemes: [[f32; NUM_FAPS]; VISEMES],
     pub expressions: [[f32; NUM_FAPS]; EXPRESSIONS],
     /// Where the definitions came from, for `info`.
     pub source: String,
+    /// Visemes the head has a table of its own for (played on their channel, not as FAPs).
+    pub head_visemes: [bool; VISEMES],
+    /// Expressions the head has a table of its own for.
+    pub head_expressions: [bool; EXPRESSIONS],
 }
 
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -116,8 +121,34 @@ impl HighLevel {
                 source: "faplay's (Song's authored fap.fdb visemes and 7_basic_emotion.fap \
                          expressions)"
                     .into(),
+                head_visemes: [false; VISEMES],
+                head_expressions: [false; EXPRESSIONS],
             }
         })
+    }
+
+    /// faplay's definitions, except where a head's tables define a viseme or expression of
+    /// their own: `channels` are the channel numbers its tables have entries for
+    /// ([`crate::fat::Fat::faps`]). A head's own viseme plays its table (MPEG-4's
+    /// FaceDefTable with `highLevelSelect`); the others still play faplay's FAP vectors.
+    pub fn for_channels(channels: &[u8]) -> HighLevel {
+        let mut h = HighLevel::faplay().clone();
+        for c in channels.iter().filter_map(|&n| Channel::of(n)) {
+            match c {
+                Channel::Viseme(v) => h.head_visemes[v as usize] = true,
+                Channel::Expression(e) => h.head_expressions[e as usize] = true,
+                Channel::Fap(_) => {}
+            }
+        }
+        h
+    }
+
+    /// Whether the head defines any viseme or expression of its own.
+    pub fn has_head_definitions(&self) -> bool {
+        self.head_visemes
+            .iter()
+            .chain(&self.head_expressions)
+            .any(|&d| d)
     }
 
     /// The viseme a frame shows: `v1 · b/63 + v2 · (1 − b/63)`, b clamped to 0..=63. A select
@@ -138,20 +169,42 @@ impl HighLevel {
         std::array::from_fn(|i| a[i] * w1 + b[i] * w2)
     }
 
-    /// Adds the viseme's and the expression's values to the low-level `values`.
+    /// Adds the viseme's and the expression's values to `values`: a viseme or expression the
+    /// head defines adds its weight to its channel, any other its FAP vector to the FAPs.
     pub fn add_to(
         &self,
-        values: &mut [f32; NUM_FAPS],
+        values: &mut FapValues,
         viseme: Option<&Viseme>,
         expression: Option<&Expression>,
     ) {
-        let parts = [
-            viseme.map(|v| self.viseme(v)),
-            expression.map(|e| self.expression(e)),
-        ];
-        for part in parts.iter().flatten() {
-            for i in 2..NUM_FAPS {
-                values[i] += part[i];
+        let mut add = |own: bool, channel: Channel, faps: &[f32; NUM_FAPS], weight: f32| {
+            if own {
+                values[channel.slot()] += weight;
+            } else {
+                for i in 2..NUM_FAPS {
+                    values[i] += faps[i] * weight;
+                }
+            }
+        };
+        if let Some(v) = viseme {
+            let w = (v.blend / 63.0).clamp(0.0, 1.0);
+            for (select, weight) in [(v.select1, w), (v.select2, 1.0 - w)] {
+                let i = index(select, VISEMES);
+                let channel = Channel::Viseme(i as u8);
+                add(self.head_visemes[i], channel, &self.visemes[i], weight);
+            }
+        }
+        if let Some(e) = expression {
+            for (select, intensity) in [(e.select1, e.intensity1), (e.select2, e.intensity2)] {
+                let i = index(select, EXPRESSIONS);
+                let weight = (intensity / 63.0).clamp(0.0, 1.0);
+                let channel = Channel::Expression(i as u8);
+                add(
+                    self.head_expressions[i],
+                    channel,
+                    &self.expressions[i],
+                    weight,
+                );
             }
         }
     }
@@ -324,11 +377,42 @@ mod tests {
     fn high_and_low_level_add_up() {
         let h = HighLevel::faplay();
         let jaw = fap_slot("open_jaw").unwrap();
-        let mut v = [0.0; NUM_FAPS];
+        let mut v = [0.0; NUM_CHANNELS];
         v[jaw] = 100.0;
         h.add_to(&mut v, Some(&viseme(10.0, 0.0, 63.0)), None);
         assert_eq!(v[jaw], 100.0 + 450.0);
         assert_eq!((v[0], v[1]), (0.0, 0.0));
+        assert!(v[NUM_FAPS..].iter().all(|&w| w == 0.0), "no head channels");
+    }
+
+    #[test]
+    fn a_head_defined_viseme_weighs_in_on_its_channel_and_the_others_as_faps() {
+        // The head defines viseme 10 (A:) and joy, not viseme 12 (I) nor sadness.
+        let h = HighLevel::for_channels(&[3, Channel::Viseme(10).number(), 85]);
+        assert!(h.head_visemes[10] && !h.head_visemes[12] && h.head_expressions[1]);
+        let jaw = fap_slot("open_jaw").unwrap();
+        let mut v = [0.0; NUM_CHANNELS];
+        h.add_to(&mut v, Some(&viseme(10.0, 12.0, 21.0)), None);
+        let a = Channel::Viseme(10).slot();
+        assert!((v[a] - 21.0 / 63.0).abs() < 1e-6, "{}", v[a]);
+        // Viseme 12 comes in as faplay's FAP vector, weighted 1 − b/63.
+        let i = HighLevel::faplay().visemes[12][jaw];
+        assert!((v[jaw] - i * 42.0 / 63.0).abs() < 1e-3, "{}", v[jaw]);
+        let e = Expression {
+            select1: 1.0,
+            intensity1: 63.0,
+            select2: 2.0,
+            intensity2: 31.5,
+            init_face: 0.0,
+            def: 0.0,
+        };
+        let mut w = [0.0; NUM_CHANNELS];
+        h.add_to(&mut w, None, Some(&e));
+        assert_eq!(w[Channel::Expression(1).slot()], 1.0);
+        assert_eq!(w[Channel::Expression(2).slot()], 0.0, "sadness is faplay's");
+        let corner = fap_slot("raise_l_cornerlip").unwrap();
+        let sad = HighLevel::faplay().expressions[2][corner];
+        assert!((w[corner] - sad * 0.5).abs() < 1e-3);
     }
 
     #[test]

@@ -2,11 +2,12 @@
 //!
 //! Values stay in FAPU (each FAP's unit from [`crate::mpeg4::fap`]`(n).fapu`: a face distance
 //! ÷ 1024, or 1e-5 rad); converting to model units is the head's business. Index `fap - 1`;
-//! indices 0 and 1 (viseme, expression) are always 0 here.
+//! indices 0 and 1 (viseme, expression) are always 0 here: FAP 1 and 2 are expanded into the
+//! low-level FAPs or into the head's own viseme and expression channels ([`FapValues`]).
 
-use super::expand_high_level::HighLevel;
+use super::expand_high_level::{FapValues, HighLevel};
 use super::frame::{Expression, FapFrame, FapStream, Viseme};
-use crate::mpeg4::NUM_FAPS;
+use crate::mpeg4::{NUM_CHANNELS, NUM_FAPS};
 
 /// What a FAP that a frame's mask leaves off is worth in that frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -34,7 +35,8 @@ const MIRROR_ONE_WAY: [(usize, usize); 2] = [(12, 59), (13, 60)];
 
 /// Xface's `FAPFile::adjustFAPs`: streams often animate only the inner or only the outer lip
 /// contour, so a zero partner takes the non-zero value of its twin.
-pub fn mirror_lips(values: &mut [f32; NUM_FAPS]) {
+/// `values` holds at least the 68 FAPs' slots.
+pub fn mirror_lips(values: &mut [f32]) {
     for (a, b) in MIRROR_PAIRS {
         let (va, vb) = (values[a - 1], values[b - 1]);
         if va != 0.0 && vb == 0.0 {
@@ -57,7 +59,7 @@ pub fn mirror_lips(values: &mut [f32; NUM_FAPS]) {
 /// mirrored value is not held into later frames, or a lip FAP that a later frame sets would
 /// stay pinned to its twin's stale value. FAP 1 and 2 follow the masked policy like the
 /// others and are added after mirroring (their definitions set both lip contours).
-pub fn resolve(frames: &[FapFrame], policy: MaskedPolicy, mirror: bool) -> Vec<[f32; NUM_FAPS]> {
+pub fn resolve(frames: &[FapFrame], policy: MaskedPolicy, mirror: bool) -> Vec<FapValues> {
     resolve_with(frames, policy, mirror, HighLevel::faplay())
 }
 
@@ -67,8 +69,8 @@ pub fn resolve_with(
     policy: MaskedPolicy,
     mirror: bool,
     high_level: &HighLevel,
-) -> Vec<[f32; NUM_FAPS]> {
-    let mut state = [0.0f32; NUM_FAPS];
+) -> Vec<FapValues> {
+    let mut state = [0.0f32; NUM_CHANNELS];
     let mut viseme: Option<Viseme> = None;
     let mut expression: Option<Expression> = None;
     frames
@@ -106,7 +108,7 @@ pub const DEFAULT_FPS: f32 = 25.0;
 pub struct Timeline {
     fps: f32,
     times: Vec<f64>,
-    values: Vec<[f32; NUM_FAPS]>,
+    values: Vec<FapValues>,
 }
 
 impl Timeline {
@@ -121,6 +123,18 @@ impl Timeline {
         policy: MaskedPolicy,
         mirror: bool,
         fps_override: Option<f32>,
+    ) -> Timeline {
+        Timeline::new_with(stream, policy, mirror, fps_override, HighLevel::faplay())
+    }
+
+    /// [`Timeline::new`] with the viseme and expression definitions of a head
+    /// ([`HighLevel::for_channels`]).
+    pub fn new_with(
+        stream: &FapStream,
+        policy: MaskedPolicy,
+        mirror: bool,
+        fps_override: Option<f32>,
+        high_level: &HighLevel,
     ) -> Timeline {
         let fps = fps_override
             .filter(|f| f.is_finite() && *f > 0.0)
@@ -139,7 +153,7 @@ impl Timeline {
         Timeline {
             fps,
             times,
-            values: resolve(frames, policy, mirror),
+            values: resolve_with(frames, policy, mirror, high_level),
         }
     }
 
@@ -162,15 +176,15 @@ impl Timeline {
     }
 
     /// Resolved values per frame.
-    pub fn values(&self) -> &[[f32; NUM_FAPS]] {
+    pub fn values(&self) -> &[FapValues] {
         &self.values
     }
 
     /// Values at `t` seconds, linear between the surrounding frames, clamped to the first and
     /// last frame outside them (and for NaN); neutral for an empty timeline.
-    pub fn sample(&self, t: f64) -> [f32; NUM_FAPS] {
+    pub fn sample(&self, t: f64) -> FapValues {
         let (Some(first), Some(last)) = (self.values.first(), self.values.last()) else {
-            return [0.0; NUM_FAPS];
+            return [0.0; NUM_CHANNELS];
         };
         if t.is_nan() || t <= self.times[0] {
             return *first;
@@ -299,6 +313,6 @@ mod tests {
             (t.frame_count(), t.duration(), t.fps()),
             (0, 0.0, DEFAULT_FPS)
         );
-        assert_eq!(t.sample(1.0), [0.0; 68]);
+        assert_eq!(t.sample(1.0), [0.0; NUM_CHANNELS]);
     }
 }

@@ -10,7 +10,8 @@ use crate::head::Head;
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct FatEntry {
-    /// FAP index 0..68 (FAP number − 1).
+    /// Channel index 0..90 (FAP number − 1, then the head's visemes and expressions:
+    /// [`crate::mpeg4::Channel`]).
     pub fap: u32,
     /// Interior interval borders are `borders[border_start .. border_start + border_count]`.
     pub border_start: u32,

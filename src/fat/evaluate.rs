@@ -1,13 +1,11 @@
-//! CPU pose of a head for a vector of 68 FAP values: the reference the GPU path is tested against.
+//! CPU pose of a head for a vector of shown values (68 FAPs, then the head's own viseme and
+//! expression weights): the reference the GPU path is tested against.
 
 use super::compile_csr::FatCsr;
 use super::table::{Fat, TransformKind, interval_weight};
+pub use crate::fap::FapValues;
 use crate::head::Head;
-use crate::mpeg4::NUM_FAPS;
 use glam::{Mat4, Quat, Vec3};
-
-/// 68 FAP values, index = FAP number − 1, each in its FAP's FAPU (FAPs 1 and 2 unused here).
-pub type FapValues = [f32; NUM_FAPS];
 
 /// Per-mesh rigid transforms for `values`, `posed_from_deformed` in the head frame: the FAT's
 /// transforms composed in table order (a later one applies after an earlier one).
@@ -159,7 +157,7 @@ mod tests {
     #[test]
     fn piecewise_linear_displacement_uses_fapu() {
         let (head, fat) = setup();
-        let mut values = [0.0; NUM_FAPS];
+        let mut values = [0.0; crate::mpeg4::NUM_CHANNELS];
         values[fap("open_jaw") as usize - 1] = 150.0;
         let posed = pose_once(&head, &fat, &values);
         // 100·2·0.001 + 50·2·0.003 = 0.5 down.
@@ -178,7 +176,7 @@ mod tests {
     #[test]
     fn rotation_in_angle_units_turns_x_towards_minus_z() {
         let (head, fat) = setup();
-        let mut values = [0.0; NUM_FAPS];
+        let mut values = [0.0; crate::mpeg4::NUM_CHANNELS];
         values[fap("head_yaw") as usize - 1] = std::f32::consts::FRAC_PI_2 / 1e-5; // a quarter turn in AU
         let posed = pose_once(&head, &fat, &values);
         assert!(

@@ -3,10 +3,11 @@
 //! Each mesh keeps its vertices in file order (one glTF mesh and node per faplay mesh, the
 //! node carrying `head_from_mesh`); each FAP with a table on it becomes one morph target named
 //! after the FAP (MPEG-4 name), the displacement at FAP value 1024, listed in
-//! `mesh.extras.targetNames` with `fapAmplitudes` (all 1024) and the feature points on that
+//! `mesh.extras.targetNames` with `fapAmplitudes` (1024) and the feature points on that
 //! mesh in `featurePoints` (`{"2.1": {"mesh": name, "vertex": i}}`). The first mesh's extras also
 //! carry `fapu` (IRISD0, ES0, ENS0, MNS0, MW0) so a head whose points cannot define them (Song
-//! has no 9.15) reads back with the same units.
+//! has no 9.15) reads back with the same units. A head's own viseme or expression table becomes a
+//! target named `viseme_PP` … / `expression_joy` … at weight 1 (amplitude 1).
 //!
 //! Each vertex carries its rest normal (area-weighted, as faplay's renderer computes them) and
 //! each target the change of the normals at that amplitude, so viewers shade it smooth and as
@@ -28,6 +29,15 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 const AMPLITUDE: f32 = 1024.0;
+
+/// The value a channel's morph target shows: FAPs at [`AMPLITUDE`], a head's own viseme or
+/// expression at weight 1 (its table is its displacement at full strength).
+fn amplitude(channel: u8) -> f32 {
+    match mpeg4::Channel::of(channel).is_some_and(|c| c.is_weight()) {
+        true => 1.0,
+        false => AMPLITUDE,
+    }
+}
 
 /// A mesh's vertices as glTF needs them, one UV each: the file's own vertices first, in order
 /// (so feature points and vertex indices stay valid), then a copy of every vertex for each
@@ -97,7 +107,7 @@ pub struct ExportOptions {
 pub struct WeightAnimation {
     pub name: String,
     pub times: Vec<f32>,
-    pub values: Vec<[f32; mpeg4::NUM_FAPS]>,
+    pub values: Vec<crate::fap::FapValues>,
 }
 
 /// Units a head file is likely in, by its height against a human head's (about 0.25 m with
@@ -255,7 +265,7 @@ pub fn gltf_document_with(
         .collect();
     for (m, mesh) in head.meshes.iter().enumerate() {
         let mesh_from_head = mesh.head_from_mesh.inverse();
-        // Per FAP, the displacement at 1024 of every vertex, mesh-local.
+        // Per channel, the displacement at its amplitude of every vertex, mesh-local.
         let mut targets: BTreeMap<u8, Vec<Vec3>> = BTreeMap::new();
         for def in fat.meshes.iter().filter(|d| d.mesh == m) {
             let t = targets
@@ -265,7 +275,7 @@ pub fn gltf_document_with(
             for (k, &v) in def.vertices.iter().enumerate() {
                 let d: Vec3 = (0..def.interval_count())
                     .map(|i| {
-                        interval_weight(&def.interval_borders, i, AMPLITUDE)
+                        interval_weight(&def.interval_borders, i, amplitude(def.fap))
                             * def.displacements_of(k)[i]
                     })
                     .sum();
@@ -324,10 +334,11 @@ pub fn gltf_document_with(
                        "NORMAL": sparse_vec3(&spread(&dn), 1e-3, &mut push)})
             })
             .collect();
-        let names: Vec<&str> = targets
+        let names: Vec<String> = targets
             .keys()
-            .map(|&f| mpeg4::FAPS[f as usize - 1].name)
+            .map(|&f| mpeg4::Channel::of(f).map_or(format!("fap{f}"), |c| c.name()))
             .collect();
+        let amplitudes: Vec<f32> = targets.keys().map(|&f| amplitude(f)).collect();
         target_faps.push(targets.keys().copied().collect());
         let mut fps = serde_json::Map::new();
         for (label, sp) in points
@@ -342,7 +353,7 @@ pub fn gltf_document_with(
                 );
             }
         }
-        let mut extras = json!({"targetNames": names, "fapAmplitudes": vec![AMPLITUDE; names.len()], "featurePoints": fps, "primitivesShareVertices": true});
+        let mut extras = json!({"targetNames": names, "fapAmplitudes": amplitudes, "featurePoints": fps, "primitivesShareVertices": true});
         if seams.of.len() > mesh.positions.len() {
             extras["seamVertices"] = json!(&seams.of[mesh.positions.len()..]);
         }
@@ -429,7 +440,7 @@ pub fn gltf_document_with(
             let weights: Vec<f32> = anim
                 .values
                 .iter()
-                .flat_map(|v| faps.iter().map(|&f| v[f as usize - 1] / AMPLITUDE))
+                .flat_map(|v| faps.iter().map(|&f| v[f as usize - 1] / amplitude(f)))
                 .collect();
             let output = push(
                 bytemuck::cast_slice(&weights),

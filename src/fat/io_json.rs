@@ -13,6 +13,8 @@
 //! displacement `d` is in **model units per FAPU**, head frame: FAP value `F` moves the vertex
 //! by `F · FAPU · d` on its interval. With `n` interval borders (FAP units, increasing) every
 //! vertex has `n + 1` displacements, vertex-major. `name` fields are informative; `fap` counts.
+//! A mesh table may also be a head's own viseme or expression ([`crate::mpeg4::Channel`]: `fap`
+//! 69..=90, named `viseme_PP` … / `expression_joy` …), displacements per unit weight.
 //! Transforms: `rotation` (radians per AU-scaled unit about `axis` through `pivot`),
 //! `translation` `{ "direction": [..] }` (model units per FAPU) or `scale`
 //! `{ "factor": [..], "pivot": [..] }`; applied in file order after the mesh tables.
@@ -124,7 +126,7 @@ struct ScaleJson {
 
 /// The JSON text of `fat` for `head` (mesh indices written as names).
 pub fn fat_to_json(fat: &Fat, head: &Head) -> String {
-    let name = |f: u8| mpeg4::fap(f).map_or(String::new(), |i| i.name.to_string());
+    let name = |f: u8| mpeg4::Channel::of(f).map_or(String::new(), |c| c.name());
     let file = FatFile {
         format: "faplay-fat".into(),
         version: 1,
@@ -253,6 +255,13 @@ pub fn fat_from_json(text: &str, source: &str, head: &Head) -> Result<Fat, FatJs
             Err(err(field, format!("FAP {fap} is not 3..=68")))
         }
     };
+    let check_channel = |field: String, fap: u8| match mpeg4::Channel::of(fap) {
+        Some(_) if fap > 2 => Ok(()),
+        _ => Err(err(
+            field,
+            format!("{fap} is no FAP 3..=68 and no viseme or expression channel 69..=90"),
+        )),
+    };
     let finite = |field: String, v: &[f32]| {
         if v.iter().all(|x| x.is_finite()) {
             Ok(())
@@ -263,7 +272,7 @@ pub fn fat_from_json(text: &str, source: &str, head: &Head) -> Result<Fat, FatJs
     let mut meshes = Vec::with_capacity(file.meshes.len());
     for (i, m) in file.meshes.into_iter().enumerate() {
         let at = |k: &str| format!("meshes[{i}].{k}");
-        check_fap(at("fap"), m.fap)?;
+        check_channel(at("fap"), m.fap)?;
         let mesh = mesh_index(at("mesh"), &m.mesh)?;
         let count = head.meshes[mesh].positions.len() as u32;
         if let Some(w) = m.vertices.windows(2).position(|w| w[0] >= w[1]) {
@@ -425,6 +434,20 @@ mod tests {
     }
 
     #[test]
+    fn a_heads_own_viseme_table_round_trips_under_its_channel_name() {
+        let h = head();
+        let mut f = fat();
+        let mut viseme = f.meshes[0].clone();
+        viseme.fap = mpeg4::Channel::Viseme(10).number();
+        viseme.interval_borders.clear();
+        viseme.displacements.truncate(2);
+        f.meshes.push(viseme);
+        let text = fat_to_json(&f, &h);
+        assert!(text.contains("\"fap\":79,\"name\":\"viseme_aa\""), "{text}");
+        assert_eq!(fat_from_json(&text, "t.json", &h).unwrap(), f);
+    }
+
+    #[test]
     fn errors_name_the_field() {
         let (h, f) = (head(), fat());
         let text = fat_to_json(&f, &h);
@@ -443,7 +466,11 @@ mod tests {
             ),
             (
                 text.replace("\"fap\":3", "\"fap\":1"),
-                "meshes[0].fap: FAP 1",
+                "meshes[0].fap: 1 is no FAP 3..=68",
+            ),
+            (
+                text.replace("\"fap\":3", "\"fap\":91"),
+                "meshes[0].fap: 91 is no FAP 3..=68 and no viseme or expression channel 69..=90",
             ),
             (text.replace("\"MW0\":24.5", "\"MW0\":-1"), "fapu.MW0"),
             (text.replace("faplay-fat", "other"), "format"),

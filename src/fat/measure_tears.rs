@@ -31,7 +31,7 @@ pub fn displacement(head: &Head, fat: &Fat, values: &FapValues) -> Vec<Vec<Vec3>
 
 /// `values` with only `fap` set to `value`.
 pub fn one_fap(fap: u8, value: f32) -> FapValues {
-    let mut values: FapValues = [0.0; NUM_FAPS];
+    let mut values: FapValues = [0.0; crate::mpeg4::NUM_CHANNELS];
     values[fap as usize - 1] = value;
     values
 }
@@ -71,7 +71,8 @@ pub fn fap_tears(head: &Head, fat: &Fat, skin: usize) -> Vec<FapTears> {
     let mut faps: Vec<u8> = fat
         .meshes
         .iter()
-        .filter(|d| d.mesh == skin && d.fap > 2)
+        // FAPs only: a head's own viseme and expression channels are authored weights.
+        .filter(|d| d.mesh == skin && (3..=NUM_FAPS as u8).contains(&d.fap))
         .map(|d| d.fap)
         .collect();
     faps.sort_unstable();

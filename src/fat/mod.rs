@@ -15,7 +15,7 @@ pub use add_rigid_parts::{RigidParts, add_rigid_parts};
 pub use compile_csr::{FatCsr, FatEntry};
 pub use evaluate::{FapValues, mesh_transforms, pose, pose_once, pose_row, pose_vertex};
 pub use from_fdp::{FEATHER_WIDTH, FdpInfluence, FdpTables, XfaceVariant, fat_from_fdp};
-pub use from_morphs::fat_from_morphs;
+pub use from_morphs::{fat_from_morphs, fat_from_viseme_morphs};
 pub use from_shapes::{AmplitudePoint, FapFromShapes, ShapeAmplitude, fat_from_shapes};
 pub use io_gltf::{
     ExportOptions, WeightAnimation, glb_bytes, gltf_document, gltf_document_with, guess_unit,

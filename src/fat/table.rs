@@ -25,7 +25,8 @@ pub struct Fat {
 /// Sparse per-vertex displacements of one mesh for one FAP.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FaceDefMesh {
-    /// FAP number 3..=68.
+    /// FAP number 3..=68, or a channel of the head's own viseme or expression 69..=90
+    /// ([`crate::mpeg4::Channel`]; its value is a weight, its displacements per unit weight).
     pub fap: u8,
     /// Index into `Head::meshes`.
     pub mesh: usize,

@@ -219,7 +219,11 @@ impl Deformer {
                 }),
             )
         };
-        let faps = init("Deformer::faps", bytemuck::cast_slice(&[0f32; 68]), storage)?;
+        let faps = init(
+            "Deformer::faps",
+            bytemuck::cast_slice(&[0f32; crate::mpeg4::NUM_CHANNELS]),
+            storage,
+        )?;
         let transforms = init(
             "Deformer::transforms",
             bytemuck::cast_slice(&vec![Mat4::IDENTITY; head.meshes.len().max(1)]),

@@ -153,8 +153,13 @@ impl Fapu {
         }
     }
 
-    /// Scale for one FAP: model units per FAP unit (radians for AU FAPs); 0 for FAPs 1 and 2.
+    /// Scale for one table channel: model units per FAP unit (radians for AU FAPs); 0 for FAPs
+    /// 1 and 2; 1 for a head-defined viseme or expression ([`super::Channel`]), whose value is
+    /// a weight.
     pub fn for_fap(&self, fap: u8) -> f32 {
+        if super::Channel::of(fap).is_some_and(|c| c.is_weight()) {
+            return 1.0;
+        }
         super::fap(fap)
             .and_then(|f| f.fapu)
             .map_or(0.0, |k| self.get(k))

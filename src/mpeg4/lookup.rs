@@ -32,10 +32,10 @@ pub fn fap_slot(name: &str) -> Option<usize> {
     fap_by_name(name).map(|f| f.number as usize - 1)
 }
 
-/// A FAP vector with the named FAPs set (values in each FAP's FAPU), the others 0; `None`
-/// when a name is no FAP.
-pub fn fap_vector(named: &[(&str, f32)]) -> Option<[f32; NUM_FAPS]> {
-    let mut v = [0.0; NUM_FAPS];
+/// A vector of shown values with the named FAPs set (values in each FAP's FAPU), the others
+/// and every viseme and expression channel ([`super::Channel`]) 0; `None` when a name is no FAP.
+pub fn fap_vector(named: &[(&str, f32)]) -> Option<[f32; super::NUM_CHANNELS]> {
+    let mut v = [0.0; super::NUM_CHANNELS];
     for &(name, value) in named {
         v[fap_slot(name)?] = value;
     }

@@ -2,7 +2,7 @@
 
 use crate::fap::{Expression, FapFrame, MaskedPolicy, Viseme};
 use crate::fat::FapValues;
-use crate::mpeg4::NUM_FAPS;
+use crate::mpeg4::{NUM_CHANNELS, NUM_FAPS};
 
 /// The newest value of every FAP over all frames applied so far, in FAP units.
 #[derive(Debug, Clone, PartialEq)]
@@ -16,7 +16,7 @@ pub struct FaceState {
 impl FaceState {
     pub fn new(policy: MaskedPolicy) -> FaceState {
         FaceState {
-            values: [0.0; NUM_FAPS],
+            values: [0.0; NUM_CHANNELS],
             viseme: None,
             expression: None,
             policy,

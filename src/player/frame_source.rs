@@ -6,7 +6,7 @@ use super::face_state::FaceState;
 use super::source_socket::{Event, SocketServer};
 use crate::fap::{HighLevel, MaskedPolicy, Timeline, mirror_lips};
 use crate::fat::FapValues;
-use crate::mpeg4::NUM_FAPS;
+use crate::mpeg4::NUM_CHANNELS;
 use std::time::{Duration, Instant};
 
 pub enum FrameSource {
@@ -22,7 +22,7 @@ impl FrameSource {
     /// The values to show at stream time `t` (seconds).
     pub fn values(&self, t: f64) -> FapValues {
         match self {
-            FrameSource::Neutral => [0.0; NUM_FAPS],
+            FrameSource::Neutral => [0.0; NUM_CHANNELS],
             FrameSource::File(timeline) => timeline.sample(t),
             FrameSource::Live(live) => live.values(),
         }
@@ -64,6 +64,8 @@ pub struct LiveSource {
     server: SocketServer,
     state: FaceState,
     mirror_lips: bool,
+    /// The head's viseme and expression definitions.
+    high_level: HighLevel,
     /// Clients connected now.
     connected: usize,
     /// Since the last client left (or since the start, before any came).
@@ -99,10 +101,18 @@ impl LiveSource {
             server,
             state: FaceState::new(policy),
             mirror_lips,
+            high_level: HighLevel::faplay().clone(),
             connected: 0,
             idle_since: Instant::now(),
             stats: LiveStats::default(),
         }
+    }
+
+    /// Plays FAP 1 and 2 with a head's definitions ([`crate::rig::Rig::high_level`]) instead
+    /// of faplay's.
+    pub fn with_high_level(mut self, high_level: HighLevel) -> LiveSource {
+        self.high_level = high_level;
+        self
     }
 
     pub fn server(&self) -> &SocketServer {
@@ -116,7 +126,7 @@ impl LiveSource {
         if self.mirror_lips {
             mirror_lips(&mut v);
         }
-        HighLevel::faplay().add_to(
+        self.high_level.add_to(
             &mut v,
             self.state.viseme.as_ref(),
             self.state.expression.as_ref(),

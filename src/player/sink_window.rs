@@ -17,7 +17,6 @@ use crate::fat::FapValues;
 use crate::gpu::{
     Camera, DeformerOptions, Gpu, GpuError, HeadPipeline, OffscreenTarget, read_buffer,
 };
-use crate::mpeg4::NUM_FAPS;
 use crate::rig::Rig;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -369,7 +368,7 @@ impl App {
             first_frame: None,
             drag: Drag::default(),
             surface_failures: 0,
-            last_values: [0.0; NUM_FAPS],
+            last_values: [0.0; crate::mpeg4::NUM_CHANNELS],
             rate: None,
             saved: false,
         }

@@ -38,6 +38,12 @@ impl Rig {
             feature_points: &self.feature_points,
         }
     }
+
+    /// The viseme and expression definitions this head plays FAP 1 and 2 with: its own tables
+    /// where it has them, faplay's elsewhere.
+    pub fn high_level(&self) -> crate::fap::HighLevel {
+        crate::fap::HighLevel::for_channels(&self.fat.faps())
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -239,7 +245,7 @@ pub fn load_rig(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig
                         "{failed}; give --fp FILE or put them in {}; shown neutral, FAPs move nothing",
                         sidecar.display()
                     ));
-                    return neutral(head, request, warnings);
+                    return neutral(head, request, warnings).map(|r| with_own_visemes(r, &morphs));
                 }
             }
         }
@@ -254,7 +260,7 @@ pub fn load_rig(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig
             warnings.push(format!(
                 "{missing}; shown neutral, FAPs move nothing (README \"Bringing your own head\" shows the sidecar)"
             ));
-            return neutral(head, request, warnings);
+            return neutral(head, request, warnings).map(|r| with_own_visemes(r, &morphs));
         }
     };
     if points.declared_fapu.is_none() {
@@ -266,7 +272,7 @@ pub fn load_rig(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig
     // (`rig_from_fdp`), cloned ones by cloning (which drops what it doubts), the others here.
     let checked = || head::check_points(&head, &points, Some(super::reference_points())).warnings();
     let name = head_path.display().to_string();
-    match (&request.fat, fdp) {
+    let rig: Result<Rig, RigError> = match (&request.fat, fdp) {
         (Some(fat_path), _) => {
             let fat = fat::read_fat_json(fat_path, &head)?;
             warnings.extend(checked());
@@ -335,7 +341,8 @@ pub fn load_rig(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig
             let origin = FatOrigin::Cloned(source.head.source.clone());
             Ok(finish(head, points, fat, origin, None, warnings))
         }
-    }
+    };
+    Ok(with_own_visemes(rig?, &morphs))
 }
 
 /// The head FATs are cloned from: `--source` (with `--source-fp` or its sidecar), else the
@@ -432,6 +439,18 @@ fn neutral(head: Head, request: &RigRequest, warnings: Vec<String>) -> Result<Ri
         ),
     };
     Ok(finish(head, points, fat, origin, None, warnings))
+}
+
+/// Adds the head file's own viseme and expression morphs (`viseme_PP`, `expression_joy`, …) to
+/// the rig's tables, whichever way its FAPs' tables came (an FDP, a clone, FAP morphs, none), so
+/// FAP 1 and 2 play them. Tables already there for a channel are kept.
+fn with_own_visemes(mut rig: Rig, morphs: &[crate::head::Morph]) -> Rig {
+    let have = rig.fat.faps();
+    let own = fat::fat_from_viseme_morphs(&rig.head, morphs, rig.fat.fapu);
+    rig.fat
+        .meshes
+        .extend(own.meshes.into_iter().filter(|d| !have.contains(&d.fap)));
+    rig
 }
 
 fn finish(

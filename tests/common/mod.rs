@@ -123,10 +123,10 @@ pub fn require_tool(tool: &str) -> bool {
     false
 }
 
-/// The 68 FAP values of one frame, zero but for `named` (FAP names as in the MPEG-4 table:
+/// The shown values of one frame, zero but for `named` (FAP names as in the MPEG-4 table:
 /// `fap_values(&[("open_jaw", 800.0)])`), so tests say which FAP rather than an index.
-pub fn fap_values(named: &[(&str, f32)]) -> [f32; 68] {
-    let mut v = [0.0; 68];
+pub fn fap_values(named: &[(&str, f32)]) -> faplay::fap::FapValues {
+    let mut v = [0.0; faplay::mpeg4::NUM_CHANNELS];
     for &(name, value) in named {
         let fap = faplay::mpeg4::fap_by_name(name).unwrap_or_else(|| panic!("no FAP {name:?}"));
         v[fap.number as usize - 1] = value;
@@ -251,7 +251,7 @@ pub fn lower_lip_bleed(
         };
         a.y + (b.y - a.y) * ((x - a.x) / (b.x - a.x)).clamp(0.0, 1.0)
     };
-    let mut v = [0.0; 68];
+    let mut v = [0.0; faplay::mpeg4::NUM_CHANNELS];
     v[fap as usize - 1] = 300.0;
     let posed = faplay::fat::pose_once(head, fat, &v);
     let mesh = &head.meshes[0];
@@ -383,7 +383,7 @@ pub fn wait_exit(mut child: std::process::Child, limit: std::time::Duration) -> 
 }
 
 /// Distance between the inner lip midpoints 2.2 and 2.3 of `rig` posed with `values`.
-pub fn lip_gap(rig: &faplay::rig::Rig, values: &[f32; 68]) -> f32 {
+pub fn lip_gap(rig: &faplay::rig::Rig, values: &faplay::fap::FapValues) -> f32 {
     let posed = faplay::fat::pose_once(&rig.head, &rig.fat, values);
     let at = |l: &str| {
         let sp = rig.feature_points.points[&faplay::head::Label::parse(l).unwrap()];
