@@ -22,13 +22,19 @@ fn piece(head: &Head, fps: &FeaturePoints, l: &str, pieces: &[u32]) -> u32 {
     pieces[head.meshes[0].triangles[sp.triangle as usize][0] as usize]
 }
 
-#[test]
-fn ict_lids_given_between_the_lids_snap_onto_the_lids_and_pupils_onto_the_eyeballs() {
+/// The bundled ICT-FaceKit neutral head and its hand-checked vertex-exact points.
+fn ict_neutral() -> (Head, FeaturePoints) {
     let path = repo("assets/ict-facekit/generic_neutral_mesh.obj");
     let head = load_head(&path).unwrap().head;
     let exact = read_feature_points(&sidecar_path(&path), &head)
         .unwrap()
         .points;
+    (head, exact)
+}
+
+#[test]
+fn ict_lids_given_between_the_lids_snap_onto_the_lids_and_pupils_onto_the_eyeballs() {
+    let (head, exact) = ict_neutral();
     let at = |l: &str| exact.position(l, &head).unwrap();
     // Every point as a landmark tool gives it, a bare position; each lid point a quarter of
     // the way towards the opposite lid: in the eye's opening, in front of the iris.
@@ -122,6 +128,60 @@ fn ict_lids_given_between_the_lids_snap_onto_the_lids_and_pupils_onto_the_eyebal
     );
     let checks = faplay::head::check_points(&head, snapped, Some(faplay::rig::reference_points()));
     assert_eq!(checks.warnings(), Vec::<String>::new());
+}
+
+#[test]
+fn regression_lid_points_from_landmark_midpoints_made_irisd0_short_and_the_blink_17x_off() {
+    let (head, exact) = ict_neutral();
+    let at = |l: &str| exact.position(l, &head).unwrap();
+    let vertex = |v: usize| head.meshes[0].positions[v];
+    // ICT-FaceKit's iBUG lid landmarks (its `vertex_indices.json`, landmarks 43/44, 37/38,
+    // 46/47, 40/41, 1-based): each lid point given as the midpoint of its two, as landmark
+    // tools give it, below (above) the curved lid's contour and behind it.
+    let lids = [
+        ("3.1", [3751, 3756]),
+        ("3.2", [1542, 1537]),
+        ("3.3", [3725, 3732]),
+        ("3.4", [1518, 1511]),
+    ];
+    let mut json: serde_json::Map<String, serde_json::Value> = exact
+        .points
+        .keys()
+        .map(|l| {
+            (
+                l.to_string(),
+                serde_json::json!(exact.points[l].position(&head).to_array()),
+            )
+        })
+        .collect();
+    for (l, [a, b]) in lids {
+        json.insert(
+            l.into(),
+            serde_json::json!(vertex(a).lerp(vertex(b), 0.5).to_array()),
+        );
+    }
+    let text = serde_json::json!({ "feature_points": json }).to_string();
+    let mut loaded = feature_points_from_json(&text, "landmarks.fp.json", &head).unwrap();
+    faplay::rig::snap_to_parts(&head, &mut loaded.points, &loaded.given);
+    let es0 = at("3.5").distance(at("3.6"));
+    for (l, [a, b]) in lids {
+        let given = vertex(a).lerp(vertex(b), 0.5);
+        let got = loaded.points.position(l, &head).unwrap();
+        eprintln!(
+            "{l}: given {:.1} % ES0 from the lid vertex, placed {:.1} % ({got})",
+            100.0 * given.distance(at(l)) / es0,
+            100.0 * got.distance(at(l)) / es0
+        );
+        assert!(got.distance(at(l)) < 0.012 * es0, "{l}: {got}");
+    }
+    let irisd0 = |f: &FeaturePoints, eye: [&str; 2]| {
+        f.position(eye[0], &head).unwrap().y - f.position(eye[1], &head).unwrap().y
+    };
+    for eye in [["3.1", "3.3"], ["3.2", "3.4"]] {
+        let (want, got) = (irisd0(&exact, eye), irisd0(&loaded.points, eye));
+        eprintln!("IRISD0 {eye:?}: vertex-exact {want:.4}, from landmarks {got:.4}");
+        assert!((got / want - 1.0).abs() < 0.03, "{eye:?}: {got} for {want}");
+    }
 }
 
 /// Song written as OBJ (one `o` per mesh, as `faplay pose -o` writes it), its vertices
