@@ -29,6 +29,14 @@ fn upper_lip_faps_barely_move_an_sfm_lower_lip() {
             let options = CloneOptions {
                 distance,
                 interpolator,
+                // NOTE: as `faplay` does: surface distance interpolates exactly. With the
+                // default smoothing (0.03) the drawn identity's closed lips lose FAP 55/56 here
+                // (their feature point does not move): smoothing was measured with Euclidean
+                // distance only.
+                smoothing: match distance {
+                    Distance::Surface => 0.0,
+                    Distance::Euclidean => CloneOptions::default().smoothing,
+                },
                 ..Default::default()
             };
             let (fat, _) = clone_fat(

@@ -73,6 +73,13 @@ impl HeadArgs {
             },
             support: self.support,
             motion: Motion::Difference,
+            smoothing: match self.distance {
+                DistanceArg::Euclidean => CloneOptions::default().smoothing,
+                // NOTE: smoothing was measured with Euclidean distance only; with surface
+                // distance it cost a Surrey identity with closed lips FAP 55's motion
+                // (tests/clone_sfm.rs), so surface distance interpolates exactly.
+                DistanceArg::Surface => 0.0,
+            },
             ..CloneOptions::default()
         };
         let (source, bundled) = match &self.source {

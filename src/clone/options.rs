@@ -44,9 +44,10 @@ pub struct CloneOptions {
     /// source point from the fit (`correspond_by_fit.rs`), instead of F then closest point.
     pub fit_surface: bool,
     /// Ridge on the diagonal of the RBF systems of F and G, in units of the kernel matrix's
-    /// mean entry: 0 interpolates the feature points exactly (authored points); above 0 the
-    /// mappings fit them in the least-squares sense of a smoothing spline (Wahba 1990, ch. 1),
-    /// so a few misplaced points (placed automatically) cannot fold the face around them.
+    /// mean entry (default 0.03): 0 interpolates the feature points exactly, as the paper does;
+    /// above 0 the mappings fit them in the least-squares sense of a smoothing spline (Wahba
+    /// 1990, ch. 1), so points a little off (landmarks) or a few misplaced ones (placed
+    /// automatically) cannot fold the face around them.
     pub smoothing: f32,
 }
 
@@ -56,7 +57,11 @@ pub struct CloneOptions {
 /// 1 % on Song and ICT; supports 0.5 and 2.0 differ by < 0.2 points (README, Cloning).
 /// Re-measured over 19 cases with the ICT identities and ten Surrey ones: still the lowest
 /// mean of the medians (8.7 %; `fit_surface` 11.2 %), so the fitted correspondence stays off
-/// (docs/cloning.md, "Other people").
+/// (docs/cloning.md, "Other people"). Smoothing 0.03 lowers every case's median (mean of the
+/// 19 from 0.087 to 0.071) and makes cloning far less sensitive to where the points are: on the
+/// six ICT identities, points moved 1 % of ES0 cost 3.9-6.7 % instead of 8-16 %, and lid
+/// points from landmark midpoints stay within 1.2× of vertex-exact ones (docs/cloning.md,
+/// "Smoothing the mappings").
 impl Default for CloneOptions {
     fn default() -> Self {
         CloneOptions {
@@ -66,7 +71,7 @@ impl Default for CloneOptions {
             motion: Motion::Difference,
             smooth_jumps: true,
             fit_surface: false,
-            smoothing: 0.0,
+            smoothing: 0.03,
         }
     }
 }
