@@ -177,6 +177,25 @@ fn a_click_places_the_point_on_the_triangle_under_the_pixel_a_drag_moves_one_and
 
     let dir = common::scratch("fp_editor");
     let out = dir.join("out.fp.json");
+    // The points as `fp --auto` writes them: each with how it was placed and how sure, and a
+    // label it could not place. Saving keeps that for every point the user leaves alone.
+    let sidecar = std::fs::read_to_string(faplay::head::sidecar_path(&head_path)).unwrap();
+    let mut auto: serde_json::Value = serde_json::from_str(&sidecar).unwrap();
+    for (_, p) in auto["feature_points"].as_object_mut().unwrap() {
+        if p.is_array() {
+            *p = serde_json::json!({ "position": p.clone() });
+        }
+        p["method"] = "landmarks:front".into();
+        p["confidence"] = 0.9.into();
+    }
+    let missing = faplay::mpeg4::FEATURE_POINTS
+        .iter()
+        .map(|f| Label::parse(f.label).unwrap())
+        .find(|l| !rig.feature_points.points.contains_key(l))
+        .unwrap();
+    auto["not_placed"] = serde_json::json!([missing.to_string()]);
+    let input = dir.join("auto.fp.json");
+    std::fs::write(&input, auto.to_string()).unwrap();
     // An existing file: saving must ask before replacing it.
     std::fs::write(&out, "not yet\n").unwrap();
     let x = Xvfb::start();
@@ -191,6 +210,8 @@ fn a_click_places_the_point_on_the_triangle_under_the_pixel_a_drag_moves_one_and
     let mut child = common::faplay()
         .arg("fp")
         .arg(&head_path)
+        .arg("--fp")
+        .arg(&input)
         .arg("-o")
         .arg(&out)
         .args(["--size", &size])
@@ -280,6 +301,26 @@ fn a_click_places_the_point_on_the_triangle_under_the_pixel_a_drag_moves_one_and
     };
     check("2.1", a_hit);
     check("2.2", c_hit);
+    // Placed by hand now: no automatic placement's notes. The others keep theirs.
+    let notes = faplay::head::SidecarNotes::of_json(&text);
+    for l in ["2.1", "2.2"] {
+        let l = Label::parse(l).unwrap();
+        assert!(
+            !notes.method.contains_key(&l) && !notes.confidence.contains_key(&l),
+            "{l}"
+        );
+    }
+    for l in rig.feature_points.points.keys() {
+        if !["2.1", "2.2"].contains(&l.to_string().as_str()) {
+            assert_eq!(
+                notes.method.get(l).map(String::as_str),
+                Some("landmarks:front"),
+                "{l}"
+            );
+            assert_eq!(notes.confidence.get(l), Some(&0.9), "{l}");
+        }
+    }
+    assert_eq!(notes.not_placed, vec![missing]);
     // The rest are as they were.
     for (l, sp) in &rig.feature_points.points {
         if !["2.1", "2.2"].contains(&l.to_string().as_str()) {

@@ -10,6 +10,7 @@ use clap::Args;
 use faplay::clone::CloneOptions;
 use faplay::editor::{CloneSourceOwned, EditEvent, EditJob, run_editor};
 use faplay::fap;
+use faplay::head::SidecarNotes;
 use faplay::landmarks::FaceModels;
 use faplay::player::FrameSource;
 use faplay::rig::{self, RigRequest};
@@ -161,10 +162,24 @@ fn run_edit(args: FpArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
         }
         None => None,
     };
+    // The notes of the sidecar the points came from (an FDP has none).
+    let loaded_from = args
+        .fp
+        .clone()
+        .or_else(|| Some(faplay::head::sidecar_path(&args.head)).filter(|p| p.exists()));
+    let notes = loaded_from
+        .filter(|p| {
+            p.extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+        })
+        .and_then(|p| std::fs::read_to_string(p).ok())
+        .map(|text| SidecarNotes::of_json(&text))
+        .unwrap_or_default();
     let job = EditJob {
         camera: args.view.camera(&rig),
         head: rig.head,
         points: rig.feature_points,
+        notes,
         source: CloneSourceOwned {
             head: source.head,
             fat: source.fat,

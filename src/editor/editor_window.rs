@@ -14,7 +14,9 @@ use super::pick_ray::{head_to_pixel, pixel_ray};
 use crate::clone::{CloneOptions, CloneSource, Recloner};
 use crate::fat::{FapValues, Fat, FatCsr, pose, pose_vertex};
 use crate::gpu::{Camera, DeformerOptions, Gpu, HeadPipeline};
-use crate::head::{FeaturePoints, Head, Label, RayCaster, SurfacePoint, surface_points_json};
+use crate::head::{
+    FeaturePoints, Head, Label, RayCaster, SidecarNotes, SurfacePoint, surface_points_json_with,
+};
 use crate::mpeg4::{FAPS, FEATURE_POINTS, NUM_FAPS};
 use crate::player::{
     FrameSource, ORBIT_DEG_PER_PX, PITCH_LIMIT_DEG, PlayError, WindowSurface, ZOOM_RANGE,
@@ -44,6 +46,9 @@ pub struct EditJob {
     pub head: Head,
     /// Its points as loaded (may be empty).
     pub points: FeaturePoints,
+    /// What the loaded sidecar said beside them (`fp --auto`'s method and confidence, the
+    /// labels not placed): kept on saving for every point the user did not move.
+    pub notes: SidecarNotes,
     /// What the head is re-cloned from, and how.
     pub source: CloneSourceOwned,
     pub clone: CloneOptions,
@@ -443,7 +448,28 @@ impl App<'_, '_> {
             return;
         }
         self.ask_overwrite = false;
-        let text = surface_points_json(&self.editor.points, &self.job.head);
+        // A point the user moved or placed was placed by hand: its old notes no longer hold.
+        let kept = |l: &Label| self.job.points.points.get(l) == self.editor.points.points.get(l);
+        let notes = SidecarNotes {
+            method: self
+                .job
+                .notes
+                .method
+                .clone()
+                .into_iter()
+                .filter(|(l, _)| kept(l))
+                .collect(),
+            confidence: self
+                .job
+                .notes
+                .confidence
+                .clone()
+                .into_iter()
+                .filter(|(l, _)| kept(l))
+                .collect(),
+            not_placed: self.job.notes.not_placed.clone(),
+        };
+        let text = surface_points_json_with(&self.editor.points, &self.job.head, &notes);
         match crate::io_atomic::write_atomic(&path, text.as_bytes()) {
             Ok(()) => {
                 self.overwrite_ok = true;

@@ -36,5 +36,7 @@ pub use load_vrml::load_vrml_str;
 pub use mesh::{Head, Image, Material, MaterialRange, Mesh, Texture};
 pub use resolve_asset::{AssetRefusal, AssetRoot};
 pub use surface_point::{SurfacePoint, barycentric};
-pub use write_feature_points::{SidecarPoint, feature_points_json, surface_points_json};
+pub use write_feature_points::{
+    SidecarNotes, SidecarPoint, feature_points_json, surface_points_json, surface_points_json_with,
+};
 pub use write_obj::write_obj;

@@ -5,6 +5,7 @@
 
 use super::{FeaturePoints, Head, Label};
 use glam::Vec3;
+use std::collections::BTreeMap;
 
 /// One point of a sidecar.
 #[derive(Debug, Clone, PartialEq)]
@@ -38,10 +39,7 @@ pub fn feature_points_json(points: &[SidecarPoint], not_placed: &[Label]) -> Str
             o.insert("method".into(), m.clone().into());
         }
         if let Some(k) = p.confidence {
-            o.insert(
-                "confidence".into(),
-                ((k.clamp(0.0, 1.0) as f64 * 1000.0).round() / 1000.0).into(),
-            );
+            o.insert("confidence".into(), confidence(k));
         }
         map.insert(p.label.to_string(), o.into());
     }
@@ -52,6 +50,56 @@ pub fn feature_points_json(points: &[SidecarPoint], not_placed: &[Label]) -> Str
 /// reads back as the same surface location, exactly, and follows every shape of the head's
 /// topology. Anchors (an FDP's further placements) are not feature points and are not written.
 pub fn surface_points_json(points: &FeaturePoints, head: &Head) -> String {
+    surface_points_json_with(points, head, &SidecarNotes::default())
+}
+
+/// What a sidecar says beside its points: how each was placed and how sure the placement was
+/// (`fp --auto`), and the labels it could not place.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SidecarNotes {
+    pub method: BTreeMap<Label, String>,
+    pub confidence: BTreeMap<Label, f32>,
+    pub not_placed: Vec<Label>,
+}
+
+impl SidecarNotes {
+    /// The notes of a sidecar's text; nothing for what it does not hold or cannot be read
+    /// (the points themselves are read, and checked, by `feature_points_from_json`).
+    pub fn of_json(text: &str) -> SidecarNotes {
+        let mut notes = SidecarNotes::default();
+        let Ok(root) = serde_json::from_str::<serde_json::Value>(text) else {
+            return notes;
+        };
+        if let Some(map) = root.get("feature_points").and_then(|m| m.as_object()) {
+            for (l, v) in map {
+                let Some(label) = Label::parse(l) else {
+                    continue;
+                };
+                if let Some(m) = v.get("method").and_then(|m| m.as_str()) {
+                    notes.method.insert(label, m.to_string());
+                }
+                if let Some(c) = v.get("confidence").and_then(|c| c.as_f64()) {
+                    notes.confidence.insert(label, c as f32);
+                }
+            }
+        }
+        if let Some(list) = root.get("not_placed").and_then(|l| l.as_array()) {
+            notes.not_placed = list
+                .iter()
+                .filter_map(|l| Label::parse(l.as_str()?))
+                .collect();
+        }
+        notes
+    }
+}
+
+/// [`surface_points_json`] keeping `notes` (method and confidence of the labels they name, the
+/// labels not placed that `points` still lacks).
+pub fn surface_points_json_with(
+    points: &FeaturePoints,
+    head: &Head,
+    notes: &SidecarNotes,
+) -> String {
     let mut map = serde_json::Map::new();
     for (label, sp) in &points.points {
         let mut o = serde_json::Map::new();
@@ -62,9 +110,26 @@ pub fn surface_points_json(points: &FeaturePoints, head: &Head) -> String {
         // f32 → f64 exactly: the reader's f64 → f32 gives back the same weights.
         let weights: Vec<f64> = sp.barycentric.iter().map(|&w| w as f64).collect();
         o.insert("barycentric".into(), weights.into());
+        if let Some(m) = notes.method.get(label) {
+            o.insert("method".into(), m.clone().into());
+        }
+        if let Some(&k) = notes.confidence.get(label) {
+            o.insert("confidence".into(), confidence(k));
+        }
         map.insert(label.to_string(), o.into());
     }
-    sidecar_text(map, &[])
+    let not_placed: Vec<Label> = notes
+        .not_placed
+        .iter()
+        .copied()
+        .filter(|l| !points.points.contains_key(l))
+        .collect();
+    sidecar_text(map, &not_placed)
+}
+
+/// 0 to 1, to a thousandth.
+fn confidence(k: f32) -> serde_json::Value {
+    ((k.clamp(0.0, 1.0) as f64 * 1000.0).round() / 1000.0).into()
 }
 
 /// `{"feature_points": map, "not_placed": […]}`, pretty, with a final newline.
@@ -157,5 +222,21 @@ mod tests {
         let text = surface_points_json(&points, &head);
         let back = feature_points_from_json(&text, "back", &head).unwrap();
         assert_eq!(back.points.points, points.points);
+
+        // With an automatic placement's notes: kept for the points they name, and a label not
+        // placed stays listed until it is placed.
+        let l = |s: &str| Label::parse(s).unwrap();
+        let notes = SidecarNotes {
+            method: BTreeMap::from([(l("2.1"), "landmarks:front+skin".to_string())]),
+            confidence: BTreeMap::from([(l("2.1"), 0.875)]),
+            not_placed: vec![l("3.5"), l("11.4")],
+        };
+        let text = surface_points_json_with(&points, &head, &notes);
+        let back = feature_points_from_json(&text, "back", &head).unwrap();
+        assert_eq!(back.points.points, points.points);
+        let read = SidecarNotes::of_json(&text);
+        assert_eq!(read.method, notes.method);
+        assert_eq!(read.confidence, notes.confidence);
+        assert_eq!(read.not_placed, vec![l("11.4")], "3.5 is placed now");
     }
 }
