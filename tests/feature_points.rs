@@ -131,13 +131,13 @@ fn ict_lids_given_between_the_lids_snap_onto_the_lids_and_pupils_onto_the_eyebal
 }
 
 #[test]
-fn regression_lid_points_from_landmark_midpoints_made_irisd0_short_and_the_blink_17x_off() {
+fn ict_lid_points_from_landmark_midpoints_land_on_the_lids_and_keep_irisd0() {
     let (head, exact) = ict_neutral();
     let at = |l: &str| exact.position(l, &head).unwrap();
     let vertex = |v: usize| head.meshes[0].positions[v];
     // ICT-FaceKit's iBUG lid landmarks (its `vertex_indices.json`, landmarks 43/44, 37/38,
     // 46/47, 40/41, 1-based): each lid point given as the midpoint of its two, as landmark
-    // tools give it, below (above) the curved lid's contour and behind it.
+    // tools give it, 2.1 % of ES0 inside the curved lid's contour and behind it.
     let lids = [
         ("3.1", [3751, 3756]),
         ("3.2", [1542, 1537]),

@@ -59,7 +59,7 @@ pub struct CloneOptions {
 /// mean of the medians (8.7 %; `fit_surface` 11.2 %), so the fitted correspondence stays off
 /// (docs/cloning.md, "Other people"). Smoothing 0.03 lowers every case's median (mean of the
 /// 19 from 0.087 to 0.071) and makes cloning far less sensitive to where the points are: on the
-/// six ICT identities, points moved 1 % of ES0 cost 3.9-6.7 % instead of 8-16 %, and lid
+/// six ICT identities, points moved 1 % of ES0 cost 3.9-5.5 % instead of 11-16 %, and lid
 /// points from landmark midpoints stay within 1.2× of vertex-exact ones (docs/cloning.md,
 /// "Smoothing the mappings").
 impl Default for CloneOptions {

@@ -71,16 +71,6 @@ pub struct Mesh {
 }
 
 impl Mesh {
-    /// The material triangle `t` is drawn with (the first, for a triangle no range covers).
-    pub fn material_of(&self, t: u32) -> &Material {
-        let k = self
-            .material_ranges
-            .iter()
-            .find(|r| (r.start..r.end).contains(&t))
-            .map_or(0, |r| r.material as usize);
-        &self.materials[k.min(self.materials.len() - 1)]
-    }
-
     /// A mesh with one material and no UVs.
     pub fn new(name: impl Into<String>, positions: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> Mesh {
         let n = triangles.len() as u32;

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 /// Version of the placement written into cache names: bump it when placement changes, so a
 /// cache never hands back points an older placement made.
-const PLACEMENT_VERSION: u32 = 3;
+const PLACEMENT_VERSION: u32 = 2;
 
 /// Points placed automatically, ready for load time and for writing as a sidecar.
 #[derive(Debug, Clone)]

@@ -6,7 +6,6 @@ mod bundled_song;
 mod fdp_placement;
 mod load_rig;
 mod paint_eyes;
-mod snap_to_lid_margin;
 mod snap_to_parts;
 
 #[cfg(feature = "auto-points")]

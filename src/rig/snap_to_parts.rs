@@ -18,12 +18,10 @@
 //!   both 9.8-9.11 and 6.1-6.4, since gums and tongue are often one piece, as on ICT-FaceKit).
 //!
 //! A part that is not found (a head without separate eyeballs) leaves its points where the
-//! first snap put them. Lid points then move onto the lid's contour as the front sees it
-//! ([`snap_to_lid_margin`]).
+//! first snap put them.
 
-use super::snap_to_lid_margin::{Seen, snap_to_lid_margin};
 use crate::geometry::{connected_components, fit_sphere};
-use crate::head::{ClosestPoint, FeaturePoints, Head, Label, SurfacePoint};
+use crate::head::{ClosestPoint, FeaturePoints, Head, Label};
 use glam::Vec3;
 use std::collections::{BTreeMap, HashMap};
 
@@ -198,48 +196,6 @@ pub fn snap_to_parts(
             points.snapped.insert(*label, d);
         }
     }
-    // Lid points then go from the nearest skin to the contour the front sees. Of an eye's
-    // sphere-like pieces, those hugging the skin are lid layers, not the eye (ICT-FaceKit's
-    // tear film lies along both lid margins, in front of the contour).
-    let skin_surface = closest_over(head, &pieces, &skin);
-    let hugs_skin = |p: usize| {
-        let mesh = &head.meshes[pieces[p].mesh];
-        let mut d: Vec<f32> = pieces[p]
-            .triangles
-            .iter()
-            .step_by((pieces[p].triangles.len() / 64).max(1))
-            .map(|&t| {
-                mesh.head_from_mesh
-                    .transform_point3(mesh.positions[mesh.triangles[t as usize][0] as usize])
-            })
-            .filter_map(|v| {
-                skin_surface
-                    .iter()
-                    .filter_map(|c| c.query(v))
-                    .map(|h| h.1)
-                    .reduce(f32::min)
-            })
-            .collect();
-        d.sort_by(f32::total_cmp);
-        // NOTE: 2 % of ES0: a tear film or shell lies within a few tenths of a millimetre of
-        // the lid, an eyeball's median vertex a few millimetres behind it.
-        d.get(d.len() / 2).is_some_and(|&m| m < 0.02 * es0)
-    };
-    let seen_eyes: Vec<Vec<usize>> = eyeballs
-        .iter()
-        .map(|e| e.iter().copied().filter(|&p| !hugs_skin(p)).collect())
-        .collect();
-    let seen = |sp: &SurfacePoint, eye: usize| {
-        let piece = piece_of_triangle[sp.mesh][sp.triangle as usize];
-        if skin.contains(&piece) {
-            Seen::Skin
-        } else if seen_eyes[eye].contains(&piece) {
-            Seen::Eyeball
-        } else {
-            Seen::Other
-        }
-    };
-    snap_to_lid_margin(head, points, given, es0, &seen);
     notes
 }
 
