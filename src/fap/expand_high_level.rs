@@ -154,19 +154,16 @@ impl HighLevel {
     /// The viseme a frame shows: `v1 · b/63 + v2 · (1 − b/63)`, b clamped to 0..=63. A select
     /// outside 0..=14 counts as viseme 0 (none).
     pub fn viseme(&self, v: &Viseme) -> [f32; NUM_FAPS] {
-        let w = (v.blend / 63.0).clamp(0.0, 1.0);
-        let (a, b) = (self.viseme_of(v.select1), self.viseme_of(v.select2));
-        std::array::from_fn(|i| a[i] * w + b[i] * (1.0 - w))
+        let [(a, wa), (b, wb)] = viseme_weights(v);
+        let (a, b) = (&self.visemes[a], &self.visemes[b]);
+        std::array::from_fn(|i| a[i] * wa + b[i] * wb)
     }
 
     /// The expression a frame shows: `e1 · i1/63 + e2 · i2/63`, intensities clamped to 0..=63.
     pub fn expression(&self, e: &Expression) -> [f32; NUM_FAPS] {
-        let (w1, w2) = (
-            (e.intensity1 / 63.0).clamp(0.0, 1.0),
-            (e.intensity2 / 63.0).clamp(0.0, 1.0),
-        );
-        let (a, b) = (self.expression_of(e.select1), self.expression_of(e.select2));
-        std::array::from_fn(|i| a[i] * w1 + b[i] * w2)
+        let [(a, wa), (b, wb)] = expression_weights(e);
+        let (a, b) = (&self.expressions[a], &self.expressions[b]);
+        std::array::from_fn(|i| a[i] * wa + b[i] * wb)
     }
 
     /// Adds the viseme's and the expression's values to `values`: a viseme or expression the
@@ -186,36 +183,39 @@ impl HighLevel {
                 }
             }
         };
-        if let Some(v) = viseme {
-            let w = (v.blend / 63.0).clamp(0.0, 1.0);
-            for (select, weight) in [(v.select1, w), (v.select2, 1.0 - w)] {
-                let i = index(select, VISEMES);
-                let channel = Channel::Viseme(i as u8);
-                add(self.head_visemes[i], channel, &self.visemes[i], weight);
-            }
+        for (i, weight) in viseme.map(viseme_weights).into_iter().flatten() {
+            let channel = Channel::Viseme(i as u8);
+            add(self.head_visemes[i], channel, &self.visemes[i], weight);
         }
-        if let Some(e) = expression {
-            for (select, intensity) in [(e.select1, e.intensity1), (e.select2, e.intensity2)] {
-                let i = index(select, EXPRESSIONS);
-                let weight = (intensity / 63.0).clamp(0.0, 1.0);
-                let channel = Channel::Expression(i as u8);
-                add(
-                    self.head_expressions[i],
-                    channel,
-                    &self.expressions[i],
-                    weight,
-                );
-            }
+        for (i, weight) in expression.map(expression_weights).into_iter().flatten() {
+            let channel = Channel::Expression(i as u8);
+            add(
+                self.head_expressions[i],
+                channel,
+                &self.expressions[i],
+                weight,
+            );
         }
     }
+}
 
-    fn viseme_of(&self, select: f32) -> &[f32; NUM_FAPS] {
-        &self.visemes[index(select, VISEMES)]
-    }
+/// The two visemes a frame shows and their weights: `b/63` and `1 − b/63`, b clamped to 0..=63;
+/// a select outside 0..=14 counts as viseme 0 (none).
+fn viseme_weights(v: &Viseme) -> [(usize, f32); 2] {
+    let w = (v.blend / 63.0).clamp(0.0, 1.0);
+    [
+        (index(v.select1, VISEMES), w),
+        (index(v.select2, VISEMES), 1.0 - w),
+    ]
+}
 
-    fn expression_of(&self, select: f32) -> &[f32; NUM_FAPS] {
-        &self.expressions[index(select, EXPRESSIONS)]
-    }
+/// The two expressions a frame shows and their weights `i/63`, intensities clamped to 0..=63.
+fn expression_weights(e: &Expression) -> [(usize, f32); 2] {
+    let w = |i: f32| (i / 63.0).clamp(0.0, 1.0);
+    [
+        (index(e.select1, EXPRESSIONS), w(e.intensity1)),
+        (index(e.select2, EXPRESSIONS), w(e.intensity2)),
+    ]
 }
 
 /// A select value as a table index; 0 when it is not a whole number in range.
