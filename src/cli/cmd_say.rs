@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 
 #[derive(Debug, Args)]
 pub struct SayArgs {
-    /// What to say (spoken by festival); or give --phones.
+    /// What to say (spoken by --tts); or give --phones.
     #[arg(
         value_name = "TEXT",
         required_unless_present = "phones",
@@ -56,7 +56,13 @@ pub struct SayArgs {
     /// With --play: close after presenting N frames (smoke tests).
     #[arg(long, value_name = "N", requires = "play", hide = true)]
     pub exit_after: Option<u32>,
-    /// A festival voice (default: festival's, kal_diphone with Debian's festvox-kallpc16k).
+    /// The speech program: festival (English, phone times exact) or espeak-ng (a hundred
+    /// languages, timing approximate). Default: festival, or espeak-ng where festival is
+    /// missing.
+    #[arg(long, value_enum, conflicts_with = "phones")]
+    pub tts: Option<TtsArg>,
+    /// A voice: festival's (default kal_diphone, Debian's festvox-kallpc16k) or espeak-ng's
+    /// voice or language (de, fr, en-us …; `espeak-ng --voices` lists them).
     #[arg(long, value_name = "V")]
     pub voice: Option<String>,
     /// An expression held while speaking: NAME:INTENSITY (joy, sadness, anger, fear,
@@ -76,6 +82,13 @@ pub struct SayArgs {
     pub head: HeadArgs,
     #[command(flatten)]
     pub view: ViewArgs,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum TtsArg {
+    Festival,
+    #[value(name = "espeak-ng")]
+    EspeakNg,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
@@ -116,7 +129,27 @@ pub fn run(args: SayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
     let scratch = Scratch::new()?;
     let (timing, sound): (Timing, Option<PathBuf>) = match (&args.text, &args.phones) {
         (Some(text), _) => {
-            let s = speech::say_with_festival(text, args.voice.as_deref(), &scratch.0)?;
+            let tts = match args.tts {
+                Some(t) => t,
+                None if !speech::festival_available() && speech::espeak_available() => {
+                    warn("festival is not installed: speaking with espeak-ng");
+                    TtsArg::EspeakNg
+                }
+                None => TtsArg::Festival,
+            };
+            let s = match tts {
+                TtsArg::Festival => {
+                    speech::say_with_festival(text, args.voice.as_deref(), &scratch.0)?
+                }
+                TtsArg::EspeakNg => {
+                    let s = speech::say_with_espeak(text, args.voice.as_deref(), &scratch.0)?;
+                    warn(
+                        "espeak-ng gives no phone times: its phonemes are spread over the \
+                         sound's voiced stretches, so the lips follow the sound only roughly",
+                    );
+                    s
+                }
+            };
             (s.timing, Some(s.wav))
         }
         (None, Some(file)) => {

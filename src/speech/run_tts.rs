@@ -1,8 +1,11 @@
-//! Text to speech by festival, run as a program (as ffmpeg is): a WAV and its phone end
-//! times, from one batch command.
+//! Text to speech run as a program (as ffmpeg is): festival gives a WAV and its phone end
+//! times from one batch command; espeak-ng (many more languages, GPL-3, so never linked)
+//! gives a WAV and untimed phonemes, spread over the WAV's voiced stretches.
 
+use super::ipa_arpabet::ipa_to_arpabet;
 use super::read_phones::{PhoneFormat, Timing, read_phones};
 use super::speech_error::SpeechError;
+use super::spread_phones::{spread_phones, voiced_stretches};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
@@ -15,12 +18,27 @@ pub struct Speech {
 
 /// Is festival on PATH?
 pub fn festival_available() -> bool {
-    Command::new("festival")
+    runs("festival")
+}
+
+/// Does `program --version` run and succeed?
+fn runs(program: &str) -> bool {
+    Command::new(program)
         .arg("--version")
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .status()
         .is_ok_and(|s| s.success())
+}
+
+/// A failed run's status and the first line it wrote to stderr.
+fn failure(status: std::process::ExitStatus, stderr: &[u8]) -> String {
+    let err = String::from_utf8_lossy(stderr);
+    let why = err
+        .lines()
+        .find(|l| !l.trim().is_empty())
+        .unwrap_or("no output");
+    format!("{status} ({why})")
 }
 
 /// Speaks `text` with festival into `dir/speech.wav` and `dir/speech.segs`. `voice` is a
@@ -70,14 +88,109 @@ pub fn say_with_festival(
         message: why,
     };
     if !out.status.success() || !wav.exists() || !segs.exists() {
-        let err = String::from_utf8_lossy(&out.stderr);
-        let why = err
-            .lines()
-            .find(|l| !l.trim().is_empty())
-            .unwrap_or("no output");
-        return Err(failed(format!("{} ({why})", out.status)));
+        return Err(failed(failure(out.status, &out.stderr)));
     }
     let text = std::fs::read_to_string(&segs).map_err(|e| failed(e.to_string()))?;
     let timing = read_phones(&text, &segs.display().to_string(), PhoneFormat::Segs)?;
     Ok(Speech { wav, timing })
+}
+
+/// Is espeak-ng on PATH?
+pub fn espeak_available() -> bool {
+    runs("espeak-ng")
+}
+
+/// Speaks `text` with espeak-ng into `dir/speech.wav`. `voice` is an espeak-ng voice or
+/// language (`de`, `fr`, `en-us`; `espeak-ng --voices` lists them). Its command line gives
+/// phonemes without times (`--ipa`, one clause per line), so the timing is approximate:
+/// each clause is spread over a voiced stretch of the WAV ([`spread_phones`]).
+pub fn say_with_espeak(text: &str, voice: Option<&str>, dir: &Path) -> Result<Speech, SpeechError> {
+    if !espeak_available() {
+        return Err(SpeechError::Missing(
+            "--tts espeak-ng needs espeak-ng on PATH (Debian: sudo apt-get install espeak-ng; \
+             scripts/setup installs it)"
+                .into(),
+        ));
+    }
+    let wav = dir.join("speech.wav");
+    let mut command = Command::new("espeak-ng");
+    if let Some(v) = voice {
+        if !v
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '+' | '/'))
+        {
+            return Err(SpeechError::Missing(format!(
+                "--voice {v:?}: an espeak-ng voice is letters, digits, -, _, + and /"
+            )));
+        }
+        command.arg("-v").arg(v);
+    }
+    // `--` so that text starting with "-" is spoken, not read as an option.
+    let out = command
+        .args(["--ipa", "--sep=_", "-w"])
+        .arg(&wav)
+        .arg("--")
+        .arg(text)
+        .stdin(Stdio::null())
+        .output()
+        .map_err(|e| SpeechError::Program {
+            program: "espeak-ng".into(),
+            message: e.to_string(),
+        })?;
+    let failed = |why: String| SpeechError::Program {
+        program: "espeak-ng".into(),
+        message: why,
+    };
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    // An error on stderr fails the run even if the exit status says otherwise.
+    if !out.status.success() || !wav.exists() || stderr.contains("Error") {
+        let voice = voice.map_or(String::new(), |v| format!("with --voice {v}: "));
+        return Err(failed(format!(
+            "{voice}{}",
+            failure(out.status, &out.stderr)
+        )));
+    }
+    let clauses: Vec<Vec<String>> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|line| {
+            line.split(|c: char| c == '_' || c.is_whitespace())
+                .filter(|p| !p.is_empty())
+                .flat_map(ipa_to_arpabet)
+                .collect()
+        })
+        .filter(|c: &Vec<String>| !c.is_empty())
+        .collect();
+    let (samples, rate) = read_mono(&wav).map_err(failed)?;
+    let phones = spread_phones(&clauses, &voiced_stretches(&samples, rate));
+    if phones.is_empty() {
+        return Err(failed("it spoke no sound or no phoneme".into()));
+    }
+    Ok(Speech {
+        wav,
+        timing: Timing::Phones(phones),
+    })
+}
+
+/// A WAV's channels averaged, as samples in −1..=1, and its rate.
+fn read_mono(path: &Path) -> Result<(Vec<f32>, u32), String> {
+    let mut reader =
+        hound::WavReader::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let spec = reader.spec();
+    let channels = spec.channels.max(1) as usize;
+    let interleaved: Vec<f32> = match spec.sample_format {
+        hound::SampleFormat::Float => reader.samples::<f32>().collect::<Result<_, _>>(),
+        hound::SampleFormat::Int => {
+            let scale = 1.0 / (1u64 << (spec.bits_per_sample.clamp(1, 32) - 1)) as f32;
+            reader
+                .samples::<i32>()
+                .map(|s| s.map(|s| s as f32 * scale))
+                .collect::<Result<_, _>>()
+        }
+    }
+    .map_err(|e| format!("{}: {e}", path.display()))?;
+    let mono = interleaved
+        .chunks(channels)
+        .map(|c| c.iter().sum::<f32>() / c.len() as f32)
+        .collect();
+    Ok((mono, spec.sample_rate))
 }

@@ -99,8 +99,15 @@ pub fn faplay_ok(args: &[&str]) -> String {
 
 /// Whether `program` is a file in a PATH folder.
 pub fn on_path(program: &str) -> bool {
-    std::env::var_os("PATH")
-        .is_some_and(|path| std::env::split_paths(&path).any(|dir| dir.join(program).is_file()))
+    which(program).is_some()
+}
+
+/// Where `program` is on PATH.
+pub fn which(program: &str) -> Option<std::path::PathBuf> {
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path)
+        .map(|dir| dir.join(program))
+        .find(|p| p.is_file())
 }
 
 /// Whether a test's external `tool` (ffmpeg, xvfb-run) is there to use. Without it the test is
