@@ -1,6 +1,6 @@
 // Face shading: vertices pulled from the deformer's posed positions and normals, a key + fill
-// light rig with a soft specular, base colour × texture. Output is linear; the sRGB target
-// encodes it.
+// light rig with a soft specular, base colour × texture (or base colour alone, for untextured
+// materials). Output is linear; the sRGB target encodes it.
 //
 // Keep in sync with src/gpu/renderer.rs (`FrameUniforms`, `MaterialUniforms`, `RenderVertex`).
 
@@ -44,20 +44,29 @@ fn vs_main(@location(0) row: u32, @location(1) uv: vec2<f32>) -> VertexOut {
     return out;
 }
 
-@fragment
-fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    // NOTE: no branch on a uniform here. Mesa's lavapipe 22.3 (Debian 12, CI) "inlines" a
-    // uniform that an `if` tests: on every bind of a material it compiles a new fragment
-    // shader with the value folded in and never frees it (lvp_execute.c,
-    // update_inline_shader_state), about 0.45 MB and an LLVM compile per draw. An untextured
-    // material binds a 1×1 white texture, so sampling it always gives the same colour.
-    // tests/gpu.rs (no_shader_branches_on_uniforms_alone) keeps every shader so.
-    // Mesh v is bottom-up; texture rows are top-down.
-    let albedo = material.base_color
-        * textureSample(base_texture, base_sampler, vec2<f32>(in.uv.x, 1.0 - in.uv.y));
-    var n = normalize(in.normal);
+// An untextured material's corners carry no UV: one varying fewer for llvmpipe's triangle
+// setup, which on a CPU adapter is a large part of a dense head's draw (issue 14).
+struct VertexOutUntextured {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+};
+
+@vertex
+fn vs_untextured(@location(0) row: u32) -> VertexOutUntextured {
+    var out: VertexOutUntextured;
+    let p = positions[row];
+    out.clip = frame.clip_from_head * vec4<f32>(p.xyz, 1.0);
+    out.position = p.xyz;
+    out.normal = normals[row].xyz;
+    return out;
+}
+
+// Key + fill + hemisphere light and a soft specular on `albedo`, linear RGB.
+fn shade(albedo: vec3<f32>, normal: vec3<f32>, position: vec3<f32>, front: bool) -> vec3<f32> {
+    var n = normalize(normal);
     if (!front) { n = -n; } // open meshes (lashes, mouth) are seen from both sides
-    let v = normalize(frame.eye.xyz - in.position);
+    let v = normalize(frame.eye.xyz - position);
     // Half-Lambert wrap on the key keeps the terminator soft, as skin scatters light.
     let key = max((dot(n, frame.key_dir.xyz) + 0.3) / 1.3, 0.0);
     let fill = max(dot(n, frame.fill_dir.xyz), 0.0);
@@ -69,6 +78,26 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     let c6 = c3 * c3;
     let c12 = c6 * c6;
     let spec = 0.12 * (c12 * c12) * key;
-    let rgb = albedo.rgb * (hemi + key * frame.key_color.rgb + fill * frame.fill_color.rgb) + spec * frame.key_color.rgb;
-    return vec4<f32>(rgb, 1.0);
+    return albedo * (hemi + key * frame.key_color.rgb + fill * frame.fill_color.rgb) + spec * frame.key_color.rgb;
+}
+
+@fragment
+fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    // NOTE: no branch on a uniform here. Mesa's lavapipe 22.3 (Debian 12, CI) "inlines" a
+    // uniform that an `if` tests: on every bind of a material it compiles a new fragment
+    // shader with the value folded in and never frees it (lvp_execute.c,
+    // update_inline_shader_state), about 0.45 MB and an LLVM compile per draw. Textured and
+    // untextured materials are two pipelines instead (fs_untextured).
+    // tests/gpu.rs (no_shader_branches_on_uniforms_alone) keeps every shader so.
+    // Mesh v is bottom-up; texture rows are top-down.
+    let albedo = material.base_color
+        * textureSample(base_texture, base_sampler, vec2<f32>(in.uv.x, 1.0 - in.uv.y));
+    return vec4<f32>(shade(albedo.rgb, in.normal, in.position, front), 1.0);
+}
+
+// The same without the texture: sampling even a 1×1 white texel costs llvmpipe a fifth of
+// the cloned ICT head's draw (issue 14), and base_color × white is base_color exactly.
+@fragment
+fn fs_untextured(in: VertexOutUntextured, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    return vec4<f32>(shade(material.base_color.rgb, in.normal, in.position, front), 1.0);
 }

@@ -45,9 +45,9 @@ struct RenderVertex {
 
 /// Pipeline and layouts for one colour format; shared by every head and target.
 pub struct Renderer {
-    pipeline: wgpu::RenderPipeline,
-    /// The same with back faces culled, for meshes that are closed surfaces.
-    pipeline_culled: wgpu::RenderPipeline,
+    /// `[textured, untextured][open, closed]`: untextured materials skip the UV varying and
+    /// the texture fetch; closed meshes are drawn with back faces culled.
+    pipelines: [[wgpu::RenderPipeline; 2]; 2],
     frame_layout: wgpu::BindGroupLayout,
     material_layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
@@ -66,6 +66,8 @@ pub struct HeadDraw {
     draws: Vec<(std::ops::Range<u32>, usize)>,
     /// Per draw: its mesh is a closed surface wound outward, so back faces are culled.
     closed: Vec<bool>,
+    /// Per draw: its material has a texture.
+    textured: Vec<bool>,
     /// Rest-pose centre of each draw's mesh, head frame.
     centres: Vec<Vec3>,
     /// Draws nearest the camera first, set with the camera: later, hidden fragments (the hair
@@ -132,13 +134,17 @@ impl Renderer {
             immediate_size: 0,
         });
         let attributes = wgpu::vertex_attr_array![0 => Uint32, 1 => Float32x2];
-        let make_pipeline = |cull_mode| {
+        let make_pipeline = |textured: bool, cull_mode| {
+            let (vs, fs) = match textured {
+                true => ("vs_main", "fs_main"),
+                false => ("vs_untextured", "fs_untextured"),
+            };
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("Renderer::pipeline"),
                 layout: Some(&layout),
                 vertex: wgpu::VertexState {
                     module: &module,
-                    entry_point: Some("vs_main"),
+                    entry_point: Some(vs),
                     compilation_options: Default::default(),
                     buffers: &[Some(wgpu::VertexBufferLayout {
                         array_stride: size_of::<RenderVertex>() as u64,
@@ -163,7 +169,7 @@ impl Renderer {
                 },
                 fragment: Some(wgpu::FragmentState {
                     module: &module,
-                    entry_point: Some("fs_main"),
+                    entry_point: Some(fs),
                     compilation_options: Default::default(),
                     targets: &[Some(wgpu::ColorTargetState {
                         format,
@@ -178,8 +184,11 @@ impl Renderer {
         // No culling where a mesh is open (Song's lashes and mouth are single-sided): its back
         // faces can show. A closed mesh's back faces never do, and llvmpipe would still
         // rasterise and depth-test them.
-        let pipeline = make_pipeline(None);
-        let pipeline_culled = make_pipeline(Some(wgpu::Face::Back));
+        let culled = Some(wgpu::Face::Back);
+        let pipelines = [
+            [make_pipeline(true, None), make_pipeline(true, culled)],
+            [make_pipeline(false, None), make_pipeline(false, culled)],
+        ];
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("Renderer::sampler"),
             address_mode_u: wgpu::AddressMode::Repeat,
@@ -189,8 +198,7 @@ impl Renderer {
             ..Default::default()
         });
         Renderer {
-            pipeline,
-            pipeline_culled,
+            pipelines,
             frame_layout,
             material_layout,
             sampler,
@@ -212,6 +220,7 @@ impl Renderer {
         let mut draws = Vec::new();
         let mut centres = Vec::new();
         let mut closed = Vec::new();
+        let mut textured = Vec::new();
         let mut materials = Vec::new();
         let mut textures: Vec<wgpu::Texture> = Vec::new();
         let mut texture_of: HashMap<*const image::RgbaImage, usize> = HashMap::new();
@@ -241,7 +250,8 @@ impl Renderer {
                         textures.len() - 1
                     }
                 };
-                // Untextured: the white texel, so the shader need not branch (face.wgsl).
+                // Untextured: drawn by the untextured pipeline, which reads no texture; the
+                // white texel only fills the layout's binding.
                 let uniforms = MaterialUniforms {
                     base_color: mat.base_color,
                 };
@@ -311,6 +321,7 @@ impl Renderer {
                         draws.push((range, m));
                         centres.push(centre);
                         closed.push(mesh_closed);
+                        textured.push(mesh.materials[r.material as usize].texture.is_some());
                     }
                 }
             }
@@ -375,6 +386,7 @@ impl Renderer {
             order: std::sync::Mutex::new((0..draws.len()).collect()),
             draws,
             closed,
+            textured,
             centres,
         })
     }
@@ -480,11 +492,8 @@ impl Renderer {
         let order = draw.order.lock().map(|o| o.clone()).unwrap_or_default();
         for i in order {
             let (range, m) = &draw.draws[i];
-            pass.set_pipeline(if draw.closed[i] {
-                &self.pipeline_culled
-            } else {
-                &self.pipeline
-            });
+            let untextured = usize::from(!draw.textured[i]);
+            pass.set_pipeline(&self.pipelines[untextured][usize::from(draw.closed[i])]);
             pass.set_bind_group(1, &draw.materials[*m].0, &[]);
             pass.draw_indexed(range.clone(), 0, 0..1);
         }
