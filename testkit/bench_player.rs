@@ -279,7 +279,8 @@ fn measure_head(
         BACKGROUND,
         RENDER_BUDGET,
     )?;
-    let png_sink_fps = png_sink_fps(gpu, rig, again, options)?;
+    let in_flight_fps = sink_fps(gpu, rig, again, options, false)?;
+    let png_sink_fps = sink_fps(gpu, rig, again, options, true)?;
 
     // The CPU reference, one thread and all of them.
     let cpu = |f: &dyn Fn(&FapValues)| {
@@ -309,40 +310,62 @@ fn measure_head(
         cpu_deform_ms,
         cpu_deform_threads_ms,
         passes,
+        in_flight_fps,
         png_sink_fps,
     })
 }
 
-/// Frames per second of `render`'s own path, PNG sink included: the offscreen renderer's
-/// frames pushed into a [`PngSink`] writing a scratch folder (removed after), from the first
-/// push until every file is written; the first [`EXTRA_WARMUP`] rendered untimed.
-fn png_sink_fps(
+/// Frames per second of `render`'s own path: the offscreen renderer with frames in flight as
+/// the player loop keeps them (frame k + 1 submitted before frame k is taken), into a
+/// [`PngSink`] writing a scratch folder (removed after) when `pngs`, else into none; from the
+/// first frame until every file is written, the first [`EXTRA_WARMUP`] rendered untimed.
+fn sink_fps(
     gpu: &Gpu,
     rig: &Rig,
     values: &[FapValues],
     options: &BenchOptions,
+    pngs: bool,
 ) -> Result<f64, BenchError> {
-    use faplay::player::{FrameSink, OffscreenRenderer, PngSink, RenderSettings};
+    use faplay::player::{FrameRenderer, FrameSink, OffscreenRenderer, PngSink, RenderSettings};
     let settings = RenderSettings {
         width: options.size.0,
         height: options.size.1,
         camera: Camera::framing(&rig.head, Some(&rig.feature_points)),
         background: BACKGROUND,
     };
-    let renderer = OffscreenRenderer::new(gpu, &rig.head, &rig.fat, settings)?;
+    let mut renderer = OffscreenRenderer::new(gpu, &rig.head, &rig.fat, settings)?;
     let dir = std::env::temp_dir().join(format!("faplay-bench-png-{}", std::process::id()));
     let png = |e: faplay::player::SinkError| BenchError::Png(e.to_string());
-    let mut sink = Box::new(PngSink::create(&dir, PngSink::default_workers()).map_err(png)?);
+    let mut sink = match pngs {
+        true => Some(Box::new(
+            PngSink::create(&dir, PngSink::default_workers()).map_err(png)?,
+        )),
+        false => None,
+    };
     let (warm, timed) = values.split_at(EXTRA_WARMUP.min(values.len()));
+    let mut in_flight = renderer.in_flight();
     for v in warm {
-        renderer.render(v)?;
+        in_flight.submit(v)?;
+        in_flight.take()?;
     }
     let start = Instant::now();
+    let mut push = |k: usize, image: image::RgbaImage| match sink.as_mut() {
+        Some(sink) => sink.push(k, &std::sync::Arc::new(image)).map_err(png),
+        None => Ok(()),
+    };
     for (k, v) in timed.iter().enumerate() {
-        sink.push(k, &std::sync::Arc::new(renderer.render(v)?))
-            .map_err(png)?;
+        in_flight.submit(v)?;
+        if k >= 1 {
+            push(k - 1, in_flight.take()?)?;
+        }
     }
-    let finished = sink.finish(true).map_err(png);
+    if !timed.is_empty() {
+        push(timed.len() - 1, in_flight.take()?)?;
+    }
+    let finished = match sink {
+        Some(sink) => sink.finish(true).map_err(png),
+        None => Ok(()),
+    };
     let elapsed = start.elapsed().as_secs_f64();
     let _ = std::fs::remove_dir_all(&dir);
     finished?;

@@ -1,5 +1,6 @@
 //! The benchmark's results and their plain-text table.
 
+use faplay::gpu::FRAMES_IN_FLIGHT;
 use std::fmt;
 
 /// Frames per second the bundled head must reach (render + readback) to pass.
@@ -42,6 +43,8 @@ pub struct HeadResult {
     /// Each pass of a frame alone (split submissions, wall clock).
     pub passes: super::bench_passes::PassTimes,
     /// `render`'s path with its PNG sink: frames written per second into a scratch folder.
+    /// Render + readback with frames in flight (`render`'s own path), no sink.
+    pub in_flight_fps: f64,
     pub png_sink_fps: f64,
 }
 
@@ -81,11 +84,12 @@ pub struct BenchReport {
 }
 
 impl BenchReport {
-    /// The 60 fps target: the bundled head's render + readback at 512×512 reaches 60 frames/s.
-    /// `None` when this run was not at 512×512 (the target is not measured).
+    /// The 60 fps target: the bundled head's render + readback at 512×512, as `render` runs
+    /// it (frames in flight), reaches 60 frames/s. `None` when this run was not at 512×512
+    /// (the target is not measured).
     pub fn meets_target(&self) -> Option<bool> {
         let head = self.heads.first()?;
-        (self.size == (512, 512)).then(|| head.fps() >= TARGET_FPS)
+        (self.size == (512, 512)).then(|| head.in_flight_fps >= TARGET_FPS)
     }
 }
 
@@ -176,11 +180,19 @@ impl fmt::Display for BenchReport {
             row(&self.heads, "CPU/GPU deform (1 thread)", |h| {
                 format!("{:.2}×", h.cpu_gpu_ratio())
             }),
+            row(
+                &self.heads,
+                &format!("render + readback, {FRAMES_IN_FLIGHT} frames in flight, frames/s"),
+                |h| format!("{:.1}", h.in_flight_fps),
+            ),
+            row(&self.heads, "  … over one at a time", |h| {
+                format!("{:.2}×", h.in_flight_fps / h.fps())
+            }),
             row(&self.heads, "render with PNGs written, frames/s", |h| {
                 format!("{:.1}", h.png_sink_fps)
             }),
-            row(&self.heads, "  … over render + readback", |h| {
-                format!("{:.0} %", 100.0 * h.png_sink_fps / h.fps())
+            row(&self.heads, "  … over render + readback in flight", |h| {
+                format!("{:.0} %", 100.0 * h.png_sink_fps / h.in_flight_fps)
             }),
             ("per pass, each submitted alone, ms".into(), vec![]),
             row(&self.heads, "  frames timed", |h| {
@@ -227,11 +239,11 @@ impl fmt::Display for BenchReport {
             writeln!(f)?;
         }
         writeln!(f)?;
-        let first = self.heads.first().map_or(0.0, |h| h.fps());
+        let first = self.heads.first().map_or(0.0, |h| h.in_flight_fps);
         match self.meets_target() {
             Some(pass) => writeln!(
                 f,
-                "60 fps target (bundled head, render + readback at 512×512): {} ({first:.1} frames/s)",
+                "60 fps target (bundled head, render + readback at 512×512, frames in flight): {} ({first:.1} frames/s)",
                 if pass { "PASS" } else { "FAIL" }
             )?,
             None => writeln!(
@@ -276,6 +288,7 @@ mod tests {
             cpu_deform_ms: 1.0,
             cpu_deform_threads_ms: 0.6,
             passes: Default::default(),
+            in_flight_fps: 50.0,
             png_sink_fps: 40.0,
         }
     }
@@ -307,7 +320,10 @@ mod tests {
             assert!(text.contains(s), "{s:?} missing from\n{text}");
         }
         assert_eq!(r.meets_target(), Some(false));
+        // The target is `render`'s own path, frames in flight.
         r.heads[0].frame_ms = 16.0;
+        assert_eq!(r.meets_target(), Some(false));
+        r.heads[0].in_flight_fps = 61.0;
         assert_eq!(r.meets_target(), Some(true));
         r.size = (256, 256);
         assert_eq!(r.meets_target(), None);

@@ -626,3 +626,36 @@ fn ict_alpha_mapped_eye_layers_are_left_out_so_no_black_rim_rings_the_eyes() {
         "left out {hidden}, drawn {shown}"
     );
 }
+
+#[test]
+fn frames_in_flight_give_exactly_the_images_of_frames_rendered_one_at_a_time() {
+    // Frame k + 1 is submitted (its deformation uploaded, its draw recorded) before frame k
+    // is read back: a buffer overwritten too early would show the next face in this one.
+    let rig = rig();
+    let gpu = common::gpu();
+    let settings = faplay::player::RenderSettings {
+        width: 96,
+        height: 96,
+        camera: Camera::framing(&rig.head, Some(&rig.feature_points)),
+        background: [0.2, 0.2, 0.2],
+    };
+    let values: Vec<FapValues> = (0..7).map(|k| random_values(100 + k)).collect();
+    let mut renderer =
+        faplay::player::OffscreenRenderer::new(&gpu, &rig.head, &rig.fat, settings).unwrap();
+    let alone: Vec<image::RgbaImage> = values.iter().map(|v| renderer.render(v).unwrap()).collect();
+    assert!(alone.windows(2).all(|w| w[0] != w[1]), "every face differs");
+    use faplay::player::FrameRenderer;
+    let mut in_flight = renderer.in_flight();
+    assert_eq!(in_flight.in_flight(), faplay::gpu::FRAMES_IN_FLIGHT);
+    let mut taken = Vec::new();
+    for (k, v) in values.iter().enumerate() {
+        in_flight.submit(v).unwrap();
+        if k >= 1 {
+            taken.push(in_flight.take().unwrap());
+        }
+    }
+    taken.push(in_flight.take().unwrap());
+    for (k, (a, b)) in alone.iter().zip(&taken).enumerate() {
+        assert!(a == b, "frame {k}: in flight and alone differ");
+    }
+}

@@ -12,7 +12,7 @@ use faplay::fap;
 use faplay::gpu::Gpu;
 use faplay::player::{
     self, AudioTrack, AuthToken, FrameSink, FrameSource, LiveSource, OffscreenRenderer, Player,
-    PlayerError, PngSink, RenderSettings, Schedule, ServerOptions, SocketServer, VideoSink,
+    PngSink, RenderSettings, Schedule, ServerOptions, SocketServer, VideoSink,
 };
 use faplay::rig::{Rig, RigRequest};
 use std::net::SocketAddr;
@@ -166,7 +166,7 @@ pub fn run(args: RenderArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError>
     let config = configure(args)?;
     config.rig.warnings.iter().for_each(|w| warn(w));
     let gpu = Gpu::headless()?;
-    let renderer =
+    let mut renderer =
         OffscreenRenderer::new(&gpu, &config.rig.head, &config.rig.fat, config.settings)?;
     // Sinks are made only after the GPU and the head are ready, so nothing is created for a
     // run that cannot draw.
@@ -211,17 +211,12 @@ pub fn run(args: RenderArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError>
     player.idle = config.idle;
     let stop = interrupt_flag();
     let bar = ProgressBar::new("render");
-    let report = player::run_player(
-        &mut player,
-        &mut |values| renderer.render(values).map_err(PlayerError::render),
-        sinks,
-        &stop,
-        &|p| {
+    let report =
+        player::run_player_with(&mut player, &mut renderer.in_flight(), sinks, &stop, &|p| {
             if !live {
                 bar.update(p)
             }
-        },
-    );
+        });
     bar.finish();
     let report = report?;
     let to = destinations(&config.frames_dir, &config.video);

@@ -223,8 +223,17 @@ impl Gpu {
 
     /// Blocks until the queue is idle; then reports a fault the device had meanwhile.
     pub fn wait(&self) -> Result<(), GpuError> {
+        self.wait_for(None)
+    }
+
+    /// Blocks until `submission` is done (all of the queue's work when `None`); work
+    /// submitted after it may still run, which is what keeps frames in flight.
+    pub fn wait_for(&self, submission: Option<wgpu::SubmissionIndex>) -> Result<(), GpuError> {
         self.check()?;
-        let polled = self.device.poll(wgpu::PollType::wait_indefinitely());
+        let polled = self.device.poll(wgpu::PollType::Wait {
+            submission_index: submission,
+            timeout: None,
+        });
         self.check()?;
         polled
             .map(|_| ())

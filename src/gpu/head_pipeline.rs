@@ -162,6 +162,26 @@ impl HeadPipeline {
         camera: &Camera,
         background: [f32; 3],
     ) -> Result<image::RgbaImage, GpuError> {
+        let submitted = self.submit_image(gpu, target, 0, fat, values, camera, background);
+        target.read_image_after(gpu, 0, Some(submitted))
+    }
+
+    /// Submits one frame into `target`, copied into its readback buffer `slot`, without
+    /// waiting: `target.read_image_after(gpu, slot, Some(index))` takes the image. The queue
+    /// runs submissions in order, so the next frame may be submitted (into another slot)
+    /// before this one is read: on a CPU adapter its vertex work and binning then overlap
+    /// this frame's rasterisation.
+    #[allow(clippy::too_many_arguments)]
+    pub fn submit_image(
+        &self,
+        gpu: &Gpu,
+        target: &OffscreenTarget,
+        slot: usize,
+        fat: &Fat,
+        values: &FapValues,
+        camera: &Camera,
+        background: [f32; 3],
+    ) -> wgpu::SubmissionIndex {
         let mut encoder = gpu
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -177,8 +197,7 @@ impl HeadPipeline {
             target.views(),
             background,
         );
-        target.encode_copy(&mut encoder);
-        gpu.queue.submit([encoder.finish()]);
-        target.read_image(gpu)
+        target.encode_copy_to(&mut encoder, slot);
+        gpu.queue.submit([encoder.finish()])
     }
 }

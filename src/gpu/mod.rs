@@ -13,6 +13,6 @@ pub use context::{Gpu, GpuError};
 pub use deform_cpu::CpuDeformer;
 pub use deformer::{Deformer, DeformerOptions};
 pub use head_pipeline::{DeformOn, HeadPipeline};
-pub use offscreen::{OFFSCREEN_FORMAT, OffscreenTarget};
+pub use offscreen::{FRAMES_IN_FLIGHT, OFFSCREEN_FORMAT, OffscreenTarget};
 pub use readback::read_buffer;
 pub use renderer::{DEPTH_FORMAT, HeadDraw, Renderer, SAMPLE_COUNT};

@@ -1,7 +1,7 @@
-//! An offscreen render target (MSAA colour, resolve, depth) and its padded readback.
+//! An offscreen render target (MSAA colour, resolve, depth) and its padded readbacks.
 
 use super::context::{Gpu, GpuError};
-use super::readback::read_buffer;
+use super::readback::read_buffer_after;
 use super::renderer::{DEPTH_FORMAT, SAMPLE_COUNT};
 
 pub const OFFSCREEN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
@@ -14,9 +14,14 @@ pub struct OffscreenTarget {
     resolve: wgpu::Texture,
     resolve_view: wgpu::TextureView,
     depth: wgpu::TextureView,
-    readback: wgpu::Buffer,
+    /// One per frame in flight ([`FRAMES_IN_FLIGHT`]): frame k + 1 draws into the same
+    /// textures while frame k's bytes wait in their buffer to be mapped.
+    readback: Vec<wgpu::Buffer>,
     padded_row: u32,
 }
+
+/// Readback buffers per target: frames that may be submitted before the oldest is read.
+pub const FRAMES_IN_FLIGHT: usize = 2;
 
 impl OffscreenTarget {
     /// [`OffscreenTarget::new`] checked: the size against the device's limits, the
@@ -76,12 +81,16 @@ impl OffscreenTarget {
         // copy_texture_to_buffer needs rows padded to 256 bytes.
         let padded_row = (4 * width).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
             * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-        let readback = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("OffscreenTarget::readback"),
-            size: padded_row as u64 * height as u64,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let readback = (0..FRAMES_IN_FLIGHT)
+            .map(|_| {
+                gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("OffscreenTarget::readback"),
+                    size: padded_row as u64 * height as u64,
+                    usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                })
+            })
+            .collect();
         OffscreenTarget {
             width,
             height,
@@ -123,8 +132,14 @@ impl OffscreenTarget {
         }));
     }
 
-    /// Records the copy of the resolved image into the readback buffer.
+    /// Records the copy of the resolved image into the (first) readback buffer.
     pub fn encode_copy(&self, encoder: &mut wgpu::CommandEncoder) {
+        self.encode_copy_to(encoder, 0);
+    }
+
+    /// Records the copy of the resolved image into readback buffer `slot`
+    /// (0..[`FRAMES_IN_FLIGHT`]).
+    pub fn encode_copy_to(&self, encoder: &mut wgpu::CommandEncoder, slot: usize) {
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
                 texture: &self.resolve,
@@ -133,7 +148,7 @@ impl OffscreenTarget {
                 aspect: wgpu::TextureAspect::All,
             },
             wgpu::TexelCopyBufferInfo {
-                buffer: &self.readback,
+                buffer: &self.readback[slot],
                 layout: wgpu::TexelCopyBufferLayout {
                     offset: 0,
                     bytes_per_row: Some(self.padded_row),
@@ -150,7 +165,18 @@ impl OffscreenTarget {
 
     /// Waits for the GPU and returns the image (sRGB RGBA8), row padding removed.
     pub fn read_image(&self, gpu: &Gpu) -> Result<image::RgbaImage, GpuError> {
-        let data = read_buffer(gpu, &self.readback)?;
+        self.read_image_after(gpu, 0, None)
+    }
+
+    /// The image in readback buffer `slot`, once `submission` (the one that copied it
+    /// there) is done; frames submitted after it may still be drawing.
+    pub fn read_image_after(
+        &self,
+        gpu: &Gpu,
+        slot: usize,
+        submission: Option<wgpu::SubmissionIndex>,
+    ) -> Result<image::RgbaImage, GpuError> {
+        let data = read_buffer_after(gpu, &self.readback[slot], submission)?;
         let row = 4 * self.width as usize;
         let mut pixels = Vec::with_capacity(row * self.height as usize);
         for y in 0..self.height as usize {

@@ -36,8 +36,11 @@ pub use read_wav::{WavError, WavInfo, read_wav_info, read_wav_samples, wav_info_
 #[cfg(feature = "gpu")]
 pub use render_batch::{BatchJob, BatchReport, render_batch};
 #[cfg(feature = "gpu")]
-pub use render_offscreen::{OffscreenRenderer, RenderSettings, Sound, render_video};
-pub use run_player::{Due, Next, Player, PlayerError, PlayerReport, StopReason, run_player};
+pub use render_offscreen::{InFlight, OffscreenRenderer, RenderSettings, Sound, render_video};
+pub use run_player::{
+    Due, FrameRenderer, Next, Player, PlayerError, PlayerReport, StopReason, run_player,
+    run_player_with,
+};
 pub use send_stream::{SendReport, send_stream};
 pub use sink_png::{PngSink, existing_frames, frame_path, is_frame_name};
 pub use sink_video::{AudioTrack, VideoSink, ffmpeg_available};

@@ -6,7 +6,7 @@ use super::frame_schedule::Schedule;
 use super::frame_sink::FrameSink;
 use super::frame_source::FrameSource;
 use super::render_offscreen::{OffscreenRenderer, RenderSettings};
-use super::run_player::{Player, PlayerError, run_player};
+use super::run_player::{FrameRenderer, Player, PlayerError, run_player_with};
 use super::sink_png::PngSink;
 use crate::fap::Timeline;
 use crate::fat::Fat;
@@ -74,7 +74,7 @@ pub fn render_batch(
         }
     };
     let worker = || -> Result<(), PlayerError> {
-        let renderer =
+        let mut renderer =
             OffscreenRenderer::new(gpu, head, fat, settings).map_err(PlayerError::render)?;
         loop {
             check();
@@ -90,11 +90,11 @@ pub fn render_batch(
             let mut player =
                 Player::new(FrameSource::File(job.timeline), Schedule::Fixed(job.times));
             let last = std::cell::Cell::new(0u64);
-            let report = run_player(
+            let report = run_player_with(
                 &mut player,
-                &mut |v| {
-                    check();
-                    renderer.render(v).map_err(PlayerError::render)
+                &mut Checked {
+                    inner: renderer.in_flight(),
+                    check: &check,
                 },
                 sinks,
                 &halt,
@@ -142,4 +142,25 @@ pub fn render_batch(
         frames: frames.into_inner().unwrap_or_else(|e| e.into_inner()),
         seconds: start.elapsed().as_secs_f64(),
     })
+}
+
+/// A renderer that first runs `check` (which raises the batch's halt flag) at every frame.
+struct Checked<'c, R> {
+    inner: R,
+    check: &'c dyn Fn(),
+}
+
+impl<R: FrameRenderer> FrameRenderer for Checked<'_, R> {
+    fn in_flight(&self) -> usize {
+        self.inner.in_flight()
+    }
+
+    fn submit(&mut self, values: &crate::fat::FapValues) -> Result<(), PlayerError> {
+        (self.check)();
+        self.inner.submit(values)
+    }
+
+    fn take(&mut self) -> Result<image::RgbaImage, PlayerError> {
+        self.inner.take()
+    }
 }

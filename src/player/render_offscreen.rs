@@ -3,12 +3,13 @@
 use super::frame_schedule::{Schedule, follow_sound, frame_schedule};
 use super::frame_sink::FrameSink;
 use super::frame_source::FrameSource;
-use super::run_player::{Player, PlayerError, run_player};
+use super::run_player::{FrameRenderer, Player, PlayerError, run_player_with};
 use super::sink_video::{AudioTrack, VideoSink};
 use crate::fap::Timeline;
 use crate::fat::{FapValues, Fat};
-use crate::gpu::{Camera, Gpu, GpuError, HeadPipeline, OffscreenTarget};
+use crate::gpu::{Camera, FRAMES_IN_FLIGHT, Gpu, GpuError, HeadPipeline, OffscreenTarget};
 use crate::head::Head;
+use std::collections::VecDeque;
 
 /// What an image looks like, whatever the sink.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -58,6 +59,64 @@ impl<'a> OffscreenRenderer<'a> {
             self.settings.background,
         )
     }
+
+    /// This renderer keeping [`FRAMES_IN_FLIGHT`] frames in flight, for the player loop
+    /// ([`run_player_with`]): frame k + 1 is submitted before frame k is read back. On a
+    /// CPU adapter its deformation, vertex work and binning (one core) then overlap frame k's
+    /// rasterisation (all cores), and on a GPU the readback overlaps the next draw.
+    pub fn in_flight(&mut self) -> InFlight<'_, 'a> {
+        InFlight {
+            renderer: self,
+            submitted: VecDeque::new(),
+            next_slot: 0,
+        }
+    }
+}
+
+/// An [`OffscreenRenderer`] with frames in flight (see [`OffscreenRenderer::in_flight`]).
+pub struct InFlight<'r, 'a> {
+    renderer: &'r mut OffscreenRenderer<'a>,
+    /// Readback slot and submission of each frame not yet taken, oldest first.
+    submitted: VecDeque<(usize, wgpu::SubmissionIndex)>,
+    next_slot: usize,
+}
+
+impl FrameRenderer for InFlight<'_, '_> {
+    fn in_flight(&self) -> usize {
+        FRAMES_IN_FLIGHT
+    }
+
+    fn submit(&mut self, values: &FapValues) -> Result<(), PlayerError> {
+        if self.submitted.len() >= FRAMES_IN_FLIGHT {
+            return Err(PlayerError::render(GpuError::Readback(format!(
+                "more than {FRAMES_IN_FLIGHT} frames submitted before one was taken"
+            ))));
+        }
+        let r = &self.renderer;
+        let slot = self.next_slot;
+        self.next_slot = (slot + 1) % FRAMES_IN_FLIGHT;
+        let submitted = r.pipeline.submit_image(
+            r.gpu,
+            &r.target,
+            slot,
+            r.fat,
+            values,
+            &r.settings.camera,
+            r.settings.background,
+        );
+        self.submitted.push_back((slot, submitted));
+        Ok(())
+    }
+
+    fn take(&mut self) -> Result<image::RgbaImage, PlayerError> {
+        let (slot, submitted) = self.submitted.pop_front().ok_or_else(|| {
+            PlayerError::render(GpuError::Readback("no frame was submitted".into()))
+        })?;
+        let r = &self.renderer;
+        r.target
+            .read_image_after(r.gpu, slot, Some(submitted))
+            .map_err(PlayerError::render)
+    }
 }
 
 /// A sound to lay beside a video: its file, its start after the first frame (seconds,
@@ -91,7 +150,8 @@ pub fn render_video(
     };
     let audio = sound.map(|s| AudioTrack::beside(&s.path, s.offset, times.len(), fps));
     let audio = audio.as_ref();
-    let renderer = OffscreenRenderer::new(gpu, head, fat, settings).map_err(PlayerError::render)?;
+    let mut renderer =
+        OffscreenRenderer::new(gpu, head, fat, settings).map_err(PlayerError::render)?;
     let sinks: Vec<Box<dyn FrameSink>> = vec![Box::new(VideoSink::start_with_audio(
         video,
         settings.width,
@@ -100,9 +160,9 @@ pub fn render_video(
         audio,
     )?)];
     let mut player = Player::new(FrameSource::File(timeline), Schedule::Fixed(times));
-    let report = run_player(
+    let report = run_player_with(
         &mut player,
-        &mut |v| renderer.render(v).map_err(PlayerError::render),
+        &mut renderer.in_flight(),
         sinks,
         &std::sync::atomic::AtomicBool::new(false),
         progress,

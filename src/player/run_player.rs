@@ -278,6 +278,36 @@ impl PlayerError {
     }
 }
 
+/// Turns FAP values into images, possibly with frames in flight: `submit` starts a frame,
+/// `take` waits for the oldest one started and returns its image.
+pub trait FrameRenderer {
+    /// How many frames may be submitted before the oldest is taken (1: one at a time).
+    fn in_flight(&self) -> usize {
+        1
+    }
+    /// Starts the frame of `values` (each FAP in its FAPU).
+    fn submit(&mut self, values: &FapValues) -> Result<(), PlayerError>;
+    /// The oldest submitted frame's image.
+    fn take(&mut self) -> Result<RgbaImage, PlayerError>;
+}
+
+/// A render function as a [`FrameRenderer`] with one frame in flight.
+struct OneAtATime<'f> {
+    render: &'f mut dyn FnMut(&FapValues) -> Result<RgbaImage, PlayerError>,
+    done: Option<RgbaImage>,
+}
+
+impl FrameRenderer for OneAtATime<'_> {
+    fn submit(&mut self, values: &FapValues) -> Result<(), PlayerError> {
+        self.done = Some((self.render)(values)?);
+        Ok(())
+    }
+
+    fn take(&mut self) -> Result<RgbaImage, PlayerError> {
+        Ok(self.done.take().expect("take follows submit"))
+    }
+}
+
 /// Runs `player` to its end: every due frame is rendered once by `render` and pushed into
 /// every sink. Sinks are finished whatever happens (frames already written are kept; a
 /// video is completed only when the run is). Reports progress as frames done.
@@ -288,30 +318,67 @@ pub fn run_player(
     stop: &AtomicBool,
     progress: &dyn Fn(Progress),
 ) -> Result<PlayerReport, PlayerError> {
+    let mut renderer = OneAtATime { render, done: None };
+    run_player_with(player, &mut renderer, sinks, stop, progress)
+}
+
+/// [`run_player`] with a renderer that may keep frames in flight. Only a fixed schedule
+/// (offline rendering) keeps more than one: there every frame is known ahead, while live
+/// input and the wall clock want each image as soon as its values are.
+pub fn run_player_with(
+    player: &mut Player,
+    renderer: &mut dyn FrameRenderer,
+    sinks: Vec<Box<dyn FrameSink>>,
+    stop: &AtomicBool,
+    progress: &dyn Fn(Progress),
+) -> Result<PlayerReport, PlayerError> {
     let mut sinks = sinks;
     let total = player.planned().unwrap_or(0) as u64;
+    let depth = match player.schedule() {
+        Schedule::Fixed(_) => renderer.in_flight().max(1),
+        _ => 1,
+    };
     let mut latencies = Vec::new();
+    let mut pending: std::collections::VecDeque<Due> = std::collections::VecDeque::new();
     // NOTE: 20 ms bounds how late a stop flag or an idle timeout is noticed.
     let poll = Duration::from_millis(20);
     let result = (|| -> Result<StopReason, PlayerError> {
+        let mut emit = |due: Due, renderer: &mut dyn FrameRenderer| {
+            let image = Arc::new(renderer.take()?);
+            for sink in sinks.iter_mut() {
+                sink.push(due.index, &image)?;
+            }
+            if let Some(arrived) = due.arrived {
+                latencies.push(arrived.elapsed());
+            }
+            progress(Progress {
+                task: "render",
+                stage: "frames",
+                done: due.index as u64 + 1,
+                total,
+            });
+            Ok::<(), PlayerError>(())
+        };
         loop {
             match player.next(Instant::now(), poll, stop) {
-                Next::Done(reason) => return Ok(reason),
-                Next::Wait => {}
+                Next::Done(reason) => {
+                    while let Some(due) = pending.pop_front() {
+                        emit(due, renderer)?;
+                    }
+                    return Ok(reason);
+                }
+                Next::Wait => {
+                    while let Some(due) = pending.pop_front() {
+                        emit(due, renderer)?;
+                    }
+                }
                 Next::Frame(due) => {
-                    let image = Arc::new(render(&due.values)?);
-                    for sink in sinks.iter_mut() {
-                        sink.push(due.index, &image)?;
+                    renderer.submit(&due.values)?;
+                    pending.push_back(due);
+                    while pending.len() >= depth {
+                        let due = pending.pop_front().expect("not empty");
+                        emit(due, renderer)?;
                     }
-                    if let Some(arrived) = due.arrived {
-                        latencies.push(arrived.elapsed());
-                    }
-                    progress(Progress {
-                        task: "render",
-                        stage: "frames",
-                        done: due.index as u64 + 1,
-                        total,
-                    });
                 }
             }
         }
@@ -414,6 +481,79 @@ mod tests {
             .collect();
         assert_eq!(frames, expected);
         assert_eq!(*sink.finished.lock().unwrap(), Some(true));
+    }
+
+    /// A renderer with two frames in flight that paints like `paint` and logs its calls.
+    struct TwoInFlight {
+        queue: std::collections::VecDeque<RgbaImage>,
+        log: Vec<char>,
+        most: usize,
+    }
+
+    impl FrameRenderer for TwoInFlight {
+        fn in_flight(&self) -> usize {
+            2
+        }
+        fn submit(&mut self, values: &FapValues) -> Result<(), PlayerError> {
+            self.queue.push_back(paint(values)?);
+            self.most = self.most.max(self.queue.len());
+            self.log.push('s');
+            Ok(())
+        }
+        fn take(&mut self) -> Result<RgbaImage, PlayerError> {
+            self.log.push('t');
+            Ok(self.queue.pop_front().unwrap())
+        }
+    }
+
+    #[test]
+    fn frames_in_flight_reach_the_sinks_in_order_each_once_and_none_is_left_behind() {
+        let timeline = Timeline::new(&jaw_stream(), MaskedPolicy::Hold, false, None);
+        let times = super::super::frame_schedule(&timeline, Some(20.0), 0, None);
+        let mut player = Player::new(FrameSource::File(timeline), Schedule::Fixed(times));
+        let sink = Recorder::default();
+        let mut renderer = TwoInFlight {
+            queue: Default::default(),
+            log: Vec::new(),
+            most: 0,
+        };
+        let report = run_player_with(
+            &mut player,
+            &mut renderer,
+            vec![Box::new(sink.clone())],
+            &AtomicBool::new(false),
+            &crate::progress::no_progress,
+        )
+        .unwrap();
+        assert_eq!(report.frames, 5);
+        let frames = sink.frames.lock().unwrap().clone();
+        assert_eq!(frames, [(0, 0), (1, 5), (2, 10), (3, 15), (4, 20)]);
+        // The second frame is submitted before the first is taken; the last two are taken
+        // at the end of the stream.
+        assert_eq!(renderer.log.iter().collect::<String>(), "sststststt");
+        assert_eq!(renderer.most, 2);
+        assert_eq!(*sink.finished.lock().unwrap(), Some(true));
+    }
+
+    #[test]
+    fn live_input_keeps_one_frame_in_flight_whatever_the_renderer_allows() {
+        let mut player = Player::new(FrameSource::Neutral, Schedule::Wall { fps: 1000.0 });
+        player.max_frames = Some(3);
+        let mut renderer = TwoInFlight {
+            queue: Default::default(),
+            log: Vec::new(),
+            most: 0,
+        };
+        run_player_with(
+            &mut player,
+            &mut renderer,
+            vec![Box::new(Recorder::default())],
+            &AtomicBool::new(false),
+            &crate::progress::no_progress,
+        )
+        .unwrap();
+        assert_eq!(renderer.log.iter().collect::<String>(), "ststst");
+        assert_eq!(renderer.most, 1);
     }
 
     #[test]
