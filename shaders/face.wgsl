@@ -1,8 +1,10 @@
-// Face shading: vertices pulled from the deformer's posed positions and normals, a key + fill
+// Face shading: vertices from the deformer's posed positions and normals (pulled from storage
+// for textured meshes, vertex attributes for untextured ones), a key + fill
 // light rig with a soft specular, base colour × texture (or base colour alone, for untextured
 // materials). Output is linear; the sRGB target encodes it.
 //
-// Keep in sync with src/gpu/renderer.rs (`FrameUniforms`, `MaterialUniforms`, `RenderVertex`).
+// Keep in sync with src/gpu/renderer.rs (`FrameUniforms`, `MaterialUniforms`, `RenderVertex`,
+// and the untextured pipelines' two Float32x4 vertex buffers: the deformer's rows).
 
 struct FrameUniforms {
     clip_from_head: mat4x4<f32>,
@@ -44,8 +46,10 @@ fn vs_main(@location(0) row: u32, @location(1) uv: vec2<f32>) -> VertexOut {
     return out;
 }
 
-// An untextured material's corners carry no UV: one varying fewer for llvmpipe's triangle
-// setup, which on a CPU adapter is a large part of a dense head's draw (issue 14).
+// An untextured material's corners carry no UV, so they are the deformer's rows themselves:
+// positions and normals come in as vertex attributes, which llvmpipe fetches vectorised
+// (storage-buffer loads cost the cloned ICT head's draw ~7 %), and one varying fewer goes
+// through its triangle setup, a large part of a dense head's draw on a CPU (issue 14).
 struct VertexOutUntextured {
     @builtin(position) clip: vec4<f32>,
     @location(0) position: vec3<f32>,
@@ -53,12 +57,11 @@ struct VertexOutUntextured {
 };
 
 @vertex
-fn vs_untextured(@location(0) row: u32) -> VertexOutUntextured {
+fn vs_untextured(@location(0) p: vec4<f32>, @location(1) n: vec4<f32>) -> VertexOutUntextured {
     var out: VertexOutUntextured;
-    let p = positions[row];
     out.clip = frame.clip_from_head * vec4<f32>(p.xyz, 1.0);
     out.position = p.xyz;
-    out.normal = normals[row].xyz;
+    out.normal = n.xyz;
     return out;
 }
 

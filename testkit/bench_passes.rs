@@ -25,6 +25,9 @@ pub struct PassTimes {
     pub deform_cpu_ms: f64,
     /// Clear, vertex and fragment work into the MSAA target (samples stored).
     pub draw_ms: f64,
+    /// The same draw into a [`TINY`]² target: every vertex shaded and every triangle set up
+    /// and binned, next to no pixel shaded; the rest of `draw_ms` is per-pixel work.
+    pub draw_tiny_ms: f64,
     /// The MSAA resolve alone.
     pub resolve_ms: f64,
     /// The resolved image into the readback buffer.
@@ -38,6 +41,9 @@ pub struct PassTimes {
     /// The same with deformation on the CPU.
     pub frame_cpu_deform_ms: f64,
 }
+
+/// The side of the target that isolates per-vertex and per-triangle work.
+pub const TINY: u32 = 16;
 
 /// Times each pass of `rig` at `size` over `values` (the first `warmup` untimed),
 /// stopping early past `budget` once one frame is timed.
@@ -56,8 +62,10 @@ pub fn measure_passes(
     let (on_gpu, on_cpu) = (make(DeformOn::Gpu)?, make(DeformOn::Cpu)?);
     let cpu = CpuDeformer::new(head, FatCsr::build(head, fat));
     let target = OffscreenTarget::try_new(gpu, size.0, size.1)?;
+    let tiny = OffscreenTarget::try_new(gpu, TINY, TINY)?;
     let camera = Camera::framing(head, Some(&rig.feature_points));
     let (color, _, depth) = target.views();
+    let (tiny_color, _, tiny_depth) = tiny.views();
     let encoder = || gpu.device.create_command_encoder(&Default::default());
     // Submits what `record` encodes and waits; returns the milliseconds.
     let timed = |record: &dyn Fn(&mut wgpu::CommandEncoder)| -> Result<f64, BenchError> {
@@ -68,7 +76,7 @@ pub fn measure_passes(
         gpu.wait()?;
         Ok(start.elapsed().as_secs_f64() * 1e3)
     };
-    let mut sums = [0f64; 10];
+    let mut sums = [0f64; 11];
     let mut frames = 0;
     let began = Instant::now();
     for (k, v) in values.iter().enumerate() {
@@ -91,6 +99,17 @@ pub fn measure_passes(
                 on_gpu
                     .renderer
                     .encode_draw(e, &on_gpu.draw, color, None, depth, background);
+            })?,
+            timed(&|e| {
+                // The camera as set for the full-size draw: the same triangles face it.
+                on_gpu.renderer.encode_draw(
+                    e,
+                    &on_gpu.draw,
+                    tiny_color,
+                    None,
+                    tiny_depth,
+                    background,
+                );
             })?,
             timed(&|e| target.encode_resolve(e))?,
             timed(&|e| target.encode_copy(e))?,
@@ -123,11 +142,12 @@ pub fn measure_passes(
         normals_gpu_ms: m[1],
         deform_cpu_ms: m[2],
         draw_ms: m[3],
-        resolve_ms: m[4],
-        copy_ms: m[5],
-        map_ms: m[6],
-        wait_ms: m[7],
-        frame_gpu_deform_ms: m[8],
-        frame_cpu_deform_ms: m[9],
+        draw_tiny_ms: m[4],
+        resolve_ms: m[5],
+        copy_ms: m[6],
+        map_ms: m[7],
+        wait_ms: m[8],
+        frame_gpu_deform_ms: m[9],
+        frame_cpu_deform_ms: m[10],
     })
 }

@@ -8,6 +8,7 @@ mod bench_clone;
 #[cfg(feature = "auto-points")]
 mod bench_fp;
 mod bench_passes;
+mod bench_peer;
 mod bench_player;
 mod bench_reclone;
 mod bench_soak;
@@ -34,6 +35,7 @@ pub use bench_fp::{
     group_of, run_fp_bench, run_fp_case, stylise,
 };
 pub use bench_passes::{PassTimes, measure_passes};
+pub use bench_peer::{PeerComparison, PeerResult, run_peer};
 pub use bench_player::{
     BenchError, BenchOptions, MIN_RENDER_FRAMES, RENDER_BUDGET, WARMUP_FRAMES, run_bench,
 };

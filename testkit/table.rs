@@ -210,6 +210,14 @@ impl fmt::Display for BenchReport {
             row(&self.heads, "  draw: vertex + fragment (MSAA)", |h| {
                 ms(h.passes.draw_ms)
             }),
+            row(
+                &self.heads,
+                &format!(
+                    "    of it per vertex and triangle (the draw at {0}×{0})",
+                    super::bench_passes::TINY
+                ),
+                |h| ms(h.passes.draw_tiny_ms),
+            ),
             row(&self.heads, "  MSAA resolve", |h| ms(h.passes.resolve_ms)),
             row(&self.heads, "  copy to readback buffer", |h| {
                 ms(h.passes.copy_ms)

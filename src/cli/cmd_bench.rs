@@ -55,6 +55,10 @@ pub enum Suite {
         /// Frames to time per head.
         #[arg(long, value_name = "N", value_parser = parse_value::count)]
         frames: Option<usize>,
+        /// The three.js peer's folder (its run.sh): run it right after faplay's table, on
+        /// llvmpipe, and print faplay's ICT rate over the peer's (issue 14's goals).
+        #[arg(long, value_name = "DIR")]
+        peer: Option<std::path::PathBuf>,
     },
     /// Cloning against ground truth (every interpolator × distance) and time per stage.
     Clone {
@@ -117,7 +121,11 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
         }
     };
     match suite {
-        Suite::Player { quick, frames } => {
+        Suite::Player {
+            quick,
+            frames,
+            peer,
+        } => {
             let mut options = if quick {
                 BenchOptions::quick()
             } else {
@@ -127,7 +135,13 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
                 options.frames = n;
             }
             let gpu = faplay::gpu::Gpu::headless()?;
-            println!("{}", testkit::run_bench(&gpu, &options)?);
+            let report = testkit::run_bench(&gpu, &options)?;
+            println!("{report}");
+            if let Some(dir) = peer {
+                let peer = testkit::run_peer(&dir)?;
+                let report = &report;
+                println!("{}", testkit::PeerComparison { report, peer });
+            }
             let live = testkit::bench_socket(&gpu, options.frames.max(20), options.size)?;
             println!("{live}");
             socket_load(&LoadOptions {

@@ -33,8 +33,9 @@ struct MaterialUniforms {
     base_color: [f32; 4],
 }
 
-/// One corner of the drawn mesh: which deformed row it shows and its UV. Rows repeat where
-/// UV seams split a vertex; the file's vertex order is never touched.
+/// One corner of a textured mesh: which deformed row it shows and its UV. Rows repeat where
+/// UV seams split a vertex; the file's vertex order is never touched. (Untextured meshes
+/// draw the rows themselves, `HeadDraw::row_indices`.)
 /// Keep in sync with `shaders/face.wgsl` (`vs_main` inputs).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
@@ -58,6 +59,11 @@ pub struct Renderer {
 pub struct HeadDraw {
     vertices: wgpu::Buffer,
     indices: wgpu::Buffer,
+    /// The same triangles as `indices`, in the same order, as the deformer's rows: untextured
+    /// draws take positions and normals straight from its buffers as vertex attributes.
+    row_indices: wgpu::Buffer,
+    positions: wgpu::Buffer,
+    normals: wgpu::Buffer,
     frame_uniforms: wgpu::Buffer,
     frame_bind_group: wgpu::BindGroup,
     materials: Vec<(wgpu::BindGroup, wgpu::Buffer)>,
@@ -134,10 +140,31 @@ impl Renderer {
             immediate_size: 0,
         });
         let attributes = wgpu::vertex_attr_array![0 => Uint32, 1 => Float32x2];
+        let corner = [Some(wgpu::VertexBufferLayout {
+            array_stride: size_of::<RenderVertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &attributes,
+        })];
+        // Keep in sync with `shaders/face.wgsl` (`vs_untextured` inputs): the deformer's
+        // positions (w = 1) and normals (w = 0), one vec4 per row.
+        let position = wgpu::vertex_attr_array![0 => Float32x4];
+        let normal = wgpu::vertex_attr_array![1 => Float32x4];
+        let rows = [
+            Some(wgpu::VertexBufferLayout {
+                array_stride: 16,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &position,
+            }),
+            Some(wgpu::VertexBufferLayout {
+                array_stride: 16,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &normal,
+            }),
+        ];
         let make_pipeline = |textured: bool, cull_mode| {
-            let (vs, fs) = match textured {
-                true => ("vs_main", "fs_main"),
-                false => ("vs_untextured", "fs_untextured"),
+            let (vs, fs, buffers): (_, _, &[Option<wgpu::VertexBufferLayout>]) = match textured {
+                true => ("vs_main", "fs_main", &corner),
+                false => ("vs_untextured", "fs_untextured", &rows),
             };
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("Renderer::pipeline"),
@@ -146,11 +173,7 @@ impl Renderer {
                     module: &module,
                     entry_point: Some(vs),
                     compilation_options: Default::default(),
-                    buffers: &[Some(wgpu::VertexBufferLayout {
-                        array_stride: size_of::<RenderVertex>() as u64,
-                        step_mode: wgpu::VertexStepMode::Vertex,
-                        attributes: &attributes,
-                    })],
+                    buffers,
                 },
                 primitive: wgpu::PrimitiveState {
                     cull_mode,
@@ -217,6 +240,7 @@ impl Renderer {
         let device = &gpu.device;
         let mut vertices: Vec<RenderVertex> = Vec::new();
         let mut indices: Vec<u32> = Vec::new();
+        let mut row_indices: Vec<u32> = Vec::new();
         let mut draws = Vec::new();
         let mut centres = Vec::new();
         let mut closed = Vec::new();
@@ -302,6 +326,7 @@ impl Renderer {
                         vertices.len() as u32 - 1
                     });
                     indices.push(id);
+                    row_indices.push(row_base + tri[k]);
                 }
             }
             let p = mesh.head_positions();
@@ -352,6 +377,12 @@ impl Renderer {
             contents: bytemuck::cast_slice(&indices),
             usage: wgpu::BufferUsages::INDEX,
         });
+        row_indices.resize(indices.len(), 0);
+        let row_indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("HeadDraw::row_indices"),
+            contents: bytemuck::cast_slice(&row_indices),
+            usage: wgpu::BufferUsages::INDEX,
+        });
         let frame_uniforms = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("HeadDraw::frame_uniforms"),
             size: size_of::<FrameUniforms>() as u64,
@@ -379,6 +410,9 @@ impl Renderer {
         Ok(HeadDraw {
             vertices: vertices_buf,
             indices: indices_buf,
+            row_indices,
+            positions: deformer.positions().clone(),
+            normals: deformer.normals().clone(),
             frame_uniforms,
             frame_bind_group,
             materials,
@@ -487,12 +521,24 @@ impl Renderer {
             multiview_mask: None,
         });
         pass.set_bind_group(0, &draw.frame_bind_group, &[]);
-        pass.set_vertex_buffer(0, draw.vertices.slice(..));
-        pass.set_index_buffer(draw.indices.slice(..), wgpu::IndexFormat::Uint32);
         let order = draw.order.lock().map(|o| o.clone()).unwrap_or_default();
+        // Buffers are bound again only where a draw's kind differs from the last one's.
+        let mut bound: Option<bool> = None;
         for i in order {
             let (range, m) = &draw.draws[i];
-            let untextured = usize::from(!draw.textured[i]);
+            let textured = draw.textured[i];
+            if bound != Some(textured) {
+                if textured {
+                    pass.set_vertex_buffer(0, draw.vertices.slice(..));
+                    pass.set_index_buffer(draw.indices.slice(..), wgpu::IndexFormat::Uint32);
+                } else {
+                    pass.set_vertex_buffer(0, draw.positions.slice(..));
+                    pass.set_vertex_buffer(1, draw.normals.slice(..));
+                    pass.set_index_buffer(draw.row_indices.slice(..), wgpu::IndexFormat::Uint32);
+                }
+                bound = Some(textured);
+            }
+            let untextured = usize::from(!textured);
             pass.set_pipeline(&self.pipelines[untextured][usize::from(draw.closed[i])]);
             pass.set_bind_group(1, &draw.materials[*m].0, &[]);
             pass.draw_indexed(range.clone(), 0, 0..1);
