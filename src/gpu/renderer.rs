@@ -34,8 +34,8 @@ struct MaterialUniforms {
 }
 
 /// One corner of a textured mesh: which deformed row it shows and its UV. Rows repeat where
-/// UV seams split a vertex; the file's vertex order is never touched. (Untextured meshes
-/// draw the rows themselves, `HeadDraw::row_indices`.)
+/// UV seams split a vertex; the file's vertex order is never touched. (Untextured triangles
+/// index the deformer's rows themselves, see `HeadDraw::indices`.)
 /// Keep in sync with `shaders/face.wgsl` (`vs_main` inputs).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
@@ -57,11 +57,11 @@ pub struct Renderer {
 
 /// A head's GPU draw data: render vertices, indices, materials, frame uniforms.
 pub struct HeadDraw {
+    /// Corners of textured triangles.
     vertices: wgpu::Buffer,
+    /// Per triangle corner: a `vertices` index for textured triangles, a deformer row for
+    /// untextured ones, whose draws take `positions` and `normals` as vertex attributes.
     indices: wgpu::Buffer,
-    /// The same triangles as `indices`, in the same order, as the deformer's rows: untextured
-    /// draws take positions and normals straight from its buffers as vertex attributes.
-    row_indices: wgpu::Buffer,
     positions: wgpu::Buffer,
     normals: wgpu::Buffer,
     frame_uniforms: wgpu::Buffer,
@@ -240,7 +240,6 @@ impl Renderer {
         let device = &gpu.device;
         let mut vertices: Vec<RenderVertex> = Vec::new();
         let mut indices: Vec<u32> = Vec::new();
-        let mut row_indices: Vec<u32> = Vec::new();
         let mut draws = Vec::new();
         let mut centres = Vec::new();
         let mut closed = Vec::new();
@@ -306,8 +305,28 @@ impl Renderer {
                 materials.push((bind_group, buffer));
                 mesh_material_index.push(materials.len() - 1);
             }
+            let is_textured = |m: u32| {
+                let m = mesh.materials.get(m as usize);
+                m.is_some_and(|m| m.texture.is_some())
+            };
+            // Which triangles a textured material draws: only their corners carry a UV.
+            let mut textured_triangle = vec![false; mesh.triangles.len()];
+            for r in mesh
+                .material_ranges
+                .iter()
+                .filter(|r| is_textured(r.material))
+            {
+                if let Some(t) = textured_triangle.get_mut(r.start as usize..r.end as usize) {
+                    t.fill(true);
+                }
+            }
             let first_index = indices.len() as u32;
             for (t, tri) in mesh.triangles.iter().enumerate() {
+                if !textured_triangle[t] {
+                    // Untextured: the deformer's rows themselves (`vs_untextured`).
+                    indices.extend(tri.map(|v| row_base + v));
+                    continue;
+                }
                 for k in 0..3 {
                     let uv_index = if with_uv {
                         mesh.triangle_uvs[t][k]
@@ -326,7 +345,6 @@ impl Renderer {
                         vertices.len() as u32 - 1
                     });
                     indices.push(id);
-                    row_indices.push(row_base + tri[k]);
                 }
             }
             let p = mesh.head_positions();
@@ -346,7 +364,7 @@ impl Renderer {
                         draws.push((range, m));
                         centres.push(centre);
                         closed.push(mesh_closed);
-                        textured.push(mesh.materials[r.material as usize].texture.is_some());
+                        textured.push(is_textured(r.material));
                     }
                 }
             }
@@ -377,12 +395,6 @@ impl Renderer {
             contents: bytemuck::cast_slice(&indices),
             usage: wgpu::BufferUsages::INDEX,
         });
-        row_indices.resize(indices.len(), 0);
-        let row_indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("HeadDraw::row_indices"),
-            contents: bytemuck::cast_slice(&row_indices),
-            usage: wgpu::BufferUsages::INDEX,
-        });
         let frame_uniforms = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("HeadDraw::frame_uniforms"),
             size: size_of::<FrameUniforms>() as u64,
@@ -410,7 +422,6 @@ impl Renderer {
         Ok(HeadDraw {
             vertices: vertices_buf,
             indices: indices_buf,
-            row_indices,
             positions: deformer.positions().clone(),
             normals: deformer.normals().clone(),
             frame_uniforms,
@@ -521,8 +532,9 @@ impl Renderer {
             multiview_mask: None,
         });
         pass.set_bind_group(0, &draw.frame_bind_group, &[]);
+        pass.set_index_buffer(draw.indices.slice(..), wgpu::IndexFormat::Uint32);
         let order = draw.order.lock().map(|o| o.clone()).unwrap_or_default();
-        // Buffers are bound again only where a draw's kind differs from the last one's.
+        // Vertex buffers are bound again only where a draw's kind differs from the last one's.
         let mut bound: Option<bool> = None;
         for i in order {
             let (range, m) = &draw.draws[i];
@@ -530,11 +542,9 @@ impl Renderer {
             if bound != Some(textured) {
                 if textured {
                     pass.set_vertex_buffer(0, draw.vertices.slice(..));
-                    pass.set_index_buffer(draw.indices.slice(..), wgpu::IndexFormat::Uint32);
                 } else {
                     pass.set_vertex_buffer(0, draw.positions.slice(..));
                     pass.set_vertex_buffer(1, draw.normals.slice(..));
-                    pass.set_index_buffer(draw.row_indices.slice(..), wgpu::IndexFormat::Uint32);
                 }
                 bound = Some(textured);
             }
