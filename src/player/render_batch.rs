@@ -6,7 +6,7 @@ use super::frame_schedule::Schedule;
 use super::frame_sink::FrameSink;
 use super::frame_source::FrameSource;
 use super::render_offscreen::{OffscreenRenderer, RenderSettings};
-use super::run_player::{FrameRenderer, Player, PlayerError, run_player_with};
+use super::run_player::{Player, PlayerError, run_player_with};
 use super::sink_png::PngSink;
 use crate::fap::Timeline;
 use crate::fat::Fat;
@@ -92,13 +92,13 @@ pub fn render_batch(
             let last = std::cell::Cell::new(0u64);
             let report = run_player_with(
                 &mut player,
-                &mut Checked {
-                    inner: renderer.in_flight(),
-                    check: &check,
-                },
+                &mut renderer.in_flight(),
                 sinks,
                 &halt,
+                // After each frame: a failed worker or a stop raises `halt`, which the loop
+                // sees before its next frame.
                 &|p| {
+                    check();
                     let step = p.done.saturating_sub(last.get());
                     last.set(p.done);
                     let all = done.fetch_add(step, Ordering::Relaxed) + step;
@@ -142,25 +142,4 @@ pub fn render_batch(
         frames: frames.into_inner().unwrap_or_else(|e| e.into_inner()),
         seconds: start.elapsed().as_secs_f64(),
     })
-}
-
-/// A renderer that first runs `check` (which raises the batch's halt flag) at every frame.
-struct Checked<'c, R> {
-    inner: R,
-    check: &'c dyn Fn(),
-}
-
-impl<R: FrameRenderer> FrameRenderer for Checked<'_, R> {
-    fn in_flight(&self) -> usize {
-        self.inner.in_flight()
-    }
-
-    fn submit(&mut self, values: &crate::fat::FapValues) -> Result<(), PlayerError> {
-        (self.check)();
-        self.inner.submit(values)
-    }
-
-    fn take(&mut self) -> Result<image::RgbaImage, PlayerError> {
-        self.inner.take()
-    }
 }

@@ -367,11 +367,8 @@ pub fn run_player_with(
                     }
                     return Ok(reason);
                 }
-                Next::Wait => {
-                    while let Some(due) = pending.pop_front() {
-                        emit(due, renderer)?;
-                    }
-                }
+                // Only a fixed schedule keeps frames pending, and it never waits.
+                Next::Wait => {}
                 Next::Frame(due) => {
                     renderer.submit(&due.values)?;
                     pending.push_back(due);
