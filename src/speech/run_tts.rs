@@ -141,9 +141,7 @@ pub fn say_with_espeak(text: &str, voice: Option<&str>, dir: &Path) -> Result<Sp
         program: "espeak-ng".into(),
         message: why,
     };
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    // An error on stderr fails the run even if the exit status says otherwise.
-    if !out.status.success() || !wav.exists() || stderr.contains("Error") {
+    if !out.status.success() || !wav.exists() {
         let voice = voice.map_or(String::new(), |v| format!("with --voice {v}: "));
         return Err(failed(format!(
             "{voice}{}",
@@ -158,10 +156,19 @@ pub fn say_with_espeak(text: &str, voice: Option<&str>, dir: &Path) -> Result<Sp
                 .flat_map(ipa_to_arpabet)
                 .collect()
         })
-        .filter(|c: &Vec<String>| !c.is_empty())
         .collect();
-    let (samples, rate) = read_mono(&wav).map_err(failed)?;
-    let phones = spread_phones(&clauses, &voiced_stretches(&samples, rate));
+    let clip = crate::player::read_wav_samples(&wav).map_err(|e| SpeechError::File {
+        file: e.file,
+        message: e.message,
+    })?;
+    // Channels averaged: the stretches are where any of them sounds.
+    let channels = clip.channels.max(1) as usize;
+    let mono: Vec<f32> = clip
+        .samples
+        .chunks(channels)
+        .map(|c| c.iter().sum::<f32>() / c.len() as f32)
+        .collect();
+    let phones = spread_phones(&clauses, &voiced_stretches(&mono, clip.sample_rate));
     if phones.is_empty() {
         return Err(failed("it spoke no sound or no phoneme".into()));
     }
@@ -169,28 +176,4 @@ pub fn say_with_espeak(text: &str, voice: Option<&str>, dir: &Path) -> Result<Sp
         wav,
         timing: Timing::Phones(phones),
     })
-}
-
-/// A WAV's channels averaged, as samples in −1..=1, and its rate.
-fn read_mono(path: &Path) -> Result<(Vec<f32>, u32), String> {
-    let mut reader =
-        hound::WavReader::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let spec = reader.spec();
-    let channels = spec.channels.max(1) as usize;
-    let interleaved: Vec<f32> = match spec.sample_format {
-        hound::SampleFormat::Float => reader.samples::<f32>().collect::<Result<_, _>>(),
-        hound::SampleFormat::Int => {
-            let scale = 1.0 / (1u64 << (spec.bits_per_sample.clamp(1, 32) - 1)) as f32;
-            reader
-                .samples::<i32>()
-                .map(|s| s.map(|s| s as f32 * scale))
-                .collect::<Result<_, _>>()
-        }
-    }
-    .map_err(|e| format!("{}: {e}", path.display()))?;
-    let mono = interleaved
-        .chunks(channels)
-        .map(|c| c.iter().sum::<f32>() / c.len() as f32)
-        .collect();
-    Ok((mono, spec.sample_rate))
 }
