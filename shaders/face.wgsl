@@ -48,8 +48,8 @@ fn vs_main(@location(0) row: u32, @location(1) uv: vec2<f32>) -> VertexOut {
 
 // An untextured material's corners carry no UV, so they are the deformer's rows themselves:
 // positions and normals come in as vertex attributes, which llvmpipe fetches vectorised
-// (storage-buffer loads cost the cloned ICT head's draw ~7 %), and one varying fewer goes
-// through its triangle setup, a large part of a dense head's draw on a CPU (issue 14).
+// (storage-buffer loads cost the cloned ICT head's frame ~7 %, issue 14), and no UV varying
+// goes through its triangle setup.
 struct VertexOutUntextured {
     @builtin(position) clip: vec4<f32>,
     @location(0) position: vec3<f32>,
@@ -98,8 +98,8 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     return vec4<f32>(shade(albedo.rgb, in.normal, in.position, front), 1.0);
 }
 
-// The same without the texture: sampling even a 1×1 white texel costs llvmpipe a fifth of
-// the cloned ICT head's draw (issue 14), and base_color × white is base_color exactly.
+// The same without the texture: sampling even a 1×1 white texel cost llvmpipe a sixth of the
+// cloned ICT head's draw (issue 14), and base_color × white is base_color exactly.
 @fragment
 fn fs_untextured(in: VertexOutUntextured, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     return vec4<f32>(shade(material.base_color.rgb, in.normal, in.position, front), 1.0);

@@ -42,9 +42,9 @@ pub struct HeadResult {
     pub cpu_deform_threads_ms: f64,
     /// Each pass of a frame alone (split submissions, wall clock).
     pub passes: super::bench_passes::PassTimes,
-    /// `render`'s path with its PNG sink: frames written per second into a scratch folder.
     /// Render + readback with frames in flight (`render`'s own path), no sink.
     pub in_flight_fps: f64,
+    /// `render`'s path with its PNG sink: frames written per second into a scratch folder.
     pub png_sink_fps: f64,
 }
 

@@ -230,14 +230,15 @@ impl Gpu {
     /// submitted after it may still run, which is what keeps frames in flight.
     pub fn wait_for(&self, submission: Option<wgpu::SubmissionIndex>) -> Result<(), GpuError> {
         self.check()?;
-        let waited_for_one = submission.is_some();
         let polled = match self.device.poll(wgpu::PollType::Wait {
             submission_index: submission,
             timeout: None,
         }) {
             // A submission on a lost device returns an index no poll accepts; a poll of the
             // whole queue is what notices the loss, so the check below reports it as such.
-            Err(_) if waited_for_one => self.device.poll(wgpu::PollType::wait_indefinitely()),
+            Err(wgpu::PollError::WrongSubmissionIndex(..)) => {
+                self.device.poll(wgpu::PollType::wait_indefinitely())
+            }
             other => other,
         };
         self.check()?;

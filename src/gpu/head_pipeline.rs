@@ -169,8 +169,7 @@ impl HeadPipeline {
     /// Submits one frame into `target`, copied into its readback buffer `slot`, without
     /// waiting: `target.read_image_after(gpu, slot, Some(index))` takes the image. The queue
     /// runs submissions in order, so the next frame may be submitted (into another slot)
-    /// before this one is read: on a CPU adapter its vertex work and binning then overlap
-    /// this frame's rasterisation.
+    /// before this one is read.
     #[allow(clippy::too_many_arguments)]
     pub fn submit_image(
         &self,

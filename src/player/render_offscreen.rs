@@ -61,9 +61,8 @@ impl<'a> OffscreenRenderer<'a> {
     }
 
     /// This renderer keeping [`FRAMES_IN_FLIGHT`] frames in flight, for the player loop
-    /// ([`run_player_with`]): frame k + 1 is submitted before frame k is read back. On a
-    /// CPU adapter its deformation, vertex work and binning (one core) then overlap frame k's
-    /// rasterisation (all cores), and on a GPU the readback overlaps the next draw.
+    /// ([`run_player_with`]): frame k + 1 is submitted before frame k is read back. Measured
+    /// on lavapipe, release: 1.0–1.2× the frames of one at a time (`faplay bench player`).
     pub fn in_flight(&mut self) -> InFlight<'_, 'a> {
         InFlight {
             renderer: self,
