@@ -22,6 +22,14 @@ pub struct TalkBench {
     pub tts: Duration,
     /// Visemes, coarticulation, rendering, encoding and muxing.
     pub video: Duration,
+    /// Of `video`: loading the head (Song's tables built from its FDP).
+    pub load: Duration,
+    /// Of `video`: from the head loaded to the first frame in ffmpeg's pipe (the renderer
+    /// built, shaders compiled, ffmpeg started).
+    pub first_frame: Duration,
+    /// Of `video`: after the last frame is in the pipe, until the muxed file is in place
+    /// (x264's look-ahead drained, the sound encoded, the file renamed).
+    pub tail: Duration,
 }
 
 impl TalkBench {
@@ -45,6 +53,19 @@ impl fmt::Display for TalkBench {
             self.tts.as_secs_f64(),
             self.video.as_secs_f64()
         )?;
+        let frames = self
+            .video
+            .saturating_sub(self.load + self.first_frame + self.tail);
+        writeln!(
+            f,
+            "    of it: head {:.2} s, to the first frame {:.2} s, the other {} frames {:.2} s ({:.1} ms each), encoder tail {:.2} s",
+            self.load.as_secs_f64(),
+            self.first_frame.as_secs_f64(),
+            self.frames.saturating_sub(1),
+            frames.as_secs_f64(),
+            1e3 * frames.as_secs_f64() / self.frames.saturating_sub(1).max(1) as f64,
+            self.tail.as_secs_f64()
+        )?;
         let verdict = if self.speed() > 1.0 { "PASS" } else { "FAIL" };
         writeln!(
             f,
@@ -64,6 +85,7 @@ pub fn bench_talk(gpu: &Gpu, size: (u32, u32)) -> Result<TalkBench, BenchError> 
     let tts = start.elapsed();
     let start = Instant::now();
     let rig = faplay::rig::song(Default::default())?;
+    let load = start.elapsed();
     let (segments, _) = spoken.timing.visemes();
     let options = Coarticulation::default();
     let stream = speech::fap_stream_from_visemes(
@@ -89,6 +111,12 @@ pub fn bench_talk(gpu: &Gpu, size: (u32, u32)) -> Result<TalkBench, BenchError> 
         camera: Camera::framing(&rig.head, Some(&rig.feature_points)),
         background: [0.19, 0.2, 0.23],
     };
+    // Frame times as the player reports them: the first and the last pushed into the sink.
+    let pushed = std::cell::Cell::new((None::<Instant>, None::<Instant>));
+    let progress = |_: faplay::progress::Progress| {
+        let now = Instant::now();
+        pushed.set((pushed.get().0.or(Some(now)), Some(now)));
+    };
     let frames = player::render_video(
         gpu,
         &rig.head,
@@ -98,9 +126,13 @@ pub fn bench_talk(gpu: &Gpu, size: (u32, u32)) -> Result<TalkBench, BenchError> 
         options.fps,
         &dir.join("talk.mp4"),
         Some(&sound),
-        &faplay::progress::no_progress,
+        &progress,
     )?;
-    let video = start.elapsed();
+    let end = Instant::now();
+    let video = end - start;
+    let (first, last) = pushed.get();
+    let first = first.unwrap_or(end);
+    let last = last.unwrap_or(end);
     let _ = std::fs::remove_dir_all(&dir);
     Ok(TalkBench {
         size,
@@ -108,5 +140,8 @@ pub fn bench_talk(gpu: &Gpu, size: (u32, u32)) -> Result<TalkBench, BenchError> 
         speech: length,
         tts,
         video,
+        load,
+        first_frame: first.saturating_duration_since(start + load),
+        tail: end - last,
     })
 }

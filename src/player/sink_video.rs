@@ -1,18 +1,40 @@
 //! Video through ffmpeg: raw RGBA frames piped to its standard input.
 
 use super::frame_sink::{FrameSink, SinkError};
+use crossbeam_channel::{Sender, bounded};
 use image::RgbaImage;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, Command, Stdio};
 use std::sync::Arc;
+use std::thread::JoinHandle;
 
 pub struct VideoSink {
     child: Child,
-    stdin: Option<ChildStdin>,
+    /// Frames to the writer thread; `None` once closed.
+    frames: Option<Sender<Arc<RgbaImage>>>,
+    /// Writes frames into ffmpeg's pipe, so the player never waits while ffmpeg converts and
+    /// encodes (a 512² frame is 1 MiB through a 64 KiB pipe); ends with the first write error.
+    writer: Option<JoinHandle<std::io::Result<()>>>,
     partial: PathBuf,
     output: PathBuf,
     finished: bool,
+}
+
+/// Frames queued for ffmpeg beyond the one it is reading. NOTE: 2 lets the player run a frame
+/// or two ahead while x264 works, at 1 MiB each for 512²; more only buys memory, as the
+/// slower of the two sets the pace.
+const QUEUED_FRAMES: usize = 2;
+
+fn write_frames(
+    mut stdin: ChildStdin,
+    frames: crossbeam_channel::Receiver<Arc<RgbaImage>>,
+) -> std::io::Result<()> {
+    for image in frames {
+        stdin.write_all(image.as_raw())?;
+    }
+    // Dropping stdin closes the pipe: ffmpeg sees the end of the video.
+    Ok(())
 }
 
 /// Is ffmpeg on PATH?
@@ -71,7 +93,7 @@ impl VideoSink {
             .extension()
             .map_or("mp4".into(), |e| e.to_string_lossy().into_owned());
         let partial = output.with_extension(format!("partial.{ext}"));
-        let child = Command::new("ffmpeg")
+        let mut child = Command::new("ffmpeg")
             .args([
                 "-loglevel",
                 "error",
@@ -102,15 +124,35 @@ impl VideoSink {
                 path: output.display().to_string(),
                 message: format!("cannot start ffmpeg: {e}"),
             })?;
+        let stdin = child.stdin.take().expect("stdin is piped");
+        let (frames, queued) = bounded(QUEUED_FRAMES);
+        let writer = std::thread::Builder::new()
+            .name("faplay-video".into())
+            .spawn(move || write_frames(stdin, queued))
+            .map_err(|e| SinkError::Write {
+                path: output.display().to_string(),
+                message: format!("cannot start the thread feeding ffmpeg: {e}"),
+            });
         let mut s = VideoSink {
             child,
-            stdin: None,
+            frames: Some(frames),
+            writer: None,
             partial,
             output: output.to_path_buf(),
             finished: false,
         };
-        s.stdin = s.child.stdin.take();
+        s.writer = Some(writer?);
         Ok(s)
+    }
+
+    /// Closes the pipe and waits for the writer: its first write error, if any.
+    fn close(&mut self) -> Result<(), String> {
+        drop(self.frames.take());
+        match self.writer.take().map(JoinHandle::join) {
+            None | Some(Ok(Ok(()))) => Ok(()),
+            Some(Ok(Err(e))) => Err(format!("ffmpeg stopped taking frames: {e}")),
+            Some(Err(_)) => Err("the thread feeding ffmpeg panicked".into()),
+        }
     }
 
     fn error(&self, message: String) -> SinkError {
@@ -145,11 +187,16 @@ fn audio_args(a: &AudioTrack) -> Vec<String> {
 impl FrameSink for VideoSink {
     /// Frames are consecutive at the video's rate; `index` only orders them.
     fn push(&mut self, _index: usize, image: &Arc<RgbaImage>) -> Result<(), SinkError> {
-        let written = match self.stdin.as_mut() {
-            Some(stdin) => stdin.write_all(image.as_raw()),
-            None => Err(std::io::Error::other("closed")),
+        let sent = match self.frames.as_ref() {
+            Some(frames) => frames.send(Arc::clone(image)).is_ok(),
+            None => false,
         };
-        written.map_err(|e| self.error(format!("ffmpeg stopped taking frames: {e}")))
+        if sent {
+            return Ok(());
+        }
+        // The writer has ended: it says why.
+        let why = self.close().err();
+        Err(self.error(why.unwrap_or_else(|| "ffmpeg stopped taking frames".into())))
     }
 
     /// A complete run is encoded and renamed into place; an incomplete one is abandoned
@@ -159,8 +206,12 @@ impl FrameSink for VideoSink {
             return Ok(());
         }
         self.finished = true;
-        drop(self.stdin.take());
+        let written = self.close();
         let status = self.child.wait().map_err(|e| self.error(e.to_string()))?;
+        if let Err(why) = written {
+            let _ = std::fs::remove_file(&self.partial);
+            return Err(self.error(why));
+        }
         if !status.success() {
             let _ = std::fs::remove_file(&self.partial);
             return Err(self.error(format!("ffmpeg failed ({status})")));
@@ -176,8 +227,9 @@ impl Drop for VideoSink {
         if self.finished {
             return;
         }
-        drop(self.stdin.take());
+        // Killed first, so a writer blocked on a full pipe sees it break and ends.
         let _ = self.child.kill();
+        let _ = self.close();
         let _ = self.child.wait();
         let _ = std::fs::remove_file(&self.partial);
     }
