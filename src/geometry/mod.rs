@@ -1,9 +1,10 @@
-//! General mesh geometry: fitting (spheres, non-rigid ICP), connectivity, closed surfaces, curvature, normals, surface distances, parallel maps.
+//! General mesh geometry: fitting (spheres, similarities, non-rigid ICP), connectivity, closed surfaces, curvature, normals, surface distances, parallel maps.
 mod closed_surface;
 mod connected_components;
 mod edge_paths;
 mod fast_marching;
 mod fit_nonrigid_icp;
+mod fit_similarity;
 mod fit_sphere;
 mod par_map;
 mod tear_metrics;
@@ -17,6 +18,7 @@ pub use fast_marching::FastMarching;
 pub use fit_nonrigid_icp::{
     LandmarkPair, NicpError, NicpFit, NicpOptions, NicpStage, fit_nonrigid_icp,
 };
+pub use fit_similarity::fit_similarity;
 pub use fit_sphere::fit_sphere;
 pub use par_map::par_map;
 pub use tear_metrics::{

@@ -144,4 +144,46 @@ impl Head {
     pub fn diagonal(&self) -> f32 {
         self.bounds().map_or(0.0, |(lo, hi)| lo.distance(hi))
     }
+
+    /// Moves every vertex of every mesh by `head_from_head`, a map of head-frame points; each
+    /// mesh keeps its own `head_from_mesh`.
+    pub fn map_positions(&mut self, head_from_head: impl Fn(Vec3) -> Vec3) {
+        for m in &mut self.meshes {
+            let mesh_from_head = m.head_from_mesh.inverse();
+            let head_from_mesh = m.head_from_mesh;
+            for p in &mut m.positions {
+                *p = mesh_from_head
+                    .transform_point3(head_from_head(head_from_mesh.transform_point3(*p)));
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A mesh placed in the head by its own transform moves as the map says in the head frame,
+    /// and keeps that transform.
+    #[test]
+    fn map_positions_maps_head_frame_points_through_each_meshs_transform() {
+        let mut mesh = Mesh::new("m", vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]);
+        let placed = Mat4::from_scale_rotation_translation(
+            Vec3::splat(2.0),
+            glam::Quat::from_rotation_z(0.5),
+            Vec3::new(1.0, 2.0, 3.0),
+        );
+        mesh.head_from_mesh = placed;
+        let mut head = Head {
+            source: "test".into(),
+            meshes: vec![mesh],
+        };
+        let before = head.meshes[0].head_positions();
+        let map = |p: Vec3| Vec3::new(3.0 * p.x, p.y + 1.0, -p.z);
+        head.map_positions(map);
+        assert_eq!(head.meshes[0].head_from_mesh, placed);
+        for (a, b) in before.iter().zip(head.meshes[0].head_positions()) {
+            assert!(map(*a).distance(b) < 1e-5, "{} against {b}", map(*a));
+        }
+    }
 }
