@@ -114,12 +114,7 @@ pub fn stylise(head: &Head, points: &FeaturePoints) -> Option<Head> {
     };
     let mut out = head.clone();
     out.source = format!("{} (stylised)", head.source);
-    for m in &mut out.meshes {
-        let to_mesh = m.head_from_mesh.inverse();
-        for p in &mut m.positions {
-            *p = to_mesh.transform_point3(warp(m.head_from_mesh.transform_point3(*p)));
-        }
-    }
+    out.map_positions(warp);
     Some(out)
 }
 

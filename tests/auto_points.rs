@@ -4,6 +4,9 @@
 #![cfg(feature = "auto-points")]
 
 mod common;
+#[path = "../testkit/mod.rs"]
+#[allow(dead_code)]
+mod testkit;
 
 use common::{repo, scratch};
 use faplay::head::{FeaturePoints, Head, Mesh, feature_points_from_json, load_head};
@@ -69,6 +72,29 @@ fn ict_points_land_near_the_hand_checked_ones() {
     let worst = e.iter().max_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
     assert!(worst.1 < 35.0, "{worst:?} of {e:?}");
     assert!(auto.not_placed.iter().any(|l| l.to_string() == "11.4"));
+}
+
+/// The nostrils and the nose's bottom (9.1, 9.2, 9.15) come from the bundled ICT head fitted
+/// onto the target: a front view sees them from below, at a grazing angle. On a head that is
+/// not ICT's (a Surrey Face Model identity) `bench fp` measured 1–5 % of ES0 for them, against
+/// 8–14 % from the landmarks alone; the bound sits between.
+#[test]
+fn the_nose_points_come_from_the_template_fit_and_land_near_the_truth_off_ict() {
+    let model = testkit::SfmModel::read(&repo("assets/eos-sfm/sfm_shape_3448.bin")).unwrap();
+    let head = model.head(&model.identity(&[1.5, -1.0, 0.5])).unwrap();
+    let truth = testkit::sfm_feature_points(&head).unwrap();
+    let auto = auto_feature_points(&head, models()).unwrap();
+    assert_eq!(
+        auto.sidecar.matches("template:ICT-FaceKit").count(),
+        3,
+        "{}",
+        auto.sidecar
+    );
+    let e = errors(&head, &auto.loaded.points, &truth);
+    for label in ["9.1", "9.2", "9.15"] {
+        let (_, err) = e.iter().find(|(l, _)| l == label).expect("placed");
+        assert!(*err < 7.0, "{label}: {err:.1} % ES0 ({e:?})");
+    }
 }
 
 /// A head turned to face +x with +z up: found by probing, and the points come back in the

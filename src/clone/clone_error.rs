@@ -34,6 +34,12 @@ pub enum CloneError {
     },
     #[error("the {which} head's skin has no triangles")]
     NoSkin { which: &'static str },
+    #[error("only {found} feature points are shared with the template head; fitting it needs 5")]
+    TemplatePoints { found: usize },
+    #[error(
+        "the {found} feature points shared with the template head do not fix a similarity (all in one place, or not finite)"
+    )]
+    TemplateAlign { found: usize },
 }
 
 /// "; what: a b c", or nothing for an empty list.

@@ -77,7 +77,11 @@ pub(super) struct SourceFinders {
 }
 
 /// The source skin's triangles on pieces that carry feature points: the face.
-fn face_triangles(mesh: &Mesh, pairs: &[Pair], side: fn(&Pair) -> SurfacePoint) -> Vec<u32> {
+pub(super) fn face_triangles(
+    mesh: &Mesh,
+    pairs: &[Pair],
+    side: fn(&Pair) -> SurfacePoint,
+) -> Vec<u32> {
     let (component, carries) = carrying_pieces(mesh, pairs, side);
     (0..mesh.triangles.len() as u32)
         .filter(|&t| carries[component[mesh.triangles[t as usize][0] as usize] as usize])
@@ -260,6 +264,7 @@ pub(super) fn correspond(
             target_skin,
             &face_triangles(tmesh, pairs, |p| p.target),
             pairs,
+            &super::correspond_by_fit::schedule(),
         )?),
         false => None,
     };

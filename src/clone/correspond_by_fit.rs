@@ -13,22 +13,30 @@ use glam::Vec3;
 /// The stiffness schedule: from near-affine to local, relaxing the feature points as it goes
 /// (Amberg et al. §4). NOTE: three iterations per stage, stopping at α = 2, is where the
 /// bench's ICT and Surrey cases stopped improving; more only costs time.
-fn schedule() -> NicpOptions {
-    let stages = [
-        (50.0, 5.0),
-        (20.0, 2.0),
-        (10.0, 1.0),
-        (5.0, 1.0),
-        (2.0, 0.5),
-    ]
-    .map(|(stiffness, landmark_weight)| NicpStage {
-        stiffness,
-        landmark_weight,
-        max_iterations: 3,
-    })
-    .to_vec();
+pub(super) fn schedule() -> NicpOptions {
+    stages(
+        &[
+            (50.0, 5.0),
+            (20.0, 2.0),
+            (10.0, 1.0),
+            (5.0, 1.0),
+            (2.0, 0.5),
+        ],
+        3,
+    )
+}
+
+/// Fit options of `(stiffness α, landmark weight β)` stages, `iterations` each.
+pub(super) fn stages(alpha_beta: &[(f32, f32)], iterations: usize) -> NicpOptions {
     NicpOptions {
-        stages,
+        stages: alpha_beta
+            .iter()
+            .map(|&(stiffness, landmark_weight)| NicpStage {
+                stiffness,
+                landmark_weight,
+                max_iterations: iterations,
+            })
+            .collect(),
         ..NicpOptions::default()
     }
 }
@@ -45,6 +53,7 @@ pub(super) fn fit_source_to_target(
     target_skin: usize,
     target_face: &[u32],
     pairs: &[Pair],
+    schedule: &NicpOptions,
 ) -> Result<Head, CloneError> {
     let smesh = &source.meshes[source_skin];
     let positions = smesh.head_positions();
@@ -89,7 +98,7 @@ pub(super) fn fit_source_to_target(
         &target_triangles,
         &landmarks,
         None,
-        &schedule(),
+        schedule,
     )
     .map_err(|source| CloneError::Fit {
         which: "the source face onto the target",
@@ -129,13 +138,7 @@ mod tests {
     fn a_face_fitted_onto_its_stretched_copy_lands_on_each_vertex_image() {
         let (head, fp) = face(&[]);
         let mut stretched = head.clone();
-        let stretch = |p: Vec3| Vec3::new(1.3 * p.x, 0.9 * p.y, p.z + 0.05 * p.x * p.x);
-        let m = &mut stretched.meshes[0];
-        let to_head = m.head_from_mesh;
-        let from_head = to_head.inverse();
-        for p in &mut m.positions {
-            *p = from_head.transform_point3(stretch(to_head.transform_point3(*p)));
-        }
+        stretched.map_positions(|p| Vec3::new(1.3 * p.x, 0.9 * p.y, p.z + 0.05 * p.x * p.x));
         let fat = unit_fat(Vec::new());
         let source = CloneSource {
             head: &head,
@@ -144,7 +147,8 @@ mod tests {
         };
         let pairs = feature_pairs(&source, 0, &stretched, &fp).unwrap().pairs;
         let all: Vec<u32> = (0..head.meshes[0].triangles.len() as u32).collect();
-        let fitted = fit_source_to_target(&head, 0, &all, &stretched, 0, &all, &pairs).unwrap();
+        let fitted =
+            fit_source_to_target(&head, 0, &all, &stretched, 0, &all, &pairs, &schedule()).unwrap();
         let want = stretched.meshes[0].head_positions();
         let got = fitted.meshes[0].head_positions();
         let diag = stretched.diagonal();

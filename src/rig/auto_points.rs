@@ -5,13 +5,24 @@
 use crate::head::{
     self, FeaturePoints, Head, Label, LoadedFeaturePoints, SidecarPoint, feature_points_json,
 };
-use crate::landmarks::{FaceModels, PlaceError, PlacedPoints, place_feature_points};
+use crate::landmarks::{
+    FaceModels, PlaceError, PlacedPoint, PlacedPoints, WEAK_CONFIDENCE, place_feature_points,
+};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// Version of the placement written into cache names: bump it when placement changes, so a
 /// cache never hands back points an older placement made.
-const PLACEMENT_VERSION: u32 = 2;
+const PLACEMENT_VERSION: u32 = 3;
+
+/// Points taken from the template fit ([`crate::clone::fit_template_points`]) rather than
+/// from landmarks: the nostrils and the nose's bottom, which a front view sees from below
+/// at a grazing angle. NOTE: chosen point by point from `faplay bench fp` on the heads that
+/// are not ICT's own (Song, Surrey identities): these three came out better on every one
+/// (Surrey 8–14 → 1–5 % of ES0), while the chin, the jaw, the brows and the nose tip were
+/// better on some and worse on others, and the jaw corners 2.13/2.14 landed 40–96 % of ES0
+/// from the Surrey model's contour vertices (a different reading of "corner of the jaw").
+pub const FROM_TEMPLATE: [&str; 3] = ["9.1", "9.2", "9.15"];
 
 /// Points placed automatically, ready for load time and for writing as a sidecar.
 #[derive(Debug, Clone)]
@@ -44,14 +55,90 @@ impl crate::exit::ExitCode for AutoPointsError {
     }
 }
 
-/// Places feature points on `head` with `models`.
+/// Places feature points on `head` with `models`: landmarks first, then the points of
+/// [`FROM_TEMPLATE`] from the bundled ICT-FaceKit head fitted onto `head`, pinned at the
+/// landmark points placed with confidence. A fit that fails leaves the landmark points and
+/// says why in the warnings.
 pub fn auto_feature_points(head: &Head, models: &FaceModels) -> Result<AutoPoints, PlaceError> {
-    let placed = place_feature_points(head, models)?;
-    Ok(from_placed(head, &placed))
+    let mut placed = place_feature_points(head, models)?;
+    let (mut points, mut notes) = snap_placed(head, &placed);
+    match from_template(head, &placed, &points) {
+        // Already on the skin (the closest points of its face): not snapped again.
+        Ok(found) => {
+            for (label, point) in found {
+                placed.not_placed.retain(|l| *l != label);
+                points.points.insert(label, point.surface);
+                points.snapped.remove(&label);
+                placed.points.insert(label, point);
+            }
+        }
+        Err(why) => notes.push(format!(
+            "{}: the nose points 9.1, 9.2, 9.15 stay as the landmarks placed them: fitting the template head failed: {why}",
+            head.source
+        )),
+    }
+    Ok(assemble(head, &placed, points, notes))
 }
 
-/// Placed points → feature points, pupils snapped onto their eyeballs where the head has them.
-fn from_placed(head: &Head, placed: &PlacedPoints) -> AutoPoints {
+/// [`FROM_TEMPLATE`]'s points read off the bundled ICT head fitted onto `head`, anchored at
+/// `snapped`'s confident points. Confidence: the anchors' median × how close the fitted
+/// template lay to `head`'s surface there (exp(−distance / 0.1 ES0), as the views' agreement).
+fn from_template(
+    head: &Head,
+    placed: &PlacedPoints,
+    snapped: &FeaturePoints,
+) -> Result<BTreeMap<Label, PlacedPoint>, String> {
+    let (template, template_points) = super::ict_head_and_points().map_err(|e| e.to_string())?;
+    let wanted: Vec<Label> = FROM_TEMPLATE
+        .iter()
+        .filter_map(|s| Label::parse(s))
+        .collect();
+    let mut confidences = Vec::new();
+    let anchors = FeaturePoints {
+        points: snapped
+            .points
+            .iter()
+            .filter_map(|(l, p)| {
+                let confidence = placed.points.get(l)?.confidence;
+                (confidence >= WEAK_CONFIDENCE).then(|| {
+                    confidences.push(confidence);
+                    (*l, *p)
+                })
+            })
+            .collect(),
+        ..snapped.clone()
+    };
+    confidences.sort_by(f32::total_cmp);
+    let median = confidences
+        .get(confidences.len() / 2)
+        .copied()
+        .unwrap_or(0.0);
+    let found =
+        crate::clone::fit_template_points(&template, &template_points, head, &anchors, &wanted)
+            .map_err(|e| e.to_string())?;
+    // NOTE: without both pupils, a sixth of the head's diagonal stands in for ES0 (a human
+    // head's pupils are ~0.15–0.2 of its bounding box's diagonal).
+    let es0 = snapped
+        .position("3.5", head)
+        .zip(snapped.position("3.6", head))
+        .map_or(head.diagonal() / 6.0, |(a, b)| a.distance(b));
+    Ok(found
+        .into_iter()
+        .map(|(label, t)| {
+            let point = PlacedPoint {
+                position: t.surface.position(head),
+                surface: t.surface,
+                method: "template:ICT-FaceKit".into(),
+                confidence: median * (-t.off_surface / (0.1 * es0)).exp(),
+            };
+            (label, point)
+        })
+        .collect())
+}
+
+/// Placed points → feature points, each snapped onto its own part (pupils onto the eyeballs
+/// where the head has them); `snapped` says how far each moved. With the snapping's notes.
+fn snap_placed(head: &Head, placed: &PlacedPoints) -> (FeaturePoints, Vec<String>) {
     let mut points = FeaturePoints {
         source: format!("{} (placed automatically)", head.source),
         points: placed.points.iter().map(|(l, p)| (*l, p.surface)).collect(),
@@ -68,6 +155,17 @@ fn from_placed(head: &Head, placed: &PlacedPoints) -> AutoPoints {
         .map(|(l, p)| (*l, p.position))
         .collect();
     let notes = super::snap_to_parts(head, &mut points, &given);
+    (points, notes)
+}
+
+/// The points as load time takes them and as the sidecar writes them: each point's method
+/// says where snapping moved it.
+fn assemble(
+    head: &Head,
+    placed: &PlacedPoints,
+    mut points: FeaturePoints,
+    notes: Vec<String>,
+) -> AutoPoints {
     let sidecar_points: Vec<SidecarPoint> = placed
         .points
         .iter()

@@ -90,17 +90,29 @@ pub fn ict_shape_names() -> Vec<&'static str> {
     out
 }
 
+/// The ICT head and its own feature points, without tables: the template that automatic
+/// placement fits onto a head for the points its landmarks place poorly.
+pub fn ict_head_and_points() -> Result<(head::Head, head::FeaturePoints), RigError> {
+    let (head, points, _) = load_head_and_points()?;
+    Ok((head, points))
+}
+
+/// The head, its points snapped onto their parts, and what snapping said.
+fn load_head_and_points() -> Result<(head::Head, head::FeaturePoints, Vec<String>), RigError> {
+    let no_files = |_: &str| None;
+    let head = head::load_obj_str(ICT_OBJ, ICT_NAME, &no_files)?.head;
+    let head::LoadedFeaturePoints {
+        mut points, given, ..
+    } = head::feature_points_from_json(ICT_POINTS, "generic_neutral_mesh.obj.fp.json", &head)?;
+    let warnings = super::snap_to_parts(&head, &mut points, &given);
+    Ok((head, points, warnings))
+}
+
 /// The ICT rig: its head, its own feature points, FATs from [`ICT_FAPS`] in the FAPU its
 /// points measure (no rigid parts: as a source only its skin tables are cloned), and each
 /// side's amplitude.
 pub fn ict() -> Result<(Rig, Vec<ShapeAmplitude>), RigError> {
-    let no_files = |_: &str| None;
-    let loaded = head::load_obj_str(ICT_OBJ, ICT_NAME, &no_files)?;
-    let head = loaded.head;
-    let head::LoadedFeaturePoints {
-        mut points, given, ..
-    } = head::feature_points_from_json(ICT_POINTS, "generic_neutral_mesh.obj.fp.json", &head)?;
-    let mut warnings = super::snap_to_parts(&head, &mut points, &given);
+    let (head, points, mut warnings) = load_head_and_points()?;
     let fapu = points.fapu(&head).map_err(|source| RigError::Fapu {
         head: ICT_NAME.into(),
         source,

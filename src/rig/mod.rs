@@ -13,7 +13,7 @@ pub use auto_points::{
     AutoPoints, AutoPointsError, CachedAutoPoints, auto_feature_points, cache_path,
     cached_auto_points, describe_doubts,
 };
-pub use bundled_ict::{ICT_FAPS, ICT_NAME, ICT_SHAPES, ict, ict_shape_names};
+pub use bundled_ict::{ICT_FAPS, ICT_NAME, ICT_SHAPES, ict, ict_head_and_points, ict_shape_names};
 pub use bundled_song::{SONG_FDP, SONG_NAME, SONG_WRL, reference_points, song};
 pub use load_rig::{
     BundledSource, FatOrigin, PLACED_POINTS_SMOOTHING, Rig, RigError, RigRequest, is_head_file,
