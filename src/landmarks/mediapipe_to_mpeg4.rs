@@ -64,31 +64,45 @@ pub const TABLE: &[(&str, Source)] = {
         ("3.8", Landmarks(&[133])),
         ("3.11", Landmarks(&[362])),
         ("3.12", Landmarks(&[33])),
-        // Brows: the mean of the upper and the lower brow line at the inner end, the top and
-        // the outer end (FACEMESH_*_EYEBROW: upper 70 63 105 66 107, lower 46 53 52 65 55;
-        // left upper 300 293 334 296 336, lower 276 283 282 295 285).
-        ("4.1", Landmarks(&[336, 285])),
-        ("4.2", Landmarks(&[107, 55])),
-        ("4.3", Landmarks(&[334, 282])),
-        ("4.4", Landmarks(&[105, 52])),
+        // Brows (FACEMESH_*_EYEBROW: right upper 70 63 105 66 107 from the outer end, lower
+        // 46 53 52 65 55; left upper 300 293 334 296 336, lower 276 283 282 295 285). The
+        // inner ends and the tops on the upper line, the tops halfway between its middle two
+        // landmarks, the outer ends on the mean of both lines.
+        // NOTE: from `faplay bench fp` on all three annotations it has (Song's FDP, ICT's
+        // hand-placed points, the Surrey model's iBUG points): the mean of both lines sat
+        // 5–13 % of ES0 low at the inner ends and tops, and the tops 7–11 % too far out,
+        // on every head; brows median 10.4 → 6.6 % of ES0. The outer ends were better on
+        // the mean (ICT 6–9 against 7–12 % on the upper line).
+        ("4.1", Landmarks(&[336])),
+        ("4.2", Landmarks(&[107])),
+        ("4.3", Landmarks(&[334, 296])),
+        ("4.4", Landmarks(&[105, 66])),
         ("4.5", Landmarks(&[300, 276])),
         ("4.6", Landmarks(&[70, 46])),
-        // Outer lip contour: 0 top, 17 bottom, corners 291 / 61, Cupid's bow peaks 267 / 37,
-        // the upper midpoints 269 / 39 and the lower 405 / 181 (outer rings 61 … 291).
+        // Outer lip contour: 0 top, 17 bottom, corners 291 / 61, Cupid's bow peaks 267 / 37;
+        // the upper midpoints halfway between the peaks and 269 / 39, the lower halfway
+        // between 405 / 181 and 321 / 91 (outer rings: upper 0 267 269 270 409 291, lower
+        // 17 314 405 321 375 291, the right side alike).
+        // NOTE: from `faplay bench fp`: 269 / 39 sat 8–16 % of ES0 too far out and 405 / 181
+        // 4–9 % too far in on the ICT and Surrey heads (3–11 % and 1–5 % now); Song's own
+        // annotation agrees less (upper 5–7 → 7–9 %, lower 8–9 → 12–14 %).
         ("8.1", Landmarks(&[0])),
         ("8.2", Landmarks(&[17])),
         ("8.3", Landmarks(&[291])),
         ("8.4", Landmarks(&[61])),
-        ("8.5", Landmarks(&[269])),
-        ("8.6", Landmarks(&[39])),
-        ("8.7", Landmarks(&[405])),
-        ("8.8", Landmarks(&[181])),
+        ("8.5", Landmarks(&[267, 269])),
+        ("8.6", Landmarks(&[37, 39])),
+        ("8.7", Landmarks(&[405, 321])),
+        ("8.8", Landmarks(&[181, 91])),
         ("8.9", Landmarks(&[37])),
         ("8.10", Landmarks(&[267])),
-        // Nose: tip 1, subnasale 2, nostril borders at the alar base 327 / 98.
+        // Nose: tip 4 (the pronasale), subnasale 2, nostril borders at the alar base 327 / 98.
+        // NOTE: landmark 1, just below 4, sat 8–12 % of ES0 low on the ICT heads and two of
+        // three Surrey identities (`faplay bench fp`); 4 is within 1–4 % on all of them.
+        // Song's annotation puts its tip lower (4 → 13 %, 1 → 4 %).
         ("9.1", Landmarks(&[327])),
         ("9.2", Landmarks(&[98])),
-        ("9.3", Landmarks(&[1])),
+        ("9.3", Landmarks(&[4])),
         ("9.15", Landmarks(&[2])),
     ]
 };
