@@ -74,24 +74,25 @@ fn ict_points_land_near_the_hand_checked_ones() {
     assert!(auto.not_placed.iter().any(|l| l.to_string() == "11.4"));
 }
 
-/// The nostrils and the nose's bottom (9.1, 9.2, 9.15) come from the bundled ICT head fitted
-/// onto the target: a front view sees them from below, at a grazing angle. On a head that is
-/// not ICT's (a Surrey Face Model identity) `bench fp` measured 1–5 % of ES0 for them, against
-/// 8–14 % from the landmarks alone; the bound sits between.
+/// The nostrils and the nose's bottom (9.1, 9.2, 9.15), and the upper lip's inner contour and
+/// outer midpoints (2.2, 2.6, 2.7, 8.5, 8.6), come from the bundled ICT head fitted onto the
+/// target: a front view sees them from below, or behind and along the lip's front. On a head
+/// that is not ICT's (a Surrey Face Model identity) `bench fp` measured 1–6.2 % of ES0 for
+/// them, against 6–14 % from the landmarks alone (2.6: 8, 9.1: 14); the bound sits between.
 #[test]
-fn the_nose_points_come_from_the_template_fit_and_land_near_the_truth_off_ict() {
+fn the_nose_and_upper_lip_points_come_from_the_template_fit_and_land_near_the_truth_off_ict() {
     let model = testkit::SfmModel::read(&repo("assets/eos-sfm/sfm_shape_3448.bin")).unwrap();
     let head = model.head(&model.identity(&[1.5, -1.0, 0.5])).unwrap();
     let truth = testkit::sfm_feature_points(&head).unwrap();
     let auto = auto_feature_points(&head, models()).unwrap();
     assert_eq!(
         auto.sidecar.matches("template:ICT-FaceKit").count(),
-        3,
+        faplay::rig::FROM_TEMPLATE.len(),
         "{}",
         auto.sidecar
     );
     let e = errors(&head, &auto.loaded.points, &truth);
-    for label in ["9.1", "9.2", "9.15"] {
+    for label in faplay::rig::FROM_TEMPLATE {
         let (_, err) = e.iter().find(|(l, _)| l == label).expect("placed");
         assert!(*err < 7.0, "{label}: {err:.1} % ES0 ({e:?})");
     }

@@ -1,9 +1,10 @@
 //! Feature points read off a template head: the template's face (a head whose points are
 //! known) fitted onto the target's by non-rigid ICP (Amberg et al. 2007, through
-//! [`super::correspond_by_fit`]), pinned at the target points already trusted; each wanted
+//! [`super::correspond_by_fit`]), pinned at the target points already placed; each wanted
 //! point is the template's point carried by the fit, then the closest point of the target's
 //! face. For points no picture marks well, where a landmark's ray meets the surface at a
-//! grazing angle (automatic placement takes the nostrils and the nose's bottom from it).
+//! grazing angle or a part hides them (automatic placement takes the nostrils, the nose's
+//! bottom and the upper lip's inner contour and outer midpoints from it).
 
 use super::clone_error::CloneError;
 use super::correspond::face_triangles;

@@ -13,16 +13,23 @@ use std::path::{Path, PathBuf};
 
 /// Version of the placement written into cache names: bump it when placement changes, so a
 /// cache never hands back points an older placement made.
-const PLACEMENT_VERSION: u32 = 3;
+const PLACEMENT_VERSION: u32 = 4;
 
 /// Points taken from the template fit ([`crate::clone::fit_template_points`]) rather than
-/// from landmarks: the nostrils and the nose's bottom, which a front view sees from below
-/// at a grazing angle. NOTE: chosen point by point from `faplay bench fp` on the heads that
-/// are not ICT's own (Song, Surrey identities): these three came out better on every one
-/// (Surrey 8–14 → 1–5 % of ES0), while the chin, the jaw, the brows and the nose tip were
-/// better on some and worse on others, and the jaw corners 2.13/2.14 landed 40–96 % of ES0
-/// from the Surrey model's contour vertices (a different reading of "corner of the jaw").
-pub const FROM_TEMPLATE: [&str; 3] = ["9.1", "9.2", "9.15"];
+/// from landmarks: the nostrils and the nose's bottom, which a front view sees from below at a
+/// grazing angle, and the upper lip's inner contour (middle and midpoints) and outer midpoints,
+/// which a front view sees behind or along the lip's front.
+/// NOTE: chosen point by point from `faplay bench fp` and a leave-group-out comparison of
+/// landmarks, template and their midpoint on every case, judged on the heads that are not
+/// ICT's own (Song, Surrey identities, stylised), since ICT's identities share the template's
+/// mesh and annotation. The nose: Surrey 8–14 → 1–5 % of ES0. The upper lip: 2.2 8–10 → 0–3
+/// on Song and Surrey; 2.6 / 2.7 and 8.5 / 8.6 better on the Surrey heads and ICT's, 8.5 / 8.6
+/// worse on Song (9 → 13: its FDP reads the outer midpoints higher); median over Song and
+/// Surrey 4.3 → 3.9. The chin, the jaw, the brows, the eye corners, the lower lip and the nose
+/// tip were better on some heads and worse on others, and the jaw corners 2.13/2.14 landed
+/// 40–96 % of ES0 from the Surrey model's contour vertices (a different reading of "corner of
+/// the jaw").
+pub const FROM_TEMPLATE: [&str; 8] = ["2.2", "2.6", "2.7", "8.5", "8.6", "9.1", "9.2", "9.15"];
 
 /// Points placed automatically, ready for load time and for writing as a sidecar.
 #[derive(Debug, Clone)]
@@ -57,7 +64,7 @@ impl crate::exit::ExitCode for AutoPointsError {
 
 /// Places feature points on `head` with `models`: landmarks first, then the points of
 /// [`FROM_TEMPLATE`] from the bundled ICT-FaceKit head fitted onto `head`, pinned at the
-/// landmark points placed with confidence. A fit that fails leaves the landmark points and
+/// other landmark points. A fit that fails leaves the landmark points and
 /// says why in the warnings.
 pub fn auto_feature_points(head: &Head, models: &FaceModels) -> Result<AutoPoints, PlaceError> {
     let mut placed = place_feature_points(head, models)?;
@@ -73,16 +80,18 @@ pub fn auto_feature_points(head: &Head, models: &FaceModels) -> Result<AutoPoint
             }
         }
         Err(why) => notes.push(format!(
-            "{}: the nose points 9.1, 9.2, 9.15 stay as the landmarks placed them: fitting the template head failed: {why}",
-            head.source
+            "{}: the points {} stay as the landmarks placed them: fitting the template head failed: {why}",
+            head.source,
+            FROM_TEMPLATE.join(", ")
         )),
     }
     Ok(assemble(head, &placed, points, notes))
 }
 
 /// [`FROM_TEMPLATE`]'s points read off the bundled ICT head fitted onto `head`, anchored at
-/// `snapped`'s confident points. Confidence: the anchors' median × how close the fitted
-/// template lay to `head`'s surface there (exp(−distance / 0.1 ES0), as the views' agreement).
+/// `snapped`'s other points. Confidence: the median of the confident anchors' × how close the
+/// fitted template lay to `head`'s surface there (exp(−distance / 0.1 ES0), as the views'
+/// agreement).
 fn from_template(
     head: &Head,
     placed: &PlacedPoints,
@@ -93,21 +102,21 @@ fn from_template(
         .iter()
         .filter_map(|s| Label::parse(s))
         .collect();
-    let mut confidences = Vec::new();
+    // Every placed point pins the fit, the weak ones too: on a head whose mouth and nose came
+    // out weak (ICT identity002: all but one of them), the confident points alone are the eyes
+    // and brows, and a face pinned only there swings about them (the nose 38–58 % of ES0 off).
+    // NOTE: with every point, bench fp's human median is 4.2 against 4.4 % of ES0 with the
+    // confident ones only, and no case's worst point got worse.
     let anchors = FeaturePoints {
-        points: snapped
-            .points
-            .iter()
-            .filter_map(|(l, p)| {
-                let confidence = placed.points.get(l)?.confidence;
-                (confidence >= WEAK_CONFIDENCE).then(|| {
-                    confidences.push(confidence);
-                    (*l, *p)
-                })
-            })
-            .collect(),
+        points: snapped.points.clone(),
         ..snapped.clone()
     };
+    let mut confidences: Vec<f32> = snapped
+        .points
+        .keys()
+        .filter_map(|l| placed.points.get(l).map(|p| p.confidence))
+        .filter(|&c| c >= WEAK_CONFIDENCE)
+        .collect();
     confidences.sort_by(f32::total_cmp);
     let median = confidences
         .get(confidences.len() / 2)

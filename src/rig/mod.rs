@@ -10,7 +10,7 @@ mod snap_to_parts;
 
 #[cfg(feature = "auto-points")]
 pub use auto_points::{
-    AutoPoints, AutoPointsError, CachedAutoPoints, auto_feature_points, cache_path,
+    AutoPoints, AutoPointsError, CachedAutoPoints, FROM_TEMPLATE, auto_feature_points, cache_path,
     cached_auto_points, describe_doubts,
 };
 pub use bundled_ict::{ICT_FAPS, ICT_NAME, ICT_SHAPES, ict, ict_head_and_points, ict_shape_names};
