@@ -1,7 +1,8 @@
 // Face shading: vertices from the deformer's posed positions and normals (pulled from storage
 // for textured meshes, vertex attributes for untextured ones), a key + fill
 // light rig with a soft specular, base colour × texture (or base colour alone, for untextured
-// materials). Output is linear; the sRGB target encodes it.
+// materials). Shading is linear; the output is sRGB-encoded here when the target is not an
+// sRGB format (ENCODE_SRGB, set by the renderer from the target's format).
 //
 // Keep in sync with src/gpu/renderer.rs (`FrameUniforms`, `MaterialUniforms`, `RenderVertex`,
 // and the untextured pipelines' two Float32x4 vertex buffers: the deformer's rows).
@@ -20,6 +21,11 @@ struct FrameUniforms {
 struct MaterialUniforms {
     base_color: vec4<f32>,
 };
+
+// Keep in sync with src/gpu/renderer.rs (`encode_srgb_constant`): 1 when the colour target is
+// a UNORM format that holds sRGB-encoded bytes, as the offscreen target does. A pipeline
+// constant, not a uniform: resolved before the driver sees the shader (see fs_main's NOTE).
+override ENCODE_SRGB: bool = false;
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;
 @group(0) @binding(1) var<storage, read> positions: array<vec4<f32>>;
@@ -84,6 +90,23 @@ fn shade(albedo: vec3<f32>, normal: vec3<f32>, position: vec3<f32>, front: bool)
     return albedo * (hemi + key * frame.key_color.rgb + fill * frame.fill_color.rgb) + spec * frame.key_color.rgb;
 }
 
+// sRGB's transfer function (IEC 61966-2-1), once per pixel: lavapipe applies it on every
+// sample store into an sRGB target instead, four times per pixel with MSAA 4×. Above the
+// linear toe, 1.055 c^(1/2.4) − 0.055 is a rational function of t = √c, fitted minimax on
+// [0.0031308, 1]: within 0.03/255 of the exact curve, so the bytes match it but for ~2 % of
+// codes, off by one. NOTE: `pow` there (exp2 ∘ log2 on llvmpipe) took half of what the
+// UNORM target saved; a square root and a division are a fraction of it.
+fn output(linear: vec3<f32>) -> vec4<f32> {
+    let c = clamp(linear, vec3<f32>(0.0), vec3<f32>(1.0));
+    let t = sqrt(c);
+    let curve = ((4.53211816 * t + 1.43965454) * t - 0.0438045671)
+        / ((0.38164246 * t + 4.54702742) * t + 1.0);
+    let encoded = select(curve, 12.92 * c, c <= vec3<f32>(0.0031308));
+    // A select, not an `if`: the constant folds it away either way, and the shaders keep no
+    // branch on anything uniform (fs_main's NOTE).
+    return vec4<f32>(select(linear, encoded, ENCODE_SRGB), 1.0);
+}
+
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     // NOTE: no branch on a uniform here. Mesa's lavapipe 22.3 (Debian 12, CI) "inlines" a
@@ -95,12 +118,12 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     // Mesh v is bottom-up; texture rows are top-down.
     let albedo = material.base_color
         * textureSample(base_texture, base_sampler, vec2<f32>(in.uv.x, 1.0 - in.uv.y));
-    return vec4<f32>(shade(albedo.rgb, in.normal, in.position, front), 1.0);
+    return output(shade(albedo.rgb, in.normal, in.position, front));
 }
 
 // The same without the texture: sampling even a 1×1 white texel cost llvmpipe a sixth of the
 // cloned ICT head's draw (issue 14), and base_color × white is base_color exactly.
 @fragment
 fn fs_untextured(in: VertexOutUntextured, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    return vec4<f32>(shade(material.base_color.rgb, in.normal, in.position, front), 1.0);
+    return output(shade(material.base_color.rgb, in.normal, in.position, front));
 }

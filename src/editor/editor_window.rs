@@ -221,11 +221,11 @@ impl App<'_, '_> {
     fn open(&mut self, event_loop: &ActiveEventLoop) -> Result<(), PlayError> {
         let opened =
             open_window_surface(event_loop, self.title(), (self.job.width, self.job.height))?;
-        let (head_format, ui_format) = (
-            opened.base.add_srgb_suffix(),
-            opened.base.remove_srgb_suffix(),
-        );
-        let config = opened.configuration(wgpu::TextureUsages::empty(), &[head_format, ui_format]);
+        // The head into the UNORM view, as offscreen (the face shader encodes sRGB itself:
+        // gpu::OFFSCREEN_FORMAT's NOTE), and egui, which writes gamma-space colours, too.
+        let head_format = opened.base.remove_srgb_suffix();
+        let ui_format = head_format;
+        let config = opened.configuration(wgpu::TextureUsages::empty(), &[head_format]);
         let WindowSurface {
             window,
             instance,

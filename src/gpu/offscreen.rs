@@ -4,7 +4,14 @@ use super::context::{Gpu, GpuError};
 use super::readback::read_buffer_after;
 use super::renderer::{DEPTH_FORMAT, SAMPLE_COUNT};
 
-pub const OFFSCREEN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+/// The offscreen colour format: bytes sRGB-encoded by the face shader (`ENCODE_SRGB`), not by
+/// the target. NOTE: into an sRGB target, lavapipe converts on every sample store (four per
+/// pixel at MSAA 4×) and back again to resolve; `bench player` (release, 2026-12-22, back to
+/// back) gave Song 33.3–34.7 → 42.6 frames/s in flight, its draw 27.7 → 23.5 ms and the resolve
+/// 3.9–4.3 → 1.8 ms. The cost: the resolve averages encoded values, not linear ones, so
+/// silhouette pixels between a light and a dark surface come out a little darker (0.4 % of
+/// the posed goldens' pixels differ by more than 12/255, the rest by at most 1/255).
+pub const OFFSCREEN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 
 /// Textures of one image size, reused frame after frame.
 pub struct OffscreenTarget {

@@ -12,6 +12,12 @@ use wgpu::util::DeviceExt;
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 pub const SAMPLE_COUNT: u32 = 4;
 
+/// face.wgsl's `ENCODE_SRGB` for a colour target of `format` (keep in sync with face.wgsl): a
+/// non-sRGB target gets sRGB-encoded values from the shader, an sRGB one encodes them itself.
+fn encode_srgb_constant(format: wgpu::TextureFormat) -> f64 {
+    if format.is_srgb() { 0.0 } else { 1.0 }
+}
+
 /// Keep in sync with `shaders/face.wgsl` (`FrameUniforms`).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
@@ -161,6 +167,7 @@ impl Renderer {
                 attributes: &normal,
             }),
         ];
+        let encode_srgb = [("ENCODE_SRGB", encode_srgb_constant(format))];
         let make_pipeline = |textured: bool, cull_mode| {
             let (vs, fs, buffers): (_, _, &[Option<wgpu::VertexBufferLayout>]) = match textured {
                 true => ("vs_main", "fs_main", &corner),
@@ -193,7 +200,10 @@ impl Renderer {
                 fragment: Some(wgpu::FragmentState {
                     module: &module,
                     entry_point: Some(fs),
-                    compilation_options: Default::default(),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants: &encode_srgb,
+                        ..Default::default()
+                    },
                     targets: &[Some(wgpu::ColorTargetState {
                         format,
                         blend: None,
@@ -491,9 +501,13 @@ impl Renderer {
         depth: &wgpu::TextureView,
         background: [f32; 3],
     ) {
-        // The clear colour is given in sRGB like `--background`; the target wants linear.
+        // The clear colour is given in sRGB like `--background`: an sRGB target wants it
+        // linear, a UNORM one holding sRGB bytes (see `encode_srgb_constant`) as it is.
+        let srgb_target = self.format.is_srgb();
         let lin = |c: f32| {
-            if c <= 0.04045 {
+            if !srgb_target {
+                c
+            } else if c <= 0.04045 {
                 c / 12.92
             } else {
                 ((c + 0.055) / 1.055).powf(2.4)

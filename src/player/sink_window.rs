@@ -429,7 +429,10 @@ impl App {
             (self.job.width, self.job.height),
         )?;
         let base = opened.base;
-        let view_format = base.add_srgb_suffix();
+        // The UNORM view, whatever the surface's own format: the face shader encodes sRGB
+        // itself, as into the offscreen target (gpu::OFFSCREEN_FORMAT's NOTE), so the window
+        // shows the same pixels as `render` writes, at lavapipe's cheaper store.
+        let view_format = base.remove_srgb_suffix();
         let copy_src = self.job.screenshot.is_some()
             && opened.caps.usages.contains(wgpu::TextureUsages::COPY_SRC)
             && matches!(
