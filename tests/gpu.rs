@@ -659,3 +659,54 @@ fn frames_in_flight_give_exactly_the_images_of_frames_rendered_one_at_a_time() {
         assert!(a == b, "frame {k}: in flight and alone differ");
     }
 }
+
+/// The face shader encodes sRGB itself into the UNORM offscreen target (`ENCODE_SRGB`); into
+/// an sRGB target the target encodes. Both must give the same image, the background included,
+/// but where the MSAA resolve averages encoded rather than linear values: silhouette pixels.
+#[test]
+fn an_srgb_target_and_the_unorm_target_give_the_same_image_off_the_edges() {
+    let gpu = common::gpu();
+    let rig = rig();
+    let camera = Camera::framing(&rig.head, Some(&rig.feature_points));
+    let size = 128;
+    let values = random_values(7);
+    let image = |format| {
+        let pipeline = HeadPipeline::new(
+            &gpu,
+            &rig.head,
+            &rig.fat,
+            format,
+            DeformerOptions::default(),
+        )
+        .unwrap();
+        let target = OffscreenTarget::with_format(&gpu, size, size, format);
+        pipeline
+            .render_image(&gpu, &target, &rig.fat, &values, &camera, [0.19, 0.2, 0.23])
+            .unwrap()
+    };
+    let unorm = image(OFFSCREEN_FORMAT);
+    let srgb = image(wgpu::TextureFormat::Rgba8UnormSrgb);
+    assert_eq!(unorm.get_pixel(0, 0), srgb.get_pixel(0, 0), "background");
+    // An 8-bit sRGB background of 0.19 is 48: the shader path does not encode it twice.
+    assert_eq!(unorm.get_pixel(0, 0)[0], (0.19f32 * 255.0).round() as u8);
+    let off = |limit: i32| {
+        unorm
+            .pixels()
+            .zip(srgb.pixels())
+            .filter(|(a, b)| (0..3).any(|i| (a[i] as i32 - b[i] as i32).abs() > limit))
+            .count()
+    };
+    let pixels = (size * size) as usize;
+    // NOTE: the rational fit is within 0.03/255 of the curve, so interior pixels round alike
+    // but for the odd code; edges (a few % of a 128² frame of the head) may differ more.
+    assert!(
+        off(1) * 20 < pixels,
+        "{} of {pixels} pixels off by more than 1/255",
+        off(1)
+    );
+    assert!(
+        off(40) * 200 < pixels,
+        "{} pixels off by more than 40/255",
+        off(40)
+    );
+}

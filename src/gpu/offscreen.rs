@@ -51,6 +51,24 @@ impl OffscreenTarget {
     }
 
     pub fn new(gpu: &Gpu, width: u32, height: u32) -> OffscreenTarget {
+        Self::with_format(gpu, width, height, OFFSCREEN_FORMAT)
+    }
+
+    /// A target of another 8-bit RGBA `format` than [`OFFSCREEN_FORMAT`] (the sRGB one, to
+    /// check that both give the same image); draw into it with a pipeline of that format.
+    pub fn with_format(
+        gpu: &Gpu,
+        width: u32,
+        height: u32,
+        format: wgpu::TextureFormat,
+    ) -> OffscreenTarget {
+        assert!(
+            matches!(
+                format,
+                wgpu::TextureFormat::Rgba8Unorm | wgpu::TextureFormat::Rgba8UnormSrgb
+            ),
+            "readback takes 4-byte RGBA pixels"
+        );
         let size = wgpu::Extent3d {
             width,
             height,
@@ -69,16 +87,11 @@ impl OffscreenTarget {
             })
         };
         let attach = wgpu::TextureUsages::RENDER_ATTACHMENT;
-        let msaa = texture(
-            "OffscreenTarget::msaa",
-            OFFSCREEN_FORMAT,
-            SAMPLE_COUNT,
-            attach,
-        )
-        .create_view(&Default::default());
+        let msaa = texture("OffscreenTarget::msaa", format, SAMPLE_COUNT, attach)
+            .create_view(&Default::default());
         let resolve = texture(
             "OffscreenTarget::resolve",
-            OFFSCREEN_FORMAT,
+            format,
             1,
             attach | wgpu::TextureUsages::COPY_SRC,
         );
