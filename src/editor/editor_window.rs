@@ -167,9 +167,9 @@ struct Screen {
     gpu: Gpu,
     surface: wgpu::Surface<'static>,
     config: wgpu::SurfaceConfiguration,
-    /// sRGB view format (the head) and the plain one (egui blends in gamma space).
-    head_format: wgpu::TextureFormat,
-    ui_format: wgpu::TextureFormat,
+    /// The plain (UNORM) view format of the surface, for the head and egui alike: the face
+    /// shader encodes sRGB itself (gpu::OFFSCREEN_FORMAT's NOTE), egui blends in gamma space.
+    format: wgpu::TextureFormat,
     pipeline: HeadPipeline,
     msaa: wgpu::TextureView,
     depth: wgpu::TextureView,
@@ -221,11 +221,8 @@ impl App<'_, '_> {
     fn open(&mut self, event_loop: &ActiveEventLoop) -> Result<(), PlayError> {
         let opened =
             open_window_surface(event_loop, self.title(), (self.job.width, self.job.height))?;
-        // The head into the UNORM view, as offscreen (the face shader encodes sRGB itself:
-        // gpu::OFFSCREEN_FORMAT's NOTE), and egui, which writes gamma-space colours, too.
-        let head_format = opened.base.remove_srgb_suffix();
-        let ui_format = head_format;
-        let config = opened.configuration(wgpu::TextureUsages::empty(), &[head_format]);
+        let format = opened.base.remove_srgb_suffix();
+        let config = opened.configuration(wgpu::TextureUsages::empty(), &[format]);
         let WindowSurface {
             window,
             instance,
@@ -240,10 +237,10 @@ impl App<'_, '_> {
             &gpu,
             &self.job.head,
             &self.fat,
-            head_format,
+            format,
             DeformerOptions::default(),
         )?;
-        let (msaa, depth) = attachments(&gpu, head_format, config.width, config.height);
+        let (msaa, depth) = attachments(&gpu, format, config.width, config.height);
         let ctx = egui::Context::default();
         ctx.set_fonts(fonts());
         let max_texture = gpu.device.limits().max_texture_dimension_2d as usize;
@@ -255,11 +252,8 @@ impl App<'_, '_> {
             None,
             Some(max_texture),
         );
-        let renderer = egui_wgpu::Renderer::new(
-            &gpu.device,
-            ui_format,
-            egui_wgpu::RendererOptions::default(),
-        );
+        let renderer =
+            egui_wgpu::Renderer::new(&gpu.device, format, egui_wgpu::RendererOptions::default());
         self.egui = Some(Egui {
             ctx,
             state,
@@ -269,8 +263,7 @@ impl App<'_, '_> {
             gpu,
             surface,
             config,
-            head_format,
-            ui_format,
+            format,
             pipeline,
             msaa,
             depth,
@@ -809,13 +802,10 @@ impl App<'_, '_> {
             }
             _ => return Ok(()),
         };
-        let view = |format| {
-            frame.texture.create_view(&wgpu::TextureViewDescriptor {
-                format: Some(format),
-                ..Default::default()
-            })
-        };
-        let (head_view, ui_view) = (view(s.head_format), view(s.ui_format));
+        let view = frame.texture.create_view(&wgpu::TextureViewDescriptor {
+            format: Some(s.format),
+            ..Default::default()
+        });
         let mut encoder = s
             .gpu
             .device
@@ -830,7 +820,7 @@ impl App<'_, '_> {
             &self.values,
             &self.camera,
             aspect,
-            (&s.msaa, &head_view, &s.depth),
+            (&s.msaa, &view, &s.depth),
             self.job.background,
         );
         let screen = egui_wgpu::ScreenDescriptor {
@@ -844,7 +834,7 @@ impl App<'_, '_> {
             let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("fp_editor::ui"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &ui_view,
+                    view: &view,
                     depth_slice: None,
                     resolve_target: None,
                     ops: wgpu::Operations {
@@ -883,7 +873,7 @@ impl App<'_, '_> {
         s.config.width = size.width;
         s.config.height = size.height;
         s.surface.configure(&s.gpu.device, &s.config);
-        (s.msaa, s.depth) = attachments(&s.gpu, s.head_format, size.width, size.height);
+        (s.msaa, s.depth) = attachments(&s.gpu, s.format, size.width, size.height);
     }
 }
 

@@ -246,6 +246,8 @@ pub(crate) fn open_window_surface(
     ))
     .map_err(|e| PlayError::NoAdapter(e.to_string()))?;
     let caps = surface.get_capabilities(&adapter);
+    // A format with an sRGB twin first, as that makes it 8-bit RGBA or BGRA: the window and
+    // the editor draw into its UNORM twin (the face shader encodes sRGB itself).
     let Some(&base) = caps
         .formats
         .iter()
