@@ -146,8 +146,9 @@ pub fn fit_template_points(
 
 /// Three stages of one iteration each, from near-affine to local (Amberg et al. §4).
 /// NOTE: the points read off came out within 1 % of ES0 of those from cloning's 15-iteration
-/// schedule on every `bench fp` head (nostrils and nose bottom), in a fifth of the time
-/// (0.8 against 4.1 s on Song).
+/// schedule on every `bench fp` head, in a fifth of the time (0.8 against 4.1 s on Song);
+/// measured when only the nose (9.1, 9.2, 9.15) came from the template, not re-measured for
+/// the upper lip.
 fn light_schedule() -> NicpOptions {
     stages(&[(50.0, 5.0), (10.0, 1.0), (2.0, 0.5)], 1)
 }

@@ -24,8 +24,8 @@ const PLACEMENT_VERSION: u32 = 4;
 /// ICT's own (Song, Surrey identities, stylised), since ICT's identities share the template's
 /// mesh and annotation. The nose: Surrey 8–14 → 1–5 % of ES0. The upper lip: 2.2 8–10 → 0–3
 /// on Song and Surrey; 2.6 / 2.7 and 8.5 / 8.6 better on the Surrey heads and ICT's, 8.5 / 8.6
-/// worse on Song (9 → 13: its FDP reads the outer midpoints higher); median over Song and
-/// Surrey 4.3 → 3.9. The chin, the jaw, the brows, the eye corners, the lower lip and the nose
+/// worse on Song (9 → 13: its FDP reads the outer midpoints higher); bench fp's per-head
+/// medians Song 7.2 → 6.9, Surrey 3.8–4.0 → 3.5–3.8 % of ES0. The chin, the jaw, the brows, the eye corners, the lower lip and the nose
 /// tip were better on some heads and worse on others, and the jaw corners 2.13/2.14 landed
 /// 40–96 % of ES0 from the Surrey model's contour vertices (a different reading of "corner of
 /// the jaw").
@@ -107,10 +107,6 @@ fn from_template(
     // and brows, and a face pinned only there swings about them (the nose 38–58 % of ES0 off).
     // NOTE: with every point, bench fp's human median is 4.2 against 4.4 % of ES0 with the
     // confident ones only, and no case's worst point got worse.
-    let anchors = FeaturePoints {
-        points: snapped.points.clone(),
-        ..snapped.clone()
-    };
     let mut confidences: Vec<f32> = snapped
         .points
         .keys()
@@ -123,7 +119,7 @@ fn from_template(
         .copied()
         .unwrap_or(0.0);
     let found =
-        crate::clone::fit_template_points(&template, &template_points, head, &anchors, &wanted)
+        crate::clone::fit_template_points(&template, &template_points, head, snapped, &wanted)
             .map_err(|e| e.to_string())?;
     // NOTE: without both pupils, a sixth of the head's diagonal stands in for ES0 (a human
     // head's pupils are ~0.15–0.2 of its bounding box's diagonal).
