@@ -9,8 +9,9 @@ use super::renderer::{DEPTH_FORMAT, SAMPLE_COUNT};
 /// pixel at MSAA 4×) and back again to resolve; `bench player` (release, 2026-12-22, back to
 /// back) gave Song 33.3–34.7 → 42.6 frames/s in flight, its draw 27.7 → 23.5 ms and the resolve
 /// 3.9–4.3 → 1.8 ms. The cost: the resolve averages encoded values, not linear ones, so
-/// silhouette pixels between a light and a dark surface come out a little darker (0.4 % of
-/// the posed goldens' pixels differ by more than 12/255, the rest by at most 1/255).
+/// silhouette pixels between a light and a dark surface come out a little darker (in the
+/// posed goldens ~1 % of pixels differ by more than 1/255, ~0.4 % by more than 12/255, all
+/// along silhouettes).
 pub const OFFSCREEN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 
 /// Textures of one image size, reused frame after frame.
