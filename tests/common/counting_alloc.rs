@@ -1,26 +1,36 @@
-//! A global allocator that tracks the peak of live heap bytes, for tests that bound what a
-//! hostile input may allocate. Include with `#[path = "common/counting_alloc.rs"] mod ...;`
+//! A global allocator that tracks the peak of live heap bytes per thread, for tests that bound
+//! what a hostile input may allocate. Include with `#[path = "common/counting_alloc.rs"] mod ...;`
 //! in test binaries that want it (it replaces the allocator of the whole binary).
 
 use std::{
     alloc::{GlobalAlloc, Layout, System},
-    sync::atomic::{AtomicUsize, Ordering::Relaxed},
+    cell::Cell,
 };
 
 pub struct Counting;
 
-static LIVE: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
+// Per thread, so that tests running beside each other do not add to each other's peak (a
+// shared counter let a neighbour's million-entry VRML fail a 1 MiB bound). The code under
+// test allocates on the calling thread only; bytes freed here that another thread allocated
+// make `LIVE` smaller, never the peak of what `f` added larger. Const-initialised cells need
+// no allocation and no destructor, so the allocator may touch them at any time.
+thread_local! {
+    static LIVE: Cell<isize> = const { Cell::new(0) };
+    static PEAK: Cell<isize> = const { Cell::new(0) };
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let live = LIVE.fetch_add(layout.size(), Relaxed) + layout.size();
-        PEAK.fetch_max(live, Relaxed);
+        let _ = LIVE.try_with(|live| {
+            let now = live.get() + layout.size() as isize;
+            live.set(now);
+            let _ = PEAK.try_with(|peak| peak.set(peak.get().max(now)));
+        });
         unsafe { System.alloc(layout) }
     }
 
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        LIVE.fetch_sub(layout.size(), Relaxed);
+        let _ = LIVE.try_with(|live| live.set(live.get() - layout.size() as isize));
         unsafe { System.dealloc(ptr, layout) }
     }
 }
@@ -28,11 +38,10 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static ALLOC: Counting = Counting;
 
-/// Runs `f` and returns its result with the peak of heap bytes it added. Other threads'
-/// allocations count too: tests using it should not run in parallel with heavy ones.
+/// Runs `f` and returns its result with the peak of heap bytes it added on this thread.
 pub fn peak_during<T>(f: impl FnOnce() -> T) -> (T, usize) {
-    let before = LIVE.load(Relaxed);
-    PEAK.store(before, Relaxed);
+    let before = LIVE.with(Cell::get);
+    PEAK.with(|peak| peak.set(before));
     let out = f();
-    (out, PEAK.load(Relaxed).saturating_sub(before))
+    (out, (PEAK.with(Cell::get) - before).max(0) as usize)
 }
