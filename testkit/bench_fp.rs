@@ -42,6 +42,10 @@ pub struct FpCase {
     pub head: Head,
     pub truth: FeaturePoints,
     pub stylised: bool,
+    /// The case is the template's own mesh (an ICT head, or its warp): it shares the
+    /// template's topology and annotation, so the template fit is near exact there and says
+    /// little about other heads.
+    pub template_kin: bool,
 }
 
 /// The errors of one case.
@@ -74,7 +78,7 @@ pub struct FpBenchReport {
     pub machine: String,
 }
 
-fn median(v: &mut [f32]) -> f32 {
+pub(super) fn median(v: &mut [f32]) -> f32 {
     if v.is_empty() {
         return f32::NAN;
     }
@@ -184,6 +188,7 @@ fn ict_case(path: &Path, name: &str) -> Result<FpCase, String> {
         head,
         truth,
         stylised: false,
+        template_kin: true,
     })
 }
 
@@ -199,6 +204,7 @@ pub fn fp_cases(data: Option<&Path>, quick: bool) -> Result<Vec<FpCase>, String>
         head: song.head.clone(),
         truth: song.feature_points.clone(),
         stylised: false,
+        template_kin: false,
     });
     cases.push(ict_case(Path::new(ICT_HEAD), "ICT-FaceKit neutral")?);
     if !quick {
@@ -223,6 +229,7 @@ pub fn fp_cases(data: Option<&Path>, quick: bool) -> Result<Vec<FpCase>, String>
                 head,
                 truth,
                 stylised: false,
+                template_kin: false,
             });
         }
     }
@@ -245,6 +252,7 @@ pub fn fp_cases(data: Option<&Path>, quick: bool) -> Result<Vec<FpCase>, String>
                 head: stylise(&c.head, &c.truth)?,
                 truth: c.truth.clone(),
                 stylised: true,
+                template_kin: c.template_kin,
             })
         })
         .collect();

@@ -7,6 +7,8 @@
 mod bench_clone;
 #[cfg(feature = "auto-points")]
 mod bench_fp;
+#[cfg(feature = "auto-points")]
+mod bench_fp_sources;
 mod bench_passes;
 mod bench_peer;
 mod bench_player;
@@ -34,6 +36,8 @@ pub use bench_fp::{
     CloneFpRow, FpBenchReport, FpCase, FpCaseReport, GROUPS, clone_with_auto_points, fp_cases,
     group_of, run_fp_bench, run_fp_case, stylise,
 };
+#[cfg(feature = "auto-points")]
+pub use bench_fp_sources::{SourceComparison, SourceErrors, compare_sources};
 pub use bench_passes::{PassTimes, measure_passes};
 pub use bench_peer::{PeerComparison, PeerResult, run_peer};
 pub use bench_player::{

@@ -94,6 +94,11 @@ pub enum Suite {
         /// those cases are left out.
         #[arg(long, value_name = "DIR")]
         data: Option<std::path::PathBuf>,
+        /// Instead: per point, the error of its landmark, of the template fit (its group left
+        /// out of the anchors) and of their midpoint, to recheck which points come from the
+        /// template.
+        #[arg(long)]
+        compare_sources: bool,
     },
     /// The feature-point editor's re-clone after an edit (incremental) against a full clone.
     Reclone {
@@ -180,7 +185,18 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
             duration: seconds,
             ..Default::default()
         }),
-        Suite::Fp { quick, data } => {
+        Suite::Fp {
+            quick,
+            data,
+            compare_sources: true,
+        } => {
+            let cases = testkit::fp_cases(data.as_deref(), quick)
+                .and_then(|cases| testkit::compare_sources(&cases))
+                .map_err(|e| CliError::failed(BenchError::Options(e)))?;
+            println!("{cases}");
+            Ok(())
+        }
+        Suite::Fp { quick, data, .. } => {
             let report = testkit::run_fp_bench(data.as_deref(), quick)
                 .map_err(|e| CliError::failed(BenchError::Options(e)))?;
             println!("{report}");

@@ -67,9 +67,55 @@ impl crate::exit::ExitCode for AutoPointsError {
 /// other landmark points. A fit that fails leaves the landmark points and
 /// says why in the warnings.
 pub fn auto_feature_points(head: &Head, models: &FaceModels) -> Result<AutoPoints, PlaceError> {
-    let mut placed = place_feature_points(head, models)?;
-    let (mut points, mut notes) = snap_placed(head, &placed);
-    match from_template(head, &placed, &points) {
+    let from_template: Vec<Label> = FROM_TEMPLATE
+        .iter()
+        .filter_map(|s| Label::parse(s))
+        .collect();
+    Ok(points_with_template(
+        head,
+        &landmark_points(head, models)?,
+        &from_template,
+    ))
+}
+
+/// The first stage of [`auto_feature_points`]: every point the landmark model places, snapped
+/// onto its part. Kept apart so that one placement can be finished several ways
+/// (`faplay bench fp --compare-sources`).
+#[derive(Debug, Clone)]
+pub struct LandmarkPoints {
+    placed: PlacedPoints,
+    points: FeaturePoints,
+    notes: Vec<String>,
+}
+
+/// Places the landmark model's points on `head` and snaps each onto its part.
+pub fn landmark_points(head: &Head, models: &FaceModels) -> Result<LandmarkPoints, PlaceError> {
+    let placed = place_feature_points(head, models)?;
+    let (points, notes) = snap_placed(head, &placed);
+    Ok(LandmarkPoints {
+        placed,
+        points,
+        notes,
+    })
+}
+
+/// The second stage: `from_template`'s points replaced by (or, where no landmark marks them,
+/// added from) the bundled ICT head fitted onto `head`, pinned at the landmark points. Empty
+/// `from_template`: the landmark points alone.
+pub fn points_with_template(
+    head: &Head,
+    landmarks: &LandmarkPoints,
+    from_template: &[Label],
+) -> AutoPoints {
+    let LandmarkPoints {
+        mut placed,
+        mut points,
+        mut notes,
+    } = landmarks.clone();
+    if from_template.is_empty() {
+        return assemble(head, &placed, points, notes);
+    }
+    match from_template_fit(head, &placed, &points, from_template) {
         // Already on the skin (the closest points of its face): not snapped again.
         Ok(found) => {
             for (label, point) in found {
@@ -82,26 +128,27 @@ pub fn auto_feature_points(head: &Head, models: &FaceModels) -> Result<AutoPoint
         Err(why) => notes.push(format!(
             "{}: the points {} stay as the landmarks placed them: fitting the template head failed: {why}",
             head.source,
-            FROM_TEMPLATE.join(", ")
+            from_template
+                .iter()
+                .map(|l| l.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
         )),
     }
-    Ok(assemble(head, &placed, points, notes))
+    assemble(head, &placed, points, notes)
 }
 
-/// [`FROM_TEMPLATE`]'s points read off the bundled ICT head fitted onto `head`, anchored at
+/// `wanted`'s points read off the bundled ICT head fitted onto `head`, anchored at
 /// `snapped`'s other points. Confidence: the median of the confident anchors' × how close the
 /// fitted template lay to `head`'s surface there (exp(−distance / 0.1 ES0), as the views'
 /// agreement).
-fn from_template(
+fn from_template_fit(
     head: &Head,
     placed: &PlacedPoints,
     snapped: &FeaturePoints,
+    wanted: &[Label],
 ) -> Result<BTreeMap<Label, PlacedPoint>, String> {
     let (template, template_points) = super::ict_head_and_points().map_err(|e| e.to_string())?;
-    let wanted: Vec<Label> = FROM_TEMPLATE
-        .iter()
-        .filter_map(|s| Label::parse(s))
-        .collect();
     // Every placed point pins the fit, the weak ones too: on a head whose mouth and nose came
     // out weak (ICT identity002: all but one of them), the confident points alone are the eyes
     // and brows, and a face pinned only there swings about them (the nose 38–58 % of ES0 off).
@@ -119,7 +166,7 @@ fn from_template(
         .copied()
         .unwrap_or(0.0);
     let found =
-        crate::clone::fit_template_points(&template, &template_points, head, snapped, &wanted)
+        crate::clone::fit_template_points(&template, &template_points, head, snapped, wanted)
             .map_err(|e| e.to_string())?;
     // NOTE: without both pupils, a sixth of the head's diagonal stands in for ES0 (a human
     // head's pupils are ~0.15–0.2 of its bounding box's diagonal).

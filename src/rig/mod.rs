@@ -10,8 +10,9 @@ mod snap_to_parts;
 
 #[cfg(feature = "auto-points")]
 pub use auto_points::{
-    AutoPoints, AutoPointsError, CachedAutoPoints, FROM_TEMPLATE, auto_feature_points, cache_path,
-    cached_auto_points, describe_doubts,
+    AutoPoints, AutoPointsError, CachedAutoPoints, FROM_TEMPLATE, LandmarkPoints,
+    auto_feature_points, cache_path, cached_auto_points, describe_doubts, landmark_points,
+    points_with_template,
 };
 pub use bundled_ict::{ICT_FAPS, ICT_NAME, ICT_SHAPES, ict, ict_head_and_points, ict_shape_names};
 pub use bundled_song::{SONG_FDP, SONG_NAME, SONG_WRL, reference_points, song};
