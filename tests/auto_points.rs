@@ -74,13 +74,15 @@ fn ict_points_land_near_the_hand_checked_ones() {
     assert!(auto.not_placed.iter().any(|l| l.to_string() == "11.4"));
 }
 
-/// The nostrils and the nose's bottom (9.1, 9.2, 9.15), and the upper lip's inner contour and
-/// outer midpoints (2.2, 2.6, 2.7, 8.5, 8.6), come from the bundled ICT head fitted onto the
-/// target: a front view sees them from below, or behind and along the lip's front. On a head
+/// The nostrils and the nose's bottom (9.1, 9.2, 9.15), the upper lip's inner contour and
+/// outer midpoints (2.2, 2.6, 2.7, 8.5, 8.6) and the upper lids' middles (3.1, 3.2) come from
+/// the bundled ICT head fitted onto the target: a front view sees them from below, behind and
+/// along the lip's front, or where the lid contour and the lid's surface disagree. On a head
 /// that is not ICT's (a Surrey Face Model identity) `bench fp` measured 1–6.2 % of ES0 for
 /// them, against 6–14 % from the landmarks alone (2.6: 8, 9.1: 14); the bound sits between.
 #[test]
-fn the_nose_and_upper_lip_points_come_from_the_template_fit_and_land_near_the_truth_off_ict() {
+fn the_nose_upper_lip_and_upper_lid_points_come_from_the_template_fit_and_land_near_the_truth_off_ict()
+ {
     let model = testkit::SfmModel::read(&repo("assets/eos-sfm/sfm_shape_3448.bin")).unwrap();
     let head = model.head(&model.identity(&[1.5, -1.0, 0.5])).unwrap();
     let truth = testkit::sfm_feature_points(&head).unwrap();

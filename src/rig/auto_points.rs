@@ -13,23 +13,29 @@ use std::path::{Path, PathBuf};
 
 /// Version of the placement written into cache names: bump it when placement changes, so a
 /// cache never hands back points an older placement made.
-const PLACEMENT_VERSION: u32 = 4;
+const PLACEMENT_VERSION: u32 = 5;
 
 /// Points taken from the template fit ([`crate::clone::fit_template_points`]) rather than
 /// from landmarks: the nostrils and the nose's bottom, which a front view sees from below at a
-/// grazing angle, and the upper lip's inner contour (middle and midpoints) and outer midpoints,
-/// which a front view sees behind or along the lip's front.
-/// NOTE: chosen point by point from `faplay bench fp` and a leave-group-out comparison of
-/// landmarks, template and their midpoint on every case, judged on the heads that are not
-/// ICT's own (Song, Surrey identities, stylised), since ICT's identities share the template's
-/// mesh and annotation. The nose: Surrey 8–14 → 1–5 % of ES0. The upper lip: 2.2 8–10 → 0–3
-/// on Song and Surrey; 2.6 / 2.7 and 8.5 / 8.6 better on the Surrey heads and ICT's, 8.5 / 8.6
-/// worse on Song (9 → 13: its FDP reads the outer midpoints higher); bench fp's per-head
-/// medians Song 7.2 → 6.9, Surrey 3.8–4.0 → 3.5–3.8 % of ES0. The chin, the jaw, the brows, the eye corners, the lower lip and the nose
-/// tip were better on some heads and worse on others, and the jaw corners 2.13/2.14 landed
-/// 40–96 % of ES0 from the Surrey model's contour vertices (a different reading of "corner of
-/// the jaw").
-pub const FROM_TEMPLATE: [&str; 8] = ["2.2", "2.6", "2.7", "8.5", "8.6", "9.1", "9.2", "9.15"];
+/// grazing angle; the upper lip's inner contour (middle and midpoints) and outer midpoints,
+/// which a front view sees behind or along the lip's front; and the upper lids' middles, where
+/// the landmark model's lid contour and the snapping onto the lid disagree most.
+/// NOTE: chosen point by point from `faplay bench fp --compare-sources` (landmarks, template
+/// with the point's group left out of the anchors, and their midpoint, on every case), judged
+/// on the heads that are not ICT's own (Song, Surrey identities, stylised), since ICT's
+/// identities share the template's mesh and annotation. The nose: Surrey 8–14 → 1–5 % of
+/// ES0. The upper lip: 2.2 8–10 → 0–3 on Song and Surrey; 2.6 / 2.7 and 8.5 / 8.6 better on
+/// the Surrey heads and ICT's, 8.5 / 8.6 worse on Song (9 → 13: its FDP reads the outer
+/// midpoints higher). The upper lids 3.1 / 3.2: template better on 7 of the 10 judged
+/// figures, mean 6.1 / 8.3 → 4.1 / 4.1; bench fp's human median 4.2 → 4.0, eyes 3.8 → 3.5,
+/// Song 6.9 → 6.6, no cloning ratio worse. The chin 2.1 (judged 14.0 → 6.7 median) made Song
+/// 20 → 28 and its warped clones 24 → 26× and 32 → 37×, the jaw, the brows, the eye corners,
+/// the lower lid and lip and the nose tip were better on some heads and worse on others, and
+/// the jaw corners 2.13/2.14 landed 40–96 % of ES0 from the Surrey model's contour vertices (a
+/// different reading of "corner of the jaw").
+pub const FROM_TEMPLATE: [&str; 10] = [
+    "2.2", "2.6", "2.7", "3.1", "3.2", "8.5", "8.6", "9.1", "9.2", "9.15",
+];
 
 /// Points placed automatically, ready for load time and for writing as a sidecar.
 #[derive(Debug, Clone)]
