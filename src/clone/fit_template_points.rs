@@ -29,8 +29,9 @@ pub struct TemplatePoint {
 }
 
 /// The `wanted` labels of `template_points` (on `template`), carried onto `target` by fitting
-/// the template's face onto the target's, pinned at `anchors` (points of `target`, on its
-/// skin; the pupils are left out, as eyeballs are not the face). At least 5 anchors the
+/// the template's face onto the target's, pinned at `anchors` (points of `target` on its skin:
+/// the caller leaves out points that are not the face's surface, such as pupils, which on a
+/// head without eyeball meshes lie on the skin's mesh). At least 5 anchors the
 /// template also has are needed, for the fit's first, near-affine stages to place the face;
 /// labels the template lacks are not in the answer.
 pub fn fit_template_points(
@@ -45,9 +46,7 @@ pub fn fit_template_points(
     let pairs: Vec<Pair> = anchors
         .points
         .iter()
-        .filter(|(l, sp)| {
-            sp.mesh == target_skin && !wanted.contains(l) && !["3.5", "3.6"].contains(&l.as_str())
-        })
+        .filter(|(l, sp)| sp.mesh == target_skin && !wanted.contains(l))
         .filter_map(|(l, tsp)| {
             let ssp = template_points.points.get(l)?;
             (ssp.mesh == template_skin).then(|| Pair {

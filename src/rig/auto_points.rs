@@ -171,8 +171,18 @@ fn from_template_fit(
         .get(confidences.len() / 2)
         .copied()
         .unwrap_or(0.0);
+    // The fit is of the face's skin: pupils, teeth and tongue do not pin it.
+    let on_skin = FeaturePoints {
+        points: snapped
+            .points
+            .iter()
+            .filter(|(l, _)| super::Part::of(**l) == super::Part::Skin)
+            .map(|(l, sp)| (*l, *sp))
+            .collect(),
+        ..snapped.clone()
+    };
     let found =
-        crate::clone::fit_template_points(&template, &template_points, head, snapped, wanted)
+        crate::clone::fit_template_points(&template, &template_points, head, &on_skin, wanted)
             .map_err(|e| e.to_string())?;
     // NOTE: without both pupils, a sixth of the head's diagonal stands in for ES0 (a human
     // head's pupils are ~0.15–0.2 of its bounding box's diagonal).
