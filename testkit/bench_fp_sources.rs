@@ -119,6 +119,30 @@ impl SourceComparison {
     }
 }
 
+/// The three sources, in the order of every `[f32; 3]` here.
+const SOURCES: [&str; 3] = ["landmark", "template", "midpoint"];
+
+/// The source `rig::FROM_TEMPLATE` picks for `label` (an index into [`SOURCES`]).
+fn source_now(label: Label) -> usize {
+    usize::from(FROM_TEMPLATE.contains(&label.as_str()))
+}
+
+/// The source with the lowest of `medians` (NaN: none measured).
+fn source_best(medians: [f32; 3]) -> Option<usize> {
+    (0..3)
+        .filter(|&k| !medians[k].is_nan())
+        .min_by(|&a, &b| medians[a].total_cmp(&medians[b]))
+}
+
+/// One figure of a table, "-" where there is none (NaN).
+fn figure(x: f32) -> String {
+    if x.is_nan() {
+        "-".to_string()
+    } else {
+        format!("{x:.1}")
+    }
+}
+
 impl fmt::Display for SourceComparison {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let judged = self.medians(|kin| !kin);
@@ -138,47 +162,29 @@ impl fmt::Display for SourceComparison {
             "| point | group | now | judged: landmark | template | midpoint | best | all: landmark | template | midpoint |"
         )?;
         writeln!(f, "|---|---|---|---|---|---|---|---|---|---|")?;
-        let cell = |x: f32| {
-            if x.is_nan() {
-                "-".to_string()
-            } else {
-                format!("{x:.1}")
-            }
-        };
+        let judged_of = |l: &Label| judged.get(l).copied().unwrap_or([f32::NAN; 3]);
         for (l, a) in &all {
-            let j = judged.get(l).copied().unwrap_or([f32::NAN; 3]);
-            let best = ["landmark", "template", "midpoint"]
-                .into_iter()
-                .zip(j)
-                .filter(|(_, x)| !x.is_nan())
-                .min_by(|a, b| a.1.total_cmp(&b.1))
-                .map_or("-", |(n, _)| n);
-            let now = if FROM_TEMPLATE.contains(&l.as_str()) {
-                "template"
-            } else {
-                "landmark"
-            };
+            let j = judged_of(l);
+            let best = source_best(j).map_or("-", |k| SOURCES[k]);
             let group = group_of(*l).map_or("-", |g| GROUPS[g]);
             writeln!(
                 f,
-                "| {l} | {group} | {now} | {} | {} | {} | {best} | {} | {} | {} |",
-                cell(j[0]),
-                cell(j[1]),
-                cell(j[2]),
-                cell(a[0]),
-                cell(a[1]),
-                cell(a[2])
+                "| {l} | {group} | {} | {} | {} | {} | {best} | {} | {} | {} |",
+                SOURCES[source_now(*l)],
+                figure(j[0]),
+                figure(j[1]),
+                figure(j[2]),
+                figure(a[0]),
+                figure(a[1]),
+                figure(a[2])
             )?;
         }
         // Where another source looks better, each judged head's own figures: a median of a
         // handful of heads hides whether it wins on all of them or on one.
-        let disputed: Vec<Label> = judged
-            .iter()
-            .filter(|(l, j)| {
-                let now = usize::from(FROM_TEMPLATE.contains(&l.as_str()));
-                j.iter().any(|x| x < &j[now])
-            })
-            .map(|(l, _)| *l)
+        let disputed: Vec<Label> = all
+            .keys()
+            .filter(|l| source_best(judged_of(l)).is_some_and(|b| b != source_now(**l)))
+            .copied()
             .collect();
         if !disputed.is_empty() {
             writeln!(
@@ -192,7 +198,7 @@ impl fmt::Display for SourceComparison {
             }
             writeln!(f)?;
             writeln!(f, "|---|{}", "---|".repeat(heads.len()))?;
-            let opt = |x: Option<f32>| x.map_or("-".to_string(), |x| format!("{x:.1}"));
+            let opt = |x: Option<f32>| figure(x.unwrap_or(f32::NAN));
             for l in disputed {
                 write!(f, "| {l} |")?;
                 for (_, _, errors) in &heads {
