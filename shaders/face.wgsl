@@ -93,8 +93,8 @@ fn shade(albedo: vec3<f32>, normal: vec3<f32>, position: vec3<f32>, front: bool)
 // sRGB's transfer function (IEC 61966-2-1), once per pixel: lavapipe applies it on every
 // sample store into an sRGB target instead, four times per pixel with MSAA 4×. Above the
 // linear toe, 1.055 c^(1/2.4) − 0.055 is a rational function of t = √c, fitted minimax on
-// [0.0031308, 1]: within 0.03/255 of the exact curve, so the bytes match it but for ~2 % of
-// codes, off by one. NOTE: `pow` there (exp2 ∘ log2 on llvmpipe) took half of what the
+// [0.0031308, 1]: within 0.030/255 of the exact curve, so the bytes match it but for ~1.9 % of
+// inputs (a uniform sweep of [0, 1]), off by one. NOTE: `pow` there (exp2 ∘ log2 on llvmpipe) took half of what the
 // UNORM target saved; a square root and a division are a fraction of it.
 fn output(linear: vec3<f32>) -> vec4<f32> {
     let c = clamp(linear, vec3<f32>(0.0), vec3<f32>(1.0));
@@ -102,8 +102,9 @@ fn output(linear: vec3<f32>) -> vec4<f32> {
     let curve = ((4.53211816 * t + 1.43965454) * t - 0.0438045671)
         / ((0.38164246 * t + 4.54702742) * t + 1.0);
     let encoded = select(curve, 12.92 * c, c <= vec3<f32>(0.0031308));
-    // A select, not an `if`: the constant folds it away either way, and the shaders keep no
-    // branch on anything uniform (fs_main's NOTE).
+    // A select, not an `if`: the shaders keep no branch on anything uniform (fs_main's NOTE).
+    // With a pipeline constant for its condition the driver may fold it; whether lavapipe does
+    // is not measured (the sRGB target is only drawn into by a test).
     return vec4<f32>(select(linear, encoded, ENCODE_SRGB), 1.0);
 }
 
