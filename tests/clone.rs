@@ -312,15 +312,16 @@ fn ict_smile_tears(smooth_jumps: bool) -> faplay::geometry::TearMetrics {
 #[test]
 fn cloning_adds_no_tear_to_a_smile_on_ictfacekit() {
     // Measured (bench clone, docs/cloning.md "Tears"): 163 flipped triangles and strain p99.9
-    // 5.6 from Song's exact tables by the paper's steps alone; 5 and 0.77 now. ICT's own
-    // authored smile, scaled alike: 3 and 0.24.
+    // 5.6 from Song's exact tables by the paper's steps alone; 0 and 0.43 now, with the
+    // mappings smoothed. ICT's own authored smile, scaled alike: 3 and 0.24. The goal:
+    // at most 4 flips and p99.9 at most twice the authored smile's 0.29.
     let (raw, smoothed) = (ict_smile_tears(false), ict_smile_tears(true));
     assert!(
         smoothed.strain_p999 < 0.8 * raw.strain_p999 && smoothed.flipped < raw.flipped,
         "smoothing must lower the tears: {raw:?} → {smoothed:?}"
     );
     assert!(
-        smoothed.flipped <= 10 && smoothed.strain_p999 < 1.0 && smoothed.strain_max < 2.5,
+        smoothed.flipped <= 4 && smoothed.strain_p999 <= 2.0 * 0.29 && smoothed.strain_max < 1.0,
         "{smoothed:?}"
     );
 }
