@@ -1285,6 +1285,7 @@ fn sfm_case(k: usize, coefficients: &[f32]) -> Result<FidelityCase, super::Bench
         fat_origin: faplay::rig::FatOrigin::Morphs("expression_blendshapes_3448.bin".into()),
         parts: None,
         warnings: Vec::new(),
+        hidden_backs: None,
     };
     let target = model
         .head(&model.identity(coefficients))

@@ -57,8 +57,18 @@ pub fn measure_passes(
     budget: Duration,
 ) -> Result<PassTimes, BenchError> {
     let (head, fat) = (&rig.head, &rig.fat);
-    let make =
-        |on| HeadPipeline::deforming_on(gpu, head, fat, OFFSCREEN_FORMAT, Default::default(), on);
+    let backs = rig.hidden_backs.as_deref();
+    let make = |on| {
+        HeadPipeline::deforming_on(
+            gpu,
+            head,
+            fat,
+            OFFSCREEN_FORMAT,
+            Default::default(),
+            on,
+            backs,
+        )
+    };
     let (on_gpu, on_cpu) = (make(DeformOn::Gpu)?, make(DeformOn::Cpu)?);
     let cpu = CpuDeformer::new(head, FatCsr::build(head, fat));
     let target = OffscreenTarget::try_new(gpu, size.0, size.1)?;

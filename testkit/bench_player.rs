@@ -123,8 +123,13 @@ pub fn run_bench(gpu: &Gpu, options: &BenchOptions) -> Result<BenchReport, Bench
     let timeline = Timeline::new(&stream, MaskedPolicy::Hold, true, None);
     let values = frame_values(&timeline, WARMUP_FRAMES + options.frames);
 
-    let song = song(Default::default())?;
+    let mut song = song(Default::default())?;
+    // The dense head is made before Song's backs are found, so it draws its open meshes
+    // two-sided: the test would take about a minute on it (issue 14 in the README).
     let dense = subdivide_rig(&song, options.dense_min_vertices);
+    let song_backs_s = with_hidden_backs(&mut song);
+    let mut ict = ict_cloned()?;
+    let ict_backs_s = with_hidden_backs(&mut ict);
     let levels = levels(&song, &dense);
     let threads = core_count();
     let timing = if gpu
@@ -145,6 +150,7 @@ pub fn run_bench(gpu: &Gpu, options: &BenchOptions) -> Result<BenchReport, Bench
             options,
             timing,
             threads,
+            Some(song_backs_s),
         )?,
         measure_head(
             gpu,
@@ -154,15 +160,17 @@ pub fn run_bench(gpu: &Gpu, options: &BenchOptions) -> Result<BenchReport, Bench
             options,
             timing,
             threads,
+            None,
         )?,
         measure_head(
             gpu,
             "ICT-FaceKit cloned from Song, every FAP active",
-            &ict_cloned()?,
+            &ict,
             &every_fap_values(WARMUP_FRAMES + options.frames),
             options,
             timing,
             threads,
+            Some(ict_backs_s),
         )?,
     ];
     Ok(BenchReport {
@@ -177,6 +185,14 @@ pub fn run_bench(gpu: &Gpu, options: &BenchOptions) -> Result<BenchReport, Bench
         stream: STREAM_NAME.rsplit('/').next().unwrap_or(STREAM_NAME).into(),
         heads,
     })
+}
+
+/// Finds which backs `rig` may cull, uncached (`render` caches it), and returns the seconds it
+/// took.
+fn with_hidden_backs(rig: &mut Rig) -> f64 {
+    let start = Instant::now();
+    faplay::rig::find_hidden_backs(rig, None, &faplay::progress::no_progress);
+    start.elapsed().as_secs_f64()
 }
 
 /// Subdivision levels between `a` and its subdivided copy `b` (triangles × 4 per level).
@@ -206,6 +222,7 @@ fn mean(v: &[f64]) -> f64 {
     v.iter().sum::<f64>() / v.len().max(1) as f64
 }
 
+#[allow(clippy::too_many_arguments)]
 fn measure_head(
     gpu: &Gpu,
     name: &str,
@@ -214,8 +231,10 @@ fn measure_head(
     options: &BenchOptions,
     timing: GpuTiming,
     threads: usize,
+    hidden_backs_s: Option<f64>,
 ) -> Result<HeadResult, BenchError> {
     let (head, fat) = (&rig.head, &rig.fat);
+    let backs = rig.hidden_backs.as_deref();
     let csr = FatCsr::build(head, fat);
     let fat_entries = csr
         .entries
@@ -227,7 +246,7 @@ fn measure_head(
                 .any(|d| d.iter().any(|&x| x != 0.0))
         })
         .count();
-    let pipeline = HeadPipeline::offscreen(gpu, head, fat)?;
+    let pipeline = HeadPipeline::offscreen_culling(gpu, head, fat, backs)?;
     let (timed, warm) = (&values[WARMUP_FRAMES..], &values[..WARMUP_FRAMES]);
 
     // GPU deformation alone.
@@ -279,8 +298,17 @@ fn measure_head(
         BACKGROUND,
         RENDER_BUDGET,
     )?;
-    let in_flight_fps = sink_fps(gpu, rig, again, options, false)?;
-    let png_sink_fps = sink_fps(gpu, rig, again, options, true)?;
+    let in_flight_fps = sink_fps(gpu, rig, backs, again, options, false)?;
+    let png_sink_fps = sink_fps(gpu, rig, backs, again, options, true)?;
+    // Back to back with the same frames: every open mesh two-sided, as before the test.
+    let two_sided_fps = match backs {
+        Some(_) => Some(sink_fps(gpu, rig, None, again, options, false)?),
+        None => None,
+    };
+    let culled_share = backs.map(|b| {
+        let culled = b.iter().flatten().filter(|&&h| h).count();
+        culled as f64 / head.triangle_count().max(1) as f64
+    });
 
     // The CPU reference, one thread and all of them.
     let cpu = |f: &dyn Fn(&FapValues)| {
@@ -312,6 +340,9 @@ fn measure_head(
         passes,
         in_flight_fps,
         png_sink_fps,
+        two_sided_fps,
+        culled_share,
+        hidden_backs_s,
     })
 }
 
@@ -322,6 +353,7 @@ fn measure_head(
 fn sink_fps(
     gpu: &Gpu,
     rig: &Rig,
+    backs: Option<&[Vec<bool>]>,
     values: &[FapValues],
     options: &BenchOptions,
     pngs: bool,
@@ -333,7 +365,7 @@ fn sink_fps(
         camera: Camera::framing(&rig.head, Some(&rig.feature_points)),
         background: BACKGROUND,
     };
-    let mut renderer = OffscreenRenderer::new(gpu, &rig.head, &rig.fat, settings)?;
+    let mut renderer = OffscreenRenderer::new(gpu, &rig.head, &rig.fat, backs, settings)?;
     let dir = std::env::temp_dir().join(format!("faplay-bench-png-{}", std::process::id()));
     let png = |e: faplay::player::SinkError| BenchError::Png(e.to_string());
     let mut sink = match pngs {

@@ -86,7 +86,7 @@ pub fn bench_socket(
         camera,
         background: [0.19, 0.2, 0.23],
     };
-    let renderer = OffscreenRenderer::new(gpu, &rig.head, &rig.fat, settings)?;
+    let renderer = OffscreenRenderer::new(gpu, &rig.head, &rig.fat, None, settings)?;
     let sinks: Vec<Box<dyn FrameSink>> = vec![Box::new(
         PngSink::create(&dir, PngSink::default_workers())
             .map_err(|e| super::BenchError::Png(e.to_string()))?,

@@ -264,6 +264,7 @@ fn subdivide_once(rig: &Rig) -> Rig {
         fat_origin: rig.fat_origin.clone(),
         parts: rig.parts.clone(),
         warnings: rig.warnings.clone(),
+        hidden_backs: None,
     }
 }
 
@@ -344,6 +345,7 @@ mod tests {
             fat_origin: FatOrigin::Json("t".into()),
             parts: None,
             warnings: vec![],
+            hidden_backs: None,
         }
     }
 

@@ -46,6 +46,13 @@ pub struct HeadResult {
     pub in_flight_fps: f64,
     /// `render`'s path with its PNG sink: frames written per second into a scratch folder.
     pub png_sink_fps: f64,
+    /// [`in_flight_fps`](Self::in_flight_fps) with every open mesh two-sided (no hidden-back
+    /// test), back to back; `None` where the head's backs were not tested.
+    pub two_sided_fps: Option<f64>,
+    /// Share of the triangles drawn with back faces culled (closed meshes and hidden backs).
+    pub culled_share: Option<f64>,
+    /// Seconds the hidden-back test took (once per head and tables; `render` caches it).
+    pub hidden_backs_s: Option<f64>,
 }
 
 impl HeadResult {
@@ -188,6 +195,32 @@ impl fmt::Display for BenchReport {
             row(&self.heads, "  … over one at a time", |h| {
                 format!("{:.2}×", h.in_flight_fps / h.fps())
             }),
+            row(
+                &self.heads,
+                "  … all open meshes two-sided, frames/s",
+                |h| h.two_sided_fps.map_or("n/a".into(), |f| format!("{f:.1}")),
+            ),
+            row(
+                &self.heads,
+                "  … culled hidden backs over two-sided",
+                |h| {
+                    h.two_sided_fps
+                        .map_or("n/a".into(), |f| format!("{:.2}×", h.in_flight_fps / f))
+                },
+            ),
+            row(
+                &self.heads,
+                "  triangles culled (closed + hidden backs)",
+                |h| {
+                    h.culled_share
+                        .map_or("n/a".into(), |s| format!("{:.0} %", 100.0 * s))
+                },
+            ),
+            row(
+                &self.heads,
+                "  hidden-back test at load, s (then cached)",
+                |h| h.hidden_backs_s.map_or("n/a".into(), |s| format!("{s:.1}")),
+            ),
             row(&self.heads, "render with PNGs written, frames/s", |h| {
                 format!("{:.1}", h.png_sink_fps)
             }),
@@ -298,6 +331,9 @@ mod tests {
             passes: Default::default(),
             in_flight_fps: 50.0,
             png_sink_fps: 40.0,
+            two_sided_fps: Some(40.0),
+            culled_share: Some(0.5),
+            hidden_backs_s: Some(1.0),
         }
     }
 
@@ -324,6 +360,7 @@ mod tests {
             "FAIL",
             "4.00×",
             "50.0",
+            "1.25×",
         ] {
             assert!(text.contains(s), "{s:?} missing from\n{text}");
         }

@@ -279,7 +279,10 @@ fn render_places_points_on_a_bare_head_once_and_reads_them_back() {
         "{err}"
     );
     assert!(frames.join("000001.png").exists());
-    let cached: Vec<_> = std::fs::read_dir(&cache).unwrap().collect();
+    // One placement; beside it the renderer's answer of which backs are hidden.
+    let cached: Vec<_> = std::fs::read_dir(cache.join("feature-points"))
+        .unwrap()
+        .collect();
     assert_eq!(cached.len(), 1, "{cached:?}");
     assert!(!dir.join("song-warped.obj.fp.json").exists());
     std::fs::remove_dir_all(&frames).unwrap();

@@ -41,10 +41,15 @@ fn settings(rig: &Rig) -> RenderSettings {
     }
 }
 
-/// The frame as `render` makes it (the offscreen renderer picks its path for the adapter).
+/// The frame as `render` makes it: the offscreen renderer picks its path for the adapter, and
+/// culls the backs no outside viewer sees.
 fn render_player(gpu: &Gpu, rig: &Rig, values: &FapValues) -> image::RgbaImage {
-    let renderer = OffscreenRenderer::new(gpu, &rig.head, &rig.fat, settings(rig)).unwrap();
-    renderer.render(values).unwrap()
+    let mut rig = rig.clone();
+    faplay::rig::find_hidden_backs(&mut rig, None, &faplay::progress::no_progress);
+    let backs = rig.hidden_backs.as_deref();
+    assert!(backs.is_some_and(|b| b.iter().flatten().any(|&h| h)));
+    let renderer = OffscreenRenderer::new(gpu, &rig.head, &rig.fat, backs, settings(&rig));
+    renderer.unwrap().render(values).unwrap()
 }
 
 /// The frame as the library's pipeline makes it with deformation `on` the GPU or the CPU.
@@ -57,6 +62,7 @@ fn render_pipeline(gpu: &Gpu, rig: &Rig, values: &FapValues, on: DeformOn) -> im
         OFFSCREEN_FORMAT,
         Default::default(),
         on,
+        None,
     )
     .unwrap();
     let target = OffscreenTarget::new(gpu, SIZE, SIZE);

@@ -131,6 +131,7 @@ fn deformation_on_the_cpu_fills_the_buffers_the_gpu_passes_fill() {
             OFFSCREEN_FORMAT,
             DeformerOptions::default(),
             on,
+            None,
         )
         .unwrap()
     };
@@ -641,7 +642,7 @@ fn frames_in_flight_give_exactly_the_images_of_frames_rendered_one_at_a_time() {
     };
     let values: Vec<FapValues> = (0..7).map(|k| random_values(100 + k)).collect();
     let mut renderer =
-        faplay::player::OffscreenRenderer::new(&gpu, &rig.head, &rig.fat, settings).unwrap();
+        faplay::player::OffscreenRenderer::new(&gpu, &rig.head, &rig.fat, None, settings).unwrap();
     let alone: Vec<image::RgbaImage> = values.iter().map(|v| renderer.render(v).unwrap()).collect();
     assert!(alone.windows(2).all(|w| w[0] != w[1]), "every face differs");
     use faplay::player::FrameRenderer;
@@ -677,6 +678,7 @@ fn an_srgb_target_and_the_unorm_target_give_the_same_image_off_the_edges() {
             &rig.fat,
             format,
             DeformerOptions::default(),
+            None,
         )
         .unwrap();
         let target = OffscreenTarget::with_format(&gpu, size, size, format);

@@ -265,7 +265,7 @@ fn the_window_shows_the_stream_time_its_sound_is_heard_at() {
         background: BACKGROUND,
     };
     let renderer =
-        faplay::player::OffscreenRenderer::new(&gpu, &rig.head, &rig.fat, settings).unwrap();
+        faplay::player::OffscreenRenderer::new(&gpu, &rig.head, &rig.fat, None, settings).unwrap();
     let differs = |a: &image::RgbaImage, b: &image::RgbaImage| {
         a.pixels()
             .zip(b.pixels())

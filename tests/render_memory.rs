@@ -36,7 +36,7 @@ fn regression_rss_grew_6_mb_per_image_rendered_on_lavapipe() {
         camera: Camera::framing(&rig.head, Some(&rig.feature_points)),
         background: [0.19, 0.2, 0.23],
     };
-    let renderer = OffscreenRenderer::new(&gpu, &rig.head, &rig.fat, settings).unwrap();
+    let renderer = OffscreenRenderer::new(&gpu, &rig.head, &rig.fat, None, settings).unwrap();
     // A face that moves, so every image is new work.
     let values = |k: usize| {
         let t = k as f32 * 0.3;

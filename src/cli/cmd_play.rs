@@ -4,7 +4,7 @@
 use super::cmd_render::{LiveArgs, check_video};
 use super::error::CliError;
 use super::interrupt::interrupt_flag;
-use super::load::load_rig;
+use super::load::{cull_hidden_backs, load_rig};
 use super::parse_value;
 use super::shared_args::{HeadArgs, StreamArgs, ViewArgs};
 use clap::Args;
@@ -75,6 +75,7 @@ pub fn run(args: PlayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
         neutral_without_points: true,
         ..args.head.rig_request()
     })?;
+    cull_hidden_backs(&mut rig, &args.view);
     let source = match (&args.stream, args.listen) {
         (Some(path), _) => {
             let s = fap::read_fap_file(path)?;

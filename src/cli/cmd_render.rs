@@ -3,7 +3,7 @@
 
 use super::error::CliError;
 use super::interrupt::interrupt_flag;
-use super::load::load_rig;
+use super::load::{cull_hidden_backs, load_rig};
 use super::parse_value;
 use super::progress_bar::ProgressBar;
 use super::shared_args::{HeadArgs, StreamArgs, ViewArgs};
@@ -166,8 +166,14 @@ pub fn run(args: RenderArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError>
     let config = configure(args)?;
     config.rig.warnings.iter().for_each(|w| warn(w));
     let gpu = Gpu::headless()?;
-    let mut renderer =
-        OffscreenRenderer::new(&gpu, &config.rig.head, &config.rig.fat, config.settings)?;
+    let rig = &config.rig;
+    let mut renderer = OffscreenRenderer::new(
+        &gpu,
+        &rig.head,
+        &rig.fat,
+        rig.hidden_backs.as_deref(),
+        config.settings,
+    )?;
     // Sinks are made only after the GPU and the head are ready, so nothing is created for a
     // run that cannot draw.
     let mut sinks: Vec<Box<dyn FrameSink>> = Vec::new();
@@ -246,6 +252,7 @@ fn run_batch(args: RenderArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliErro
         neutral_without_points: true,
         ..args.head.rig_request()
     })?;
+    cull_hidden_backs(&mut rig, &args.view);
     let settings = args.view.settings(&rig);
     let mut jobs = Vec::new();
     let mut names = std::collections::HashSet::new();
@@ -294,6 +301,7 @@ fn run_batch(args: RenderArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliErro
         &gpu,
         &rig.head,
         &rig.fat,
+        rig.hidden_backs.as_deref(),
         settings,
         jobs,
         parallel,
@@ -349,6 +357,7 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
     })?;
     let settings = args.view.settings(&rig);
     let mut rig = rig;
+    cull_hidden_backs(&mut rig, &args.view);
     let animation = match (&args.animation, &args.head.head) {
         (Some(name), Some(path)) => {
             let loaded = faplay::head::load_head_in(path, args.head.assets.assets_root.as_deref())?;

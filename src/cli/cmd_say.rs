@@ -5,7 +5,7 @@ use super::cmd_play::open_sound;
 use super::cmd_render::check_video;
 use super::error::CliError;
 use super::interrupt::interrupt_flag;
-use super::load::load_rig;
+use super::load::{cull_hidden_backs, load_rig};
 use super::parse_value;
 use super::progress_bar::ProgressBar;
 use super::shared_args::{HeadArgs, ViewArgs};
@@ -183,7 +183,8 @@ pub fn run(args: SayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
     let name = args.text.clone().unwrap_or_else(|| "faplay say".into());
     let rig = match args.video.is_some() || args.play {
         true => {
-            let rig = load_rig(&args.head.rig_request())?;
+            let mut rig = load_rig(&args.head.rig_request())?;
+            cull_hidden_backs(&mut rig, &args.view);
             rig.warnings.iter().for_each(|w| warn(w));
             Some(rig)
         }
@@ -283,6 +284,7 @@ fn render_video(
         &gpu,
         &rig.head,
         &rig.fat,
+        rig.hidden_backs.as_deref(),
         view.settings(rig),
         timeline,
         fps,

@@ -2,6 +2,7 @@
 
 use super::error::CliError;
 use super::progress_bar::ProgressBar;
+use super::shared_args::{ViewArgs, hidden_backs_cache};
 use faplay::rig::{self, Rig, RigRequest};
 use std::path::Path;
 
@@ -26,4 +27,16 @@ pub fn load_rig(request: &RigRequest) -> Result<Rig, CliError> {
     let rig = rig::load_rig(request, &|p| bar.update(p));
     bar.finish();
     Ok(rig?)
+}
+
+/// Finds which backs the renderer may cull (unless `--two-sided`), adding any warning to the
+/// rig's.
+pub fn cull_hidden_backs(rig: &mut Rig, view: &ViewArgs) {
+    if !view.two_sided {
+        let bar = ProgressBar::new("finding which backs no viewer sees (once per head)");
+        let warnings =
+            rig::find_hidden_backs(rig, hidden_backs_cache().as_deref(), &|p| bar.update(p));
+        bar.finish();
+        rig.warnings.extend(warnings);
+    }
 }

@@ -191,6 +191,10 @@ pub struct ViewArgs {
     /// Background colour, sRGB hex.
     #[arg(long, value_name = "RRGGBB", default_value = "30343b", value_parser = parse_value::rgb)]
     pub background: [f32; 3],
+    /// Draw every open mesh two-sided: skip the test of which backs no viewer sees, which
+    /// culls them (run once per head and tables, then cached).
+    #[arg(long)]
+    pub two_sided: bool,
 }
 
 impl ViewArgs {
@@ -249,19 +253,29 @@ pub enum Masked {
     Zero,
 }
 
-/// Where automatically placed feature points are cached: `$FAPLAY_CACHE`, else
-/// `$XDG_CACHE_HOME/faplay`, else `~/.cache/faplay`, each + `/feature-points`; `None` (no
-/// automatic placement) when none of them is set.
-pub fn auto_points_cache() -> Option<PathBuf> {
+/// faplay's cache: `$FAPLAY_CACHE`, else `$XDG_CACHE_HOME/faplay`, else `~/.cache/faplay`;
+/// `None` when none of them is set.
+fn cache_base() -> Option<PathBuf> {
     let var = |k: &str| {
         std::env::var_os(k)
             .filter(|v| !v.is_empty())
             .map(PathBuf::from)
     };
-    let base = var("FAPLAY_CACHE")
+    var("FAPLAY_CACHE")
         .or_else(|| var("XDG_CACHE_HOME").map(|d| d.join("faplay")))
-        .or_else(|| var("HOME").map(|d| d.join(".cache/faplay")))?;
-    Some(base.join("feature-points"))
+        .or_else(|| var("HOME").map(|d| d.join(".cache/faplay")))
+}
+
+/// Where automatically placed feature points are cached: [`cache_base`] +
+/// `/feature-points`; `None` (no automatic placement) when there is none.
+pub fn auto_points_cache() -> Option<PathBuf> {
+    Some(cache_base()?.join("feature-points"))
+}
+
+/// Where which backs are hidden is cached: [`cache_base`] + `/hidden-backs`; with none, the
+/// test runs at every load.
+pub fn hidden_backs_cache() -> Option<PathBuf> {
+    Some(cache_base()?.join("hidden-backs"))
 }
 
 #[cfg(test)]

@@ -239,6 +239,9 @@ impl App<'_, '_> {
             &self.fat,
             format,
             DeformerOptions::default(),
+            // The editor re-clones after each edit: the backs found for the first tables
+            // would not hold for the next.
+            None,
         )?;
         let (msaa, depth) = attachments(&gpu, format, config.width, config.height);
         let ctx = egui::Context::default();

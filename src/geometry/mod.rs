@@ -1,4 +1,4 @@
-//! General mesh geometry: fitting (spheres, similarities, non-rigid ICP), connectivity, closed surfaces, curvature, normals, surface distances, parallel maps.
+//! General mesh geometry: fitting (spheres, similarities, non-rigid ICP), connectivity, closed surfaces, hidden backs, curvature, normals, surface distances, parallel maps.
 mod closed_surface;
 mod connected_components;
 mod edge_paths;
@@ -6,6 +6,7 @@ mod fast_marching;
 mod fit_nonrigid_icp;
 mod fit_similarity;
 mod fit_sphere;
+mod hidden_backs;
 mod par_map;
 mod tear_metrics;
 mod umbrella_curvature;
@@ -20,6 +21,7 @@ pub use fit_nonrigid_icp::{
 };
 pub use fit_similarity::fit_similarity;
 pub use fit_sphere::fit_sphere;
+pub use hidden_backs::{DIRECTIONS, hidden_backs};
 pub use par_map::par_map;
 pub use tear_metrics::{
     TearMetrics, edge_strains, flipped_triangles, mesh_edges, nearest_rank, tear_metrics,

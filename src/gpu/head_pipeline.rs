@@ -42,15 +42,25 @@ impl DeformOn {
 }
 
 impl HeadPipeline {
-    /// A pipeline that deforms where [`DeformOn::Auto`] says.
+    /// A pipeline that deforms where [`DeformOn::Auto`] says. `hidden_backs`: see
+    /// [`Renderer::prepare_head`].
     pub fn new(
         gpu: &Gpu,
         head: &Head,
         fat: &Fat,
         format: wgpu::TextureFormat,
         options: DeformerOptions,
+        hidden_backs: Option<&[Vec<bool>]>,
     ) -> Result<HeadPipeline, GpuError> {
-        Self::deforming_on(gpu, head, fat, format, options, DeformOn::Auto)
+        Self::deforming_on(
+            gpu,
+            head,
+            fat,
+            format,
+            options,
+            DeformOn::Auto,
+            hidden_backs,
+        )
     }
 
     /// A pipeline that deforms where `on` says.
@@ -61,6 +71,7 @@ impl HeadPipeline {
         format: wgpu::TextureFormat,
         options: DeformerOptions,
         on: DeformOn,
+        hidden_backs: Option<&[Vec<bool>]>,
     ) -> Result<HeadPipeline, GpuError> {
         let csr = FatCsr::build(head, fat);
         // Sizes are checked against the device's limits before each buffer is made; the
@@ -68,7 +79,7 @@ impl HeadPipeline {
         let (deformer, renderer, draw) = gpu.scoped("the head's GPU buffers", || {
             let deformer = Deformer::new(gpu, head, &csr, options)?;
             let renderer = Renderer::new(gpu, format);
-            let draw = renderer.prepare_head(gpu, head, &deformer)?;
+            let draw = renderer.prepare_head(gpu, head, &deformer, hidden_backs)?;
             Ok::<_, GpuError>((deformer, renderer, draw))
         })??;
         Ok(HeadPipeline {
@@ -82,6 +93,8 @@ impl HeadPipeline {
 
     /// New tables for the same head (the feature-point editor re-clones after an edit): the
     /// deformer, the draw's bindings and the CPU deformer are made again, the renderer kept.
+    /// Open meshes draw two-sided again: which backs are hidden was found for the old tables'
+    /// poses.
     pub fn set_tables(
         &mut self,
         gpu: &Gpu,
@@ -93,7 +106,7 @@ impl HeadPipeline {
         let renderer = &self.renderer;
         let (deformer, draw) = gpu.scoped("the head's GPU buffers", || {
             let deformer = Deformer::new(gpu, head, &csr, options)?;
-            let draw = renderer.prepare_head(gpu, head, &deformer)?;
+            let draw = renderer.prepare_head(gpu, head, &deformer, None)?;
             Ok::<_, GpuError>((deformer, draw))
         })??;
         self.deformer = deformer;
@@ -104,9 +117,21 @@ impl HeadPipeline {
         Ok(())
     }
 
-    /// Offscreen pipeline in the offscreen format.
+    /// Offscreen pipeline in the offscreen format; open meshes two-sided.
     pub fn offscreen(gpu: &Gpu, head: &Head, fat: &Fat) -> Result<HeadPipeline, GpuError> {
-        Self::new(gpu, head, fat, OFFSCREEN_FORMAT, DeformerOptions::default())
+        Self::offscreen_culling(gpu, head, fat, None)
+    }
+
+    /// Offscreen pipeline culling the backs `hidden_backs` clears (see
+    /// [`Renderer::prepare_head`]).
+    pub fn offscreen_culling(
+        gpu: &Gpu,
+        head: &Head,
+        fat: &Fat,
+        hidden_backs: Option<&[Vec<bool>]>,
+    ) -> Result<HeadPipeline, GpuError> {
+        let options = DeformerOptions::default();
+        Self::new(gpu, head, fat, OFFSCREEN_FORMAT, options, hidden_backs)
     }
 
     /// Uploads this frame's FAP values, transforms and camera, and records deformation + draw.

@@ -52,8 +52,8 @@ struct RenderVertex {
 
 /// Pipeline and layouts for one colour format; shared by every head and target.
 pub struct Renderer {
-    /// `[textured, untextured][open, closed]`: untextured materials skip the UV varying and
-    /// the texture fetch; closed meshes are drawn with back faces culled.
+    /// `[textured, untextured][two-sided, back faces culled]`: untextured materials skip the
+    /// UV varying and the texture fetch.
     pipelines: [[wgpu::RenderPipeline; 2]; 2],
     frame_layout: wgpu::BindGroupLayout,
     material_layout: wgpu::BindGroupLayout,
@@ -76,8 +76,9 @@ pub struct HeadDraw {
     _textures: Vec<wgpu::Texture>,
     /// (index range, material) per draw call.
     draws: Vec<(std::ops::Range<u32>, usize)>,
-    /// Per draw: its mesh is a closed surface wound outward, so back faces are culled.
-    closed: Vec<bool>,
+    /// Per draw: back faces are culled (a closed surface wound outward, or triangles whose
+    /// backs no outside viewer sees).
+    cull_back: Vec<bool>,
     /// Per draw: its material has a texture.
     textured: Vec<bool>,
     /// Rest-pose centre of each draw's mesh, head frame.
@@ -215,8 +216,8 @@ impl Renderer {
             })
         };
         // No culling where a mesh is open (Song's lashes and mouth are single-sided): its back
-        // faces can show. A closed mesh's back faces never do, and llvmpipe would still
-        // rasterise and depth-test them.
+        // faces can show, except on the triangles `geometry::hidden_backs` clears. A closed
+        // mesh's back faces never do, and llvmpipe would still rasterise and depth-test them.
         let culled = Some(wgpu::Face::Back);
         let pipelines = [
             [make_pipeline(true, None), make_pipeline(true, culled)],
@@ -240,26 +241,29 @@ impl Renderer {
     }
 
     /// Uploads `head`'s render vertices, indices and materials; positions and normals come
-    /// from `deformer` every frame.
+    /// from `deformer` every frame. `hidden_backs` (per mesh, per triangle, from
+    /// [`crate::geometry::hidden_backs`]) says which triangles of an open mesh are drawn with
+    /// back faces culled; `None`: only closed meshes are.
     pub fn prepare_head(
         &self,
         gpu: &Gpu,
         head: &Head,
         deformer: &Deformer,
+        hidden_backs: Option<&[Vec<bool>]>,
     ) -> Result<HeadDraw, GpuError> {
         let device = &gpu.device;
         let mut vertices: Vec<RenderVertex> = Vec::new();
         let mut indices: Vec<u32> = Vec::new();
         let mut draws = Vec::new();
         let mut centres = Vec::new();
-        let mut closed = Vec::new();
+        let mut cull_back = Vec::new();
         let mut textured = Vec::new();
         let mut materials = Vec::new();
         let mut textures: Vec<wgpu::Texture> = Vec::new();
         let mut texture_of: HashMap<*const image::RgbaImage, usize> = HashMap::new();
         let white = std::sync::Arc::new(image::RgbaImage::from_pixel(1, 1, image::Rgba([255; 4])));
         let mut row_base = 0u32;
-        for mesh in &head.meshes {
+        for (mesh_index, mesh) in head.meshes.iter().enumerate() {
             let mut corner: HashMap<(u32, u32), u32> = HashMap::new();
             let with_uv = !mesh.uvs.is_empty() && mesh.triangle_uvs.len() == mesh.triangles.len();
             let mut mesh_material_index = Vec::new();
@@ -330,8 +334,27 @@ impl Renderer {
                     t.fill(true);
                 }
             }
+            let p = mesh.head_positions();
+            // In the head frame: a mirroring head_from_mesh turns the winding over.
+            let mesh_closed = crate::geometry::is_closed_outward(&p, &mesh.triangles);
+            let hidden = hidden_backs
+                .and_then(|h| h.get(mesh_index))
+                .filter(|h| !mesh_closed && h.len() == mesh.triangles.len());
+            // Within each material range the triangles whose backs are hidden come first, so
+            // the range draws as two calls: culled, then two-sided.
+            let mut order: Vec<usize> = (0..mesh.triangles.len()).collect();
+            let mut culled_count = vec![0u32; mesh.material_ranges.len()];
+            if let Some(hidden) = hidden {
+                for (r, count) in mesh.material_ranges.iter().zip(&mut culled_count) {
+                    if let Some(o) = order.get_mut(r.start as usize..r.end as usize) {
+                        o.sort_by_key(|&t| !hidden[t]);
+                        *count = o.iter().filter(|&&t| hidden[t]).count() as u32;
+                    }
+                }
+            }
             let first_index = indices.len() as u32;
-            for (t, tri) in mesh.triangles.iter().enumerate() {
+            for &t in &order {
+                let tri = &mesh.triangles[t];
                 if !textured_triangle[t] {
                     // Untextured: the deformer's rows themselves (`vs_untextured`).
                     indices.extend(tri.map(|v| row_base + v));
@@ -357,11 +380,8 @@ impl Renderer {
                     indices.push(id);
                 }
             }
-            let p = mesh.head_positions();
             let centre = p.iter().copied().sum::<Vec3>() / p.len().max(1) as f32;
-            // In the head frame: a mirroring head_from_mesh turns the winding over.
-            let mesh_closed = crate::geometry::is_closed_outward(&p, &mesh.triangles);
-            for r in &mesh.material_ranges {
+            for (r, &culled) in mesh.material_ranges.iter().zip(&culled_count) {
                 let range = first_index + 3 * r.start..first_index + 3 * r.end;
                 // A fully transparent material (alpha 0: MTL `d 0`, ICT's eye overlays) is
                 // left out rather than drawn opaque.
@@ -370,11 +390,19 @@ impl Renderer {
                     .get(r.material as usize)
                     .is_some_and(|m| m.base_color[3] <= 0.0);
                 if let Some(&m) = mesh_material_index.get(r.material as usize) {
-                    if !range.is_empty() && !invisible {
-                        draws.push((range, m));
-                        centres.push(centre);
-                        closed.push(mesh_closed);
-                        textured.push(is_textured(r.material));
+                    let split = range.start + 3 * culled;
+                    let parts = if mesh_closed {
+                        [(range, true), (0..0, false)]
+                    } else {
+                        [(range.start..split, true), (split..range.end, false)]
+                    };
+                    for (range, cull) in parts {
+                        if !range.is_empty() && !invisible {
+                            draws.push((range, m));
+                            centres.push(centre);
+                            cull_back.push(cull);
+                            textured.push(is_textured(r.material));
+                        }
                     }
                 }
             }
@@ -440,7 +468,7 @@ impl Renderer {
             _textures: textures,
             order: std::sync::Mutex::new((0..draws.len()).collect()),
             draws,
-            closed,
+            cull_back,
             textured,
             centres,
         })
@@ -563,7 +591,7 @@ impl Renderer {
                 bound = Some(textured);
             }
             let untextured = usize::from(!textured);
-            pass.set_pipeline(&self.pipelines[untextured][usize::from(draw.closed[i])]);
+            pass.set_pipeline(&self.pipelines[untextured][usize::from(draw.cull_back[i])]);
             pass.set_bind_group(1, &draw.materials[*m].0, &[]);
             pass.draw_indexed(range.clone(), 0, 0..1);
         }

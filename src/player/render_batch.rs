@@ -41,15 +41,18 @@ impl BatchReport {
     }
 }
 
-/// Renders every job of `jobs` with `head` and `fat`, `parallel` jobs at a time (at least 1),
+/// Renders every job of `jobs` with `head` and `fat` (and `hidden_backs`, see
+/// [`OffscreenRenderer::new`]), `parallel` jobs at a time (at least 1),
 /// each worker thread with its own offscreen renderer (deformation buffers, target) on the one
 /// `gpu`, reused from job to job. PNG encoder threads are shared out among the workers. The
 /// first error stops the other workers at their next frame and is returned; frames written
 /// stay. Progress is frames done of all jobs.
+#[allow(clippy::too_many_arguments)]
 pub fn render_batch(
     gpu: &Gpu,
     head: &Head,
     fat: &Fat,
+    hidden_backs: Option<&[Vec<bool>]>,
     settings: RenderSettings,
     jobs: Vec<BatchJob>,
     parallel: usize,
@@ -74,8 +77,8 @@ pub fn render_batch(
         }
     };
     let worker = || -> Result<(), PlayerError> {
-        let mut renderer =
-            OffscreenRenderer::new(gpu, head, fat, settings).map_err(PlayerError::render)?;
+        let mut renderer = OffscreenRenderer::new(gpu, head, fat, hidden_backs, settings)
+            .map_err(PlayerError::render)?;
         loop {
             check();
             let next = queue.lock().unwrap_or_else(|e| e.into_inner()).next();

@@ -31,13 +31,15 @@ pub struct OffscreenRenderer<'a> {
 }
 
 impl<'a> OffscreenRenderer<'a> {
+    /// `hidden_backs`: see [`crate::rig::Rig::hidden_backs`].
     pub fn new(
         gpu: &'a Gpu,
         head: &Head,
         fat: &'a Fat,
+        hidden_backs: Option<&[Vec<bool>]>,
         settings: RenderSettings,
     ) -> Result<OffscreenRenderer<'a>, GpuError> {
-        let pipeline = HeadPipeline::offscreen(gpu, head, fat)?;
+        let pipeline = HeadPipeline::offscreen_culling(gpu, head, fat, hidden_backs)?;
         let target = OffscreenTarget::try_new(gpu, settings.width, settings.height)?;
         Ok(OffscreenRenderer {
             gpu,
@@ -135,6 +137,7 @@ pub fn render_video(
     gpu: &Gpu,
     head: &Head,
     fat: &Fat,
+    hidden_backs: Option<&[Vec<bool>]>,
     settings: RenderSettings,
     timeline: Timeline,
     fps: f32,
@@ -149,8 +152,8 @@ pub fn render_video(
     };
     let audio = sound.map(|s| AudioTrack::beside(&s.path, s.offset, times.len(), fps));
     let audio = audio.as_ref();
-    let mut renderer =
-        OffscreenRenderer::new(gpu, head, fat, settings).map_err(PlayerError::render)?;
+    let mut renderer = OffscreenRenderer::new(gpu, head, fat, hidden_backs, settings)
+        .map_err(PlayerError::render)?;
     let sinks: Vec<Box<dyn FrameSink>> = vec![Box::new(VideoSink::start_with_audio(
         video,
         settings.width,

@@ -481,12 +481,15 @@ impl App {
             &self.job.rig.fat,
             view_format,
             DeformerOptions::default(),
+            self.job.rig.hidden_backs.as_deref(),
         )?;
         let (msaa, depth) = attachments(&gpu, view_format, config.width, config.height);
         let recorder = if self.job.sinks.is_empty() {
             None
         } else {
-            let pipeline = HeadPipeline::offscreen(&gpu, &self.job.rig.head, &self.job.rig.fat)?;
+            let rig = &self.job.rig;
+            let backs = rig.hidden_backs.as_deref();
+            let pipeline = HeadPipeline::offscreen_culling(&gpu, &rig.head, &rig.fat, backs)?;
             let target = OffscreenTarget::try_new(&gpu, self.job.width, self.job.height)?;
             Some((pipeline, target))
         };
@@ -671,7 +674,9 @@ impl App {
         if self.saved || self.stats.frames == 0 {
             return Ok(());
         }
-        let pipeline = HeadPipeline::offscreen(&s.gpu, &self.job.rig.head, &self.job.rig.fat)?;
+        let rig = &self.job.rig;
+        let backs = rig.hidden_backs.as_deref();
+        let pipeline = HeadPipeline::offscreen_culling(&s.gpu, &rig.head, &rig.fat, backs)?;
         let target = OffscreenTarget::new(&s.gpu, s.config.width, s.config.height);
         let image = pipeline.render_image(
             &s.gpu,

@@ -130,6 +130,7 @@ pub fn ict() -> Result<(Rig, Vec<ShapeAmplitude>), RigError> {
             fat_origin: FatOrigin::Shapes("ICT-FaceKit's ARKit shapes (bundled)".into()),
             parts: None,
             warnings,
+            hidden_backs: None,
         },
         amplitudes,
     ))

@@ -27,6 +27,9 @@ pub struct Rig {
     pub fat_origin: FatOrigin,
     pub parts: Option<RigidParts>,
     pub warnings: Vec<String>,
+    /// Per mesh, per triangle: its back no outside viewer sees, so it is drawn culled
+    /// ([`super::find_hidden_backs`] sets it; `None`: open meshes draw two-sided).
+    pub hidden_backs: Option<Vec<Vec<bool>>>,
 }
 
 impl Rig {
@@ -470,6 +473,7 @@ fn finish(
         fat_origin,
         parts,
         warnings,
+        hidden_backs: None,
     }
 }
 

@@ -1,0 +1,210 @@
+//! Which triangles of a rig the renderer may draw with back faces culled
+//! ([`crate::geometry::hidden_backs`]), over the poses that open the face most, cached by
+//! content: a second load of the same head and tables reads the answer back.
+
+use super::load_rig::Rig;
+use crate::fat::{self, Fat};
+use crate::geometry::{DIRECTIONS, hidden_backs};
+use crate::head::Head;
+use crate::mpeg4::NUM_CHANNELS;
+use crate::progress::Progress;
+use glam::Vec3;
+use std::path::{Path, PathBuf};
+
+/// Bumped when the test or its poses change, so old answers are not read back.
+const BACKS_VERSION: u32 = 1;
+
+/// The FAPs that open the mouth and the eyes, with the sign that opens them (ISO/IEC 14496-2
+/// Annex C: 3 open_jaw down; 4, 8, 9, 51, 55, 56 lower the upper lip, so negative raises it;
+/// 5, 10, 11, 52, 57, 58 raise the lower lip, negative lowers it; 6, 7, 53, 54 stretch the
+/// corners outward; 19–22 close the lids, negative opens them wide).
+const OPENING: [(u8, f32); 21] = [
+    (3, 1.0),
+    (4, -1.0),
+    (5, -1.0),
+    (6, 1.0),
+    (7, 1.0),
+    (8, -1.0),
+    (9, -1.0),
+    (10, -1.0),
+    (11, -1.0),
+    (19, -1.0),
+    (20, -1.0),
+    (21, -1.0),
+    (22, -1.0),
+    (51, -1.0),
+    (52, -1.0),
+    (53, 1.0),
+    (54, 1.0),
+    (55, -1.0),
+    (56, -1.0),
+    (57, -1.0),
+    (58, -1.0),
+];
+
+/// Shares of the head's diagonal the opening FAPs move their most-moved vertex by in the
+/// probed poses: the bench's strong expression (`fat::TEAR_FRACTION`) and twice it, a mouth
+/// wide open. A back is culled only if hidden at rest and in both.
+const OPENINGS: [f32; 2] = [fat::TEAR_FRACTION, 2.0 * fat::TEAR_FRACTION];
+
+/// The poses the test runs over: rest, then [`OPENINGS`] (per pose, per mesh, #V by 3, head
+/// frame).
+pub fn opening_poses(head: &Head, fat: &Fat) -> Vec<Vec<Vec<Vec3>>> {
+    let faps = fat.faps();
+    let mut poses = vec![head.meshes.iter().map(|m| m.head_positions()).collect()];
+    for share in OPENINGS {
+        let mut values = [0.0f32; NUM_CHANNELS];
+        for (fap, sign) in OPENING.iter().filter(|(f, _)| faps.contains(f)) {
+            values[*fap as usize - 1] = sign * fat::value_moving(head, fat, *fap, share);
+        }
+        if values.iter().any(|&v| v != 0.0) {
+            poses.push(fat::pose_once(head, fat, &values));
+        }
+    }
+    poses
+}
+
+/// FNV-1a (64 bit) over the poses' coordinates and the triangles: the cache key. Not
+/// cryptographic; a collision with another head would cull its backs wrongly, so the cached
+/// answer also carries each mesh's triangle count, checked on reading.
+fn content_key(poses: &[Vec<Vec<Vec3>>], head: &Head) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |bytes: &[u8]| {
+        for &b in bytes {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    eat(&(DIRECTIONS as u32).to_le_bytes());
+    for pose in poses {
+        for mesh in pose {
+            eat(bytemuck::cast_slice(mesh));
+        }
+    }
+    for m in &head.meshes {
+        eat(bytemuck::cast_slice(&m.triangles));
+    }
+    h
+}
+
+/// `backs` as bytes: per mesh its triangle count (u32, little-endian), then one bit per
+/// triangle, lowest first.
+fn to_bytes(backs: &[Vec<bool>]) -> Vec<u8> {
+    let mut out = Vec::new();
+    out.extend((backs.len() as u32).to_le_bytes());
+    for mesh in backs {
+        out.extend((mesh.len() as u32).to_le_bytes());
+        for chunk in mesh.chunks(8) {
+            out.push(
+                chunk
+                    .iter()
+                    .enumerate()
+                    .fold(0u8, |b, (i, &h)| b | (u8::from(h) << i)),
+            );
+        }
+    }
+    out
+}
+
+/// The inverse of [`to_bytes`], `None` unless it matches `head`'s triangle counts exactly.
+fn from_bytes(bytes: &[u8], head: &Head) -> Option<Vec<Vec<bool>>> {
+    let mut at = 0usize;
+    let u32_at = |at: &mut usize| {
+        let v = u32::from_le_bytes(bytes.get(*at..*at + 4)?.try_into().ok()?);
+        *at += 4;
+        Some(v as usize)
+    };
+    if u32_at(&mut at)? != head.meshes.len() {
+        return None;
+    }
+    let mut backs = Vec::with_capacity(head.meshes.len());
+    for m in &head.meshes {
+        let n = u32_at(&mut at)?;
+        if n != m.triangles.len() {
+            return None;
+        }
+        let bits = bytes.get(at..at + n.div_ceil(8))?;
+        at += bits.len();
+        backs.push((0..n).map(|i| bits[i / 8] >> (i % 8) & 1 == 1).collect());
+    }
+    (at == bytes.len()).then_some(backs)
+}
+
+/// Where the answer for `rig` lies in `cache_dir`.
+pub fn hidden_backs_path(cache_dir: &Path, poses: &[Vec<Vec<Vec3>>], head: &Head) -> PathBuf {
+    cache_dir.join(format!(
+        "{:016x}-v{BACKS_VERSION}.backs",
+        content_key(poses, head)
+    ))
+}
+
+/// Sets `rig.hidden_backs`: read from `cache_dir` when found before for this head and these
+/// tables, else found now (release, two cores: 3.4 s for ICT-FaceKit's 52,220 triangles, 1.6 s
+/// for Song's 11,996) and written there. Returns warnings: a cache that could not be written (the answer then serves
+/// this run only).
+pub fn find_hidden_backs(
+    rig: &mut Rig,
+    cache_dir: Option<&Path>,
+    progress: &dyn Fn(Progress),
+) -> Vec<String> {
+    let poses = opening_poses(&rig.head, &rig.fat);
+    let path = cache_dir.map(|d| hidden_backs_path(d, &poses, &rig.head));
+    if let Some(backs) = path
+        .as_ref()
+        .and_then(|p| std::fs::read(p).ok())
+        .and_then(|b| from_bytes(&b, &rig.head))
+    {
+        rig.hidden_backs = Some(backs);
+        return Vec::new();
+    }
+    let triangles: Vec<&[[u32; 3]]> = rig.head.meshes.iter().map(|m| &m.triangles[..]).collect();
+    let backs = hidden_backs(&poses, &triangles, progress);
+    let mut messages = Vec::new();
+    if let Some(path) = &path {
+        let written = path
+            .parent()
+            .map_or(Ok(()), std::fs::create_dir_all)
+            .and_then(|()| crate::io_atomic::write_atomic(path, &to_bytes(&backs)));
+        if let Err(e) = written {
+            messages.push(format!(
+                "could not cache which backs are hidden in {}: {e}",
+                path.display()
+            ));
+        }
+    }
+    rig.hidden_backs = Some(backs);
+    messages
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::head::Mesh;
+
+    fn head(counts: &[usize]) -> Head {
+        Head {
+            source: "t".into(),
+            meshes: counts
+                .iter()
+                .map(|&n| Mesh::new("m", vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]; n]))
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn the_answer_reads_back_as_written_and_not_for_another_head() {
+        let backs = vec![
+            (0..13).map(|i| i % 3 == 0).collect::<Vec<_>>(),
+            vec![],
+            vec![true; 8],
+        ];
+        let h = head(&[13, 0, 8]);
+        assert_eq!(from_bytes(&to_bytes(&backs), &h), Some(backs.clone()));
+        assert_eq!(from_bytes(&to_bytes(&backs), &head(&[13, 0, 9])), None);
+        assert_eq!(from_bytes(&to_bytes(&backs), &head(&[13, 0])), None);
+        let mut long = to_bytes(&backs);
+        long.push(0);
+        assert_eq!(from_bytes(&long, &h), None, "trailing bytes");
+        assert_eq!(from_bytes(&long[..5], &h), None, "cut short");
+    }
+}

@@ -1,0 +1,169 @@
+//! Culling the backs `geometry::hidden_backs` clears (issue 14) leaves what a viewer sees as
+//! it was: the culled image against the two-sided one, over views from every side (below
+//! included) and poses from rest to a wide-open mouth, on Song (textured, hair cards and brows
+//! seen from behind) and ICT-FaceKit cloned from Song (one open skin with mouth socket and
+//! eye holes).
+mod common;
+
+use faplay::fat::FapValues;
+use faplay::gpu::{Camera, HeadPipeline, OffscreenTarget};
+use faplay::rig::Rig;
+
+const SIZE: u32 = 160;
+
+/// (yaw, pitch) in degrees: front, both three-quarters and profiles, above, below, behind.
+const VIEWS: [(f32, f32); 9] = [
+    (0.0, 0.0),
+    (35.0, 0.0),
+    (-35.0, 0.0),
+    (80.0, 0.0),
+    (-80.0, 0.0),
+    (0.0, 35.0),
+    (0.0, -45.0),
+    (35.0, -30.0),
+    (180.0, 0.0),
+];
+
+/// Pixels whose channels differ by more than 8/255 (anti-aliased edges round either way).
+fn changed(a: &image::RgbaImage, b: &image::RgbaImage) -> usize {
+    a.pixels()
+        .zip(b.pixels())
+        .filter(|(p, q)| p.0.iter().zip(q.0).any(|(x, y)| x.abs_diff(y) > 8))
+        .count()
+}
+
+/// Rest, joy.fap frames 20 and 35, a smile, the jaw dropped alone, and jaw and lids opened
+/// together (neither is one of the poses the test probes; beyond these the cloned lips tear
+/// open, and either image shows the tear).
+fn poses(rig: &Rig) -> Vec<(String, FapValues)> {
+    let stream = faplay::fap::read_fap_file(&common::repo("fap_streams/xface/joy.fap")).unwrap();
+    let frames = faplay::fap::resolve(&stream.frames, faplay::fap::MaskedPolicy::Hold, false);
+    let opened = |faps: &[(u8, f32)], share: f32| {
+        let mut v = [0.0; faplay::mpeg4::NUM_CHANNELS];
+        for &(fap, sign) in faps {
+            v[fap as usize - 1] = sign * faplay::fat::value_moving(&rig.head, &rig.fat, fap, share);
+        }
+        v
+    };
+    let lids = [(3, 1.0), (19, -1.0), (20, -1.0), (21, -1.0), (22, -1.0)];
+    vec![
+        ("rest".into(), [0.0; faplay::mpeg4::NUM_CHANNELS]),
+        ("joy 20".into(), frames[20]),
+        ("joy 35".into(), frames[35]),
+        (
+            "smile".into(),
+            common::fap_values(&[("raise_l_cornerlip", 300.0), ("raise_r_cornerlip", 300.0)]),
+        ),
+        ("jaw dropped".into(), opened(&[(3, 1.0)], 0.06)),
+        ("jaw and lids open".into(), opened(&lids, 0.045)),
+    ]
+}
+
+/// The most pixels culling changes in any view and pose, with where; and the share of
+/// triangles culled.
+fn worst_change(mut rig: Rig) -> (usize, String, f64) {
+    let gpu = common::gpu();
+    let two_sided = HeadPipeline::offscreen(&gpu, &rig.head, &rig.fat).unwrap();
+    faplay::rig::find_hidden_backs(&mut rig, None, &faplay::progress::no_progress);
+    let backs = rig.hidden_backs.as_deref();
+    let culled = HeadPipeline::offscreen_culling(&gpu, &rig.head, &rig.fat, backs).unwrap();
+    let share = backs.unwrap().iter().flatten().filter(|&&h| h).count() as f64
+        / rig.head.triangle_count() as f64;
+    let target = OffscreenTarget::new(&gpu, SIZE, SIZE);
+    let mut worst = (0, String::new());
+    for (pose, values) in poses(&rig) {
+        for (yaw, pitch) in VIEWS {
+            let mut camera = Camera::framing(&rig.head, Some(&rig.feature_points));
+            camera.yaw_deg = yaw;
+            camera.pitch_deg = pitch;
+            let draw = |p: &HeadPipeline| {
+                p.render_image(&gpu, &target, &rig.fat, &values, &camera, [0.1, 0.1, 0.1])
+                    .unwrap()
+            };
+            let n = changed(&draw(&two_sided), &draw(&culled));
+            if n > worst.0 {
+                worst = (n, format!("{pose}, yaw {yaw}°, pitch {pitch}°"));
+            }
+        }
+    }
+    (worst.0, worst.1, share)
+}
+
+// NOTE: the bound is 0.25 % of the image (64 of 25,600 pixels): the sampled test misses backs
+// seen only through gaps narrower than its directions, a few pixels each. Culling every open
+// back instead changed up to 12 % of Song's pixels (its hair), so the bound still catches a
+// wrong mask.
+const MOST_CHANGED: usize = (SIZE * SIZE) as usize / 400;
+
+#[test]
+fn culling_songs_hidden_backs_changes_almost_no_pixel_from_any_side() {
+    let (n, at, share) = worst_change(faplay::rig::song(Default::default()).unwrap());
+    eprintln!(
+        "Song: {:.0} % culled; at most {n} pixels changed ({at})",
+        100.0 * share
+    );
+    assert!(
+        share > 0.4,
+        "only {:.0} % of Song's triangles culled",
+        100.0 * share
+    );
+    assert!(n <= MOST_CHANGED, "{n} pixels changed at {at}");
+}
+
+#[test]
+fn culling_ict_facekits_hidden_backs_changes_almost_no_pixel_from_any_side() {
+    let (n, at, share) = worst_change(common::ict_cloned());
+    eprintln!(
+        "ICT: {:.0} % culled; at most {n} pixels changed ({at})",
+        100.0 * share
+    );
+    assert!(
+        share > 0.5,
+        "only {:.0} % of ICT's triangles culled",
+        100.0 * share
+    );
+    assert!(n <= MOST_CHANGED, "{n} pixels changed at {at}");
+}
+
+#[test]
+fn render_finds_the_hidden_backs_once_caches_them_by_content_and_two_sided_skips_them() {
+    let dir = common::scratch("hidden-backs-cache");
+    let cache = dir.join("cache");
+    let answers = cache.join("hidden-backs");
+    let render = |extra: &[&str], out: &str| {
+        let frames = dir.join(out);
+        let o = common::faplay()
+            .env("FAPLAY_CACHE", &cache)
+            .args(["render", "--size", "48x48", "-o", frames.to_str().unwrap()])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read(frames.join("000000.png")).unwrap()
+    };
+    let listed = || -> Vec<std::path::PathBuf> {
+        std::fs::read_dir(&answers)
+            .map(|d| d.map(|e| e.unwrap().path()).collect())
+            .unwrap_or_default()
+    };
+    render(&["--two-sided"], "two-sided");
+    assert!(listed().is_empty(), "--two-sided wrote {:?}", listed());
+    let first = render(&[], "first");
+    let files = listed();
+    assert_eq!(files.len(), 1, "{files:?}");
+    assert!(files[0].to_string_lossy().ends_with(".backs"), "{files:?}");
+    let answer = std::fs::read(&files[0]).unwrap();
+    assert_eq!(
+        render(&[], "again"),
+        first,
+        "the cached answer draws the same image"
+    );
+    assert_eq!(listed(), files);
+    // A damaged answer is not trusted: found again and written over.
+    std::fs::write(&files[0], b"not an answer").unwrap();
+    assert_eq!(render(&[], "repaired"), first);
+    assert_eq!(std::fs::read(&files[0]).unwrap(), answer);
+    // Other tables (Xface 1.0's FAP 19/20) are other poses: a second answer beside the first.
+    render(&["--xface", "xface10"], "other-tables");
+    assert_eq!(listed().len(), 2, "{:?}", listed());
+}
