@@ -21,7 +21,7 @@ pub use fit_nonrigid_icp::{
 };
 pub use fit_similarity::fit_similarity;
 pub use fit_sphere::fit_sphere;
-pub use hidden_backs::{DIRECTIONS, hidden_backs};
+pub use hidden_backs::hidden_backs;
 pub use par_map::par_map;
 pub use tear_metrics::{
     TearMetrics, edge_strains, flipped_triangles, mesh_edges, nearest_rank, tear_metrics,

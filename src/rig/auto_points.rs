@@ -272,17 +272,6 @@ fn assemble(
     }
 }
 
-/// FNV-1a (64 bit) of a file's bytes: the cache key. Not cryptographic; a cache miss only costs
-/// a placement.
-fn content_key(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    h
-}
-
 /// Where the points of the head file `head_path` are cached in `cache_dir`: named after the
 /// file's content (and the placement version), so an edited head is placed again and two heads
 /// of the same name never share points.
@@ -294,7 +283,7 @@ pub fn cache_path(cache_dir: &Path, head_path: &Path) -> std::io::Result<PathBuf
         .unwrap_or_default();
     Ok(cache_dir.join(format!(
         "{:016x}-v{PLACEMENT_VERSION}-{stem}.fp.json",
-        content_key(&bytes)
+        super::content_key::content_key([&bytes[..]])
     )))
 }
 
@@ -357,15 +346,4 @@ pub fn describe_doubts(name: &str, auto: &AutoPoints) -> Vec<String> {
         "{name}: automatically placed points with low confidence (check them): {}",
         labels.join(", ")
     )]
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_cache_key_follows_the_content() {
-        assert_ne!(content_key(b"v 0 0 0"), content_key(b"v 0 0 1"));
-        assert_eq!(content_key(b""), 0xcbf2_9ce4_8422_2325);
-    }
 }

@@ -4,14 +4,15 @@
 
 use super::load_rig::Rig;
 use crate::fat::{self, Fat};
-use crate::geometry::{DIRECTIONS, hidden_backs};
+use crate::geometry::hidden_backs;
 use crate::head::Head;
 use crate::mpeg4::NUM_CHANNELS;
 use crate::progress::Progress;
 use glam::Vec3;
 use std::path::{Path, PathBuf};
 
-/// Bumped when the test or its poses change, so old answers are not read back.
+/// Bumped when the test (`geometry::hidden_backs`: its directions, its sample points) or the
+/// poses change, so old answers are not read back.
 const BACKS_VERSION: u32 = 1;
 
 /// The FAPs that open the mouth and the eyes, with the sign that opens them (ISO/IEC 14496-2
@@ -64,27 +65,16 @@ pub fn opening_poses(head: &Head, fat: &Fat) -> Vec<Vec<Vec<Vec3>>> {
     poses
 }
 
-/// FNV-1a (64 bit) over the poses' coordinates and the triangles: the cache key. Not
-/// cryptographic; a collision with another head would cull its backs wrongly, so the cached
-/// answer also carries each mesh's triangle count, checked on reading.
-fn content_key(poses: &[Vec<Vec<Vec3>>], head: &Head) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    let mut eat = |bytes: &[u8]| {
-        for &b in bytes {
-            h ^= b as u64;
-            h = h.wrapping_mul(0x0100_0000_01b3);
-        }
-    };
-    eat(&(DIRECTIONS as u32).to_le_bytes());
-    for pose in poses {
-        for mesh in pose {
-            eat(bytemuck::cast_slice(mesh));
-        }
-    }
-    for m in &head.meshes {
-        eat(bytemuck::cast_slice(&m.triangles));
-    }
-    h
+/// The cache key: the poses' coordinates and the triangles. A collision with another head
+/// would cull its backs wrongly, so the cached answer also carries each mesh's triangle count,
+/// checked on reading.
+fn backs_key(poses: &[Vec<Vec<Vec3>>], head: &Head) -> u64 {
+    let coordinates = poses.iter().flatten().map(|m| bytemuck::cast_slice(m));
+    let triangles = head
+        .meshes
+        .iter()
+        .map(|m| bytemuck::cast_slice(&m.triangles));
+    super::content_key::content_key(coordinates.chain(triangles))
 }
 
 /// `backs` as bytes: per mesh its triangle count (u32, little-endian), then one bit per
@@ -130,18 +120,16 @@ fn from_bytes(bytes: &[u8], head: &Head) -> Option<Vec<Vec<bool>>> {
     (at == bytes.len()).then_some(backs)
 }
 
-/// Where the answer for `rig` lies in `cache_dir`.
-pub fn hidden_backs_path(cache_dir: &Path, poses: &[Vec<Vec<Vec3>>], head: &Head) -> PathBuf {
-    cache_dir.join(format!(
-        "{:016x}-v{BACKS_VERSION}.backs",
-        content_key(poses, head)
-    ))
+/// Where the answer for `head` at `poses` lies in `cache_dir`.
+fn hidden_backs_path(cache_dir: &Path, poses: &[Vec<Vec<Vec3>>], head: &Head) -> PathBuf {
+    let key = backs_key(poses, head);
+    cache_dir.join(format!("{key:016x}-v{BACKS_VERSION}.backs"))
 }
 
 /// Sets `rig.hidden_backs`: read from `cache_dir` when found before for this head and these
 /// tables, else found now (release, two cores: 3.4 s for ICT-FaceKit's 52,220 triangles, 1.6 s
-/// for Song's 11,996) and written there. Returns warnings: a cache that could not be written (the answer then serves
-/// this run only).
+/// for Song's 11,996) and written there. Returns warnings: a cache that could not be written
+/// (the answer then serves this run only).
 pub fn find_hidden_backs(
     rig: &mut Rig,
     cache_dir: Option<&Path>,

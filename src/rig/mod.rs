@@ -3,6 +3,7 @@
 mod auto_points;
 mod bundled_ict;
 mod bundled_song;
+mod content_key;
 mod fdp_placement;
 mod find_hidden_backs;
 mod load_rig;
@@ -17,7 +18,7 @@ pub use auto_points::{
 };
 pub use bundled_ict::{ICT_FAPS, ICT_NAME, ICT_SHAPES, ict, ict_head_and_points, ict_shape_names};
 pub use bundled_song::{SONG_FDP, SONG_NAME, SONG_WRL, reference_points, song};
-pub use find_hidden_backs::{find_hidden_backs, hidden_backs_path, opening_poses};
+pub use find_hidden_backs::{find_hidden_backs, opening_poses};
 pub use load_rig::{
     BundledSource, FatOrigin, PLACED_POINTS_SMOOTHING, Rig, RigError, RigRequest, is_head_file,
     load_rig, load_source, rig_from_fdp,
