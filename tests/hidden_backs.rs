@@ -59,18 +59,24 @@ fn poses(rig: &Rig) -> Vec<(String, FapValues)> {
     ]
 }
 
-/// The most pixels culling changes in any view and pose, with where; and the share of
-/// triangles culled.
-fn worst_change(mut rig: Rig) -> (usize, String, f64) {
+// NOTE: the bound is 0.25 % of the image (64 of 25,600 pixels): the sampled test misses backs
+// seen only through gaps narrower than its directions, a few pixels each. Culling every open
+// back instead changed up to 12 % of Song's pixels (its hair), so the bound still catches a
+// wrong mask.
+const MOST_CHANGED: usize = (SIZE * SIZE) as usize / 400;
+
+/// Culling `rig`'s hidden backs culls more than `least_share` of its triangles and changes at
+/// most [`MOST_CHANGED`] pixels in any view and pose.
+fn assert_culling_keeps_the_image(mut rig: Rig, name: &str, least_share: f64) {
     let gpu = common::gpu();
     let two_sided = HeadPipeline::offscreen(&gpu, &rig.head, &rig.fat).unwrap();
     faplay::rig::find_hidden_backs(&mut rig, None, &faplay::progress::no_progress);
     let backs = rig.hidden_backs.as_deref();
     let culled = HeadPipeline::offscreen_culling(&gpu, &rig.head, &rig.fat, backs).unwrap();
-    let share = backs.unwrap().iter().flatten().filter(|&&h| h).count() as f64
-        / rig.head.triangle_count() as f64;
+    let culled_count = backs.unwrap().iter().flatten().filter(|&&h| h).count();
+    let share = culled_count as f64 / rig.head.triangle_count() as f64;
     let target = OffscreenTarget::new(&gpu, SIZE, SIZE);
-    let mut worst = (0, String::new());
+    let (mut worst, mut at) = (0, String::new());
     for (pose, values) in poses(&rig) {
         for (yaw, pitch) in VIEWS {
             let mut camera = Camera::framing(&rig.head, Some(&rig.feature_points));
@@ -81,48 +87,31 @@ fn worst_change(mut rig: Rig) -> (usize, String, f64) {
                     .unwrap()
             };
             let n = changed(&draw(&two_sided), &draw(&culled));
-            if n > worst.0 {
-                worst = (n, format!("{pose}, yaw {yaw}°, pitch {pitch}°"));
+            if n > worst {
+                (worst, at) = (n, format!("{pose}, yaw {yaw}°, pitch {pitch}°"));
             }
         }
     }
-    (worst.0, worst.1, share)
+    let percent = 100.0 * share;
+    eprintln!("{name}: {percent:.0} % culled; at most {worst} pixels changed ({at})");
+    assert!(
+        share > least_share,
+        "only {percent:.0} % of {name}'s triangles culled"
+    );
+    assert!(
+        worst <= MOST_CHANGED,
+        "{name}: {worst} pixels changed at {at}"
+    );
 }
-
-// NOTE: the bound is 0.25 % of the image (64 of 25,600 pixels): the sampled test misses backs
-// seen only through gaps narrower than its directions, a few pixels each. Culling every open
-// back instead changed up to 12 % of Song's pixels (its hair), so the bound still catches a
-// wrong mask.
-const MOST_CHANGED: usize = (SIZE * SIZE) as usize / 400;
 
 #[test]
 fn culling_songs_hidden_backs_changes_almost_no_pixel_from_any_side() {
-    let (n, at, share) = worst_change(faplay::rig::song(Default::default()).unwrap());
-    eprintln!(
-        "Song: {:.0} % culled; at most {n} pixels changed ({at})",
-        100.0 * share
-    );
-    assert!(
-        share > 0.4,
-        "only {:.0} % of Song's triangles culled",
-        100.0 * share
-    );
-    assert!(n <= MOST_CHANGED, "{n} pixels changed at {at}");
+    assert_culling_keeps_the_image(faplay::rig::song(Default::default()).unwrap(), "Song", 0.4);
 }
 
 #[test]
 fn culling_ict_facekits_hidden_backs_changes_almost_no_pixel_from_any_side() {
-    let (n, at, share) = worst_change(common::ict_cloned());
-    eprintln!(
-        "ICT: {:.0} % culled; at most {n} pixels changed ({at})",
-        100.0 * share
-    );
-    assert!(
-        share > 0.5,
-        "only {:.0} % of ICT's triangles culled",
-        100.0 * share
-    );
-    assert!(n <= MOST_CHANGED, "{n} pixels changed at {at}");
+    assert_culling_keeps_the_image(common::ict_cloned(), "ICT", 0.5);
 }
 
 #[test]
