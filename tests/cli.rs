@@ -75,6 +75,19 @@ fn info_describes_every_shipped_stream() {
 }
 
 #[test]
+fn regression_fp_accepted_two_sided_and_ignored_it() {
+    // `--two-sided` came with the view options, so `fp` (which always draws open meshes
+    // two-sided) took it and did nothing. It is offered only where it acts.
+    let (code, _, err) = common::faplay_output(&["fp", "--auto", "x.obj", "--two-sided"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--two-sided"), "{err}");
+    for command in ["render", "play", "say"] {
+        let (_, help, _) = common::faplay_output(&[command, "--help"]);
+        assert!(help.contains("--two-sided"), "{command} --help: {help}");
+    }
+}
+
+#[test]
 fn neutral_pose_writes_every_vertex_of_the_file_in_order() {
     let dir = scratch("neutral");
     let out = dir.join("n.obj");

@@ -6,7 +6,7 @@ use super::error::CliError;
 use super::interrupt::interrupt_flag;
 use super::load::{cull_hidden_backs, load_rig};
 use super::parse_value;
-use super::shared_args::{HeadArgs, StreamArgs, ViewArgs};
+use super::shared_args::{CullArgs, HeadArgs, StreamArgs, ViewArgs};
 use clap::Args;
 use faplay::fap;
 use faplay::player::{
@@ -25,6 +25,8 @@ pub struct PlayArgs {
     pub head: HeadArgs,
     #[command(flatten)]
     pub view: ViewArgs,
+    #[command(flatten)]
+    pub cull: CullArgs,
     /// Take FAP frames over TCP instead: PORT or HOST:PORT (host 127.0.0.1 unless given).
     #[arg(long, value_name = "ADDR", conflicts_with = "stream", value_parser = parse_value::address)]
     pub listen: Option<SocketAddr>,
@@ -75,7 +77,7 @@ pub fn run(args: PlayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
         neutral_without_points: true,
         ..args.head.rig_request()
     })?;
-    cull_hidden_backs(&mut rig, &args.view);
+    cull_hidden_backs(&mut rig, &args.cull);
     let source = match (&args.stream, args.listen) {
         (Some(path), _) => {
             let s = fap::read_fap_file(path)?;

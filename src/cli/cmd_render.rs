@@ -6,7 +6,7 @@ use super::interrupt::interrupt_flag;
 use super::load::{cull_hidden_backs, load_rig};
 use super::parse_value;
 use super::progress_bar::ProgressBar;
-use super::shared_args::{HeadArgs, StreamArgs, ViewArgs};
+use super::shared_args::{CullArgs, HeadArgs, StreamArgs, ViewArgs};
 use clap::Args;
 use faplay::fap;
 use faplay::gpu::Gpu;
@@ -47,6 +47,8 @@ pub struct RenderArgs {
     pub audio: AudioArgs,
     #[command(flatten)]
     pub view: ViewArgs,
+    #[command(flatten)]
+    pub cull: CullArgs,
     /// Output frame rate; frame k shows stream time k / fps (default: the stream's rate).
     /// With --listen: one image every 1/fps s of wall-clock time from the first frame.
     #[arg(long, value_name = "N", value_parser = parse_value::fps)]
@@ -252,7 +254,7 @@ fn run_batch(args: RenderArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliErro
         neutral_without_points: true,
         ..args.head.rig_request()
     })?;
-    cull_hidden_backs(&mut rig, &args.view);
+    cull_hidden_backs(&mut rig, &args.cull);
     let settings = args.view.settings(&rig);
     let mut jobs = Vec::new();
     let mut names = std::collections::HashSet::new();
@@ -357,7 +359,7 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
     })?;
     let settings = args.view.settings(&rig);
     let mut rig = rig;
-    cull_hidden_backs(&mut rig, &args.view);
+    cull_hidden_backs(&mut rig, &args.cull);
     let animation = match (&args.animation, &args.head.head) {
         (Some(name), Some(path)) => {
             let loaded = faplay::head::load_head_in(path, args.head.assets.assets_root.as_deref())?;

@@ -8,7 +8,7 @@ use super::interrupt::interrupt_flag;
 use super::load::{cull_hidden_backs, load_rig};
 use super::parse_value;
 use super::progress_bar::ProgressBar;
-use super::shared_args::{HeadArgs, ViewArgs};
+use super::shared_args::{CullArgs, HeadArgs, ViewArgs};
 use clap::{Args, ValueEnum};
 use faplay::fap::{EXPRESSION_NAMES, Expression, HighLevel, MaskedPolicy, Timeline};
 use faplay::player::{self, FrameSource};
@@ -82,6 +82,8 @@ pub struct SayArgs {
     pub head: HeadArgs,
     #[command(flatten)]
     pub view: ViewArgs,
+    #[command(flatten)]
+    pub cull: CullArgs,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
@@ -184,7 +186,7 @@ pub fn run(args: SayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
     let rig = match args.video.is_some() || args.play {
         true => {
             let mut rig = load_rig(&args.head.rig_request())?;
-            cull_hidden_backs(&mut rig, &args.view);
+            cull_hidden_backs(&mut rig, &args.cull);
             rig.warnings.iter().for_each(|w| warn(w));
             Some(rig)
         }

@@ -2,7 +2,7 @@
 
 use super::error::CliError;
 use super::progress_bar::ProgressBar;
-use super::shared_args::{ViewArgs, hidden_backs_cache};
+use super::shared_args::{CullArgs, hidden_backs_cache};
 use faplay::rig::{self, Rig, RigRequest};
 use std::path::Path;
 
@@ -31,8 +31,8 @@ pub fn load_rig(request: &RigRequest) -> Result<Rig, CliError> {
 
 /// Finds which backs the renderer may cull (unless `--two-sided`), adding any warning to the
 /// rig's.
-pub fn cull_hidden_backs(rig: &mut Rig, view: &ViewArgs) {
-    if !view.two_sided {
+pub fn cull_hidden_backs(rig: &mut Rig, cull: &CullArgs) {
+    if !cull.two_sided {
         let bar = ProgressBar::new("finding which backs no viewer sees (once per head)");
         let warnings =
             rig::find_hidden_backs(rig, hidden_backs_cache().as_deref(), &|p| bar.update(p));

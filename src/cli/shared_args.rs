@@ -191,6 +191,12 @@ pub struct ViewArgs {
     /// Background colour, sRGB hex.
     #[arg(long, value_name = "RRGGBB", default_value = "30343b", value_parser = parse_value::rgb)]
     pub background: [f32; 3],
+}
+
+/// How the head is drawn, for the commands that cull (`render`, `play`, `say`); `fp` and
+/// `pose` always draw open meshes two-sided, so they do not offer it.
+#[derive(Debug, Args, Clone)]
+pub struct CullArgs {
     /// Draw every open mesh two-sided: skip the test of which backs no viewer sees, which
     /// culls them (run once per head and tables, then cached).
     #[arg(long)]
