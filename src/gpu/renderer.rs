@@ -335,11 +335,14 @@ impl Renderer {
                 }
             }
             let p = mesh.head_positions();
-            // In the head frame: a mirroring head_from_mesh turns the winding over.
-            let mesh_closed = crate::geometry::is_closed_outward(&p, &mesh.triangles);
+            // A mask from `hidden_backs` already holds every triangle of a closed mesh, so the
+            // closedness test runs only without one. In the head frame: a mirroring
+            // head_from_mesh turns the winding over.
             let hidden = hidden_backs
                 .and_then(|h| h.get(mesh_index))
-                .filter(|h| !mesh_closed && h.len() == mesh.triangles.len());
+                .filter(|h| h.len() == mesh.triangles.len());
+            let mesh_closed =
+                hidden.is_none() && crate::geometry::is_closed_outward(&p, &mesh.triangles);
             // Within each material range the triangles whose backs are hidden come first, so
             // the range draws as two calls: culled, then two-sided.
             let mut order: Vec<usize> = (0..mesh.triangles.len()).collect();
