@@ -669,6 +669,10 @@ impl fmt::Display for CloneBenchReport {
             writeln!(f)?;
             write!(f, "{sources}")?;
         }
+        // Without part `p` (`--parts`) there is no speed to show, not an empty table.
+        if self.speed.is_empty() {
+            return Ok(());
+        }
         writeln!(f)?;
         writeln!(f, "### Speed (every source FAT, seconds per stage)")?;
         writeln!(f)?;

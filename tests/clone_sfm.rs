@@ -73,3 +73,38 @@ fn upper_lip_faps_barely_move_an_sfm_lower_lip() {
         "the lower lip moves more than 1 % of the upper lip's motion: {failures:?}"
     );
 }
+
+#[test]
+fn regression_the_bspline_cloned_other_people_three_times_worse_than_an_rbf() {
+    // Near-interpolating (smoothness 1e-3), the B-spline's G bent its Jacobian between points
+    // that differ by identity and carried each FAP's motion askew: Surrey identity 1 at 30 %
+    // median error against Wendland's 9 %. As a smoothing spline it is within 1.1× of it.
+    use testkit::{CloneBenchOptions, fidelity_cases, score_case};
+    let cases = fidelity_cases(&CloneBenchOptions {
+        quick: true,
+        parts: "b".into(),
+        ..Default::default()
+    })
+    .unwrap();
+    let case = &cases[0];
+    let median = |interpolator| {
+        let score = score_case(
+            case,
+            &CloneOptions {
+                interpolator,
+                ..Default::default()
+            },
+        );
+        assert!(score.failed.is_none(), "{:?}", score.failed);
+        score.median_relative()
+    };
+    let (rbf, bspline) = (
+        median(Interpolator::Wendland),
+        median(Interpolator::Bspline),
+    );
+    eprintln!("{}: Wendland {rbf:.3}, B-spline {bspline:.3}", case.name);
+    assert!(
+        bspline < 1.3 * rbf,
+        "the B-spline's median error {bspline:.3} is over 1.3× Wendland's {rbf:.3}"
+    );
+}

@@ -19,6 +19,21 @@ use glam::{DMat3, DVec3, Vec3};
 /// Control points per axis.
 pub const LATTICE: usize = 6;
 
+/// The smoothness term's weight, relative to the data term (by their traces): a smoothing
+/// spline (Wahba 1990, ch. 1), as the RBFs' ridge is. NOTE: it was 1e-3, near interpolation,
+/// and the B-spline cloned other people 2-3× worse than every RBF (`faplay bench clone`,
+/// Surrey identities 21-48 % median, ICT identities 3.9-10.6 %). The mapping G was the cause,
+/// not F (the B-spline as F only with Wendland's G: 12-20 % on Surrey; as G only: 28-48 %): it
+/// carries each FAP's motion onto the target through its Jacobian, and fitted exactly through
+/// points that differ by identity, not by a smooth warp, that Jacobian bent between them. Not
+/// the lattice's clamping at its box (extrapolating changed < 1 point) nor the smoothness' missing
+/// mixed terms (< 3 points); a finer lattice (10 per axis) helped Surrey but doubled the error
+/// on the ICT identities and the warps. At 1: Surrey 9.6-16.9 %, ICT identities 2.6-4.7 %, the
+/// warps of Song 1.4 / 0.8 % (from 1.4 / 1.3), the warped ICT 2.7 % (from 1.1). At 3 and 10
+/// people improve a little more and the stretched Song worsens (2.5 %, 4.1 %), where the
+/// B-spline is the best interpolator.
+const SMOOTHING: f64 = 1.0;
+
 #[derive(Debug, Clone)]
 pub struct BsplineFfd {
     linear: DMat3,
@@ -162,10 +177,9 @@ impl BsplineFfd {
             }
         }
         let smooth = smoothness(lo, h, curvature);
-        // NOTE: λ balances the two terms by their traces, times 1e-3: close to interpolation at
-        // the feature points, yet the lattice's free control points stay determined.
+        // NOTE: λ balances the two terms by their traces, times SMOOTHING (see there).
         let tr = |m: &Mat<f64>| (0..nc).map(|i| m[(i, i)]).sum::<f64>();
-        let lambda = 1e-3 * tr(&normal) / tr(&smooth).max(f64::MIN_POSITIVE);
+        let lambda = SMOOTHING * tr(&normal) / tr(&smooth).max(f64::MIN_POSITIVE);
         let system = Mat::<f64>::from_fn(nc, nc, |a, b| normal[(a, b)] + lambda * smooth[(a, b)]);
         let c = system.full_piv_lu().solve(&rhs);
         if !c.norm_max().is_finite() {

@@ -56,7 +56,9 @@ pub struct CloneOptions {
 /// multiquadric 9.2 %, B-spline 17 %, every RBF worse with surface distance) with bleed under
 /// 1 % on Song and ICT; supports 0.5 and 2.0 differ by < 0.2 points (README, Cloning).
 /// Re-measured over 19 cases with the ICT identities and ten Surrey ones: still the lowest
-/// mean of the medians (8.7 %; `fit_surface` 11.2 %), so the fitted correspondence stays off
+/// mean of the medians (8.7 %; `fit_surface` 11.2 %; later, with the mappings smoothed, 7.1 %
+/// against the B-spline's 8.4 % once it became a smoothing spline too, `bspline.rs`), so the
+/// fitted correspondence stays off
 /// (docs/cloning.md, "Other people"). Smoothing 0.03 lowers every case's median (mean of the
 /// 19 from 0.087 to 0.071) and makes cloning far less sensitive to where the points are: on the
 /// six ICT identities, points moved 1 % of ES0 cost 3.9-5.5 % instead of 11-16 %, and lid
