@@ -13,7 +13,12 @@ use std::path::{Path, PathBuf};
 /// NOTE: measured on the cloning benchmark's warped Song with its points placed automatically
 /// (examples/auto_points_clone.rs): median relative error 0.84 interpolating them exactly,
 /// 0.45 / 0.42 / 0.41 at 0.1 / 0.3 / 1; above 0.3 the authored points' error grows faster.
-pub const PLACED_POINTS_SMOOTHING: f32 = 0.3;
+/// Later, over every case of `faplay bench fp --data` (median relative error per FAP with
+/// placed points; authored points keep the default): 0.3 → 1 → 3 → 10 took the ten Surrey
+/// identities from 0.144–0.213 to 0.135–0.204, 0.133–0.201 and 0.133–0.203, the warped Songs
+/// from 0.420 / 0.424 to 0.416 / 0.375, 0.399 / 0.366 and 0.412 / 0.369, the warped ICT
+/// 0.164 → 0.163, 0.165, 0.168. 3 is the best on all but the ICT warp (+0.001).
+pub const PLACED_POINTS_SMOOTHING: f32 = 3.0;
 
 /// A head with its feature points and animation tables.
 #[derive(Debug, Clone)]
