@@ -23,7 +23,7 @@ pub const LATTICE: usize = 6;
 /// spline (Wahba 1990, ch. 1), as the RBFs' ridge is. NOTE: it was 1e-3, near interpolation,
 /// and the B-spline cloned other people 2-3× worse than every RBF (`faplay bench clone`,
 /// Surrey identities 21-48 % median, ICT identities 3.9-10.6 %). The mapping G was the cause,
-/// not F (the B-spline as F only with Wendland's G: 12-20 % on Surrey; as G only: 28-48 %): it
+/// not F (the B-spline as F only with Wendland's G: 12-20 % on Surrey; as G only: 22-48 %): it
 /// carries each FAP's motion onto the target through its Jacobian, and fitted exactly through
 /// points that differ by identity, not by a smooth warp, that Jacobian bent between them. Not
 /// the lattice's clamping at its box (extrapolating changed < 1 point) nor the smoothness' missing
