@@ -124,9 +124,10 @@ pub fn run_bench(gpu: &Gpu, options: &BenchOptions) -> Result<BenchReport, Bench
     let values = frame_values(&timeline, WARMUP_FRAMES + options.frames);
 
     let mut song = song(Default::default())?;
-    // The dense head is made before Song's backs are found, so it draws its open meshes
-    // two-sided: the test would take about a minute on it (issue 14 in the README).
-    let dense = subdivide_rig(&song, options.dense_min_vertices);
+    // Made before Song's backs are found, and tested for its own: 56 s on the 768k-triangle
+    // head (release, two cores), which `render` caches.
+    let mut dense = subdivide_rig(&song, options.dense_min_vertices);
+    let dense_backs_s = with_hidden_backs(&mut dense);
     let song_backs_s = with_hidden_backs(&mut song);
     let mut ict = ict_cloned()?;
     let ict_backs_s = with_hidden_backs(&mut ict);
@@ -160,7 +161,7 @@ pub fn run_bench(gpu: &Gpu, options: &BenchOptions) -> Result<BenchReport, Bench
             options,
             timing,
             threads,
-            None,
+            Some(dense_backs_s),
         )?,
         measure_head(
             gpu,
