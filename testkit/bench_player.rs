@@ -124,8 +124,7 @@ pub fn run_bench(gpu: &Gpu, options: &BenchOptions) -> Result<BenchReport, Bench
     let values = frame_values(&timeline, WARMUP_FRAMES + options.frames);
 
     let mut song = song(Default::default())?;
-    // Made before Song's backs are found, and tested for its own: 56 s on the 768k-triangle
-    // head (release, two cores), which `render` caches.
+    // Tested for its own backs, timed like the others (`render` caches the answer).
     let mut dense = subdivide_rig(&song, options.dense_min_vertices);
     let dense_backs_s = with_hidden_backs(&mut dense);
     let song_backs_s = with_hidden_backs(&mut song);
