@@ -94,6 +94,16 @@ pub struct PeerComparison<'r> {
 }
 
 impl PeerComparison<'_> {
+    /// faplay's ICT head playing the bundled stream (small head turns, so culled for the
+    /// bench's camera), frames in flight.
+    pub fn joy_fps(&self) -> Option<f64> {
+        self.report
+            .heads
+            .iter()
+            .find(|h| h.name.starts_with("ICT-FaceKit") && h.name.ends_with("joy.fap"))
+            .map(|h| h.in_flight_fps)
+    }
+
     /// faplay's ICT head with every FAP active, frames in flight (`render`'s own path).
     pub fn faplay_fps(&self) -> Option<f64> {
         self.report
@@ -142,6 +152,14 @@ impl fmt::Display for PeerComparison<'_> {
             writeln!(
                 f,
                 "  faplay ÷ three.js at {what}: {ratio:.2}× (goal ≥ {goal}×): {verdict}"
+            )?;
+        }
+        if let Some(joy) = self.joy_fps() {
+            writeln!(
+                f,
+                "  (not the goals' case) faplay, ICT cloned, playing joy.fap, culled for its \
+                 camera: {joy:.1} frames/s, {:.2}× three.js at K = 0",
+                joy / p.k0_fps
             )?;
         }
         Ok(())

@@ -130,6 +130,19 @@ pub fn run_bench(gpu: &Gpu, options: &BenchOptions) -> Result<BenchReport, Bench
     let song_backs_s = with_hidden_backs(&mut song);
     let mut ict = ict_cloned()?;
     let ict_backs_s = with_hidden_backs(&mut ict);
+    let ict_values = every_fap_values(WARMUP_FRAMES + options.frames);
+    // Then what the bench's one camera never sees, as `render` culls it.
+    let dense_view = with_view_culling(&mut dense, &values);
+    let song_view = with_view_culling(&mut song, &values);
+    let ict_view = with_view_culling(&mut ict, &ict_values);
+    // The same head playing the bundled stream, as a user renders one: its head turns are a
+    // few degrees, so `render` culls for its camera (every-FAP values turn it up to 45°).
+    let mut ict_joy = ict.clone();
+    ict_joy.hidden_backs = ict_view
+        .as_ref()
+        .map(|v| v.any_view.clone())
+        .or(ict.hidden_backs.clone());
+    let ict_joy_view = with_view_culling(&mut ict_joy, &values);
     let levels = levels(&song, &dense);
     let threads = core_count();
     let timing = if gpu
@@ -151,6 +164,7 @@ pub fn run_bench(gpu: &Gpu, options: &BenchOptions) -> Result<BenchReport, Bench
             timing,
             threads,
             Some(song_backs_s),
+            song_view,
         )?,
         measure_head(
             gpu,
@@ -161,16 +175,29 @@ pub fn run_bench(gpu: &Gpu, options: &BenchOptions) -> Result<BenchReport, Bench
             timing,
             threads,
             Some(dense_backs_s),
+            dense_view,
         )?,
         measure_head(
             gpu,
             "ICT-FaceKit cloned from Song, every FAP active",
             &ict,
-            &every_fap_values(WARMUP_FRAMES + options.frames),
+            &ict_values,
             options,
             timing,
             threads,
             Some(ict_backs_s),
+            ict_view,
+        )?,
+        measure_head(
+            gpu,
+            "ICT-FaceKit cloned from Song, joy.fap",
+            &ict_joy,
+            &values,
+            options,
+            timing,
+            threads,
+            Some(ict_backs_s),
+            ict_joy_view,
         )?,
     ];
     Ok(BenchReport {
@@ -193,6 +220,43 @@ fn with_hidden_backs(rig: &mut Rig) -> f64 {
     let start = Instant::now();
     faplay::rig::find_hidden_backs(rig, None, &faplay::progress::no_progress);
     start.elapsed().as_secs_f64()
+}
+
+/// What [`with_view_culling`] replaced: the answer for every viewer, and the view's test.
+struct ViewCulling {
+    any_view: Vec<Vec<bool>>,
+    eyes: usize,
+    seconds: f64,
+}
+
+/// Sets `rig.hidden_backs` to the backs the bench's camera never sees while playing `values`
+/// (`render`'s culling: `rig::backs_hidden_from_eyes`, uncached), returning the answer for
+/// every viewer it replaced; `None`, leaving that answer, where `values` turn the head to more
+/// than `rig::MOST_EYES` views, as `render` does then.
+fn with_view_culling(rig: &mut Rig, values: &[FapValues]) -> Option<ViewCulling> {
+    let start = Instant::now();
+    let camera = Camera::framing(&rig.head, Some(&rig.feature_points));
+    let eyes = faplay::rig::camera_eyes(
+        &rig.fat,
+        rig.head.meshes.len(),
+        camera.eye(),
+        camera.target,
+        values,
+    )?;
+    let extra = faplay::rig::strongest_frames(values, faplay::rig::STREAM_POSES);
+    let (view, _) = faplay::rig::backs_hidden_from_eyes(
+        rig,
+        &eyes,
+        &extra,
+        None,
+        &faplay::progress::no_progress,
+    );
+    let any_view = rig.hidden_backs.replace(view)?;
+    Some(ViewCulling {
+        any_view,
+        eyes: eyes.len(),
+        seconds: start.elapsed().as_secs_f64(),
+    })
 }
 
 /// Subdivision levels between `a` and its subdivided copy `b` (triangles × 4 per level).
@@ -232,6 +296,7 @@ fn measure_head(
     timing: GpuTiming,
     threads: usize,
     hidden_backs_s: Option<f64>,
+    view: Option<ViewCulling>,
 ) -> Result<HeadResult, BenchError> {
     let (head, fat) = (&rig.head, &rig.fat);
     let backs = rig.hidden_backs.as_deref();
@@ -305,10 +370,24 @@ fn measure_head(
         Some(_) => Some(sink_fps(gpu, rig, None, again, options, false)?),
         None => None,
     };
-    let culled_share = backs.map(|b| {
+    // And with what every viewer misses only, where the view's culling replaced it.
+    let any_view_fps = match &view {
+        Some(v) => Some(sink_fps(
+            gpu,
+            rig,
+            Some(&v.any_view),
+            again,
+            options,
+            false,
+        )?),
+        None => None,
+    };
+    let share = |b: &[Vec<bool>]| {
         let culled = b.iter().flatten().filter(|&&h| h).count();
         culled as f64 / head.triangle_count().max(1) as f64
-    });
+    };
+    let culled_share = backs.map(share);
+    let any_view_share = view.as_ref().map(|v| share(&v.any_view)).or(culled_share);
 
     // The CPU reference, one thread and all of them.
     let cpu = |f: &dyn Fn(&FapValues)| {
@@ -343,6 +422,10 @@ fn measure_head(
         two_sided_fps,
         culled_share,
         hidden_backs_s,
+        any_view_fps,
+        any_view_share,
+        view_eyes: view.as_ref().map(|v| v.eyes),
+        view_backs_s: view.as_ref().map(|v| v.seconds),
     })
 }
 

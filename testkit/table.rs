@@ -53,6 +53,15 @@ pub struct HeadResult {
     pub culled_share: Option<f64>,
     /// Seconds the hidden-back test took (once per head and tables; `render` caches it).
     pub hidden_backs_s: Option<f64>,
+    /// [`in_flight_fps`](Self::in_flight_fps) culling only what no viewer sees, back to back;
+    /// `None` where the bench's camera was not tested (its values turn the head too far).
+    pub any_view_fps: Option<f64>,
+    /// Share of the triangles culled by what no viewer sees alone.
+    pub any_view_share: Option<f64>,
+    /// Eyes the view's test ran from (the bench's camera at each head turn of its frames).
+    pub view_eyes: Option<usize>,
+    /// Seconds the test for the bench's camera took (once per view; `render` caches it).
+    pub view_backs_s: Option<f64>,
 }
 
 impl HeadResult {
@@ -210,16 +219,41 @@ impl fmt::Display for BenchReport {
             ),
             row(
                 &self.heads,
+                "  … culling only what no viewer sees, frames/s",
+                |h| h.any_view_fps.map_or("n/a".into(), |f| format!("{f:.1}")),
+            ),
+            row(
+                &self.heads,
+                "  … culled for this camera over for any viewer",
+                |h| {
+                    h.any_view_fps
+                        .map_or("n/a".into(), |f| format!("{:.2}×", h.in_flight_fps / f))
+                },
+            ),
+            row(
+                &self.heads,
                 "  triangles culled (closed + hidden backs)",
                 |h| {
                     h.culled_share
                         .map_or("n/a".into(), |s| format!("{:.0} %", 100.0 * s))
                 },
             ),
+            row(&self.heads, "    of them hidden from every viewer", |h| {
+                h.any_view_share
+                    .map_or("n/a".into(), |s| format!("{:.0} %", 100.0 * s))
+            }),
             row(
                 &self.heads,
                 "  hidden-back test at load, s (then cached)",
                 |h| h.hidden_backs_s.map_or("n/a".into(), |s| format!("{s:.1}")),
+            ),
+            row(
+                &self.heads,
+                "  test for this camera at load, s (eyes; cached)",
+                |h| match (h.view_backs_s, h.view_eyes) {
+                    (Some(s), Some(e)) => format!("{s:.1} ({e})"),
+                    _ => "n/a".into(),
+                },
             ),
             row(&self.heads, "render with PNGs written, frames/s", |h| {
                 format!("{:.1}", h.png_sink_fps)
@@ -334,6 +368,10 @@ mod tests {
             two_sided_fps: Some(40.0),
             culled_share: Some(0.5),
             hidden_backs_s: Some(1.0),
+            any_view_fps: Some(45.0),
+            any_view_share: Some(0.4),
+            view_eyes: Some(6),
+            view_backs_s: Some(0.5),
         }
     }
 

@@ -1,6 +1,6 @@
-//! `faplay bench player` on lavapipe: the quick preset runs end to end and reports its three
-//! heads (Song, Song subdivided, ICT-FaceKit cloned with every FAP active) with positive
-//! numbers. No timing thresholds: CI machines vary. The full benchmark is
+//! `faplay bench player` on lavapipe: the quick preset runs end to end and reports its four
+//! heads (Song, Song subdivided, ICT-FaceKit cloned with every FAP active and playing joy.fap)
+//! with positive numbers. No timing thresholds: CI machines vary. The full benchmark is
 //! `cargo bench --bench full_bench`.
 mod common;
 #[path = "../testkit/mod.rs"]
@@ -13,8 +13,17 @@ fn quick_bench_reports_every_head_with_positive_numbers() {
     let gpu = common::gpu();
     let options = BenchOptions::quick();
     let report = run_bench(&gpu, &options).unwrap();
-    assert_eq!(report.heads.len(), 3);
+    assert_eq!(report.heads.len(), 4);
     let (song, dense, ict) = (&report.heads[0], &report.heads[1], &report.heads[2]);
+    let ict_joy = &report.heads[3];
+    // Each is culled for the bench's camera (its frames turn the head to few enough views),
+    // beyond what every viewer misses.
+    for h in &report.heads {
+        let (all, any) = (h.culled_share.unwrap(), h.any_view_share.unwrap());
+        assert!(all > any && h.view_eyes.unwrap() >= 1, "{}: {all} {any}", h.name);
+        assert!(h.any_view_fps.unwrap() > 0.0 && h.view_backs_s.unwrap() > 0.0);
+    }
+    assert_eq!(ict_joy.vertices, ict.vertices);
     // The cloned ICT head carries tables for its face (every FAP active in its frames).
     assert_eq!(ict.vertices, 26_719);
     assert!(ict.fat_entries > song.fat_entries, "{}", ict.fat_entries);

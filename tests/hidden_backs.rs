@@ -104,6 +104,110 @@ fn assert_culling_keeps_the_image(mut rig: Rig, name: &str, least_share: f64) {
     );
 }
 
+/// joy.fap's frames, resolved as `render` resolves them.
+fn joy_frames() -> Vec<FapValues> {
+    let stream = faplay::fap::read_fap_file(&common::repo("fap_streams/xface/joy.fap")).unwrap();
+    faplay::fap::resolve(&stream.frames, faplay::fap::MaskedPolicy::Hold, false)
+}
+
+/// The frame of `frames` that turns the head most about FAP `fap` (48 pitch, 49 yaw, 50 roll).
+fn most_turned(frames: &[FapValues], fap: usize) -> FapValues {
+    *frames
+        .iter()
+        .max_by(|a, b| a[fap - 1].abs().total_cmp(&b[fap - 1].abs()))
+        .unwrap()
+}
+
+/// Culling what one camera never sees while `render` plays joy.fap (its head turns included)
+/// culls more than `least_share` and changes at most [`MOST_CHANGED`] pixels from that camera,
+/// in the poses of [`poses`] and joy's most turned frames, for three cameras.
+fn assert_culling_for_a_view_keeps_the_image(mut rig: Rig, name: &str, least_share: f64) {
+    let gpu = common::gpu();
+    let two_sided = HeadPipeline::offscreen(&gpu, &rig.head, &rig.fat).unwrap();
+    faplay::rig::find_hidden_backs(&mut rig, None, &faplay::progress::no_progress);
+    let anywhere = rig
+        .hidden_backs
+        .as_ref()
+        .unwrap()
+        .iter()
+        .flatten()
+        .filter(|&&h| h)
+        .count();
+    let joy = joy_frames();
+    let mut shown = poses(&rig);
+    for (fap, turn) in [(48, "pitch"), (49, "yaw"), (50, "roll")] {
+        shown.push((format!("joy's largest {turn}"), most_turned(&joy, fap)));
+    }
+    let target = OffscreenTarget::new(&gpu, SIZE, SIZE);
+    for (yaw, pitch) in [(0.0, 0.0), (35.0, 0.0), (0.0, -45.0)] {
+        let mut camera = Camera::framing(&rig.head, Some(&rig.feature_points));
+        camera.yaw_deg = yaw;
+        camera.pitch_deg = pitch;
+        let eyes = faplay::rig::camera_eyes(
+            &rig.fat,
+            rig.head.meshes.len(),
+            camera.eye(),
+            camera.target,
+            &joy,
+        )
+        .expect("joy.fap turns the head a few degrees");
+        assert!(eyes.len() > 1, "joy's head turns give one eye");
+        let extra = faplay::rig::strongest_frames(&joy, 2);
+        let (backs, _) = faplay::rig::backs_hidden_from_eyes(
+            &rig,
+            &eyes,
+            &extra,
+            None,
+            &faplay::progress::no_progress,
+        );
+        let culled_count = backs.iter().flatten().filter(|&&h| h).count();
+        let share = culled_count as f64 / rig.head.triangle_count() as f64;
+        let culled = HeadPipeline::offscreen_culling(&gpu, &rig.head, &rig.fat, Some(&backs));
+        let culled = culled.unwrap();
+        let (mut worst, mut at) = (0, String::new());
+        for (pose, values) in &shown {
+            let draw = |p: &HeadPipeline| {
+                p.render_image(&gpu, &target, &rig.fat, values, &camera, [0.1, 0.1, 0.1])
+                    .unwrap()
+            };
+            let n = changed(&draw(&two_sided), &draw(&culled));
+            if n > worst {
+                (worst, at) = (n, pose.clone());
+            }
+        }
+        let percent = 100.0 * share;
+        eprintln!(
+            "{name} from yaw {yaw}°, pitch {pitch}°: {} eyes, {percent:.0} % culled ({:.0} % \
+             from anywhere); at most {worst} pixels changed ({at})",
+            eyes.len(),
+            100.0 * anywhere as f64 / rig.head.triangle_count() as f64
+        );
+        assert!(
+            culled_count >= anywhere,
+            "the view culls less than anywhere"
+        );
+        assert!(
+            share > least_share,
+            "{name} from yaw {yaw}°, pitch {pitch}°: only {percent:.0} % culled"
+        );
+        assert!(
+            worst <= MOST_CHANGED,
+            "{name} from yaw {yaw}°, pitch {pitch}°: {worst} pixels changed at {at}"
+        );
+    }
+}
+
+#[test]
+fn culling_what_one_camera_never_sees_of_song_changes_almost_no_pixel_from_it() {
+    let song = faplay::rig::song(Default::default()).unwrap();
+    assert_culling_for_a_view_keeps_the_image(song, "Song", 0.7);
+}
+
+#[test]
+fn culling_what_one_camera_never_sees_of_ict_facekit_changes_almost_no_pixel_from_it() {
+    assert_culling_for_a_view_keeps_the_image(common::ict_cloned(), "ICT", 0.7);
+}
+
 #[test]
 fn culling_songs_hidden_backs_changes_almost_no_pixel_from_any_side() {
     assert_culling_keeps_the_image(faplay::rig::song(Default::default()).unwrap(), "Song", 0.4);
@@ -131,28 +235,47 @@ fn render_finds_the_hidden_backs_once_caches_them_by_content_and_two_sided_skips
         std::fs::read(frames.join("000000.png")).unwrap()
     };
     let listed = || -> Vec<std::path::PathBuf> {
-        std::fs::read_dir(&answers)
+        let mut files: Vec<_> = std::fs::read_dir(&answers)
             .map(|d| d.map(|e| e.unwrap().path()).collect())
-            .unwrap_or_default()
+            .unwrap_or_default();
+        files.sort();
+        files
+    };
+    let with = |files: &[std::path::PathBuf], suffix: &str| -> Vec<std::path::PathBuf> {
+        let f = files
+            .iter()
+            .filter(|f| f.to_string_lossy().ends_with(suffix));
+        f.cloned().collect()
     };
     render(&["--two-sided"], "two-sided");
     assert!(listed().is_empty(), "--two-sided wrote {:?}", listed());
     let first = render(&[], "first");
     let files = listed();
-    assert_eq!(files.len(), 1, "{files:?}");
-    assert!(files[0].to_string_lossy().ends_with(".backs"), "{files:?}");
-    let answer = std::fs::read(&files[0]).unwrap();
+    // One answer for every viewer, one for this camera.
+    assert_eq!(files.len(), 2, "{files:?}");
+    assert_eq!(with(&files, ".backs").len(), 1, "{files:?}");
+    assert_eq!(with(&files, ".view-backs").len(), 1, "{files:?}");
     assert_eq!(
         render(&[], "again"),
         first,
-        "the cached answer draws the same image"
+        "the cached answers draw the same image"
     );
     assert_eq!(listed(), files);
     // A damaged answer is not trusted: found again and written over.
-    std::fs::write(&files[0], b"not an answer").unwrap();
-    assert_eq!(render(&[], "repaired"), first);
-    assert_eq!(std::fs::read(&files[0]).unwrap(), answer);
+    for (i, f) in files.iter().enumerate() {
+        let answer = std::fs::read(f).unwrap();
+        std::fs::write(f, b"not an answer").unwrap();
+        let again = render(&[], &format!("repaired-{i}"));
+        assert_eq!(again, first, "{}", f.display());
+        assert_eq!(std::fs::read(f).unwrap(), answer, "{}", f.display());
+    }
+    // Another camera is another view-answer beside the first, for the same answer from
+    // anywhere.
+    render(&["--yaw", "35"], "turned");
+    let turned = listed();
+    assert_eq!(with(&turned, ".backs").len(), 1, "{turned:?}");
+    assert_eq!(with(&turned, ".view-backs").len(), 2, "{turned:?}");
     // Other tables (Xface 1.0's FAP 19/20) are other poses: a second answer beside the first.
     render(&["--xface", "xface10"], "other-tables");
-    assert_eq!(listed().len(), 2, "{:?}", listed());
+    assert_eq!(with(&listed(), ".backs").len(), 2, "{:?}", listed());
 }

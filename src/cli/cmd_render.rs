@@ -3,7 +3,7 @@
 
 use super::error::CliError;
 use super::interrupt::interrupt_flag;
-use super::load::{cull_hidden_backs, load_rig};
+use super::load::{cull_backs_for_view, cull_hidden_backs, load_rig};
 use super::parse_value;
 use super::progress_bar::ProgressBar;
 use super::shared_args::{CullArgs, HeadArgs, StreamArgs, ViewArgs};
@@ -293,6 +293,8 @@ fn run_batch(args: RenderArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliErro
             dir,
         });
     }
+    let values: Vec<&[fap::FapValues]> = jobs.iter().map(|j| j.timeline.values()).collect();
+    cull_backs_for_view(&mut rig, &args.cull, &settings.camera, &values);
     rig.warnings.iter().for_each(|w| warn(w));
     let gpu = Gpu::headless()?;
     let parallel = args
@@ -441,6 +443,20 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
             args.fps.unwrap_or(25.0),
         ),
     };
+    // One camera draws every frame: cull what it never sees too (live input's turns are
+    // unknown, so it keeps the view-independent answer).
+    match &source {
+        Source::File(tl) => {
+            cull_backs_for_view(&mut rig, &args.cull, &settings.camera, &[tl.values()])
+        }
+        Source::Still => cull_backs_for_view(
+            &mut rig,
+            &args.cull,
+            &settings.camera,
+            &[&[[0.0; faplay::mpeg4::NUM_CHANNELS]]],
+        ),
+        Source::Listen { .. } => {}
+    }
     let frames = match &schedule {
         Schedule::Fixed(t) => t.len(),
         _ => 0,

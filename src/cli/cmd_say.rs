@@ -5,7 +5,7 @@ use super::cmd_play::open_sound;
 use super::cmd_render::check_video;
 use super::error::CliError;
 use super::interrupt::interrupt_flag;
-use super::load::{cull_hidden_backs, load_rig};
+use super::load::{backs_for_view, cull_hidden_backs, load_rig};
 use super::parse_value;
 use super::progress_bar::ProgressBar;
 use super::shared_args::{CullArgs, HeadArgs, ViewArgs};
@@ -241,7 +241,21 @@ pub fn run(args: SayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
                 offset: args.audio_offset,
                 duration,
             });
-        let frames = render_video(rig, &args.view, timeline, video, args.fps, sound.as_ref())?;
+        // The video's camera is fixed: cull what it never sees too (not for the window, whose
+        // camera the user turns).
+        let camera = args.view.camera(rig);
+        let (view_backs, warnings) = backs_for_view(rig, &args.cull, &camera, &[timeline.values()]);
+        warnings.iter().for_each(|w| warn(w));
+        let backs = view_backs.as_deref().or(rig.hidden_backs.as_deref());
+        let frames = render_video(
+            rig,
+            backs,
+            &args.view,
+            timeline,
+            video,
+            args.fps,
+            sound.as_ref(),
+        )?;
         eprintln!(
             "wrote {} ({frames} frames at {} fps, with sound: {})",
             video.display(),
@@ -271,9 +285,11 @@ pub fn run(args: SayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
     Ok(())
 }
 
-/// Renders `timeline` into a video at `fps`, with the sound if any, and a progress bar.
+/// Renders `timeline` into a video at `fps`, culling `backs`, with the sound if any, and a
+/// progress bar.
 fn render_video(
     rig: &faplay::rig::Rig,
+    backs: Option<&[Vec<bool>]>,
     view: &ViewArgs,
     timeline: Timeline,
     video: &Path,
@@ -286,7 +302,7 @@ fn render_video(
         &gpu,
         &rig.head,
         &rig.fat,
-        rig.hidden_backs.as_deref(),
+        backs,
         view.settings(rig),
         timeline,
         fps,

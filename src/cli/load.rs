@@ -3,6 +3,8 @@
 use super::error::CliError;
 use super::progress_bar::ProgressBar;
 use super::shared_args::{CullArgs, hidden_backs_cache};
+use faplay::fat::FapValues;
+use faplay::gpu::Camera;
 use faplay::rig::{self, Rig, RigRequest};
 use std::path::Path;
 
@@ -39,4 +41,59 @@ pub fn cull_hidden_backs(rig: &mut Rig, cull: &CullArgs) {
         bar.finish();
         rig.warnings.extend(warnings);
     }
+}
+
+/// After [`cull_hidden_backs`]: when one `camera` draws every frame of `streams` (their
+/// resolved values), also culls the backs hidden from it at each head turn of theirs
+/// ([`backs_for_view`]).
+pub fn cull_backs_for_view(
+    rig: &mut Rig,
+    cull: &CullArgs,
+    camera: &Camera,
+    streams: &[&[FapValues]],
+) {
+    let (backs, warnings) = backs_for_view(rig, cull, camera, streams);
+    if let Some(backs) = backs {
+        rig.hidden_backs = Some(backs);
+    }
+    rig.warnings.extend(warnings);
+}
+
+/// The backs `camera` never sees while drawing every frame of `streams` on `rig`, whose
+/// `hidden_backs` are set ([`cull_hidden_backs`]), and warnings: `rig::backs_hidden_from_eyes`
+/// over `rig::camera_eyes`. `None` with `--two-sided`, or when the streams turn the head too
+/// far for that to pay (`rig::MOST_EYES` eyes, said in a warning): the view-independent answer
+/// stands.
+pub fn backs_for_view(
+    rig: &Rig,
+    cull: &CullArgs,
+    camera: &Camera,
+    streams: &[&[FapValues]],
+) -> (Option<Vec<Vec<bool>>>, Vec<String>) {
+    if cull.two_sided {
+        return (None, Vec::new());
+    }
+    let all: Vec<FapValues> = streams.iter().flat_map(|s| s.iter().copied()).collect();
+    let Some(eyes) = rig::camera_eyes(
+        &rig.fat,
+        rig.head.meshes.len(),
+        camera.eye(),
+        camera.target,
+        &all,
+    ) else {
+        let w = format!(
+            "the stream turns the head to more than {} views: culling only the backs no \
+             viewer sees",
+            rig::MOST_EYES
+        );
+        return (None, vec![w]);
+    };
+    let extra = rig::strongest_frames(&all, rig::STREAM_POSES);
+    let bar = ProgressBar::new("finding which backs this camera never sees (once per view)");
+    let (backs, warnings) =
+        rig::backs_hidden_from_eyes(rig, &eyes, &extra, hidden_backs_cache().as_deref(), &|p| {
+            bar.update(p)
+        });
+    bar.finish();
+    (Some(backs), warnings)
 }

@@ -197,8 +197,9 @@ pub struct ViewArgs {
 /// `pose` always draw open meshes two-sided, so they do not offer it.
 #[derive(Debug, Args, Clone)]
 pub struct CullArgs {
-    /// Draw every open mesh two-sided: skip the test of which backs no viewer sees, which
-    /// culls them (run once per head and tables, then cached).
+    /// Draw every open mesh two-sided: skip the tests of which backs no viewer sees and, for
+    /// `render`, which its camera never sees at the stream's head turns; both cull them (run
+    /// once per head, tables and view, then cached).
     #[arg(long)]
     pub two_sided: bool,
 }

@@ -31,6 +31,30 @@ pub const DIRECTIONS: usize = 64;
 // (ICT 3.0 -> 3.4 s, still at most 1 pixel); 0.01: 31 pixels, 54 %, 2.2 s (ICT 5.3 s).
 const LARGE: f32 = 0.02;
 
+// NOTE: a ray starts this share of the head's diagonal off the surface so it cannot meet its
+// own triangle or its neighbours at the centroid through rounding; 1e-5 of the head is far
+// below a pixel at any framing.
+pub(super) const LIFT: f32 = 1e-5;
+
+/// One BVH over every mesh of one pose (any surface of the head may hide a back) and the
+/// pose's bounding-box diagonal; `None` when every triangle is degenerate.
+pub(super) fn head_bvh(pose: &[Vec<Vec3>], triangles: &[&[[u32; 3]]]) -> Option<(TriMesh, f32)> {
+    let (mut points, mut indices) = (Vec::new(), Vec::new());
+    for (m, t) in triangles.iter().enumerate() {
+        let base = points.len() as u32;
+        points.extend_from_slice(&pose[m]);
+        indices.extend(t.iter().map(|t| t.map(|v| base + v)));
+    }
+    let (lo, hi) = points.iter().fold(
+        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+        |(lo, hi), &p| (lo.min(p), hi.max(p)),
+    );
+    let diagonal = lo.distance(hi);
+    TriMesh::new(points, indices)
+        .ok()
+        .map(|bvh| (bvh, diagonal))
+}
+
 /// `n` directions spread evenly over the unit sphere (golden-angle spiral).
 fn fibonacci_sphere(n: usize) -> Vec<Vec3> {
     let golden = std::f32::consts::PI * (3.0 - 5f32.sqrt());
@@ -79,29 +103,14 @@ pub fn hidden_backs(
             done: k as u64,
             total: poses.len() as u64,
         });
-        // One BVH over every mesh: any surface of the head may hide a back.
-        let (mut points, mut indices) = (Vec::new(), Vec::new());
-        for (m, t) in triangles.iter().enumerate() {
-            let base = points.len() as u32;
-            points.extend_from_slice(&pose[m]);
-            indices.extend(t.iter().map(|t| t.map(|v| base + v)));
-        }
-        let (lo, hi) = points.iter().fold(
-            (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-            |(lo, hi), &p| (lo.min(p), hi.max(p)),
-        );
-        let diagonal = lo.distance(hi);
-        let Ok(bvh) = TriMesh::new(points, indices) else {
+        let Some((bvh, diagonal)) = head_bvh(pose, triangles) else {
             // Nothing to hit (every triangle degenerate): every back is seen.
             for m in &open {
                 hidden[*m].fill(false);
             }
             return hidden;
         };
-        // NOTE: the ray starts this far off the surface so it cannot meet its own triangle or
-        // its neighbours at the centroid through rounding; 1e-5 of the head is far below a
-        // pixel at any framing.
-        let lift = 1e-5 * diagonal;
+        let lift = LIFT * diagonal;
         for &m in &open {
             let p = &pose[m];
             let still: Vec<usize> = (0..triangles[m].len()).filter(|&t| hidden[m][t]).collect();

@@ -1,4 +1,4 @@
-//! General mesh geometry: fitting (spheres, similarities, non-rigid ICP), connectivity, closed surfaces, hidden backs, curvature, normals, surface distances, parallel maps.
+//! General mesh geometry: fitting (spheres, similarities, non-rigid ICP), connectivity, closed surfaces, hidden backs (from anywhere or from known eyes), curvature, normals, surface distances, parallel maps.
 mod closed_surface;
 mod connected_components;
 mod edge_paths;
@@ -7,6 +7,7 @@ mod fit_nonrigid_icp;
 mod fit_similarity;
 mod fit_sphere;
 mod hidden_backs;
+mod hidden_backs_from_eyes;
 mod par_map;
 mod tear_metrics;
 mod umbrella_curvature;
@@ -22,6 +23,7 @@ pub use fit_nonrigid_icp::{
 pub use fit_similarity::fit_similarity;
 pub use fit_sphere::fit_sphere;
 pub use hidden_backs::hidden_backs;
+pub use hidden_backs_from_eyes::hidden_backs_from_eyes;
 pub use par_map::par_map;
 pub use tear_metrics::{
     TearMetrics, edge_strains, flipped_triangles, mesh_edges, nearest_rank, tear_metrics,

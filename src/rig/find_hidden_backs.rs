@@ -1,10 +1,13 @@
-//! Which triangles of a rig the renderer may draw with back faces culled
-//! ([`crate::geometry::hidden_backs`]), over the poses that open the face most, cached by
-//! content: a second load of the same head and tables reads the answer back.
+//! Which triangles of a rig the renderer may draw with back faces culled, over the poses that
+//! open the face most: from any viewer ([`crate::geometry::hidden_backs`]), or from the one
+//! camera of a `render` run at every head turn of its stream
+//! ([`crate::geometry::hidden_backs_from_eyes`]). Cached by content: a second load of the same
+//! head, tables (and view) reads the answer back.
 
 use super::load_rig::Rig;
+use crate::fat::FapValues;
 use crate::fat::{self, Fat};
-use crate::geometry::hidden_backs;
+use crate::geometry::{hidden_backs, hidden_backs_from_eyes};
 use crate::head::Head;
 use crate::mpeg4::NUM_CHANNELS;
 use crate::progress::Progress;
@@ -126,27 +129,21 @@ fn hidden_backs_path(cache_dir: &Path, poses: &[Vec<Vec<Vec3>>], head: &Head) ->
     cache_dir.join(format!("{key:016x}-v{BACKS_VERSION}.backs"))
 }
 
-/// Sets `rig.hidden_backs`: read from `cache_dir` when found before for this head and these
-/// tables, else found now (release, two cores: 3.4 s for ICT-FaceKit's 52,220 triangles, 1.6 s
-/// for Song's 11,996) and written there. Returns warnings: a cache that could not be written
-/// (the answer then serves this run only).
-pub fn find_hidden_backs(
-    rig: &mut Rig,
-    cache_dir: Option<&Path>,
-    progress: &dyn Fn(Progress),
-) -> Vec<String> {
-    let poses = opening_poses(&rig.head, &rig.fat);
-    let path = cache_dir.map(|d| hidden_backs_path(d, &poses, &rig.head));
+/// Reads the answer at `path`, or finds it with `find` and writes it there; returns it and
+/// the warning of a cache that could not be written (the answer then serves this run only).
+fn cached_backs(
+    path: Option<PathBuf>,
+    head: &Head,
+    find: impl FnOnce() -> Vec<Vec<bool>>,
+) -> (Vec<Vec<bool>>, Vec<String>) {
     if let Some(backs) = path
         .as_ref()
         .and_then(|p| std::fs::read(p).ok())
-        .and_then(|b| from_bytes(&b, &rig.head))
+        .and_then(|b| from_bytes(&b, head))
     {
-        rig.hidden_backs = Some(backs);
-        return Vec::new();
+        return (backs, Vec::new());
     }
-    let triangles: Vec<&[[u32; 3]]> = rig.head.meshes.iter().map(|m| &m.triangles[..]).collect();
-    let backs = hidden_backs(&poses, &triangles, progress);
+    let backs = find();
     let mut messages = Vec::new();
     if let Some(path) = &path {
         let written = path
@@ -160,8 +157,158 @@ pub fn find_hidden_backs(
             ));
         }
     }
+    (backs, messages)
+}
+
+/// Sets `rig.hidden_backs`: read from `cache_dir` when found before for this head and these
+/// tables, else found now (release, two cores: 3.4 s for ICT-FaceKit's 52,220 triangles, 1.6 s
+/// for Song's 11,996) and written there. Returns warnings: a cache that could not be written
+/// (the answer then serves this run only).
+pub fn find_hidden_backs(
+    rig: &mut Rig,
+    cache_dir: Option<&Path>,
+    progress: &dyn Fn(Progress),
+) -> Vec<String> {
+    let poses = opening_poses(&rig.head, &rig.fat);
+    let path = cache_dir.map(|d| hidden_backs_path(d, &poses, &rig.head));
+    let triangles: Vec<&[[u32; 3]]> = rig.head.meshes.iter().map(|m| &m.triangles[..]).collect();
+    let (backs, messages) = cached_backs(path, &rig.head, || {
+        hidden_backs(&poses, &triangles, progress)
+    });
     rig.hidden_backs = Some(backs);
     messages
+}
+
+/// The FAPs that turn the whole head (ISO/IEC 14496-2 Annex C: 48 head_pitch, 49 head_yaw,
+/// 50 head_roll).
+const HEAD_TURNS: [u8; 3] = [48, 49, 50];
+
+/// Eyes closer than this, in degrees as seen from the camera's target, count as one: a back
+/// seen from between two of them is at worst a grazing sliver.
+// NOTE: joy.fap turns the head by at most 3.6° (roll) and gives 6 eyes at this spacing.
+const EYE_SPACING_DEG: f32 = 0.25;
+
+/// More distinct eyes than this and the run turns the head too much for one view's culling to
+/// pay (each eye is a ray per candidate triangle per pose).
+pub const MOST_EYES: usize = 64;
+
+/// The camera at `eye` (head frame, looking at `target`) as the unturned head sees it in each
+/// frame of `values`: `head_from_turned · eye`, the head turn being the FAT's transforms of
+/// FAPs 48–50 ([`HEAD_TURNS`]), merged to one per [`EYE_SPACING_DEG`]. `None` when the turns
+/// move the meshes differently (the view is then not one rigid motion of the head) or give more
+/// than [`MOST_EYES`] eyes.
+pub fn camera_eyes(
+    fat: &Fat,
+    mesh_count: usize,
+    eye: Vec3,
+    target: Vec3,
+    values: &[FapValues],
+) -> Option<Vec<Vec3>> {
+    let spacing = EYE_SPACING_DEG.to_radians();
+    let mut eyes: Vec<Vec3> = vec![eye];
+    for v in values {
+        let mut turn = [0.0f32; NUM_CHANNELS];
+        for f in HEAD_TURNS {
+            turn[f as usize - 1] = v[f as usize - 1];
+        }
+        if turn.iter().all(|&x| x == 0.0) {
+            continue;
+        }
+        let turned_from_head = fat::mesh_transforms(fat, mesh_count, &turn);
+        let first = *turned_from_head.first()?;
+        if turned_from_head.iter().any(|m| *m != first) {
+            return None;
+        }
+        let e = first.inverse().transform_point3(eye);
+        if !e.is_finite() {
+            return None;
+        }
+        let far = |k: &Vec3| (*k - target).angle_between(e - target) >= spacing;
+        if eyes.iter().all(far) {
+            eyes.push(e);
+            if eyes.len() > MOST_EYES {
+                return None;
+            }
+        }
+    }
+    Some(eyes)
+}
+
+/// How many of a run's frames, those moving the face most ([`strongest_frames`]), join the
+/// poses [`backs_hidden_from_eyes`] tests.
+// NOTE: the opening poses already span the widest mouth and lids; the stream's own strongest
+// frames add what it combines (a smile with an open jaw). Each costs a ray test of the
+// remaining candidates.
+pub const STREAM_POSES: usize = 2;
+
+/// The `n` frames of `values` that move the face most, by the sum of their FAPs' magnitudes
+/// over each FAP's coding range (`mpeg4::CODING_RANGE`), head turns left out; first first
+/// among equals.
+pub fn strongest_frames(values: &[FapValues], n: usize) -> Vec<FapValues> {
+    let strength = |v: &FapValues| -> f32 {
+        (0..crate::mpeg4::NUM_FAPS)
+            // FAPs 1 and 2 select a viseme and an expression; their weights move the face.
+            .filter(|&i| i >= 2 && !HEAD_TURNS.contains(&(i as u8 + 1)))
+            .map(|i| v[i].abs() / crate::mpeg4::CODING_RANGE[i].max(1.0))
+            .sum()
+    };
+    let mut order: Vec<(usize, f32)> = values.iter().map(strength).enumerate().collect();
+    order.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    order
+        .iter()
+        .filter(|(_, s)| *s > 0.0)
+        .take(n)
+        .map(|&(i, _)| values[i])
+        .collect()
+}
+
+/// The poses [`backs_hidden_from_eyes`] tests: [`opening_poses`], then each of `extra` (a
+/// stream's frames) with its head turn taken out (the eyes carry it).
+fn view_poses(head: &Head, fat: &Fat, extra: &[FapValues]) -> Vec<Vec<Vec<Vec3>>> {
+    let mut poses = opening_poses(head, fat);
+    for v in extra {
+        let mut v = *v;
+        for f in HEAD_TURNS {
+            v[f as usize - 1] = 0.0;
+        }
+        poses.push(fat::pose_once(head, fat, &v));
+    }
+    poses
+}
+
+/// Which backs the renderer may cull for a camera at `eyes` ([`camera_eyes`]): the rig's
+/// `hidden_backs` (none when unset) plus every back hidden from each eye in
+/// [`opening_poses`] and in each of `extra` (some of the stream's frames). Read from
+/// `cache_dir` when found before for this head, these tables, poses and eyes, else found now
+/// and written there; returns it with the warnings of [`find_hidden_backs`].
+pub fn backs_hidden_from_eyes(
+    rig: &Rig,
+    eyes: &[Vec3],
+    extra: &[FapValues],
+    cache_dir: Option<&Path>,
+    progress: &dyn Fn(Progress),
+) -> (Vec<Vec<bool>>, Vec<String>) {
+    let head = &rig.head;
+    let poses = view_poses(head, &rig.fat, extra);
+    let start = rig.hidden_backs.clone().unwrap_or_else(|| {
+        head.meshes
+            .iter()
+            .map(|m| vec![false; m.triangles.len()])
+            .collect()
+    });
+    let path = cache_dir.map(|d| {
+        let start_bits = to_bytes(&start);
+        let key = super::content_key::content_key([
+            backs_key(&poses, head).to_le_bytes().as_slice(),
+            bytemuck::cast_slice(eyes),
+            &start_bits,
+        ]);
+        d.join(format!("{key:016x}-v{BACKS_VERSION}.view-backs"))
+    });
+    let triangles: Vec<&[[u32; 3]]> = head.meshes.iter().map(|m| &m.triangles[..]).collect();
+    cached_backs(path, head, || {
+        hidden_backs_from_eyes(&poses, &triangles, eyes, start, progress)
+    })
 }
 
 #[cfg(test)]
