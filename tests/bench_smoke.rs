@@ -20,7 +20,11 @@ fn quick_bench_reports_every_head_with_positive_numbers() {
     // beyond what every viewer misses.
     for h in &report.heads {
         let (all, any) = (h.culled_share.unwrap(), h.any_view_share.unwrap());
-        assert!(all > any && h.view_eyes.unwrap() >= 1, "{}: {all} {any}", h.name);
+        assert!(
+            all > any && h.view_eyes.unwrap() >= 1,
+            "{}: {all} {any}",
+            h.name
+        );
         assert!(h.any_view_fps.unwrap() > 0.0 && h.view_backs_s.unwrap() > 0.0);
     }
     assert_eq!(ict_joy.vertices, ict.vertices);

@@ -42,13 +42,24 @@ fn settings(rig: &Rig) -> RenderSettings {
 }
 
 /// The frame as `render` makes it: the offscreen renderer picks its path for the adapter, and
-/// culls the backs no outside viewer sees.
+/// culls the backs no outside viewer sees and those its camera never sees in this frame.
 fn render_player(gpu: &Gpu, rig: &Rig, values: &FapValues) -> image::RgbaImage {
     let mut rig = rig.clone();
     faplay::rig::find_hidden_backs(&mut rig, None, &faplay::progress::no_progress);
-    let backs = rig.hidden_backs.as_deref();
-    assert!(backs.is_some_and(|b| b.iter().flatten().any(|&h| h)));
-    let renderer = OffscreenRenderer::new(gpu, &rig.head, &rig.fat, backs, settings(&rig));
+    assert!(
+        rig.hidden_backs
+            .as_ref()
+            .is_some_and(|b| b.iter().flatten().any(|&h| h))
+    );
+    let s = settings(&rig);
+    let (c, frames) = (&s.camera, std::slice::from_ref(values));
+    let eyes = faplay::rig::camera_eyes(&rig.fat, rig.head.meshes.len(), c.eye(), c.target, frames);
+    let eyes = eyes.unwrap();
+    assert_eq!(eyes.len(), 2, "the camera, and as the turned head sees it");
+    let extra = faplay::rig::strongest_frames(frames, faplay::rig::STREAM_POSES);
+    let no_progress = &faplay::progress::no_progress;
+    let (backs, _) = faplay::rig::backs_hidden_from_eyes(&rig, &eyes, &extra, None, no_progress);
+    let renderer = OffscreenRenderer::new(gpu, &rig.head, &rig.fat, Some(&backs), s);
     renderer.unwrap().render(values).unwrap()
 }
 

@@ -133,11 +133,23 @@ fn assert_culling_for_a_view_keeps_the_image(mut rig: Rig, name: &str, least_sha
         .flatten()
         .filter(|&&h| h)
         .count();
-    let joy = joy_frames();
+    let mut joy = joy_frames();
     let mut shown = poses(&rig);
     for (fap, turn) in [(48, "pitch"), (49, "yaw"), (50, "roll")] {
         shown.push((format!("joy's largest {turn}"), most_turned(&joy, fap)));
     }
+    // And one frame turned further (as the posed goldens are: 8.6° yaw, 4.6° pitch down,
+    // 2.9° roll), so a turn applied the wrong way round shows.
+    let mut turned = joy[35];
+    for (name, value) in [
+        ("head_yaw", 15000.0),
+        ("head_pitch", -8000.0),
+        ("head_roll", 5000.0),
+    ] {
+        turned[faplay::mpeg4::fap_slot(name).unwrap()] = value;
+    }
+    joy.push(turned);
+    shown.push(("joy 35 turned further".into(), turned));
     let target = OffscreenTarget::new(&gpu, SIZE, SIZE);
     for (yaw, pitch) in [(0.0, 0.0), (35.0, 0.0), (0.0, -45.0)] {
         let mut camera = Camera::framing(&rig.head, Some(&rig.feature_points));
