@@ -293,8 +293,13 @@ fn run_batch(args: RenderArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliErro
             dir,
         });
     }
-    let values: Vec<&[fap::FapValues]> = jobs.iter().map(|j| j.timeline.values()).collect();
-    cull_backs_for_view(&mut rig, &args.cull, &settings.camera, &values);
+    // The values each frame is drawn with (between the stream's frames when resampled).
+    let drawn: Vec<Vec<fap::FapValues>> = jobs
+        .iter()
+        .map(|j| j.times.iter().map(|&t| j.timeline.sample(t)).collect())
+        .collect();
+    let drawn: Vec<&[fap::FapValues]> = drawn.iter().map(|v| &v[..]).collect();
+    cull_backs_for_view(&mut rig, &args.cull, &settings.camera, &drawn);
     rig.warnings.iter().for_each(|w| warn(w));
     let gpu = Gpu::headless()?;
     let parallel = args
@@ -445,17 +450,23 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
     };
     // One camera draws every frame: cull what it never sees too (live input's turns are
     // unknown, so it keeps the view-independent answer).
-    match &source {
-        Source::File(tl) => {
+    match (&source, &schedule) {
+        (Source::File(tl), Schedule::Fixed(times)) => {
+            // The values each frame is drawn with (between the stream's frames when
+            // resampled), so every head turn drawn is among the eyes.
+            let drawn: Vec<fap::FapValues> = times.iter().map(|&t| tl.sample(t)).collect();
+            cull_backs_for_view(&mut rig, &args.cull, &settings.camera, &[&drawn])
+        }
+        (Source::File(tl), _) => {
             cull_backs_for_view(&mut rig, &args.cull, &settings.camera, &[tl.values()])
         }
-        Source::Still => cull_backs_for_view(
+        (Source::Still, _) => cull_backs_for_view(
             &mut rig,
             &args.cull,
             &settings.camera,
             &[&[[0.0; faplay::mpeg4::NUM_CHANNELS]]],
         ),
-        Source::Listen { .. } => {}
+        (Source::Listen { .. }, _) => {}
     }
     let frames = match &schedule {
         Schedule::Fixed(t) => t.len(),
