@@ -326,6 +326,76 @@ mod tests {
         }
     }
 
+    /// Tables with only the head turns (FAPs 48-50) about `pivot`, on `meshes` of two.
+    fn turning(pivot: Vec3, meshes: Vec<usize>) -> Fat {
+        use crate::fat::{FaceDefTransform, TransformKind};
+        let fapu = crate::mpeg4::Fapu {
+            irisd: 1.0,
+            es: 1.0,
+            ens: 1.0,
+            mns: 1.0,
+            mw: 1.0,
+        };
+        let transforms = [(50u8, Vec3::Z), (49, Vec3::Y), (48, Vec3::X)]
+            .map(|(fap, axis)| FaceDefTransform {
+                fap,
+                meshes: meshes.clone(),
+                kind: TransformKind::Rotation { axis, pivot },
+            })
+            .to_vec();
+        Fat {
+            fapu,
+            meshes: Vec::new(),
+            transforms,
+        }
+    }
+
+    /// Values with head yaw (FAP 49) at `degrees`.
+    fn yaw(degrees: f32) -> FapValues {
+        let mut v = [0.0; NUM_CHANNELS];
+        v[48] = degrees.to_radians() / crate::mpeg4::AU_RADIANS;
+        v
+    }
+
+    #[test]
+    fn the_camera_moves_against_each_head_turn_once_per_distinct_view() {
+        let fat = turning(Vec3::ZERO, vec![0, 1]);
+        let (eye, target) = (Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO);
+        let eyes = |v: &[FapValues]| camera_eyes(&fat, 2, eye, target, v);
+        // No turn: the camera alone.
+        assert_eq!(eyes(&[[0.0; NUM_CHANNELS]; 3]), Some(vec![eye]));
+        // The head turned 10° to its left (+y) sees the camera 10° to its right.
+        let e = eyes(&[yaw(10.0)]).unwrap();
+        assert_eq!(e.len(), 2);
+        let expected = Vec3::new(-(10f32.to_radians().sin()), 0.0, 10f32.to_radians().cos());
+        assert!(e[1].distance(10.0 * expected) < 1e-3, "{}", e[1]);
+        // Turns closer than EYE_SPACING_DEG are one view.
+        let near = [yaw(10.0), yaw(10.0 + 0.5 * EYE_SPACING_DEG)];
+        assert_eq!(eyes(&near).unwrap().len(), 2);
+        // More views than MOST_EYES: none (the answer for every viewer stands).
+        let many: Vec<FapValues> = (0..=MOST_EYES).map(|k| yaw(k as f32)).collect();
+        assert_eq!(eyes(&many[..MOST_EYES]).map(|e| e.len()), Some(MOST_EYES));
+        assert_eq!(eyes(&many), None);
+        // A turn that moves one mesh and not the other is no rigid view.
+        let partial = turning(Vec3::ZERO, vec![0]);
+        assert_eq!(camera_eyes(&partial, 2, eye, target, &[yaw(5.0)]), None);
+    }
+
+    #[test]
+    fn the_strongest_frames_move_the_face_most_and_head_turns_do_not_count() {
+        let mut jaw = [0.0; NUM_CHANNELS];
+        jaw[2] = 0.5 * crate::mpeg4::CODING_RANGE[2];
+        let mut wide = jaw;
+        wide[3] = crate::mpeg4::CODING_RANGE[3];
+        let frames = [yaw(40.0), jaw, [0.0; NUM_CHANNELS], wide];
+        assert_eq!(strongest_frames(&frames, 1), vec![wide]);
+        assert_eq!(
+            strongest_frames(&frames, 5),
+            vec![wide, jaw],
+            "no still frame"
+        );
+    }
+
     #[test]
     fn the_answer_reads_back_as_written_and_not_for_another_head() {
         let backs = vec![
