@@ -231,8 +231,8 @@ struct ViewCulling {
 
 /// Sets `rig.hidden_backs` to the backs the bench's camera never sees while playing `values`
 /// (`render`'s culling: `rig::backs_hidden_from_eyes`, uncached), returning the answer for
-/// every viewer it replaced; `None`, leaving that answer, where `values` turn the head to more
-/// than `rig::MOST_EYES` views, as `render` does then.
+/// every viewer it replaced; `None`, leaving that answer, where the view cannot be culled for
+/// (`rig::NoViewCulling`), as `render` does then.
 fn with_view_culling(rig: &mut Rig, values: &[FapValues]) -> Option<ViewCulling> {
     let start = Instant::now();
     let camera = Camera::framing(&rig.head, Some(&rig.feature_points));
@@ -242,8 +242,9 @@ fn with_view_culling(rig: &mut Rig, values: &[FapValues]) -> Option<ViewCulling>
         camera.eye(),
         camera.target,
         values,
-    )?;
-    let extra = faplay::rig::strongest_frames(values, faplay::rig::STREAM_POSES);
+    )
+    .ok()?;
+    let extra = faplay::rig::stream_poses(values);
     let (view, _) = faplay::rig::backs_hidden_from_eyes(
         rig,
         &eyes,

@@ -56,7 +56,7 @@ fn render_player(gpu: &Gpu, rig: &Rig, values: &FapValues) -> image::RgbaImage {
     let eyes = faplay::rig::camera_eyes(&rig.fat, rig.head.meshes.len(), c.eye(), c.target, frames);
     let eyes = eyes.unwrap();
     assert_eq!(eyes.len(), 2, "the camera, and as the turned head sees it");
-    let extra = faplay::rig::strongest_frames(frames, faplay::rig::STREAM_POSES);
+    let extra = faplay::rig::stream_poses(frames);
     let no_progress = &faplay::progress::no_progress;
     let (backs, _) = faplay::rig::backs_hidden_from_eyes(&rig, &eyes, &extra, None, no_progress);
     let renderer = OffscreenRenderer::new(gpu, &rig.head, &rig.fat, Some(&backs), s);

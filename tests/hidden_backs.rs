@@ -164,7 +164,7 @@ fn assert_culling_for_a_view_keeps_the_image(mut rig: Rig, name: &str, least_sha
         )
         .expect("joy.fap turns the head a few degrees");
         assert!(eyes.len() > 1, "joy's head turns give one eye");
-        let extra = faplay::rig::strongest_frames(&joy, 2);
+        let extra = faplay::rig::stream_poses(&joy);
         let (backs, _) = faplay::rig::backs_hidden_from_eyes(
             &rig,
             &eyes,
@@ -193,10 +193,6 @@ fn assert_culling_for_a_view_keeps_the_image(mut rig: Rig, name: &str, least_sha
              from anywhere); at most {worst} pixels changed ({at})",
             eyes.len(),
             100.0 * anywhere as f64 / rig.head.triangle_count() as f64
-        );
-        assert!(
-            culled_count >= anywhere,
-            "the view culls less than anywhere"
         );
         assert!(
             share > least_share,

@@ -451,14 +451,14 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
     // One camera draws every frame: cull what it never sees too (live input's turns are
     // unknown, so it keeps the view-independent answer).
     match (&source, &schedule) {
-        (Source::File(tl), Schedule::Fixed(times)) => {
+        (Source::File(tl), schedule) => {
             // The values each frame is drawn with (between the stream's frames when
             // resampled), so every head turn drawn is among the eyes.
-            let drawn: Vec<fap::FapValues> = times.iter().map(|&t| tl.sample(t)).collect();
+            let drawn: Vec<fap::FapValues> = match schedule {
+                Schedule::Fixed(times) => times.iter().map(|&t| tl.sample(t)).collect(),
+                _ => tl.values().to_vec(),
+            };
             cull_backs_for_view(&mut rig, &args.cull, &settings.camera, &[&drawn])
-        }
-        (Source::File(tl), _) => {
-            cull_backs_for_view(&mut rig, &args.cull, &settings.camera, &[tl.values()])
         }
         (Source::Still, _) => cull_backs_for_view(
             &mut rig,

@@ -242,7 +242,8 @@ pub fn run(args: SayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
                 duration,
             });
         // The video's camera is fixed: cull what it never sees too (not for the window, whose
-        // camera the user turns).
+        // camera the user turns). The stream is made at the video's rate, so its frames are
+        // the values drawn.
         let camera = args.view.camera(rig);
         let (view_backs, warnings) = backs_for_view(rig, &args.cull, &camera, &[timeline.values()]);
         warnings.iter().for_each(|w| warn(w));

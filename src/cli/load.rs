@@ -61,9 +61,9 @@ pub fn cull_backs_for_view(
 
 /// The backs `camera` never sees while drawing every frame of `streams` on `rig`, whose
 /// `hidden_backs` are set ([`cull_hidden_backs`]), and warnings: `rig::backs_hidden_from_eyes`
-/// over `rig::camera_eyes`. `None` with `--two-sided`, or when the streams turn the head too
-/// far for that to pay (`rig::MOST_EYES` eyes, said in a warning): the view-independent answer
-/// stands.
+/// over `rig::camera_eyes` in `rig::stream_poses`. `None` with `--two-sided`, or when the
+/// view cannot be culled for (`rig::NoViewCulling`, said in a warning): the view-independent
+/// answer stands.
 pub fn backs_for_view(
     rig: &Rig,
     cull: &CullArgs,
@@ -74,21 +74,21 @@ pub fn backs_for_view(
         return (None, Vec::new());
     }
     let all: Vec<FapValues> = streams.iter().flat_map(|s| s.iter().copied()).collect();
-    let Some(eyes) = rig::camera_eyes(
+    let eyes = rig::camera_eyes(
         &rig.fat,
         rig.head.meshes.len(),
         camera.eye(),
         camera.target,
         &all,
-    ) else {
-        let w = format!(
-            "the stream turns the head to more than {} views: culling only the backs no \
-             viewer sees",
-            rig::MOST_EYES
-        );
-        return (None, vec![w]);
+    );
+    let eyes = match eyes {
+        Ok(eyes) => eyes,
+        Err(why) => {
+            let w = format!("{why}: culling only the backs no viewer sees");
+            return (None, vec![w]);
+        }
     };
-    let extra = rig::strongest_frames(&all, rig::STREAM_POSES);
+    let extra = rig::stream_poses(&all);
     let bar = ProgressBar::new("finding which backs this camera never sees (once per view)");
     let (backs, warnings) =
         rig::backs_hidden_from_eyes(rig, &eyes, &extra, hidden_backs_cache().as_deref(), &|p| {

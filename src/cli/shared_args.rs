@@ -198,8 +198,8 @@ pub struct ViewArgs {
 #[derive(Debug, Args, Clone)]
 pub struct CullArgs {
     /// Draw every open mesh two-sided: skip the tests of which backs no viewer sees and, for
-    /// `render`, which its camera never sees at the stream's head turns; both cull them (run
-    /// once per head, tables and view, then cached).
+    /// `render` and `say --video`, which their camera never sees at the stream's head turns;
+    /// both cull them (run once per head, tables and view, then cached).
     #[arg(long)]
     pub two_sided: bool,
 }

@@ -18,7 +18,7 @@ use glam::Vec3;
 use parry3d::query::{Ray, RayCast};
 
 /// Grid samples lie at most this share of the head's diagonal apart along a triangle's
-/// longest edge.
+/// longest edge, up to [`MOST_INTERVALS`] (coarser on a triangle longer than 12 times it).
 // NOTE: centroid and three points at 0.6 of the way to the corners left Song's hair cards
 // culled where they peek below the neck: 166 of 512² pixels changed in joy.fap against the
 // two-sided image. At 512² the head's diagonal spans about 500 pixels, so 0.01 is about 5.

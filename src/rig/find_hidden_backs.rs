@@ -14,8 +14,9 @@ use crate::progress::Progress;
 use glam::Vec3;
 use std::path::{Path, PathBuf};
 
-/// Bumped when the test (`geometry::hidden_backs`: its directions, its sample points) or the
-/// poses change, so old answers are not read back.
+/// Bumped when a test (`geometry::hidden_backs`: its directions, its sample points;
+/// `geometry::hidden_backs_from_eyes`: its samples, its spacing, what counts as seen) or the
+/// poses change, so old answers (`.backs` and `.view-backs`) are not read back.
 const BACKS_VERSION: u32 = 1;
 
 /// The FAPs that open the mouth and the eyes, with the sign that opens them (ISO/IEC 14496-2
@@ -192,18 +193,38 @@ const EYE_SPACING_DEG: f32 = 0.25;
 /// pay (each eye is a ray per candidate triangle per pose).
 pub const MOST_EYES: usize = 64;
 
+/// Why a run's camera cannot be culled for: its answer for every viewer stands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum NoViewCulling {
+    #[error("the stream turns the head to more than {MOST_EYES} views")]
+    TooManyViews,
+    #[error(
+        "the tables' head turn (FAPs 48-50) is not one rigid motion of every mesh applied after \
+         all else"
+    )]
+    NotRigid,
+}
+
 /// The camera at `eye` (head frame, looking at `target`) as the unturned head sees it in each
 /// frame of `values`: `head_from_turned · eye`, the head turn being the FAT's transforms of
-/// FAPs 48–50 ([`HEAD_TURNS`]), merged to one per [`EYE_SPACING_DEG`]. `None` when the turns
-/// move the meshes differently (the view is then not one rigid motion of the head) or give more
-/// than [`MOST_EYES`] eyes.
+/// FAPs 48–50 ([`HEAD_TURNS`]), merged to one per [`EYE_SPACING_DEG`]. The head turn must be
+/// the tables' last transforms and move every mesh alike, with no displacements of its own
+/// (a frame is then its unturned pose, turned), and give at most [`MOST_EYES`] eyes.
 pub fn camera_eyes(
     fat: &Fat,
     mesh_count: usize,
     eye: Vec3,
     target: Vec3,
     values: &[FapValues],
-) -> Option<Vec<Vec3>> {
+) -> Result<Vec<Vec3>, NoViewCulling> {
+    let is_turn = |fap: u8| HEAD_TURNS.contains(&fap);
+    let turns_last = match fat.transforms.iter().position(|t| is_turn(t.fap)) {
+        Some(i) => fat.transforms[i..].iter().all(|t| is_turn(t.fap)),
+        None => true,
+    };
+    if !turns_last || fat.meshes.iter().any(|m| is_turn(m.fap)) {
+        return Err(NoViewCulling::NotRigid);
+    }
     let spacing = EYE_SPACING_DEG.to_radians();
     let mut eyes: Vec<Vec3> = vec![eye];
     for v in values {
@@ -215,23 +236,23 @@ pub fn camera_eyes(
             continue;
         }
         let turned_from_head = fat::mesh_transforms(fat, mesh_count, &turn);
-        let first = *turned_from_head.first()?;
+        let first = *turned_from_head.first().ok_or(NoViewCulling::NotRigid)?;
         if turned_from_head.iter().any(|m| *m != first) {
-            return None;
+            return Err(NoViewCulling::NotRigid);
         }
         let e = first.inverse().transform_point3(eye);
         if !e.is_finite() {
-            return None;
+            return Err(NoViewCulling::NotRigid);
         }
         let far = |k: &Vec3| (*k - target).angle_between(e - target) >= spacing;
         if eyes.iter().all(far) {
             eyes.push(e);
             if eyes.len() > MOST_EYES {
-                return None;
+                return Err(NoViewCulling::TooManyViews);
             }
         }
     }
-    Some(eyes)
+    Ok(eyes)
 }
 
 /// How many of a run's frames, those moving the face most ([`strongest_frames`]), join the
@@ -241,17 +262,24 @@ pub fn camera_eyes(
 // remaining candidates.
 pub const STREAM_POSES: usize = 2;
 
-/// The `n` frames of `values` that move the face most, by the sum of their FAPs' magnitudes
-/// over each FAP's coding range (`mpeg4::CODING_RANGE`), head turns left out; first first
-/// among equals.
+/// The channels a stream's poses are scored and bounded over: every one but FAPs 1 and 2
+/// (selectors of a viseme and an expression; what they select moves the face through the
+/// other channels) and the head turns (the eyes carry those).
+fn moving_channels() -> impl Iterator<Item = usize> {
+    (2..NUM_CHANNELS).filter(|&i| !HEAD_TURNS.contains(&(i as u8 + 1)))
+}
+
+/// The `n` frames of `values` that move the face most, by the sum of their channels'
+/// magnitudes over each FAP's coding range (`mpeg4::CODING_RANGE`; 1 for the head's own
+/// viseme and expression weights), head turns left out; first first among equals.
 pub fn strongest_frames(values: &[FapValues], n: usize) -> Vec<FapValues> {
-    let strength = |v: &FapValues| -> f32 {
-        (0..crate::mpeg4::NUM_FAPS)
-            // FAPs 1 and 2 select a viseme and an expression; their weights move the face.
-            .filter(|&i| i >= 2 && !HEAD_TURNS.contains(&(i as u8 + 1)))
-            .map(|i| v[i].abs() / crate::mpeg4::CODING_RANGE[i].max(1.0))
-            .sum()
+    let range = |i: usize| {
+        crate::mpeg4::CODING_RANGE
+            .get(i)
+            .map_or(1.0, |r| r.max(1.0))
     };
+    let strength =
+        |v: &FapValues| -> f32 { moving_channels().map(|i| v[i].abs() / range(i)).sum() };
     let mut order: Vec<(usize, f32)> = values.iter().map(strength).enumerate().collect();
     order.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
     order
@@ -260,6 +288,26 @@ pub fn strongest_frames(values: &[FapValues], n: usize) -> Vec<FapValues> {
         .take(n)
         .map(|&(i, _)| values[i])
         .collect()
+}
+
+/// The frames of a run that [`backs_hidden_from_eyes`] tests besides the opening poses: its
+/// [`STREAM_POSES`] strongest frames, then two made-up frames holding every channel at its
+/// largest and at its smallest value in the run, so that a shape no strong frame shows (a
+/// pucker, a jaw shift, a viseme of the head's own) is tested at its extreme too.
+pub fn stream_poses(values: &[FapValues]) -> Vec<FapValues> {
+    let mut poses = strongest_frames(values, STREAM_POSES);
+    for pick in [f32::max, f32::min] {
+        let mut bound = [0.0f32; NUM_CHANNELS];
+        for v in values {
+            for i in moving_channels() {
+                bound[i] = pick(bound[i], v[i]);
+            }
+        }
+        if bound.iter().any(|&x| x != 0.0) && !poses.contains(&bound) {
+            poses.push(bound);
+        }
+    }
+    poses
 }
 
 /// The poses [`backs_hidden_from_eyes`] tests: [`opening_poses`], then each of `extra` (a
@@ -278,7 +326,7 @@ fn view_poses(head: &Head, fat: &Fat, extra: &[FapValues]) -> Vec<Vec<Vec<Vec3>>
 
 /// Which backs the renderer may cull for a camera at `eyes` ([`camera_eyes`]): the rig's
 /// `hidden_backs` (none when unset) plus every back hidden from each eye in
-/// [`opening_poses`] and in each of `extra` (some of the stream's frames). Read from
+/// [`opening_poses`] and in each of `extra` (the run's [`stream_poses`]). Read from
 /// `cache_dir` when found before for this head, these tables, poses and eyes, else found now
 /// and written there; returns it with the warnings of [`find_hidden_backs`].
 pub fn backs_hidden_from_eyes(
@@ -363,7 +411,7 @@ mod tests {
         let (eye, target) = (Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO);
         let eyes = |v: &[FapValues]| camera_eyes(&fat, 2, eye, target, v);
         // No turn: the camera alone.
-        assert_eq!(eyes(&[[0.0; NUM_CHANNELS]; 3]), Some(vec![eye]));
+        assert_eq!(eyes(&[[0.0; NUM_CHANNELS]; 3]), Ok(vec![eye]));
         // The head turned 10° to its left (+y) sees the camera 10° to its right.
         let e = eyes(&[yaw(10.0)]).unwrap();
         assert_eq!(e.len(), 2);
@@ -374,11 +422,31 @@ mod tests {
         assert_eq!(eyes(&near).unwrap().len(), 2);
         // More views than MOST_EYES: none (the answer for every viewer stands).
         let many: Vec<FapValues> = (0..=MOST_EYES).map(|k| yaw(k as f32)).collect();
-        assert_eq!(eyes(&many[..MOST_EYES]).map(|e| e.len()), Some(MOST_EYES));
-        assert_eq!(eyes(&many), None);
+        assert_eq!(eyes(&many[..MOST_EYES]).map(|e| e.len()), Ok(MOST_EYES));
+        assert_eq!(eyes(&many), Err(NoViewCulling::TooManyViews));
         // A turn that moves one mesh and not the other is no rigid view.
         let partial = turning(Vec3::ZERO, vec![0]);
-        assert_eq!(camera_eyes(&partial, 2, eye, target, &[yaw(5.0)]), None);
+        let not_rigid = Err(NoViewCulling::NotRigid);
+        assert_eq!(
+            camera_eyes(&partial, 2, eye, target, &[yaw(5.0)]),
+            not_rigid
+        );
+        // Nor one followed by another transform (it would apply after the turn), nor one with
+        // displacements of its own: both even before any frame turns the head.
+        let mut later = turning(Vec3::ZERO, vec![0, 1]);
+        let mut jaw = later.transforms[0].clone();
+        jaw.fap = 3;
+        later.transforms.push(jaw);
+        assert_eq!(camera_eyes(&later, 2, eye, target, &[]), not_rigid);
+        let mut displaced = turning(Vec3::ZERO, vec![0, 1]);
+        displaced.meshes.push(crate::fat::FaceDefMesh {
+            fap: 49,
+            mesh: 0,
+            interval_borders: Vec::new(),
+            vertices: vec![0],
+            displacements: vec![Vec3::X],
+        });
+        assert_eq!(camera_eyes(&displaced, 2, eye, target, &[]), not_rigid);
     }
 
     #[test]
@@ -394,6 +462,43 @@ mod tests {
             vec![wide, jaw],
             "no still frame"
         );
+        // A head's own viseme weight counts too.
+        let mut viseme = [0.0; NUM_CHANNELS];
+        viseme[crate::mpeg4::NUM_FAPS] = 1.0;
+        assert_eq!(strongest_frames(&[yaw(40.0), viseme], 1), vec![viseme]);
+    }
+
+    #[test]
+    fn a_runs_poses_hold_each_shape_at_its_extremes_even_when_no_strong_frame_shows_it() {
+        let frame = |pairs: &[(usize, f32)]| {
+            let mut v = [0.0; NUM_CHANNELS];
+            pairs.iter().for_each(|&(i, x)| v[i] = x);
+            v
+        };
+        // The jaw opens wide twice; a slight pucker (FAP 16, index 15) and a jaw shift to
+        // the right (FAP 15, negative) each in one weak frame of their own, one turned.
+        let mut pucker = frame(&[(15, 50.0)]);
+        pucker[48] = 9000.0;
+        let frames = [
+            frame(&[(2, 1000.0)]),
+            frame(&[(2, 900.0)]),
+            pucker,
+            frame(&[(14, -30.0)]),
+        ];
+        let poses = stream_poses(&frames);
+        assert_eq!(&poses[..2], &frames[..2], "the two strongest first");
+        assert_eq!(
+            poses[2],
+            frame(&[(2, 1000.0), (15, 50.0)]),
+            "largest of each"
+        );
+        assert_eq!(
+            poses[3],
+            frame(&[(14, -30.0)]),
+            "smallest of each, turns left out"
+        );
+        assert_eq!(poses.len(), 4);
+        assert!(stream_poses(&[[0.0; NUM_CHANNELS]]).is_empty());
     }
 
     #[test]
