@@ -134,14 +134,10 @@ pub fn run_bench(gpu: &Gpu, options: &BenchOptions) -> Result<BenchReport, Bench
     // Then what the bench's one camera never sees, as `render` culls it.
     let dense_view = with_view_culling(&mut dense, &values);
     let song_view = with_view_culling(&mut song, &values);
-    let ict_view = with_view_culling(&mut ict, &ict_values);
-    // The same head playing the bundled stream, as a user renders one: its head turns are a
-    // few degrees, so `render` culls for its camera (every-FAP values turn it up to 45°).
+    // The same head playing the bundled stream, as a user renders one (every-FAP values turn
+    // it up to 45°, joy.fap a few degrees).
     let mut ict_joy = ict.clone();
-    ict_joy.hidden_backs = ict_view
-        .as_ref()
-        .map(|v| v.any_view.clone())
-        .or(ict.hidden_backs.clone());
+    let ict_view = with_view_culling(&mut ict, &ict_values);
     let ict_joy_view = with_view_culling(&mut ict_joy, &values);
     let levels = levels(&song, &dense);
     let threads = core_count();
@@ -341,9 +337,8 @@ fn measure_head(
         let image = pipeline.render_image(gpu, &target, fat, v, &camera, BACKGROUND)?;
         let rendered = start.elapsed();
         let start = Instant::now();
-        let mut bytes = std::io::Cursor::new(Vec::new());
-        image
-            .write_to(&mut bytes, image::ImageFormat::Png)
+        let mut bytes = Vec::new();
+        faplay::player::encode_png(&image, &mut bytes)
             .map_err(|e| BenchError::Png(e.to_string()))?;
         let encoded = start.elapsed();
         if k >= WARMUP_FRAMES {

@@ -36,8 +36,7 @@ fn changed(a: &image::RgbaImage, b: &image::RgbaImage) -> usize {
 /// together (neither is one of the poses the test probes; beyond these the cloned lips tear
 /// open, and either image shows the tear).
 fn poses(rig: &Rig) -> Vec<(String, FapValues)> {
-    let stream = faplay::fap::read_fap_file(&common::repo("fap_streams/xface/joy.fap")).unwrap();
-    let frames = faplay::fap::resolve(&stream.frames, faplay::fap::MaskedPolicy::Hold, false);
+    let frames = joy_frames();
     let opened = |faps: &[(u8, f32)], share: f32| {
         let mut v = [0.0; faplay::mpeg4::NUM_CHANNELS];
         for &(fap, sign) in faps {

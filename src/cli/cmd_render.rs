@@ -293,10 +293,9 @@ fn run_batch(args: RenderArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliErro
             dir,
         });
     }
-    // The values each frame is drawn with (between the stream's frames when resampled).
     let drawn: Vec<Vec<fap::FapValues>> = jobs
         .iter()
-        .map(|j| j.times.iter().map(|&t| j.timeline.sample(t)).collect())
+        .map(|j| values_drawn(&j.timeline, &j.times))
         .collect();
     let drawn: Vec<&[fap::FapValues]> = drawn.iter().map(|v| &v[..]).collect();
     cull_backs_for_view(&mut rig, &args.cull, &settings.camera, &drawn);
@@ -331,6 +330,13 @@ fn run_batch(args: RenderArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliErro
         report.frames_per_second()
     );
     Ok(())
+}
+
+/// The values each frame at `times` is drawn with (between the stream's frames when
+/// resampled), so that every head turn drawn is among the eyes culling is tested from. Live
+/// input's turns are unknown: it keeps the view-independent answer.
+fn values_drawn(timeline: &fap::Timeline, times: &[f64]) -> Vec<fap::FapValues> {
+    times.iter().map(|&t| timeline.sample(t)).collect()
 }
 
 fn destinations(frames_dir: &Option<PathBuf>, video: &Option<(PathBuf, f32)>) -> String {
@@ -440,34 +446,21 @@ fn configure(args: RenderArgs) -> Result<RenderConfig, CliError> {
             if let (Some(d), Length::Audio) = (sound_duration, args.audio.length) {
                 times = player::follow_sound(times, fps, d + args.audio.audio_offset);
             }
+            // One camera draws every frame: cull what it never sees too.
+            let drawn = values_drawn(&tl, &times);
+            cull_backs_for_view(&mut rig, &args.cull, &settings.camera, &[&drawn]);
             (Source::File(tl), Schedule::Fixed(times), fps)
         }
-        (None, _) => (
-            Source::Still,
-            Schedule::Fixed(vec![0.0]),
-            args.fps.unwrap_or(25.0),
-        ),
-    };
-    // One camera draws every frame: cull what it never sees too (live input's turns are
-    // unknown, so it keeps the view-independent answer).
-    match (&source, &schedule) {
-        (Source::File(tl), schedule) => {
-            // The values each frame is drawn with (between the stream's frames when
-            // resampled), so every head turn drawn is among the eyes.
-            let drawn: Vec<fap::FapValues> = match schedule {
-                Schedule::Fixed(times) => times.iter().map(|&t| tl.sample(t)).collect(),
-                _ => tl.values().to_vec(),
-            };
-            cull_backs_for_view(&mut rig, &args.cull, &settings.camera, &[&drawn])
+        (None, _) => {
+            let neutral = [[0.0; faplay::mpeg4::NUM_CHANNELS]];
+            cull_backs_for_view(&mut rig, &args.cull, &settings.camera, &[&neutral]);
+            (
+                Source::Still,
+                Schedule::Fixed(vec![0.0]),
+                args.fps.unwrap_or(25.0),
+            )
         }
-        (Source::Still, _) => cull_backs_for_view(
-            &mut rig,
-            &args.cull,
-            &settings.camera,
-            &[&[[0.0; faplay::mpeg4::NUM_CHANNELS]]],
-        ),
-        (Source::Listen { .. }, _) => {}
-    }
+    };
     let frames = match &schedule {
         Schedule::Fixed(t) => t.len(),
         _ => 0,

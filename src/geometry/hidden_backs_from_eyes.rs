@@ -89,10 +89,10 @@ pub fn hidden_backs_from_eyes(
                     // Draws nothing either way.
                     return false;
                 }
-                let centroid = (a + b + c) / 3.0;
                 let samples = samples(a, b, c, SPACING * diagonal);
+                // Its first sample is the centroid.
                 eyes.iter().any(|&e| {
-                    (e - centroid).dot(n) < 0.0
+                    (e - samples[0]).dot(n) < 0.0
                         && samples.iter().any(|&s| {
                             let to_eye = e - s;
                             let length = to_eye.length();

@@ -42,7 +42,7 @@ pub use run_player::{
     run_player_with,
 };
 pub use send_stream::{SendReport, send_stream};
-pub use sink_png::{PngSink, existing_frames, frame_path, is_frame_name};
+pub use sink_png::{PngSink, encode_png, existing_frames, frame_path, is_frame_name};
 pub use sink_video::{AudioTrack, VideoSink, ffmpeg_available};
 #[cfg(feature = "editor")]
 pub(crate) use sink_window::{

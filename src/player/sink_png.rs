@@ -87,11 +87,12 @@ impl PngSink {
     }
 }
 
-/// `img` as PNG into `w`: fast deflate with the Paeth filter on every row.
+/// `img` as PNG into `w`, as [`PngSink`] writes every frame: fast deflate with the Paeth
+/// filter on every row.
 // NOTE: measured on a 512² Song frame (release, 2-core EPYC): the `write_to` default (fast,
 // adaptive filter) 1.31 ms and 101,299 bytes; fast with Paeth 1.02 ms and 100,907 bytes; the
 // default deflate level 29 ms and 93,281 bytes, too slow for 60 frames/s on two cores.
-fn encode_png(img: &RgbaImage, w: &mut impl std::io::Write) -> std::io::Result<()> {
+pub fn encode_png(img: &RgbaImage, w: &mut impl std::io::Write) -> std::io::Result<()> {
     use image::ImageEncoder;
     use image::codecs::png::{CompressionType, FilterType, PngEncoder};
     PngEncoder::new_with_quality(w, CompressionType::Fast, FilterType::Paeth)

@@ -5,8 +5,7 @@
 //! head, tables (and view) reads the answer back.
 
 use super::load_rig::Rig;
-use crate::fat::FapValues;
-use crate::fat::{self, Fat};
+use crate::fat::{self, FapValues, Fat};
 use crate::geometry::{hidden_backs, hidden_backs_from_eyes};
 use crate::head::Head;
 use crate::mpeg4::NUM_CHANNELS;
@@ -260,7 +259,7 @@ pub fn camera_eyes(
 // NOTE: the opening poses already span the widest mouth and lids; the stream's own strongest
 // frames add what it combines (a smile with an open jaw). Each costs a ray test of the
 // remaining candidates.
-pub const STREAM_POSES: usize = 2;
+const STREAM_POSES: usize = 2;
 
 /// The channels a stream's poses are scored and bounded over: every one but FAPs 1 and 2
 /// (selectors of a viseme and an expression; what they select moves the face through the
@@ -272,7 +271,7 @@ fn moving_channels() -> impl Iterator<Item = usize> {
 /// The `n` frames of `values` that move the face most, by the sum of their channels'
 /// magnitudes over each FAP's coding range (`mpeg4::CODING_RANGE`; 1 for the head's own
 /// viseme and expression weights), head turns left out; first first among equals.
-pub fn strongest_frames(values: &[FapValues], n: usize) -> Vec<FapValues> {
+fn strongest_frames(values: &[FapValues], n: usize) -> Vec<FapValues> {
     let range = |i: usize| {
         crate::mpeg4::CODING_RANGE
             .get(i)
