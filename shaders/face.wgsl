@@ -4,19 +4,30 @@
 // materials). Shading is linear; the output is sRGB-encoded here when the target is not an
 // sRGB format (ENCODE_SRGB, set by the renderer from the target's format).
 //
+// Shading happens in the camera's frame (`shading_from_head`), where the light rig, which
+// follows the camera, is made of constants: on lavapipe every uniform a fragment shader reads
+// is paid per 4×4 block of every triangle, and reading the rig's seven vectors from the
+// uniform buffer cost the cloned ICT head a quarter of its frame's CPU time (issue 14).
+//
 // Keep in sync with src/gpu/renderer.rs (`FrameUniforms`, `MaterialUniforms`, `RenderVertex`,
 // and the untextured pipelines' two Float32x4 vertex buffers: the deformer's rows).
 
 struct FrameUniforms {
     clip_from_head: mat4x4<f32>,
-    eye: vec4<f32>,        // camera position, head frame
-    key_dir: vec4<f32>,    // towards the key light, head frame (unit)
-    fill_dir: vec4<f32>,   // towards the fill light
-    key_color: vec4<f32>,
-    fill_color: vec4<f32>,
-    ambient_sky: vec4<f32>,
-    ambient_ground: vec4<f32>,
+    // Rigid: the eye at the origin, x to the camera's right, y its up, z towards the viewer.
+    shading_from_head: mat4x4<f32>,
+    // The head's +y in the shading frame (unit), which the ambient's sky and ground follow.
+    head_up: vec4<f32>,
 };
+
+// The light rig, in the shading frame: a portrait key high on the camera's left and in front,
+// a cool fill low on its right, a hemisphere ambient from the head's sky and ground.
+const KEY_TOWARDS = vec3<f32>(-0.55, 0.6, 0.6); // towards the key light, not unit
+const FILL_TOWARDS = vec3<f32>(0.7, -0.1, 0.7);
+const KEY_COLOR = vec3<f32>(1.0, 0.95, 0.88) * 0.85;
+const FILL_COLOR = vec3<f32>(0.75, 0.82, 1.0) * 0.3;
+const AMBIENT_SKY = vec3<f32>(0.24, 0.24, 0.27);
+const AMBIENT_GROUND = vec3<f32>(0.13, 0.11, 0.10);
 
 struct MaterialUniforms {
     base_color: vec4<f32>,
@@ -46,8 +57,8 @@ fn vs_main(@location(0) row: u32, @location(1) uv: vec2<f32>) -> VertexOut {
     var out: VertexOut;
     let p = positions[row];
     out.clip = frame.clip_from_head * vec4<f32>(p.xyz, 1.0);
-    out.position = p.xyz;
-    out.normal = normals[row].xyz;
+    out.position = (frame.shading_from_head * vec4<f32>(p.xyz, 1.0)).xyz;
+    out.normal = (frame.shading_from_head * vec4<f32>(normals[row].xyz, 0.0)).xyz;
     out.uv = uv;
     return out;
 }
@@ -66,28 +77,32 @@ struct VertexOutUntextured {
 fn vs_untextured(@location(0) p: vec4<f32>, @location(1) n: vec4<f32>) -> VertexOutUntextured {
     var out: VertexOutUntextured;
     out.clip = frame.clip_from_head * vec4<f32>(p.xyz, 1.0);
-    out.position = p.xyz;
-    out.normal = n.xyz;
+    out.position = (frame.shading_from_head * vec4<f32>(p.xyz, 1.0)).xyz;
+    out.normal = (frame.shading_from_head * vec4<f32>(n.xyz, 0.0)).xyz;
     return out;
 }
 
-// Key + fill + hemisphere light and a soft specular on `albedo`, linear RGB.
+// Key + fill + hemisphere light and a soft specular on `albedo`, linear RGB; `normal` and
+// `position` in the shading frame.
 fn shade(albedo: vec3<f32>, normal: vec3<f32>, position: vec3<f32>, front: bool) -> vec3<f32> {
     var n = normalize(normal);
     if (!front) { n = -n; } // open meshes (lashes, mouth) are seen from both sides
-    let v = normalize(frame.eye.xyz - position);
+    let v = normalize(-position);
+    // Constants: folded when the driver compiles the shader.
+    let key_dir = normalize(KEY_TOWARDS);
+    let fill_dir = normalize(FILL_TOWARDS);
     // Half-Lambert wrap on the key keeps the terminator soft, as skin scatters light.
-    let key = max((dot(n, frame.key_dir.xyz) + 0.3) / 1.3, 0.0);
-    let fill = max(dot(n, frame.fill_dir.xyz), 0.0);
-    let hemi = mix(frame.ambient_ground.rgb, frame.ambient_sky.rgb, 0.5 + 0.5 * n.y);
-    let h = normalize(frame.key_dir.xyz + v);
+    let key = max((dot(n, key_dir) + 0.3) / 1.3, 0.0);
+    let fill = max(dot(n, fill_dir), 0.0);
+    let hemi = mix(AMBIENT_GROUND, AMBIENT_SKY, 0.5 + 0.5 * dot(n, frame.head_up.xyz));
+    let h = normalize(key_dir + v);
     // x^24 by squaring: llvmpipe evaluates pow() as exp2(log2()), several times dearer.
     let c = max(dot(n, h), 0.0);
     let c3 = c * c * c;
     let c6 = c3 * c3;
     let c12 = c6 * c6;
     let spec = 0.12 * (c12 * c12) * key;
-    return albedo * (hemi + key * frame.key_color.rgb + fill * frame.fill_color.rgb) + spec * frame.key_color.rgb;
+    return albedo * (hemi + key * KEY_COLOR + fill * FILL_COLOR) + spec * KEY_COLOR;
 }
 
 // sRGB's transfer function (IEC 61966-2-1), once per pixel: lavapipe applies it on every

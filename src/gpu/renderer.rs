@@ -23,13 +23,27 @@ fn encode_srgb_constant(format: wgpu::TextureFormat) -> f64 {
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 struct FrameUniforms {
     clip_from_head: Mat4,
-    eye: Vec4,
-    key_dir: Vec4,
-    fill_dir: Vec4,
-    key_color: Vec4,
-    fill_color: Vec4,
-    ambient_sky: Vec4,
-    ambient_ground: Vec4,
+    /// Rigid: the eye at the origin, x to the camera's right, y its up, z towards the viewer;
+    /// the light rig is constant in this frame (face.wgsl's `KEY_TOWARDS` …).
+    shading_from_head: Mat4,
+    /// The head's +y in the shading frame, w 0.
+    head_up: Vec4,
+}
+
+/// The frame face.wgsl shades in, which the light rig follows: the eye at the origin, x to
+/// the camera's right, y its up (the head's +y kept upright), z from the target to the eye.
+fn shading_from_head(camera: &Camera) -> Mat4 {
+    let eye = camera.eye();
+    let forward = (camera.target - eye).normalize();
+    let right = forward.cross(Vec3::Y).normalize_or(Vec3::X);
+    let up = right.cross(forward);
+    let head_from_shading = Mat4::from_cols(
+        right.extend(0.0),
+        up.extend(0.0),
+        (-forward).extend(0.0),
+        eye.extend(1.0),
+    );
+    head_from_shading.inverse()
 }
 
 /// Keep in sync with `shaders/face.wgsl` (`MaterialUniforms`).
@@ -487,21 +501,11 @@ impl Renderer {
                     .total_cmp(&draw.centres[b].distance_squared(eye))
             });
         }
-        let forward = (camera.target - eye).normalize();
-        let right = forward.cross(Vec3::Y).normalize_or(Vec3::X);
-        let up = right.cross(forward);
-        // Key high on the camera's left and in front, fill low on the right: a portrait rig.
-        let key = (-0.55 * right + 0.6 * up - 0.6 * forward).normalize();
-        let fill = (0.7 * right - 0.1 * up - 0.7 * forward).normalize();
+        let shading_from_head = shading_from_head(camera);
         let u = FrameUniforms {
             clip_from_head: camera.clip_from_head(aspect),
-            eye: eye.extend(1.0),
-            key_dir: key.extend(0.0),
-            fill_dir: fill.extend(0.0),
-            key_color: Vec4::new(1.0, 0.95, 0.88, 0.0) * 0.85,
-            fill_color: Vec4::new(0.75, 0.82, 1.0, 0.0) * 0.3,
-            ambient_sky: Vec4::new(0.24, 0.24, 0.27, 0.0),
-            ambient_ground: Vec4::new(0.13, 0.11, 0.10, 0.0),
+            shading_from_head,
+            head_up: shading_from_head.transform_vector3(Vec3::Y).extend(0.0),
         };
         gpu.queue
             .write_buffer(&draw.frame_uniforms, 0, bytemuck::bytes_of(&u));
@@ -633,4 +637,56 @@ fn upload_texture(gpu: &Gpu, image: &image::RgbaImage) -> wgpu::Texture {
         size,
     );
     texture
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The light rig face.wgsl holds as constants in the shading frame is the portrait rig it
+    /// was in the head frame: key high on the camera's left and in front, fill low on its
+    /// right, from any view; the frame is rigid with the eye at its origin.
+    #[test]
+    fn the_shading_frame_carries_the_light_rig_that_follows_the_camera() {
+        for (yaw, pitch) in [
+            (0.0, 0.0),
+            (35.0, 0.0),
+            (-100.0, 20.0),
+            (60.0, -45.0),
+            (180.0, 80.0),
+        ] {
+            let camera = Camera {
+                target: Vec3::new(0.3, 1.2, -0.4),
+                radius: 5.0,
+                yaw_deg: yaw,
+                pitch_deg: pitch,
+                fov_y_deg: 30.0,
+                zoom: 1.0,
+            };
+            let s = shading_from_head(&camera);
+            let eye = camera.eye();
+            assert!(
+                s.transform_point3(eye).length() < 1e-4,
+                "the eye at the origin"
+            );
+            let forward = (camera.target - eye).normalize();
+            let right = forward.cross(Vec3::Y).normalize();
+            let up = right.cross(forward);
+            // face.wgsl's KEY_TOWARDS and FILL_TOWARDS, as the head-frame rig defined them.
+            let key = (-0.55 * right + 0.6 * up - 0.6 * forward).normalize();
+            let fill = (0.7 * right - 0.1 * up - 0.7 * forward).normalize();
+            let key_s = Vec3::new(-0.55, 0.6, 0.6).normalize();
+            let fill_s = Vec3::new(0.7, -0.1, 0.7).normalize();
+            assert!(
+                (s.transform_vector3(key) - key_s).length() < 1e-5,
+                "key at {yaw}, {pitch}"
+            );
+            assert!((s.transform_vector3(fill) - fill_s).length() < 1e-5);
+            // Rigid: lengths and the target's side kept (the target in front, -z).
+            for v in [Vec3::X, Vec3::Y, Vec3::new(0.3, -2.0, 0.7)] {
+                assert!((s.transform_vector3(v).length() - v.length()).abs() < 1e-5);
+            }
+            assert!(s.transform_point3(camera.target).z < 0.0);
+        }
+    }
 }
