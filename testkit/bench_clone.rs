@@ -1290,6 +1290,7 @@ fn sfm_case(k: usize, coefficients: &[f32]) -> Result<FidelityCase, super::Bench
         parts: None,
         warnings: Vec::new(),
         hidden_backs: None,
+        unseen: None,
     };
     let target = model
         .head(&model.identity(coefficients))

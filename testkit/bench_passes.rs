@@ -57,16 +57,15 @@ pub fn measure_passes(
     budget: Duration,
 ) -> Result<PassTimes, BenchError> {
     let (head, fat) = (&rig.head, &rig.fat);
-    let backs = rig.hidden_backs.as_deref();
     let make = |on| {
-        HeadPipeline::deforming_on(
+        HeadPipeline::culling(
             gpu,
             head,
             fat,
             OFFSCREEN_FORMAT,
             Default::default(),
             on,
-            backs,
+            rig.culling(),
         )
     };
     let (on_gpu, on_cpu) = (make(DeformOn::Gpu)?, make(DeformOn::Cpu)?);

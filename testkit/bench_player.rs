@@ -6,7 +6,7 @@ use super::subdivide_head::subdivide_rig;
 use super::table::{BenchReport, GpuTiming, HeadResult, core_count, cpu_model};
 use faplay::fap::{FapError, MaskedPolicy, Timeline, decode_all};
 use faplay::fat::{FapValues, FatCsr, mesh_transforms, pose};
-use faplay::gpu::{Camera, Gpu, GpuError, HeadPipeline, OffscreenTarget, read_buffer};
+use faplay::gpu::{Camera, Culling, Gpu, GpuError, HeadPipeline, OffscreenTarget, read_buffer};
 use faplay::rig::{Rig, RigError, song};
 use std::time::{Duration, Instant};
 
@@ -226,7 +226,8 @@ struct ViewCulling {
 }
 
 /// Sets `rig.hidden_backs` to the backs the bench's camera never sees while playing `values`
-/// (`render`'s culling: `rig::backs_hidden_from_eyes`, uncached), returning the answer for
+/// and `rig.unseen` to the triangles it sees from neither side (`render`'s culling:
+/// `rig::backs_hidden_from_eyes`, `rig::unseen_from_eyes`, uncached), returning the answer for
 /// every viewer it replaced; `None`, leaving that answer, where the view cannot be culled for
 /// (`rig::NoViewCulling`), as `render` does then.
 fn with_view_culling(rig: &mut Rig, values: &[FapValues]) -> Option<ViewCulling> {
@@ -248,6 +249,15 @@ fn with_view_culling(rig: &mut Rig, values: &[FapValues]) -> Option<ViewCulling>
         None,
         &faplay::progress::no_progress,
     );
+    let (unseen, _) = faplay::rig::unseen_from_eyes(
+        rig,
+        &eyes,
+        &extra,
+        &view,
+        None,
+        &faplay::progress::no_progress,
+    );
+    rig.unseen = Some(unseen);
     let any_view = rig.hidden_backs.replace(view)?;
     Some(ViewCulling {
         any_view,
@@ -308,7 +318,7 @@ fn measure_head(
                 .any(|d| d.iter().any(|&x| x != 0.0))
         })
         .count();
-    let pipeline = HeadPipeline::offscreen_culling(gpu, head, fat, backs)?;
+    let pipeline = HeadPipeline::offscreen_for(gpu, head, fat, rig.culling())?;
     let (timed, warm) = (&values[WARMUP_FRAMES..], &values[..WARMUP_FRAMES]);
 
     // GPU deformation alone.
@@ -359,25 +369,44 @@ fn measure_head(
         BACKGROUND,
         RENDER_BUDGET,
     )?;
-    let in_flight_fps = sink_fps(gpu, rig, backs, again, options, false)?;
-    let png_sink_fps = sink_fps(gpu, rig, backs, again, options, true)?;
+    let in_flight_fps = sink_fps(gpu, rig, rig.culling(), again, options, false)?;
+    let png_sink_fps = sink_fps(gpu, rig, rig.culling(), again, options, true)?;
     // Back to back with the same frames: every open mesh two-sided, as before the test.
     let two_sided_fps = match backs {
-        Some(_) => Some(sink_fps(gpu, rig, None, again, options, false)?),
-        None => None,
-    };
-    // And with what every viewer misses only, where the view's culling replaced it.
-    let any_view_fps = match &view {
-        Some(v) => Some(sink_fps(
+        Some(_) => Some(sink_fps(
             gpu,
             rig,
-            Some(&v.any_view),
+            Culling::default(),
             again,
             options,
             false,
         )?),
         None => None,
     };
+    // And with what every viewer misses only, where the view's culling replaced it.
+    let any_view_fps = match &view {
+        Some(v) => {
+            let culling = Culling::backs(Some(&v.any_view));
+            Some(sink_fps(gpu, rig, culling, again, options, false)?)
+        }
+        None => None,
+    };
+    // And drawing every triangle, the backs still culled for this camera.
+    let all_drawn_fps = match &rig.unseen {
+        Some(_) => Some(sink_fps(
+            gpu,
+            rig,
+            Culling::backs(backs),
+            again,
+            options,
+            false,
+        )?),
+        None => None,
+    };
+    let unseen_share = rig.unseen.as_ref().map(|u| {
+        let left_out = u.iter().flatten().filter(|&&h| h).count();
+        left_out as f64 / head.triangle_count().max(1) as f64
+    });
     let share = |b: &[Vec<bool>]| {
         let culled = b.iter().flatten().filter(|&&h| h).count();
         culled as f64 / head.triangle_count().max(1) as f64
@@ -422,17 +451,19 @@ fn measure_head(
         any_view_share,
         view_eyes: view.as_ref().map(|v| v.eyes),
         view_backs_s: view.as_ref().map(|v| v.seconds),
+        all_drawn_fps,
+        unseen_share,
     })
 }
 
-/// Frames per second of `render`'s own path: the offscreen renderer with frames in flight as
-/// the player loop keeps them (frame k + 1 submitted before frame k is taken), into a
+/// Frames per second of `render`'s own path drawing what `culling` says: the offscreen
+/// renderer with frames in flight as the player loop keeps them (frame k + 1 submitted before frame k is taken), into a
 /// [`PngSink`] writing a scratch folder (removed after) when `pngs`, else into none; from the
 /// first frame until every file is written, the first [`EXTRA_WARMUP`] rendered untimed.
 fn sink_fps(
     gpu: &Gpu,
     rig: &Rig,
-    backs: Option<&[Vec<bool>]>,
+    culling: Culling<'_>,
     values: &[FapValues],
     options: &BenchOptions,
     pngs: bool,
@@ -444,7 +475,7 @@ fn sink_fps(
         camera: Camera::framing(&rig.head, Some(&rig.feature_points)),
         background: BACKGROUND,
     };
-    let mut renderer = OffscreenRenderer::new(gpu, &rig.head, &rig.fat, backs, settings)?;
+    let mut renderer = OffscreenRenderer::culling(gpu, &rig.head, &rig.fat, culling, settings)?;
     let dir = std::env::temp_dir().join(format!("faplay-bench-png-{}", std::process::id()));
     let png = |e: faplay::player::SinkError| BenchError::Png(e.to_string());
     let mut sink = match pngs {

@@ -121,7 +121,7 @@ pub fn bench_talk(gpu: &Gpu, size: (u32, u32)) -> Result<TalkBench, BenchError> 
         gpu,
         &rig.head,
         &rig.fat,
-        rig.hidden_backs.as_deref(),
+        rig.culling(),
         settings,
         timeline,
         options.fps,

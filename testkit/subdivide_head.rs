@@ -265,6 +265,7 @@ fn subdivide_once(rig: &Rig) -> Rig {
         parts: rig.parts.clone(),
         warnings: rig.warnings.clone(),
         hidden_backs: None,
+        unseen: None,
     }
 }
 
@@ -346,6 +347,7 @@ mod tests {
             parts: None,
             warnings: vec![],
             hidden_backs: None,
+            unseen: None,
         }
     }
 

@@ -62,6 +62,11 @@ pub struct HeadResult {
     pub view_eyes: Option<usize>,
     /// Seconds the test for the bench's camera took (once per view; `render` caches it).
     pub view_backs_s: Option<f64>,
+    /// [`in_flight_fps`](Self::in_flight_fps) drawing every triangle (backs still culled for
+    /// the bench's camera), back to back; `None` where none was left out.
+    pub all_drawn_fps: Option<f64>,
+    /// Share of the triangles left out: the bench's camera sees neither side.
+    pub unseen_share: Option<f64>,
 }
 
 impl HeadResult {
@@ -232,6 +237,27 @@ impl fmt::Display for BenchReport {
             ),
             row(
                 &self.heads,
+                "  … drawing every triangle (none left out), frames/s",
+                |h| h.all_drawn_fps.map_or("n/a".into(), |f| format!("{f:.1}")),
+            ),
+            row(
+                &self.heads,
+                "  … leaving out what this camera never sees over drawing all",
+                |h| {
+                    h.all_drawn_fps
+                        .map_or("n/a".into(), |f| format!("{:.2}×", h.in_flight_fps / f))
+                },
+            ),
+            row(
+                &self.heads,
+                "  triangles left out (this camera sees neither side)",
+                |h| {
+                    h.unseen_share
+                        .map_or("n/a".into(), |s| format!("{:.0} %", 100.0 * s))
+                },
+            ),
+            row(
+                &self.heads,
                 "  triangles culled (closed + hidden backs)",
                 |h| {
                     h.culled_share
@@ -372,6 +398,8 @@ mod tests {
             any_view_share: Some(0.4),
             view_eyes: Some(6),
             view_backs_s: Some(0.5),
+            all_drawn_fps: Some(48.0),
+            unseen_share: Some(0.3),
         }
     }
 

@@ -41,8 +41,9 @@ fn settings(rig: &Rig) -> RenderSettings {
     }
 }
 
-/// The frame as `render` makes it: the offscreen renderer picks its path for the adapter, and
-/// culls the backs no outside viewer sees and those its camera never sees in this frame.
+/// The frame as `render` makes it: the offscreen renderer picks its path for the adapter,
+/// culls the backs no outside viewer sees and those its camera never sees in this frame, and
+/// leaves out the triangles that camera sees from neither side.
 fn render_player(gpu: &Gpu, rig: &Rig, values: &FapValues) -> image::RgbaImage {
     let mut rig = rig.clone();
     faplay::rig::find_hidden_backs(&mut rig, None, &faplay::progress::no_progress);
@@ -59,7 +60,11 @@ fn render_player(gpu: &Gpu, rig: &Rig, values: &FapValues) -> image::RgbaImage {
     let extra = faplay::rig::stream_poses(frames);
     let no_progress = &faplay::progress::no_progress;
     let (backs, _) = faplay::rig::backs_hidden_from_eyes(&rig, &eyes, &extra, None, no_progress);
-    let renderer = OffscreenRenderer::new(gpu, &rig.head, &rig.fat, Some(&backs), s);
+    let (unseen, _) = faplay::rig::unseen_from_eyes(&rig, &eyes, &extra, &backs, None, no_progress);
+    assert!(unseen.iter().flatten().any(|&u| u), "something is left out");
+    rig.hidden_backs = Some(backs);
+    rig.unseen = Some(unseen);
+    let renderer = OffscreenRenderer::culling(gpu, &rig.head, &rig.fat, rig.culling(), s);
     renderer.unwrap().render(values).unwrap()
 }
 

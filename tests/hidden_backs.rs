@@ -6,7 +6,7 @@
 mod common;
 
 use faplay::fat::FapValues;
-use faplay::gpu::{Camera, HeadPipeline, OffscreenTarget};
+use faplay::gpu::{Camera, Culling, HeadPipeline, OffscreenTarget};
 use faplay::rig::Rig;
 
 const SIZE: u32 = 160;
@@ -118,9 +118,15 @@ fn most_turned(frames: &[FapValues], fap: usize) -> FapValues {
 }
 
 /// Culling what one camera never sees while `render` plays joy.fap (its head turns included)
-/// culls more than `least_share` and changes at most [`MOST_CHANGED`] pixels from that camera,
-/// in the poses of [`poses`] and joy's most turned frames, for three cameras.
-fn assert_culling_for_a_view_keeps_the_image(mut rig: Rig, name: &str, least_share: f64) {
+/// culls more than `least_share`, leaves out more than `least_left_out` (the triangles it sees
+/// from neither side), and changes at most [`MOST_CHANGED`] pixels from that camera, in the
+/// poses of [`poses`] and joy's most turned frames, for three cameras.
+fn assert_culling_for_a_view_keeps_the_image(
+    mut rig: Rig,
+    name: &str,
+    least_share: f64,
+    least_left_out: f64,
+) {
     let gpu = common::gpu();
     let two_sided = HeadPipeline::offscreen(&gpu, &rig.head, &rig.fat).unwrap();
     faplay::rig::find_hidden_backs(&mut rig, None, &faplay::progress::no_progress);
@@ -171,10 +177,23 @@ fn assert_culling_for_a_view_keeps_the_image(mut rig: Rig, name: &str, least_sha
             None,
             &faplay::progress::no_progress,
         );
-        let culled_count = backs.iter().flatten().filter(|&&h| h).count();
-        let share = culled_count as f64 / rig.head.triangle_count() as f64;
-        let culled = HeadPipeline::offscreen_culling(&gpu, &rig.head, &rig.fat, Some(&backs));
-        let culled = culled.unwrap();
+        let (unseen, _) = faplay::rig::unseen_from_eyes(
+            &rig,
+            &eyes,
+            &extra,
+            &backs,
+            None,
+            &faplay::progress::no_progress,
+        );
+        let triangles = rig.head.triangle_count() as f64;
+        let count = |m: &[Vec<bool>]| m.iter().flatten().filter(|&&h| h).count() as f64;
+        let share = count(&backs) / triangles;
+        let left_out = count(&unseen) / triangles;
+        let culling = Culling {
+            hidden_backs: Some(&backs),
+            unseen: Some(&unseen),
+        };
+        let culled = HeadPipeline::offscreen_for(&gpu, &rig.head, &rig.fat, culling).unwrap();
         let (mut worst, mut at) = (0, String::new());
         for (pose, values) in &shown {
             let draw = |p: &HeadPipeline| {
@@ -189,13 +208,19 @@ fn assert_culling_for_a_view_keeps_the_image(mut rig: Rig, name: &str, least_sha
         let percent = 100.0 * share;
         eprintln!(
             "{name} from yaw {yaw}°, pitch {pitch}°: {} eyes, {percent:.0} % culled ({:.0} % \
-             from anywhere); at most {worst} pixels changed ({at})",
+             from anywhere), {:.0} % left out; at most {worst} pixels changed ({at})",
             eyes.len(),
-            100.0 * anywhere as f64 / rig.head.triangle_count() as f64
+            100.0 * anywhere as f64 / triangles,
+            100.0 * left_out,
         );
         assert!(
             share > least_share,
             "{name} from yaw {yaw}°, pitch {pitch}°: only {percent:.0} % culled"
+        );
+        assert!(
+            left_out > least_left_out,
+            "{name} from yaw {yaw}°, pitch {pitch}°: only {:.0} % left out",
+            100.0 * left_out
         );
         assert!(
             worst <= MOST_CHANGED,
@@ -207,12 +232,12 @@ fn assert_culling_for_a_view_keeps_the_image(mut rig: Rig, name: &str, least_sha
 #[test]
 fn culling_what_one_camera_never_sees_of_song_changes_almost_no_pixel_from_it() {
     let song = faplay::rig::song(Default::default()).unwrap();
-    assert_culling_for_a_view_keeps_the_image(song, "Song", 0.7);
+    assert_culling_for_a_view_keeps_the_image(song, "Song", 0.7, 0.2);
 }
 
 #[test]
 fn culling_what_one_camera_never_sees_of_ict_facekit_changes_almost_no_pixel_from_it() {
-    assert_culling_for_a_view_keeps_the_image(common::ict_cloned(), "ICT", 0.7);
+    assert_culling_for_a_view_keeps_the_image(common::ict_cloned(), "ICT", 0.7, 0.3);
 }
 
 #[test]
@@ -258,10 +283,11 @@ fn render_finds_the_hidden_backs_once_caches_them_by_content_and_two_sided_skips
     assert!(listed().is_empty(), "--two-sided wrote {:?}", listed());
     let first = render(&[], "first");
     let files = listed();
-    // One answer for every viewer, one for this camera.
-    assert_eq!(files.len(), 2, "{files:?}");
+    // One answer for every viewer; for this camera, its backs and what it never sees.
+    assert_eq!(files.len(), 3, "{files:?}");
     assert_eq!(with(&files, ".backs").len(), 1, "{files:?}");
     assert_eq!(with(&files, ".view-backs").len(), 1, "{files:?}");
+    assert_eq!(with(&files, ".view-unseen").len(), 1, "{files:?}");
     assert_eq!(
         render(&[], "again"),
         first,
@@ -282,6 +308,7 @@ fn render_finds_the_hidden_backs_once_caches_them_by_content_and_two_sided_skips
     let turned = listed();
     assert_eq!(with(&turned, ".backs").len(), 1, "{turned:?}");
     assert_eq!(with(&turned, ".view-backs").len(), 2, "{turned:?}");
+    assert_eq!(with(&turned, ".view-unseen").len(), 2, "{turned:?}");
     // Other tables (Xface 1.0's FAP 19/20) are other poses: a second answer beside the first.
     render(&["--xface", "xface10"], "other-tables");
     assert_eq!(with(&listed(), ".backs").len(), 2, "{:?}", listed());

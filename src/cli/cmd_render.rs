@@ -169,13 +169,8 @@ pub fn run(args: RenderArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError>
     config.rig.warnings.iter().for_each(|w| warn(w));
     let gpu = Gpu::headless()?;
     let rig = &config.rig;
-    let mut renderer = OffscreenRenderer::new(
-        &gpu,
-        &rig.head,
-        &rig.fat,
-        rig.hidden_backs.as_deref(),
-        config.settings,
-    )?;
+    let mut renderer =
+        OffscreenRenderer::culling(&gpu, &rig.head, &rig.fat, rig.culling(), config.settings)?;
     // Sinks are made only after the GPU and the head are ready, so nothing is created for a
     // run that cannot draw.
     let mut sinks: Vec<Box<dyn FrameSink>> = Vec::new();
@@ -309,7 +304,7 @@ fn run_batch(args: RenderArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliErro
         &gpu,
         &rig.head,
         &rig.fat,
-        rig.hidden_backs.as_deref(),
+        rig.culling(),
         settings,
         jobs,
         parallel,

@@ -247,10 +247,13 @@ pub fn run(args: SayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
         let camera = args.view.camera(rig);
         let (view_backs, warnings) = backs_for_view(rig, &args.cull, &camera, &[timeline.values()]);
         warnings.iter().for_each(|w| warn(w));
-        let backs = view_backs.as_deref().or(rig.hidden_backs.as_deref());
+        let culling = match &view_backs {
+            Some(view) => view.culling(),
+            None => rig.culling(),
+        };
         let frames = render_video(
             rig,
-            backs,
+            culling,
             &args.view,
             timeline,
             video,
@@ -286,11 +289,11 @@ pub fn run(args: SayArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
     Ok(())
 }
 
-/// Renders `timeline` into a video at `fps`, culling `backs`, with the sound if any, and a
-/// progress bar.
+/// Renders `timeline` into a video at `fps`, drawing what `culling` says, with the sound if
+/// any, and a progress bar.
 fn render_video(
     rig: &faplay::rig::Rig,
-    backs: Option<&[Vec<bool>]>,
+    culling: faplay::gpu::Culling<'_>,
     view: &ViewArgs,
     timeline: Timeline,
     video: &Path,
@@ -303,7 +306,7 @@ fn render_video(
         &gpu,
         &rig.head,
         &rig.fat,
-        backs,
+        culling,
         view.settings(rig),
         timeline,
         fps,

@@ -44,32 +44,51 @@ pub fn cull_hidden_backs(rig: &mut Rig, cull: &CullArgs) {
 }
 
 /// After [`cull_hidden_backs`]: when one `camera` draws every frame of `streams` (their
-/// resolved values), also culls the backs hidden from it at each head turn of theirs
-/// ([`backs_for_view`]).
+/// resolved values), also culls the backs hidden from it at each head turn of theirs and
+/// leaves out the triangles it never sees from either side ([`backs_for_view`]).
 pub fn cull_backs_for_view(
     rig: &mut Rig,
     cull: &CullArgs,
     camera: &Camera,
     streams: &[&[FapValues]],
 ) {
-    let (backs, warnings) = backs_for_view(rig, cull, camera, streams);
-    if let Some(backs) = backs {
-        rig.hidden_backs = Some(backs);
+    let (view, warnings) = backs_for_view(rig, cull, camera, streams);
+    if let Some(view) = view {
+        rig.hidden_backs = Some(view.hidden_backs);
+        rig.unseen = Some(view.unseen);
     }
     rig.warnings.extend(warnings);
 }
 
+/// What one camera never sees of a rig (see [`backs_for_view`]).
+pub struct ViewCulling {
+    /// Per mesh, per triangle: its back (`rig::backs_hidden_from_eyes`).
+    pub hidden_backs: Vec<Vec<bool>>,
+    /// Per mesh, per triangle: neither side (`rig::unseen_from_eyes`).
+    pub unseen: Vec<Vec<bool>>,
+}
+
+impl ViewCulling {
+    pub fn culling(&self) -> faplay::gpu::Culling<'_> {
+        faplay::gpu::Culling {
+            hidden_backs: Some(&self.hidden_backs),
+            unseen: Some(&self.unseen),
+        }
+    }
+}
+
 /// The backs `camera` never sees while drawing every frame of `streams` on `rig`, whose
-/// `hidden_backs` are set ([`cull_hidden_backs`]), and warnings: `rig::backs_hidden_from_eyes`
-/// over `rig::camera_eyes` in `rig::stream_poses`. `None` with `--two-sided`, or when the
-/// view cannot be culled for (`rig::NoViewCulling`, said in a warning): the view-independent
-/// answer stands.
+/// `hidden_backs` are set ([`cull_hidden_backs`]), and the triangles it sees from neither
+/// side, with warnings: `rig::backs_hidden_from_eyes` and `rig::unseen_from_eyes` over
+/// `rig::camera_eyes` in `rig::stream_poses`. `None` with `--two-sided`, or when the view
+/// cannot be culled for (`rig::NoViewCulling`, said in a warning): the view-independent
+/// answer stands and every triangle is drawn.
 pub fn backs_for_view(
     rig: &Rig,
     cull: &CullArgs,
     camera: &Camera,
     streams: &[&[FapValues]],
-) -> (Option<Vec<Vec<bool>>>, Vec<String>) {
+) -> (Option<ViewCulling>, Vec<String>) {
     if cull.two_sided {
         return (None, Vec::new());
     }
@@ -90,10 +109,22 @@ pub fn backs_for_view(
     };
     let extra = rig::stream_poses(&all);
     let bar = ProgressBar::new("finding which backs this camera never sees (once per view)");
-    let (backs, warnings) =
-        rig::backs_hidden_from_eyes(rig, &eyes, &extra, hidden_backs_cache().as_deref(), &|p| {
+    let cache = hidden_backs_cache();
+    let (backs, mut warnings) =
+        rig::backs_hidden_from_eyes(rig, &eyes, &extra, cache.as_deref(), &|p| bar.update(p));
+    let (unseen, more) =
+        rig::unseen_from_eyes(rig, &eyes, &extra, &backs, cache.as_deref(), &|p| {
             bar.update(p)
         });
     bar.finish();
-    (Some(backs), warnings)
+    for w in more {
+        if !warnings.contains(&w) {
+            warnings.push(w);
+        }
+    }
+    let view = ViewCulling {
+        hidden_backs: backs,
+        unseen,
+    };
+    (Some(view), warnings)
 }

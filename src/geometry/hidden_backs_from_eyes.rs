@@ -10,6 +10,10 @@
 //! hair card peeking past the neck's edge still counts as seen; a sliver narrower than the
 //! grid may be culled and show what lies behind it for a pixel or two, which
 //! `tests/hidden_backs.rs` measures against the two-sided image.
+//!
+//! The same test on the front side ([`hidden_fronts_from_eyes`]) finds the triangles whose
+//! front is never seen either, hidden behind the face (the mouth's inside, hair under hair):
+//! such a triangle is not drawn at all, where culling only spares its back.
 
 use super::hidden_backs::{LIFT, head_bvh};
 use super::par_map::par_map;
@@ -58,6 +62,32 @@ pub fn hidden_backs_from_eyes(
     hidden: Vec<Vec<bool>>,
     progress: &dyn Fn(Progress),
 ) -> Vec<Vec<bool>> {
+    hidden_from_eyes(-1.0, poses, triangles, eyes, hidden, progress)
+}
+
+/// [`hidden_backs_from_eyes`] for the front side: `hidden` with every further triangle marked
+/// whose front (counter-clockwise) no eye in `eyes` sees in any pose. Triangles already marked
+/// are not tested, so a caller asking only about some passes the others marked.
+pub fn hidden_fronts_from_eyes(
+    poses: &[Vec<Vec<Vec3>>],
+    triangles: &[&[[u32; 3]]],
+    eyes: &[Vec3],
+    hidden: Vec<Vec<bool>>,
+    progress: &dyn Fn(Progress),
+) -> Vec<Vec<bool>> {
+    hidden_from_eyes(1.0, poses, triangles, eyes, hidden, progress)
+}
+
+/// The test of the module docs for the side whose normal is `side` × the front normal
+/// (+1 front, −1 back).
+fn hidden_from_eyes(
+    side: f32,
+    poses: &[Vec<Vec<Vec3>>],
+    triangles: &[&[[u32; 3]]],
+    eyes: &[Vec3],
+    hidden: Vec<Vec<bool>>,
+    progress: &dyn Fn(Progress),
+) -> Vec<Vec<bool>> {
     if poses.is_empty() || eyes.is_empty() {
         return hidden;
     }
@@ -70,7 +100,11 @@ pub fn hidden_backs_from_eyes(
     for (k, pose) in poses.iter().enumerate() {
         progress(Progress {
             task: "hidden backs",
-            stage: "rays from each triangle to the camera",
+            stage: if side < 0.0 {
+                "rays from each triangle's back to the camera"
+            } else {
+                "rays from each triangle's front to the camera"
+            },
             done: k as u64,
             total: poses.len() as u64,
         });
@@ -92,7 +126,7 @@ pub fn hidden_backs_from_eyes(
                 let samples = samples(a, b, c, SPACING * diagonal);
                 // Its first sample is the centroid.
                 eyes.iter().any(|&e| {
-                    (e - samples[0]).dot(n) < 0.0
+                    side * (e - samples[0]).dot(n) > 0.0
                         && samples.iter().any(|&s| {
                             let to_eye = e - s;
                             let length = to_eye.length();
@@ -179,6 +213,25 @@ mod tests {
                 .all(|p| p.z == 0.0 && p.x >= 0.0 && p.y >= 0.0 && p.x + p.y <= 1.0)
         );
         assert_eq!(samples(a, b, c, 1e-9).len(), 1 + 13 * 14 / 2, "capped");
+    }
+
+    #[test]
+    fn a_front_behind_a_square_is_hidden_from_in_front_and_seen_once_slid_aside() {
+        let front = Vec3::new(0.5, 0.5, 10.0);
+        let fronts = |far_x: f32, eyes: &[Vec3]| {
+            let (pose, tris) = squares(far_x);
+            // The far square wound to face the eye, as a tooth behind the lips is.
+            let tris = [tris[0].clone(), tris[0].clone()];
+            let t: Vec<&[[u32; 3]]> = tris.iter().map(|t| &t[..]).collect();
+            let start = tris.iter().map(|t| vec![false; t.len()]).collect();
+            hidden_fronts_from_eyes(&[pose], &t, eyes, start, &no_progress)
+        };
+        // The near square's front is in view, the far one's covered by it.
+        assert_eq!(fronts(0.0, &[front]), [[false, false], [true, true]]);
+        assert_eq!(fronts(3.0, &[front])[1], [false, false]);
+        // From behind every front faces away.
+        let behind = Vec3::new(0.5, 0.5, -10.0);
+        assert_eq!(fronts(0.0, &[behind]), [[true, true], [true, true]]);
     }
 
     #[test]

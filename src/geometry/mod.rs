@@ -23,7 +23,7 @@ pub use fit_nonrigid_icp::{
 pub use fit_similarity::fit_similarity;
 pub use fit_sphere::fit_sphere;
 pub use hidden_backs::hidden_backs;
-pub use hidden_backs_from_eyes::hidden_backs_from_eyes;
+pub use hidden_backs_from_eyes::{hidden_backs_from_eyes, hidden_fronts_from_eyes};
 pub use par_map::par_map;
 pub use tear_metrics::{
     TearMetrics, edge_strains, flipped_triangles, mesh_edges, nearest_rank, tear_metrics,

@@ -5,7 +5,7 @@ use super::context::{Gpu, GpuError};
 use super::deform_cpu::CpuDeformer;
 use super::deformer::{Deformer, DeformerOptions};
 use super::offscreen::{OFFSCREEN_FORMAT, OffscreenTarget};
-use super::renderer::{HeadDraw, Renderer};
+use super::renderer::{Culling, HeadDraw, Renderer};
 use crate::fat::{FapValues, Fat, FatCsr, mesh_transforms};
 use crate::head::Head;
 
@@ -73,13 +73,27 @@ impl HeadPipeline {
         on: DeformOn,
         hidden_backs: Option<&[Vec<bool>]>,
     ) -> Result<HeadPipeline, GpuError> {
+        let culling = Culling::backs(hidden_backs);
+        Self::culling(gpu, head, fat, format, options, on, culling)
+    }
+
+    /// A pipeline that deforms where `on` says and draws what `culling` says.
+    pub fn culling(
+        gpu: &Gpu,
+        head: &Head,
+        fat: &Fat,
+        format: wgpu::TextureFormat,
+        options: DeformerOptions,
+        on: DeformOn,
+        culling: Culling<'_>,
+    ) -> Result<HeadPipeline, GpuError> {
         let csr = FatCsr::build(head, fat);
         // Sizes are checked against the device's limits before each buffer is made; the
         // scopes catch what only the driver knows (memory) and anything the checks missed.
         let (deformer, renderer, draw) = gpu.scoped("the head's GPU buffers", || {
             let deformer = Deformer::new(gpu, head, &csr, options)?;
             let renderer = Renderer::new(gpu, format);
-            let draw = renderer.prepare_head(gpu, head, &deformer, hidden_backs)?;
+            let draw = renderer.prepare_head(gpu, head, &deformer, culling)?;
             Ok::<_, GpuError>((deformer, renderer, draw))
         })??;
         Ok(HeadPipeline {
@@ -106,7 +120,7 @@ impl HeadPipeline {
         let renderer = &self.renderer;
         let (deformer, draw) = gpu.scoped("the head's GPU buffers", || {
             let deformer = Deformer::new(gpu, head, &csr, options)?;
-            let draw = renderer.prepare_head(gpu, head, &deformer, None)?;
+            let draw = renderer.prepare_head(gpu, head, &deformer, Culling::default())?;
             Ok::<_, GpuError>((deformer, draw))
         })??;
         self.deformer = deformer;
@@ -132,6 +146,18 @@ impl HeadPipeline {
     ) -> Result<HeadPipeline, GpuError> {
         let options = DeformerOptions::default();
         Self::new(gpu, head, fat, OFFSCREEN_FORMAT, options, hidden_backs)
+    }
+
+    /// Offscreen pipeline drawing what `culling` says.
+    pub fn offscreen_for(
+        gpu: &Gpu,
+        head: &Head,
+        fat: &Fat,
+        culling: Culling<'_>,
+    ) -> Result<HeadPipeline, GpuError> {
+        let options = DeformerOptions::default();
+        let (format, on) = (OFFSCREEN_FORMAT, DeformOn::Auto);
+        Self::culling(gpu, head, fat, format, options, on, culling)
     }
 
     /// Uploads this frame's FAP values, transforms and camera, and records deformation + draw.

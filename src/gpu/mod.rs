@@ -15,4 +15,4 @@ pub use deformer::{Deformer, DeformerOptions};
 pub use head_pipeline::{DeformOn, HeadPipeline};
 pub use offscreen::{FRAMES_IN_FLIGHT, OFFSCREEN_FORMAT, OffscreenTarget};
 pub use readback::read_buffer;
-pub use renderer::{DEPTH_FORMAT, HeadDraw, Renderer, SAMPLE_COUNT};
+pub use renderer::{Culling, DEPTH_FORMAT, HeadDraw, Renderer, SAMPLE_COUNT};

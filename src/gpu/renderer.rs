@@ -75,6 +75,28 @@ pub struct Renderer {
     pub format: wgpu::TextureFormat,
 }
 
+/// Which of a head's triangles a draw culls or leaves out: per mesh, per triangle.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Culling<'a> {
+    /// Its back is never seen, so it is drawn with back faces culled
+    /// ([`crate::geometry::hidden_backs`], or for one camera
+    /// [`crate::geometry::hidden_backs_from_eyes`]); `None`: only closed meshes are culled.
+    pub hidden_backs: Option<&'a [Vec<bool>]>,
+    /// Neither side is ever seen from the one camera of a run
+    /// ([`crate::rig::unseen_from_eyes`]), so it is not drawn; `None`: every triangle is.
+    pub unseen: Option<&'a [Vec<bool>]>,
+}
+
+impl<'a> Culling<'a> {
+    /// Culling the backs `hidden_backs` marks, leaving nothing out.
+    pub fn backs(hidden_backs: Option<&'a [Vec<bool>]>) -> Culling<'a> {
+        Culling {
+            hidden_backs,
+            unseen: None,
+        }
+    }
+}
+
 /// A head's GPU draw data: render vertices, indices, materials, frame uniforms.
 pub struct HeadDraw {
     /// Corners of textured triangles.
@@ -255,15 +277,14 @@ impl Renderer {
     }
 
     /// Uploads `head`'s render vertices, indices and materials; positions and normals come
-    /// from `deformer` every frame. `hidden_backs` (per mesh, per triangle, from
-    /// [`crate::geometry::hidden_backs`]) says which triangles of an open mesh are drawn with
-    /// back faces culled; `None`: only closed meshes are.
+    /// from `deformer` every frame. `culling` says which triangles are drawn with back faces
+    /// culled and which are left out (see [`Culling`]).
     pub fn prepare_head(
         &self,
         gpu: &Gpu,
         head: &Head,
         deformer: &Deformer,
-        hidden_backs: Option<&[Vec<bool>]>,
+        culling: Culling<'_>,
     ) -> Result<HeadDraw, GpuError> {
         let device = &gpu.device;
         let mut vertices: Vec<RenderVertex> = Vec::new();
@@ -352,54 +373,72 @@ impl Renderer {
             // A mask from `hidden_backs` already holds every triangle of a closed mesh, so the
             // closedness test runs only without one. In the head frame: a mirroring
             // head_from_mesh turns the winding over.
-            let hidden = hidden_backs
-                .and_then(|h| h.get(mesh_index))
-                .filter(|h| h.len() == mesh.triangles.len());
+            // A mask for another head's triangles is ignored.
+            fn of_mesh(mask: Option<&[Vec<bool>]>, mesh: usize, count: usize) -> Option<&[bool]> {
+                let m = mask?.get(mesh)?;
+                (m.len() == count).then_some(&m[..])
+            }
+            let count = mesh.triangles.len();
+            let hidden = of_mesh(culling.hidden_backs, mesh_index, count);
+            let unseen = of_mesh(culling.unseen, mesh_index, count);
             let mesh_closed =
                 hidden.is_none() && crate::geometry::is_closed_outward(&p, &mesh.triangles);
-            // Within each material range the triangles whose backs are hidden come first, so
+            // Each material range's drawn triangles, those whose backs are hidden first, so
             // the range draws as two calls: culled, then two-sided.
-            let mut order: Vec<usize> = (0..mesh.triangles.len()).collect();
-            let mut culled_count = vec![0u32; mesh.material_ranges.len()];
-            if let Some(hidden) = hidden {
-                for (r, count) in mesh.material_ranges.iter().zip(&mut culled_count) {
-                    if let Some(o) = order.get_mut(r.start as usize..r.end as usize) {
-                        o.sort_by_key(|&t| !hidden[t]);
-                        *count = o.iter().filter(|&&t| hidden[t]).count() as u32;
+            let ranges: Vec<(Vec<usize>, u32)> = mesh
+                .material_ranges
+                .iter()
+                .map(|r| {
+                    let end = (r.end as usize).min(mesh.triangles.len());
+                    let mut o: Vec<usize> = (r.start as usize..end)
+                        .filter(|&t| !unseen.is_some_and(|u| u[t]))
+                        .collect();
+                    let culled = match hidden {
+                        Some(hidden) => {
+                            o.sort_by_key(|&t| !hidden[t]);
+                            o.iter().filter(|&&t| hidden[t]).count() as u32
+                        }
+                        None => 0,
+                    };
+                    (o, culled)
+                })
+                .collect();
+            let mut range_starts = Vec::with_capacity(ranges.len());
+            for (o, _) in &ranges {
+                range_starts.push(indices.len() as u32);
+                for &t in o {
+                    let tri = &mesh.triangles[t];
+                    if !textured_triangle[t] {
+                        // Untextured: the deformer's rows themselves (`vs_untextured`).
+                        indices.extend(tri.map(|v| row_base + v));
+                        continue;
+                    }
+                    for k in 0..3 {
+                        let uv_index = if with_uv {
+                            mesh.triangle_uvs[t][k]
+                        } else {
+                            u32::MAX
+                        };
+                        let id = *corner.entry((tri[k], uv_index)).or_insert_with(|| {
+                            let uv = mesh
+                                .uvs
+                                .get(uv_index as usize)
+                                .map_or([0.0; 2], |u| u.to_array());
+                            vertices.push(RenderVertex {
+                                row: row_base + tri[k],
+                                uv,
+                            });
+                            vertices.len() as u32 - 1
+                        });
+                        indices.push(id);
                     }
                 }
             }
-            let first_index = indices.len() as u32;
-            for &t in &order {
-                let tri = &mesh.triangles[t];
-                if !textured_triangle[t] {
-                    // Untextured: the deformer's rows themselves (`vs_untextured`).
-                    indices.extend(tri.map(|v| row_base + v));
-                    continue;
-                }
-                for k in 0..3 {
-                    let uv_index = if with_uv {
-                        mesh.triangle_uvs[t][k]
-                    } else {
-                        u32::MAX
-                    };
-                    let id = *corner.entry((tri[k], uv_index)).or_insert_with(|| {
-                        let uv = mesh
-                            .uvs
-                            .get(uv_index as usize)
-                            .map_or([0.0; 2], |u| u.to_array());
-                        vertices.push(RenderVertex {
-                            row: row_base + tri[k],
-                            uv,
-                        });
-                        vertices.len() as u32 - 1
-                    });
-                    indices.push(id);
-                }
-            }
             let centre = p.iter().copied().sum::<Vec3>() / p.len().max(1) as f32;
-            for (r, &culled) in mesh.material_ranges.iter().zip(&culled_count) {
-                let range = first_index + 3 * r.start..first_index + 3 * r.end;
+            for ((r, (o, culled)), &start) in
+                mesh.material_ranges.iter().zip(&ranges).zip(&range_starts)
+            {
+                let (range, culled) = (start..start + 3 * o.len() as u32, *culled);
                 // A fully transparent material (alpha 0: MTL `d 0`, ICT's eye overlays) is
                 // left out rather than drawn opaque.
                 let invisible = mesh

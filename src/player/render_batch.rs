@@ -10,7 +10,7 @@ use super::run_player::{Player, PlayerError, run_player_with};
 use super::sink_png::PngSink;
 use crate::fap::Timeline;
 use crate::fat::Fat;
-use crate::gpu::Gpu;
+use crate::gpu::{Culling, Gpu};
 use crate::head::Head;
 use crate::progress::Progress;
 use std::path::PathBuf;
@@ -41,8 +41,8 @@ impl BatchReport {
     }
 }
 
-/// Renders every job of `jobs` with `head` and `fat` (and `hidden_backs`, see
-/// [`OffscreenRenderer::new`]), `parallel` jobs at a time (at least 1),
+/// Renders every job of `jobs` with `head` and `fat`, drawing what `culling` says (see
+/// [`OffscreenRenderer::culling`]), `parallel` jobs at a time (at least 1),
 /// each worker thread with its own offscreen renderer (deformation buffers, target) on the one
 /// `gpu`, reused from job to job. PNG encoder threads are shared out among the workers. The
 /// first error stops the other workers at their next frame and is returned; frames written
@@ -52,7 +52,7 @@ pub fn render_batch(
     gpu: &Gpu,
     head: &Head,
     fat: &Fat,
-    hidden_backs: Option<&[Vec<bool>]>,
+    culling: Culling<'_>,
     settings: RenderSettings,
     jobs: Vec<BatchJob>,
     parallel: usize,
@@ -77,7 +77,7 @@ pub fn render_batch(
         }
     };
     let worker = || -> Result<(), PlayerError> {
-        let mut renderer = OffscreenRenderer::new(gpu, head, fat, hidden_backs, settings)
+        let mut renderer = OffscreenRenderer::culling(gpu, head, fat, culling, settings)
             .map_err(PlayerError::render)?;
         loop {
             check();

@@ -7,7 +7,7 @@ use super::run_player::{FrameRenderer, Player, PlayerError, run_player_with};
 use super::sink_video::{AudioTrack, VideoSink};
 use crate::fap::Timeline;
 use crate::fat::{FapValues, Fat};
-use crate::gpu::{Camera, FRAMES_IN_FLIGHT, Gpu, GpuError, HeadPipeline, OffscreenTarget};
+use crate::gpu::{Camera, Culling, FRAMES_IN_FLIGHT, Gpu, GpuError, HeadPipeline, OffscreenTarget};
 use crate::head::Head;
 use std::collections::VecDeque;
 
@@ -39,7 +39,19 @@ impl<'a> OffscreenRenderer<'a> {
         hidden_backs: Option<&[Vec<bool>]>,
         settings: RenderSettings,
     ) -> Result<OffscreenRenderer<'a>, GpuError> {
-        let pipeline = HeadPipeline::offscreen_culling(gpu, head, fat, hidden_backs)?;
+        Self::culling(gpu, head, fat, Culling::backs(hidden_backs), settings)
+    }
+
+    /// A renderer drawing what `culling` says: `render`, whose camera is fixed for the run,
+    /// leaves out what it never sees.
+    pub fn culling(
+        gpu: &'a Gpu,
+        head: &Head,
+        fat: &'a Fat,
+        culling: Culling<'_>,
+        settings: RenderSettings,
+    ) -> Result<OffscreenRenderer<'a>, GpuError> {
+        let pipeline = HeadPipeline::offscreen_for(gpu, head, fat, culling)?;
         let target = OffscreenTarget::try_new(gpu, settings.width, settings.height)?;
         Ok(OffscreenRenderer {
             gpu,
@@ -137,7 +149,7 @@ pub fn render_video(
     gpu: &Gpu,
     head: &Head,
     fat: &Fat,
-    hidden_backs: Option<&[Vec<bool>]>,
+    culling: Culling<'_>,
     settings: RenderSettings,
     timeline: Timeline,
     fps: f32,
@@ -152,7 +164,7 @@ pub fn render_video(
     };
     let audio = sound.map(|s| AudioTrack::beside(&s.path, s.offset, times.len(), fps));
     let audio = audio.as_ref();
-    let mut renderer = OffscreenRenderer::new(gpu, head, fat, hidden_backs, settings)
+    let mut renderer = OffscreenRenderer::culling(gpu, head, fat, culling, settings)
         .map_err(PlayerError::render)?;
     let sinks: Vec<Box<dyn FrameSink>> = vec![Box::new(VideoSink::start_with_audio(
         video,

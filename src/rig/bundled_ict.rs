@@ -131,6 +131,7 @@ pub fn ict() -> Result<(Rig, Vec<ShapeAmplitude>), RigError> {
             parts: None,
             warnings,
             hidden_backs: None,
+            unseen: None,
         },
         amplitudes,
     ))

@@ -15,8 +15,36 @@ use std::path::{Path, PathBuf};
 
 /// Bumped when a test (`geometry::hidden_backs`: its directions, its sample points;
 /// `geometry::hidden_backs_from_eyes`: its samples, its spacing, what counts as seen) or the
-/// poses change, so old answers (`.backs` and `.view-backs`) are not read back.
-const BACKS_VERSION: u32 = 1;
+/// poses change, so old answers (`.backs`, `.view-backs`, `.view-unseen`) are not read back.
+/// 2: the view's tests leave out what the renderer does not draw.
+const BACKS_VERSION: u32 = 2;
+
+/// Per mesh, `head`'s triangles as the renderer draws them: those of a fully transparent
+/// material (alpha 0, e.g. ICT's eye-occlusion and eye-blend shells), which it leaves out,
+/// collapsed onto their first corner so they neither hide what lies behind them nor count as
+/// seen. Without this ICT's eyeballs were left out: the invisible shells in front of them hid
+/// them from the camera's rays.
+fn drawn_triangles(head: &Head) -> Vec<Vec<[u32; 3]>> {
+    head.meshes
+        .iter()
+        .map(|mesh| {
+            let mut t = mesh.triangles.clone();
+            for r in &mesh.material_ranges {
+                let invisible = mesh
+                    .materials
+                    .get(r.material as usize)
+                    .is_some_and(|m| m.base_color[3] <= 0.0);
+                let end = (r.end as usize).min(t.len());
+                if invisible && (r.start as usize) < end {
+                    t[r.start as usize..end]
+                        .iter_mut()
+                        .for_each(|t| *t = [t[0]; 3]);
+                }
+            }
+            t
+        })
+        .collect()
+}
 
 /// The FAPs that open the mouth and the eyes, with the sign that opens them (ISO/IEC 14496-2
 /// Annex C: 3 open_jaw down; 4, 8, 9, 51, 55, 56 lower the upper lip, so negative raises it;
@@ -352,9 +380,53 @@ pub fn backs_hidden_from_eyes(
         ]);
         d.join(format!("{key:016x}-v{BACKS_VERSION}.view-backs"))
     });
-    let triangles: Vec<&[[u32; 3]]> = head.meshes.iter().map(|m| &m.triangles[..]).collect();
+    let drawn = drawn_triangles(head);
+    let triangles: Vec<&[[u32; 3]]> = drawn.iter().map(|t| &t[..]).collect();
     cached_backs(path, head, || {
         hidden_backs_from_eyes(&poses, &triangles, eyes, start, progress)
+    })
+}
+
+/// Which triangles a camera at `eyes` never sees from either side, so `render` leaves them
+/// out of its draw: those whose back `view_backs` (from [`backs_hidden_from_eyes`], same
+/// eyes and `extra`) hides and whose front no eye sees in those poses either
+/// (`geometry::hidden_fronts_from_eyes`): the mouth's inside behind closed lips, hair under
+/// hair. Cached in `cache_dir` like [`backs_hidden_from_eyes`]; returns it with the warnings
+/// of [`find_hidden_backs`].
+pub fn unseen_from_eyes(
+    rig: &Rig,
+    eyes: &[Vec3],
+    extra: &[FapValues],
+    view_backs: &[Vec<bool>],
+    cache_dir: Option<&Path>,
+    progress: &dyn Fn(Progress),
+) -> (Vec<Vec<bool>>, Vec<String>) {
+    let head = &rig.head;
+    let poses = view_poses(head, &rig.fat, extra);
+    let path = cache_dir.map(|d| {
+        let key = super::content_key::content_key([
+            backs_key(&poses, head).to_le_bytes().as_slice(),
+            bytemuck::cast_slice(eyes),
+            &to_bytes(view_backs),
+        ]);
+        d.join(format!("{key:016x}-v{BACKS_VERSION}.view-unseen"))
+    });
+    let drawn = drawn_triangles(head);
+    let triangles: Vec<&[[u32; 3]]> = drawn.iter().map(|t| &t[..]).collect();
+    cached_backs(path, head, || {
+        // Only triangles whose back is hidden are asked about: the others are drawn anyway,
+        // so they start marked (not tested) and are cleared again below.
+        let start: Vec<Vec<bool>> = view_backs
+            .iter()
+            .map(|m| m.iter().map(|&b| !b).collect())
+            .collect();
+        let fronts =
+            crate::geometry::hidden_fronts_from_eyes(&poses, &triangles, eyes, start, progress);
+        fronts
+            .iter()
+            .zip(view_backs)
+            .map(|(f, b)| f.iter().zip(b).map(|(&f, &b)| f && b).collect())
+            .collect()
     })
 }
 

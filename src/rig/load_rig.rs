@@ -35,9 +35,21 @@ pub struct Rig {
     /// Per mesh, per triangle: its back no outside viewer sees, so it is drawn culled
     /// ([`super::find_hidden_backs`] sets it; `None`: open meshes draw two-sided).
     pub hidden_backs: Option<Vec<Vec<bool>>>,
+    /// Per mesh, per triangle: neither side is seen from the one camera of a run, so it is
+    /// not drawn (`render` sets it, with `hidden_backs` for that camera:
+    /// [`super::unseen_from_eyes`]; `None`: every triangle is drawn).
+    pub unseen: Option<Vec<Vec<bool>>>,
 }
 
 impl Rig {
+    /// What the renderer culls and leaves out of this rig's draw.
+    pub fn culling(&self) -> crate::gpu::Culling<'_> {
+        crate::gpu::Culling {
+            hidden_backs: self.hidden_backs.as_deref(),
+            unseen: self.unseen.as_deref(),
+        }
+    }
+
     /// The rig as a source to clone FATs from.
     pub fn clone_source(&self) -> crate::clone::CloneSource<'_> {
         crate::clone::CloneSource {
@@ -479,6 +491,7 @@ fn finish(
         parts,
         warnings,
         hidden_backs: None,
+        unseen: None,
     }
 }
 

@@ -20,7 +20,7 @@ pub use bundled_ict::{ICT_FAPS, ICT_NAME, ICT_SHAPES, ict, ict_head_and_points, 
 pub use bundled_song::{SONG_FDP, SONG_NAME, SONG_WRL, reference_points, song};
 pub use find_hidden_backs::{
     MOST_EYES, NoViewCulling, backs_hidden_from_eyes, camera_eyes, find_hidden_backs,
-    opening_poses, stream_poses,
+    opening_poses, stream_poses, unseen_from_eyes,
 };
 pub use load_rig::{
     BundledSource, FatOrigin, PLACED_POINTS_SMOOTHING, Rig, RigError, RigRequest, is_head_file,
