@@ -6,8 +6,9 @@
 //
 // Shading happens in the camera's frame (`shading_from_head`), where the light rig, which
 // follows the camera, is made of constants: on lavapipe every uniform a fragment shader reads
-// is paid per 4×4 block of every triangle, and reading the rig's seven vectors from the
-// uniform buffer cost the cloned ICT head a quarter of its frame's CPU time (issue 14).
+// is paid again for each 4×4 block of each triangle, and reading the rig's seven vectors
+// from the uniform buffer cost the cloned ICT head 12–20 % of its frame's CPU time (issue 14:
+// interleaved A/B runs of the two builds).
 //
 // Keep in sync with src/gpu/renderer.rs (`FrameUniforms`, `MaterialUniforms`, `RenderVertex`,
 // and the untextured pipelines' two Float32x4 vertex buffers: the deformer's rows).

@@ -197,9 +197,10 @@ pub struct ViewArgs {
 /// `pose` always draw open meshes two-sided, so they do not offer it.
 #[derive(Debug, Args, Clone)]
 pub struct CullArgs {
-    /// Draw every open mesh two-sided: skip the tests of which backs no viewer sees and, for
-    /// `render` and `say --video`, which their camera never sees at the stream's head turns;
-    /// both cull them (run once per head, tables and view, then cached).
+    /// Draw every open mesh two-sided and every triangle: skip the tests of which backs no
+    /// viewer sees and, for `render` and `say --video`, which backs and which triangles their
+    /// camera never sees at the stream's head turns; those cull the backs and leave the
+    /// triangles out (run once per head, tables and view, then cached).
     #[arg(long)]
     pub two_sided: bool,
 }
