@@ -365,7 +365,9 @@ impl Renderer {
                 .iter()
                 .filter(|r| is_textured(r.material))
             {
-                if let Some(t) = textured_triangle.get_mut(r.start as usize..r.end as usize) {
+                // Clamped as the draw's ranges are below.
+                let end = (r.end as usize).min(textured_triangle.len());
+                if let Some(t) = textured_triangle.get_mut(r.start as usize..end) {
                     t.fill(true);
                 }
             }
@@ -716,6 +718,13 @@ mod tests {
             let fill = (0.7 * right - 0.1 * up - 0.7 * forward).normalize();
             let key_s = Vec3::new(-0.55, 0.6, 0.6).normalize();
             let fill_s = Vec3::new(0.7, -0.1, 0.7).normalize();
+            // The hemisphere follows the head's +y, which stays upright in this frame.
+            let up_s = s.transform_vector3(Vec3::Y);
+            assert!(up_s.x.abs() < 1e-5 && (up_s.length() - 1.0).abs() < 1e-5);
+            assert!(
+                (up_s.y - up.y).abs() < 1e-5,
+                "the camera's up sees the head's +y"
+            );
             assert!(
                 (s.transform_vector3(key) - key_s).length() < 1e-5,
                 "key at {yaw}, {pitch}"
@@ -726,6 +735,18 @@ mod tests {
                 assert!((s.transform_vector3(v).length() - v.length()).abs() < 1e-5);
             }
             assert!(s.transform_point3(camera.target).z < 0.0);
+        }
+        // And the shader holds those constants, and the colours the head-frame rig had.
+        let shader = include_str!("../../shaders/face.wgsl");
+        for line in [
+            "const KEY_TOWARDS = vec3<f32>(-0.55, 0.6, 0.6);",
+            "const FILL_TOWARDS = vec3<f32>(0.7, -0.1, 0.7);",
+            "const KEY_COLOR = vec3<f32>(1.0, 0.95, 0.88) * 0.85;",
+            "const FILL_COLOR = vec3<f32>(0.75, 0.82, 1.0) * 0.3;",
+            "const AMBIENT_SKY = vec3<f32>(0.24, 0.24, 0.27);",
+            "const AMBIENT_GROUND = vec3<f32>(0.13, 0.11, 0.10);",
+        ] {
+            assert!(shader.contains(line), "face.wgsl lost `{line}`");
         }
     }
 }

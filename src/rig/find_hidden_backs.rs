@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 /// Bumped when a test (`geometry::hidden_backs`: its directions, its sample points;
 /// `geometry::hidden_backs_from_eyes`: its samples, its spacing, what counts as seen) or the
 /// poses change, so old answers (`.backs`, `.view-backs`, `.view-unseen`) are not read back.
-/// 2: the view's tests leave out what the renderer does not draw.
+/// 2: the tests leave out what the renderer does not draw.
 const BACKS_VERSION: u32 = 2;
 
 /// Per mesh, `head`'s triangles as the renderer draws them: those of a fully transparent
@@ -96,15 +96,14 @@ pub fn opening_poses(head: &Head, fat: &Fat) -> Vec<Vec<Vec<Vec3>>> {
     poses
 }
 
-/// The cache key: the poses' coordinates and the triangles. A collision with another head
-/// would cull its backs wrongly, so the cached answer also carries each mesh's triangle count,
-/// checked on reading.
+/// The cache key: the poses' coordinates and the triangles as drawn ([`drawn_triangles`], so
+/// a material made transparent or opaque again is tested again). A collision with another
+/// head would cull its backs wrongly, so the cached answer also carries each mesh's triangle
+/// count, checked on reading.
 fn backs_key(poses: &[Vec<Vec<Vec3>>], head: &Head) -> u64 {
     let coordinates = poses.iter().flatten().map(|m| bytemuck::cast_slice(m));
-    let triangles = head
-        .meshes
-        .iter()
-        .map(|m| bytemuck::cast_slice(&m.triangles));
+    let drawn = drawn_triangles(head);
+    let triangles = drawn.iter().map(|t| bytemuck::cast_slice(t));
     super::content_key::content_key(coordinates.chain(triangles))
 }
 
@@ -199,11 +198,14 @@ pub fn find_hidden_backs(
 ) -> Vec<String> {
     let poses = opening_poses(&rig.head, &rig.fat);
     let path = cache_dir.map(|d| hidden_backs_path(d, &poses, &rig.head));
-    let triangles: Vec<&[[u32; 3]]> = rig.head.meshes.iter().map(|m| &m.triangles[..]).collect();
+    let drawn = drawn_triangles(&rig.head);
+    let triangles: Vec<&[[u32; 3]]> = drawn.iter().map(|t| &t[..]).collect();
     let (backs, messages) = cached_backs(path, &rig.head, || {
         hidden_backs(&poses, &triangles, progress)
     });
     rig.hidden_backs = Some(backs);
+    // What a camera never sees was found with the backs this replaces.
+    rig.unseen = None;
     messages
 }
 
@@ -443,6 +445,37 @@ mod tests {
                 .map(|&n| Mesh::new("m", vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]; n]))
                 .collect(),
         }
+    }
+
+    #[test]
+    fn a_transparent_material_neither_hides_nor_keys_like_an_opaque_one() {
+        use crate::head::{Material, MaterialRange};
+        let mut h = head(&[3]);
+        let mesh = &mut h.meshes[0];
+        mesh.materials = vec![Material::default(), Material::default()];
+        mesh.material_ranges = vec![
+            MaterialRange {
+                start: 0,
+                end: 1,
+                material: 0,
+            },
+            MaterialRange {
+                start: 1,
+                end: 9,
+                material: 1,
+            },
+        ];
+        let poses = vec![vec![h.meshes[0].positions.clone()]];
+        let opaque = backs_key(&poses, &h);
+        assert_eq!(drawn_triangles(&h), [vec![[0, 1, 2]; 3]]);
+        h.meshes[0].materials[1].base_color[3] = 0.0;
+        // Collapsed, past the range's end clamped to the triangles.
+        assert_eq!(drawn_triangles(&h), [vec![[0, 1, 2], [0, 0, 0], [0, 0, 0]]]);
+        assert_ne!(
+            backs_key(&poses, &h),
+            opaque,
+            "made transparent: tested again"
+        );
     }
 
     /// Tables with only the head turns (FAPs 48-50) about `pivot`, on `meshes` of two.

@@ -43,6 +43,7 @@ pub struct Rig {
 
 impl Rig {
     /// What the renderer culls and leaves out of this rig's draw.
+    #[cfg(feature = "gpu")]
     pub fn culling(&self) -> crate::gpu::Culling<'_> {
         crate::gpu::Culling {
             hidden_backs: self.hidden_backs.as_deref(),
