@@ -100,9 +100,8 @@ pub fn opening_poses(head: &Head, fat: &Fat) -> Vec<Vec<Vec<Vec3>>> {
 /// a material made transparent or opaque again is tested again). A collision with another
 /// head would cull its backs wrongly, so the cached answer also carries each mesh's triangle
 /// count, checked on reading.
-fn backs_key(poses: &[Vec<Vec<Vec3>>], head: &Head) -> u64 {
+fn backs_key(poses: &[Vec<Vec<Vec3>>], drawn: &[Vec<[u32; 3]>]) -> u64 {
     let coordinates = poses.iter().flatten().map(|m| bytemuck::cast_slice(m));
-    let drawn = drawn_triangles(head);
     let triangles = drawn.iter().map(|t| bytemuck::cast_slice(t));
     super::content_key::content_key(coordinates.chain(triangles))
 }
@@ -150,9 +149,13 @@ fn from_bytes(bytes: &[u8], head: &Head) -> Option<Vec<Vec<bool>>> {
     (at == bytes.len()).then_some(backs)
 }
 
-/// Where the answer for `head` at `poses` lies in `cache_dir`.
-fn hidden_backs_path(cache_dir: &Path, poses: &[Vec<Vec<Vec3>>], head: &Head) -> PathBuf {
-    let key = backs_key(poses, head);
+/// Where the answer for triangles `drawn` at `poses` lies in `cache_dir`.
+fn hidden_backs_path(
+    cache_dir: &Path,
+    poses: &[Vec<Vec<Vec3>>],
+    drawn: &[Vec<[u32; 3]>],
+) -> PathBuf {
+    let key = backs_key(poses, drawn);
     cache_dir.join(format!("{key:016x}-v{BACKS_VERSION}.backs"))
 }
 
@@ -197,8 +200,8 @@ pub fn find_hidden_backs(
     progress: &dyn Fn(Progress),
 ) -> Vec<String> {
     let poses = opening_poses(&rig.head, &rig.fat);
-    let path = cache_dir.map(|d| hidden_backs_path(d, &poses, &rig.head));
     let drawn = drawn_triangles(&rig.head);
+    let path = cache_dir.map(|d| hidden_backs_path(d, &poses, &drawn));
     let triangles: Vec<&[[u32; 3]]> = drawn.iter().map(|t| &t[..]).collect();
     let (backs, messages) = cached_backs(path, &rig.head, || {
         hidden_backs(&poses, &triangles, progress)
@@ -373,16 +376,16 @@ pub fn backs_hidden_from_eyes(
             .map(|m| vec![false; m.triangles.len()])
             .collect()
     });
+    let drawn = drawn_triangles(head);
     let path = cache_dir.map(|d| {
         let start_bits = to_bytes(&start);
         let key = super::content_key::content_key([
-            backs_key(&poses, head).to_le_bytes().as_slice(),
+            backs_key(&poses, &drawn).to_le_bytes().as_slice(),
             bytemuck::cast_slice(eyes),
             &start_bits,
         ]);
         d.join(format!("{key:016x}-v{BACKS_VERSION}.view-backs"))
     });
-    let drawn = drawn_triangles(head);
     let triangles: Vec<&[[u32; 3]]> = drawn.iter().map(|t| &t[..]).collect();
     cached_backs(path, head, || {
         hidden_backs_from_eyes(&poses, &triangles, eyes, start, progress)
@@ -405,15 +408,15 @@ pub fn unseen_from_eyes(
 ) -> (Vec<Vec<bool>>, Vec<String>) {
     let head = &rig.head;
     let poses = view_poses(head, &rig.fat, extra);
+    let drawn = drawn_triangles(head);
     let path = cache_dir.map(|d| {
         let key = super::content_key::content_key([
-            backs_key(&poses, head).to_le_bytes().as_slice(),
+            backs_key(&poses, &drawn).to_le_bytes().as_slice(),
             bytemuck::cast_slice(eyes),
             &to_bytes(view_backs),
         ]);
         d.join(format!("{key:016x}-v{BACKS_VERSION}.view-unseen"))
     });
-    let drawn = drawn_triangles(head);
     let triangles: Vec<&[[u32; 3]]> = drawn.iter().map(|t| &t[..]).collect();
     cached_backs(path, head, || {
         // Only triangles whose back is hidden are asked about: the others are drawn anyway,
@@ -466,13 +469,13 @@ mod tests {
             },
         ];
         let poses = vec![vec![h.meshes[0].positions.clone()]];
-        let opaque = backs_key(&poses, &h);
+        let opaque = backs_key(&poses, &drawn_triangles(&h));
         assert_eq!(drawn_triangles(&h), [vec![[0, 1, 2]; 3]]);
         h.meshes[0].materials[1].base_color[3] = 0.0;
         // Collapsed, past the range's end clamped to the triangles.
         assert_eq!(drawn_triangles(&h), [vec![[0, 1, 2], [0, 0, 0], [0, 0, 0]]]);
         assert_ne!(
-            backs_key(&poses, &h),
+            backs_key(&poses, &drawn_triangles(&h)),
             opaque,
             "made transparent: tested again"
         );
