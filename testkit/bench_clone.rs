@@ -1065,8 +1065,8 @@ fn run_tear_cases(
     clone: CloneOptions,
 ) -> Result<super::bench_tears::TearReport, super::BenchError> {
     use super::bench_tears::{
-        Authored, TearReport, fidelity_to, shared_ict_identities, shared_smile_right, source_tears,
-        tear_case, tear_poses,
+        Authored, TearReport, fidelity_to, shared_ict_identities, source_tears, tear_case,
+        tear_poses,
     };
     use faplay::fat::{FdpInfluence, FdpTables};
     let exact = song_with_nose_bottom_as(FdpTables {
@@ -1078,14 +1078,7 @@ fn run_tear_cases(
         ..Default::default()
     })?;
     let poses = tear_poses(&exact);
-    let mut authored_rig = ict_with_shapes()?;
-    if let Some(right) = shared_smile_right(&authored_rig, options.data.as_deref()) {
-        authored_rig.fat.meshes.push(right);
-    }
-    let authored = Authored {
-        rig: authored_rig,
-        amplitude: ict_amplitude,
-    };
+    let authored = Authored::bundled_ict()?;
     let mut report = TearReport {
         fidelity: vec![{
             let (median, max, at) = fidelity_to(&exact, &feathered, &poses);
@@ -1129,7 +1122,7 @@ fn run_tear_cases(
             &head,
             &ict.feature_points,
             &poses,
-            None,
+            Some(&authored),
             &clone,
             false,
         ));

@@ -85,14 +85,23 @@ pub struct TearRow {
 }
 
 impl TearRow {
-    /// The reference: the authored shape where there is one, else the source.
+    /// The reference of the worst p99.9 ratio: the authored shape where there is one, else
+    /// the source.
     pub fn reference(&self) -> &TearMetrics {
         self.authored.as_ref().unwrap_or(&self.source)
     }
-    /// The issue's goal: flips ≤ the reference's, strain p99.9 ≤ 1.5× the reference's.
-    pub fn meets_goal(&self) -> bool {
-        let r = self.reference();
+    /// Flips ≤ `r`'s and strain p99.9 ≤ 1.5× `r`'s.
+    fn within(&self, r: &TearMetrics) -> bool {
         self.target.flipped <= r.flipped && self.target.strain_p999 <= 1.5 * r.strain_p999
+    }
+    /// Within the source's own field at the same pose.
+    pub fn meets_source(&self) -> bool {
+        self.within(&self.source)
+    }
+    /// The issue's goal, as it words it: within the source's field "(or ≤ ICT's authored
+    /// shape's)", i.e. within either reference where ICT's shapes play the pose.
+    pub fn meets_goal(&self) -> bool {
+        self.meets_source() || self.authored.as_ref().is_some_and(|a| self.within(a))
     }
 }
 
@@ -107,27 +116,43 @@ pub struct TearCase {
     pub detail: bool,
 }
 
-/// ICT's authored shapes as FATs on the ICT neutral (FAPs 3, 12, 16, 19, 31 from
-/// assets/ict-facekit/ict_shapes.fat.json; 13 from ICT's `mouthSmile_R` when ../shared has it),
-/// and each table's authored amplitude.
+/// ICT-FaceKit's authored shapes as the bundled ICT source plays them (`faplay::rig::ict`: 30
+/// FAPs from 37 ARKit shapes, assets/ict-facekit/README.md), and the value at which each FAP
+/// plays its shapes in full, per side.
 pub struct Authored {
     pub rig: Rig,
-    pub amplitude: fn(u8) -> f32,
+    pub amplitudes: Vec<faplay::fat::ShapeAmplitude>,
 }
 
 impl Authored {
-    /// The authored field for the FAPs `values` sets, each at its amplitude, when the FAT has
-    /// every one of them; `None` otherwise.
+    /// The bundled ICT source.
+    pub fn bundled_ict() -> Result<Authored, super::BenchError> {
+        let (rig, amplitudes) = faplay::rig::ict()?;
+        Ok(Authored { rig, amplitudes })
+    }
+
+    /// The value playing `fap`'s shapes in full on the side of `value`'s sign.
+    fn amplitude(&self, fap: u8, value: f32) -> Option<f32> {
+        self.amplitudes
+            .iter()
+            .find(|a| a.fap == fap && a.amplitude.signum() == value.signum())
+            .map(|a| a.amplitude)
+    }
+
+    /// Whether `head`'s mesh `skin` has the authored skin's topology, so that the authored
+    /// field applies to it vertex by vertex (the ICT neutral and the shared ICT identities).
+    fn fits(&self, head: &Head, skin: usize) -> bool {
+        let (a, b) = (&self.rig.head.meshes[self.rig.skin], head.meshes.get(skin));
+        b.is_some_and(|b| a.positions.len() == b.positions.len() && a.triangles == b.triangles)
+    }
+
+    /// The authored field for the FAPs `values` sets, each at its amplitude on its side, when
+    /// the shapes play every one of them that way; `None` otherwise.
     fn field(&self, values: &FapValues) -> Option<Vec<Vec3>> {
-        let faps = self.rig.fat.faps();
         let mut authored = [0.0; faplay::mpeg4::NUM_CHANNELS];
         for (k, &v) in values.iter().enumerate() {
-            let fap = k as u8 + 1;
             if v != 0.0 {
-                if !faps.contains(&fap) {
-                    return None;
-                }
-                authored[k] = (self.amplitude)(fap) * v.signum();
+                authored[k] = self.amplitude(k as u8 + 1, v)?;
             }
         }
         Some(skin_field(
@@ -181,7 +206,7 @@ pub fn tear_case(
         .map(|pose| {
             let field = skin_field(target, &fat, skin, &pose.values);
             let source_field = skin_field(&source.head, &source.fat, source.skin, &pose.values);
-            let authored = authored.and_then(|a| {
+            let authored = authored.filter(|a| a.fits(target, skin)).and_then(|a| {
                 let mut f = a.field(&pose.values)?;
                 let (want, have) = (largest(&field), largest(&f));
                 if have > 0.0 {
@@ -245,6 +270,8 @@ impl fmt::Display for TearCase {
             return writeln!(f, "cloning failed: {why}");
         }
         let met = self.rows.iter().filter(|r| r.meets_goal()).count();
+        let met_source = self.rows.iter().filter(|r| r.meets_source()).count();
+        let authored = self.rows.iter().filter(|r| r.authored.is_some()).count();
         let worst = self
             .rows
             .iter()
@@ -257,7 +284,7 @@ impl fmt::Display for TearCase {
         let source_flips: usize = self.rows.iter().map(|r| r.source.flipped).sum();
         writeln!(
             f,
-            "goal (flips ≤ reference, p99.9 ≤ 1.5× reference) met on {met} of {} poses; worst p99.9 ratio {:.2} ({}); flipped triangles over all poses {flips} (source {source_flips})",
+            "goal (flips ≤ reference, p99.9 ≤ 1.5× reference; the reference the source's field or, on {authored} poses ICT's shapes play, its authored shapes) met on {met} of {} poses ({met_source} against the source alone); worst p99.9 ratio {:.2} ({}); flipped triangles over all poses {flips} (source {source_flips})",
             self.rows.len(),
             worst.map_or(0.0, |w| w.0),
             worst.map_or("", |w| w.1)
@@ -377,42 +404,6 @@ pub fn shared_ict_identities(data: Option<&Path>) -> Vec<(String, Head)> {
         .collect()
 }
 
-/// ICT's `mouthSmile_R` (`DATA/ict-facekit/shapes/`, `index dx dy dz` lines, gzip) as the
-/// FAP 13 table at amplitude 474, like `mouthSmile_L` for FAP 12; `None` when it is not there.
-pub fn shared_smile_right(ict: &Rig, data: Option<&Path>) -> Option<faplay::fat::FaceDefMesh> {
-    let path = data?.join("ict-facekit/shapes/mouthSmile_R.delta.gz");
-    let out = std::process::Command::new("gzip")
-        .arg("-dc")
-        .arg(&path)
-        .output()
-        .ok()
-        .filter(|o| o.status.success())?;
-    let text = String::from_utf8(out.stdout).ok()?;
-    let unit = 474.0 * ict.fat.fapu.for_fap(13);
-    let mut vertices = Vec::new();
-    let mut displacements = Vec::new();
-    for line in text.lines().filter(|l| !l.starts_with('#')) {
-        let w: Vec<f32> = line
-            .split_whitespace()
-            .filter_map(|x| x.parse().ok())
-            .collect();
-        if w.len() == 4 {
-            let d = Vec3::new(w[1], w[2], w[3]);
-            if d.length() > 1e-6 {
-                vertices.push(w[0] as u32);
-                displacements.push(d / unit);
-            }
-        }
-    }
-    Some(faplay::fat::FaceDefMesh {
-        fap: 13,
-        mesh: ict.skin,
-        interval_borders: Vec::new(),
-        vertices,
-        displacements,
-    })
-}
-
 /// One source against the others on one head: the tear case and, where there is ground truth
 /// not made by that source, the fidelity (median Σ|error| / Σ|truth| over the FAPs it has).
 pub struct SourceRow {
@@ -440,6 +431,10 @@ pub fn compare_sources(
     clone: &CloneOptions,
 ) -> Result<SourceComparison, super::BenchError> {
     let (ict, amplitudes) = faplay::rig::ict()?;
+    let authored = Authored {
+        rig: ict.clone(),
+        amplitudes: amplitudes.clone(),
+    };
     let sources = [("Song", song), ("ICT", &ict)];
     let mut rows = Vec::new();
     for (name, head, points) in heads {
@@ -453,7 +448,7 @@ pub fn compare_sources(
                     head,
                     points,
                     &poses,
-                    None,
+                    Some(&authored),
                     clone,
                     false,
                 ),
@@ -512,7 +507,7 @@ impl fmt::Display for SourceComparison {
         writeln!(f, "### Sources compared: Song and ICT-FaceKit")?;
         table_head(
             f,
-            "| target | source | poses | goal met | flipped: target / source (sum) | worst p99.9 ratio | smile: flips, p99.9 | joy 35: flips, p99.9 |",
+            "| target | source | poses | goal met (against the source alone) | flipped: target / source (sum) | worst p99.9 ratio (to the authored shape where there is one) | smile: flips, p99.9 | joy 35: flips, p99.9 |",
             "|---|---|---:|---:|---:|---:|---:|---:|",
         )?;
         for r in &self.rows {
@@ -526,6 +521,7 @@ impl fmt::Display for SourceComparison {
                 continue;
             }
             let met = c.rows.iter().filter(|r| r.meets_goal()).count();
+            let met_source = c.rows.iter().filter(|r| r.meets_source()).count();
             let flips: usize = c.rows.iter().map(|r| r.target.flipped).sum();
             let source_flips: usize = c.rows.iter().map(|r| r.source.flipped).sum();
             let worst = c
@@ -548,7 +544,7 @@ impl fmt::Display for SourceComparison {
             };
             writeln!(
                 f,
-                "| {} | {} | {} | {met} | {flips} / {source_flips} | {:.2} ({}) | {} | {} |",
+                "| {} | {} | {} | {met} ({met_source}) | {flips} / {source_flips} | {:.2} ({}) | {} | {} |",
                 c.name,
                 r.source,
                 c.rows.len(),
@@ -601,5 +597,38 @@ fn clone_case(c: &TearCase) -> TearCase {
         rows: c.rows.clone(),
         failed: c.failed.clone(),
         detail: c.detail,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn metrics(flipped: usize, strain_p999: f32) -> TearMetrics {
+        TearMetrics {
+            flipped,
+            strain_p999,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn a_pose_meets_the_goal_within_either_reference_and_fails_beyond_both() {
+        let row = |target, source, authored| TearRow {
+            pose: "p".into(),
+            target,
+            source,
+            authored,
+        };
+        // Within the source's field alone.
+        assert!(row(metrics(2, 1.4), metrics(2, 1.0), Some(metrics(0, 0.1))).meets_goal());
+        // Within the authored shape alone: more flips than the coarse source, fewer than ICT's.
+        let r = row(metrics(20, 1.0), metrics(3, 1.0), Some(metrics(30, 0.9)));
+        assert!(r.meets_goal() && !r.meets_source());
+        // Too rough for both: flips past one, strain past the other.
+        assert!(!row(metrics(20, 1.0), metrics(3, 1.0), Some(metrics(30, 0.6))).meets_goal());
+        // No authored shape: the source decides.
+        assert!(!row(metrics(4, 1.0), metrics(3, 1.0), None).meets_goal());
+        assert!(row(metrics(3, 1.5), metrics(3, 1.0), None).meets_goal());
     }
 }
