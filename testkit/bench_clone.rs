@@ -8,7 +8,7 @@
 use super::ict_identity_case::{IctIdentity, SplitMix, ict_identity, read_landmark_vertices};
 use super::warp_head::{Warp, WarpKind, warp_head};
 use faplay::clone::{
-    CloneError, CloneOptions, Distance, Interpolator, Slit, SlitSide as Side, clone_fat,
+    CloneError, CloneOptions, Distance, Interpolator, Motion, Slit, SlitSide as Side, clone_fat,
 };
 use faplay::fat::{FapValues, Fat, pose_once};
 use faplay::head::{FeaturePoints, Head};
@@ -159,6 +159,7 @@ pub struct ComboScore {
     pub distance: Distance,
     /// The correspondence came from fitting the source face onto the target.
     pub fit_surface: bool,
+    pub motion: Motion,
     pub faps: Vec<FapScore>,
     pub seconds: f64,
     /// Cloning failed: why.
@@ -204,25 +205,31 @@ impl ComboScore {
 /// Every combination the benchmark compares: the four RBFs with both distances, then the
 /// B-spline (a lattice in space: Euclidean only), all with the paper's correspondence (F,
 /// then closest point); then the correspondence from fitting the source face onto the target
-/// with the Euclidean Wendland, r³ and B-spline (F then matters only off the face).
-pub fn combinations() -> Vec<(Interpolator, Distance, bool)> {
+/// with the Euclidean Wendland, r³ and B-spline (F then matters only off the face). All carry
+/// the motion over per FAPU (the default); the Euclidean Wendland and B-spline with F also
+/// through G (`Motion::Difference`, the paper's step 5), the truth of a warped head.
+pub fn combinations() -> Vec<(Interpolator, Distance, bool, Motion)> {
     let mut v = Vec::new();
+    let t = Motion::Transported;
     for i in [
         Interpolator::Wu,
         Interpolator::Wendland,
         Interpolator::Multiquadric,
         Interpolator::Cubic,
     ] {
-        v.push((i, Distance::Euclidean, false));
-        v.push((i, Distance::Surface, false));
+        v.push((i, Distance::Euclidean, false, t));
+        v.push((i, Distance::Surface, false, t));
     }
-    v.push((Interpolator::Bspline, Distance::Euclidean, false));
+    v.push((Interpolator::Bspline, Distance::Euclidean, false, t));
     for i in [
         Interpolator::Wendland,
         Interpolator::Cubic,
         Interpolator::Bspline,
     ] {
-        v.push((i, Distance::Euclidean, true));
+        v.push((i, Distance::Euclidean, true, t));
+    }
+    for i in [Interpolator::Wendland, Interpolator::Bspline] {
+        v.push((i, Distance::Euclidean, false, Motion::Difference));
     }
     v
 }
@@ -253,6 +260,7 @@ pub fn score_clone_with(
         interpolator: options.interpolator,
         distance: options.distance,
         fit_surface: options.fit_surface,
+        motion: options.motion,
         faps: Vec::new(),
         seconds,
         failed: None,
@@ -404,14 +412,14 @@ pub struct CaseReport {
     pub target_vertices: usize,
     pub combos: Vec<ComboScore>,
     /// Per-FAP rows of this combination are printed.
-    pub detail: (Interpolator, Distance, bool),
+    pub detail: (Interpolator, Distance, bool, Motion),
 }
 
 /// Runs every combination on a case.
 pub fn run_case(case: &FidelityCase, support: f32, detail: CloneOptions) -> CaseReport {
     let combos = combinations()
         .into_iter()
-        .map(|(interpolator, distance, fit_surface)| {
+        .map(|(interpolator, distance, fit_surface, motion)| {
             score_case(
                 case,
                 &CloneOptions {
@@ -419,6 +427,7 @@ pub fn run_case(case: &FidelityCase, support: f32, detail: CloneOptions) -> Case
                     distance,
                     support,
                     fit_surface,
+                    motion,
                     ..detail
                 },
             )
@@ -431,7 +440,12 @@ pub fn run_case(case: &FidelityCase, support: f32, detail: CloneOptions) -> Case
         truth_name: case.truth_name.clone(),
         target_vertices: case.target.vertex_count(),
         combos,
-        detail: (detail.interpolator, detail.distance, detail.fit_surface),
+        detail: (
+            detail.interpolator,
+            detail.distance,
+            detail.fit_surface,
+            detail.motion,
+        ),
     }
 }
 
@@ -449,6 +463,14 @@ fn correspondence_name(fit_surface: bool) -> &'static str {
     match fit_surface {
         true => "fit",
         false => "F",
+    }
+}
+
+fn motion_name(m: Motion) -> &'static str {
+    match m {
+        Motion::Transported => "per FAPU",
+        Motion::Difference => "through G",
+        Motion::Literal => "through G, literal",
     }
 }
 
@@ -471,17 +493,18 @@ impl fmt::Display for CaseReport {
         writeln!(f, "truth:  {}", self.truth_name)?;
         super::bench_tears::table_head(
             f,
-            "| interpolator | distance | correspondence | median rel. error | mean error (% diag) | max error (% diag) | worst bleed | clone time | goal |",
-            "|---|---|---|---:|---:|---:|---:|---:|---|",
+            "| interpolator | distance | correspondence | motion | median rel. error | mean error (% diag) | max error (% diag) | worst bleed | clone time | goal |",
+            "|---|---|---|---|---:|---:|---:|---:|---:|---|",
         )?;
         for c in &self.combos {
             if let Some(why) = &c.failed {
                 writeln!(
                     f,
-                    "| {} | {} | {} | failed: {why} | | | | {:.2} s | no |",
+                    "| {} | {} | {} | {} | failed: {why} | | | | {:.2} s | no |",
                     interp_name(c.interpolator),
                     distance_name(c.distance),
                     correspondence_name(c.fit_surface),
+                    motion_name(c.motion),
                     c.seconds
                 )?;
                 continue;
@@ -491,10 +514,11 @@ impl fmt::Display for CaseReport {
             });
             writeln!(
                 f,
-                "| {} | {} | {} | {:.1} % | {:.3} | {:.2} | {bleed} | {:.2} s | {} |",
+                "| {} | {} | {} | {} | {:.1} % | {:.3} | {:.2} | {bleed} | {:.2} s | {} |",
                 interp_name(c.interpolator),
                 distance_name(c.distance),
                 correspondence_name(c.fit_surface),
+                motion_name(c.motion),
                 100.0 * c.median_relative(),
                 c.mean_pct(),
                 c.max_pct(),
@@ -503,15 +527,17 @@ impl fmt::Display for CaseReport {
             )?;
         }
         if let Some(c) = self.combos.iter().find(|c| {
-            (c.interpolator, c.distance, c.fit_surface) == self.detail && c.failed.is_none()
+            (c.interpolator, c.distance, c.fit_surface, c.motion) == self.detail
+                && c.failed.is_none()
         }) {
             writeln!(f)?;
             writeln!(
                 f,
-                "Per FAP, {} + {} + {}:",
+                "Per FAP, {} + {} + {}, motion {}:",
                 interp_name(c.interpolator),
                 distance_name(c.distance),
-                correspondence_name(c.fit_surface)
+                correspondence_name(c.fit_surface),
+                motion_name(c.motion)
             )?;
             writeln!(f)?;
             writeln!(
@@ -657,6 +683,7 @@ impl fmt::Display for CloneBenchReport {
             writeln!(f)?;
             write!(f, "{c}")?;
         }
+        write_combination_summary(f, &self.cases)?;
         if !self.sensitivity.is_empty() {
             writeln!(f)?;
             write_sensitivity(f, &self.sensitivity)?;
@@ -683,6 +710,44 @@ impl fmt::Display for CloneBenchReport {
         }
         Ok(())
     }
+}
+
+/// Per combination over every case: the mean of the case medians, how many cases meet the
+/// goal and their median alone, and the worst vertex of any case.
+fn write_combination_summary(f: &mut fmt::Formatter<'_>, cases: &[CaseReport]) -> fmt::Result {
+    let Some(first) = cases.first() else {
+        return Ok(());
+    };
+    writeln!(f)?;
+    writeln!(f, "### Every combination over the {} cases", cases.len())?;
+    super::bench_tears::table_head(
+        f,
+        "| combination | mean of case medians | cases with median < 3 % | cases meeting every goal | worst max (% diag) |",
+        "|---|---:|---:|---:|---:|",
+    )?;
+    for (k, c) in first.combos.iter().enumerate() {
+        let scores: Vec<&ComboScore> = cases
+            .iter()
+            .filter_map(|r| r.combos.get(k))
+            .filter(|s| s.failed.is_none())
+            .collect();
+        let n = scores.len().max(1) as f32;
+        writeln!(
+            f,
+            "| {} + {} + {}, {} | {:.1} % | {}/{} | {}/{} | {:.2} |",
+            interp_name(c.interpolator),
+            distance_name(c.distance),
+            correspondence_name(c.fit_surface),
+            motion_name(c.motion),
+            100.0 * scores.iter().map(|s| s.median_relative()).sum::<f32>() / n,
+            scores.iter().filter(|s| s.median_relative() < 0.03).count(),
+            cases.len(),
+            scores.iter().filter(|s| s.meets_goal()).count(),
+            cases.len(),
+            scores.iter().map(|s| s.max_pct()).fold(0.0, f32::max)
+        )?;
+    }
+    Ok(())
 }
 
 /// The bundled Song with a nose bottom 9.15 (which its FDP lacks) at the skin point nearest

@@ -205,7 +205,8 @@ fn upper_lip_faps_barely_move_ictfacekits_lower_lip() {
 }
 
 /// The fidelity benchmark's case (a1) at test size: Song cloned onto a re-triangulated,
-/// warped copy of itself, scored against the warp of its own motion.
+/// warped copy of itself, scored against the warp of its own motion, so the motion is carried
+/// by the back-mapping G as the warp carries it (`Motion::Difference`).
 fn warped_song_scores(interpolator: Interpolator) -> testkit::ComboScore {
     use testkit::*;
     let song = song_with_nose_bottom().unwrap();
@@ -224,6 +225,7 @@ fn warped_song_scores(interpolator: Interpolator) -> testkit::ComboScore {
         &case,
         &CloneOptions {
             interpolator,
+            motion: faplay::clone::Motion::Difference,
             ..Default::default()
         },
     )
@@ -312,12 +314,14 @@ fn ict_smile_tears(smooth_jumps: bool) -> faplay::geometry::TearMetrics {
 #[test]
 fn cloning_adds_no_tear_to_a_smile_on_ictfacekit() {
     // Measured (bench clone, docs/cloning.md "Tears"): 163 flipped triangles and strain p99.9
-    // 5.6 from Song's exact tables by the paper's steps alone; 0 and 0.43 now, with the
-    // mappings smoothed. ICT's own authored smile, scaled alike: 3 and 0.24. The goal:
-    // at most 4 flips and p99.9 at most twice the authored smile's 0.29.
+    // 5.6 from Song's exact tables by the paper's steps alone; 0 and 0.43 with the mappings
+    // smoothed; with the motion transported per FAPU (no G), 0 and 0.51 before smoothing where
+    // rougher than the source and 0 and 0.40 after. ICT's own authored smile, scaled alike: 3
+    // and 0.24. The goal: at most 4 flips and p99.9 at most twice the authored smile's
+    // 0.29.
     let (raw, smoothed) = (ict_smile_tears(false), ict_smile_tears(true));
     assert!(
-        smoothed.strain_p999 < 0.8 * raw.strain_p999 && smoothed.flipped < raw.flipped,
+        smoothed.strain_p999 < 0.85 * raw.strain_p999 && smoothed.flipped <= raw.flipped,
         "smoothing must lower the tears: {raw:?} → {smoothed:?}"
     );
     assert!(

@@ -4,7 +4,7 @@ mod common;
 #[path = "../testkit/mod.rs"]
 mod testkit;
 
-use faplay::clone::{CloneOptions, Distance, Interpolator, clone_fat};
+use faplay::clone::{CloneOptions, Distance, Interpolator, Motion, clone_fat};
 use testkit::{SfmModel, sfm_feature_points};
 
 fn model() -> SfmModel {
@@ -74,11 +74,9 @@ fn upper_lip_faps_barely_move_an_sfm_lower_lip() {
     );
 }
 
-#[test]
-fn regression_the_bspline_cloned_other_people_three_times_worse_than_an_rbf() {
-    // Near-interpolating (smoothness 1e-3), the B-spline's G bent its Jacobian between points
-    // that differ by identity and carried each FAP's motion askew: Surrey identity 1 at 30 %
-    // median error against Wendland's 9 %. As a smoothing spline it is within 1.1× of it.
+/// The benchmark's Surrey identity 1 (case b1, the quick run's), cloned from the Surrey mean
+/// with `options`: its name and median relative error.
+fn surrey_identity_1_median(options: CloneOptions) -> (String, f32) {
     use testkit::{CloneBenchOptions, fidelity_cases, score_case};
     let cases = fidelity_cases(&CloneBenchOptions {
         quick: true,
@@ -86,25 +84,53 @@ fn regression_the_bspline_cloned_other_people_three_times_worse_than_an_rbf() {
         ..Default::default()
     })
     .unwrap();
-    let case = &cases[0];
+    let score = score_case(&cases[0], &options);
+    assert!(score.failed.is_none(), "{:?}", score.failed);
+    (cases[0].name.clone(), score.median_relative())
+}
+
+#[test]
+fn regression_the_bspline_cloned_other_people_three_times_worse_than_an_rbf() {
+    // Near-interpolating (smoothness 1e-3), the B-spline's G bent its Jacobian between points
+    // that differ by identity and carried each FAP's motion askew: Surrey identity 1 at 30 %
+    // median error against Wendland's 9 %. As a smoothing spline it is within 1.1× of it.
+    // The motion through G, which this regression was about (the default skips G since).
     let median = |interpolator| {
-        let score = score_case(
-            case,
-            &CloneOptions {
-                interpolator,
-                ..Default::default()
-            },
-        );
-        assert!(score.failed.is_none(), "{:?}", score.failed);
-        score.median_relative()
+        surrey_identity_1_median(CloneOptions {
+            interpolator,
+            motion: Motion::Difference,
+            ..Default::default()
+        })
     };
-    let (rbf, bspline) = (
+    let ((name, rbf), (_, bspline)) = (
         median(Interpolator::Wendland),
         median(Interpolator::Bspline),
     );
-    eprintln!("{}: Wendland {rbf:.3}, B-spline {bspline:.3}", case.name);
+    eprintln!("{name}: Wendland {rbf:.3}, B-spline {bspline:.3}");
     assert!(
         bspline < 1.3 * rbf,
         "the B-spline's median error {bspline:.3} is over 1.3× Wendland's {rbf:.3}"
+    );
+}
+
+#[test]
+fn regression_cloned_motion_followed_gs_stretch_between_two_people() {
+    // Carried through G (source → target), each FAP's motion turned and stretched with G's
+    // Jacobian, fitted between feature points that differ by identity: Surrey identity 1 at
+    // 9.0 % median error, whose truth is the same expression delta on the other face. Carried
+    // over per FAPU (the default) it is 3.9 % (docs/cloning.md).
+    let median = |motion| {
+        surrey_identity_1_median(CloneOptions {
+            motion,
+            ..Default::default()
+        })
+    };
+    let ((name, through_g), (_, transported)) =
+        (median(Motion::Difference), median(Motion::Transported));
+    eprintln!("{name}: through G {through_g:.3}, per FAPU {transported:.3}");
+    assert_eq!(CloneOptions::default().motion, Motion::Transported);
+    assert!(
+        transported < 0.05 && transported < 0.6 * through_g,
+        "per FAPU {transported:.3} against {through_g:.3} through G"
     );
 }

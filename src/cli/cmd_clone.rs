@@ -14,8 +14,8 @@ use std::path::{Path, PathBuf};
 pub struct CloneArgs {
     #[command(flatten)]
     pub head: HeadArgs,
-    /// How the target's motion is read off the back-mapping.
-    #[arg(long, value_enum, default_value_t = MotionArg::Difference)]
+    /// How the source's motion becomes the target's.
+    #[arg(long, value_enum, default_value_t = MotionArg::Transported)]
     pub motion: MotionArg,
     /// Output: OUT.json (faplay FAT JSON; load it back with --head TARGET --fat OUT.json),
     /// OUT.gltf or OUT.glb (morph targets).
@@ -73,7 +73,10 @@ impl Unit {
 
 #[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
 pub enum MotionArg {
-    /// G(displaced) − G(undisplaced): unbiased.
+    /// The source's motion per FAPU, per the target's FAPU: best on other people.
+    Transported,
+    /// G(displaced) − G(undisplaced): follows the back-mapping's stretch; best on a head that
+    /// is a warp of the source.
     Difference,
     /// G(displaced) − target vertex: the paper's formula.
     Literal,
@@ -91,6 +94,7 @@ pub fn run_clone(args: CloneArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliE
     }
     let mut request = args.head.rig_request();
     request.clone.motion = match args.motion {
+        MotionArg::Transported => faplay::clone::Motion::Transported,
         MotionArg::Difference => faplay::clone::Motion::Difference,
         MotionArg::Literal => faplay::clone::Motion::Literal,
     };

@@ -2,7 +2,7 @@
 
 use super::parse_value::{self, Size};
 use clap::{Args, ValueEnum};
-use faplay::clone::{CloneOptions, Distance, Interpolator, Motion};
+use faplay::clone::{CloneOptions, Distance, Interpolator};
 use faplay::fap::MaskedPolicy;
 use faplay::fat::{FdpInfluence, FdpTables, XfaceVariant};
 use faplay::gpu::{Camera, View};
@@ -72,7 +72,6 @@ impl HeadArgs {
                 DistanceArg::Surface => Distance::Surface,
             },
             support: self.support,
-            motion: Motion::Difference,
             smoothing: match self.distance {
                 DistanceArg::Euclidean => CloneOptions::default().smoothing,
                 // NOTE: smoothing was measured with Euclidean distance only; with surface

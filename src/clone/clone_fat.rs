@@ -7,10 +7,14 @@
 //! (4) displace it by the source FATs for a FAP amplitude; (5) map back with G; (6) the
 //! target's entry is that motion per FAP unit, in the target's own FAPU. The paper takes
 //! G(displaced) − target vertex literally; since G(F(T)) ≠ T once the point was projected onto
-//! the source surface, that carries a bias that swamps small motions, so the default is
-//! G(displaced) − G(undisplaced) ([`Motion::Difference`]); both are available.
+//! the source surface, that carries a bias that swamps small motions, so faplay offers
+//! G(displaced) − G(undisplaced) ([`Motion::Difference`]) too. The default skips (5): the
+//! source's motion per source FAPU becomes the target's per target FAPU
+//! ([`Motion::Transported`]), since G's Jacobian between the feature points of two different
+//! people carried each FAP's motion askew (issue 15).
 //!
 //! [`Motion::Difference`]: super::Motion::Difference
+//! [`Motion::Transported`]: super::Motion::Transported
 
 use super::clone_error::CloneError;
 use super::clone_memo::CloneMemo;
@@ -148,9 +152,21 @@ pub(super) fn clone_fat_with(
     let rows_of = memo
         .source_rows
         .get((), || rows_of_vertices(source.head, source.fat));
+    let target_from_source = rotation_between(&s_pts, &t_pts);
     let meshes = parts
         .iter()
-        .flat_map(|part| clone_tables(part, source, target, &g, fapu_t, options, &rows_of))
+        .flat_map(|part| {
+            clone_tables(
+                part,
+                source,
+                target,
+                &g,
+                target_from_source,
+                fapu_t,
+                options,
+                &rows_of,
+            )
+        })
         .collect();
     let mut out = Fat {
         fapu: fapu_t,
@@ -177,4 +193,101 @@ pub(super) fn clone_fat_with(
     report.warnings.extend(w);
     lap(&mut report);
     Ok((out, report))
+}
+
+/// The turn from the source's head frame to the target's: the rotation of the similarity that
+/// best maps the source's feature points `s` onto the target's `t` (Umeyama 1991;
+/// `geometry::fit_similarity`), snapped to the nearest of the 24 turns that map axes onto axes
+/// when within [`SNAP_DEGREES`] of it; the identity when it cannot be fitted.
+fn rotation_between(s: &[glam::Vec3], t: &[glam::Vec3]) -> glam::Mat3 {
+    let Some(m) = crate::geometry::fit_similarity(s, t) else {
+        return glam::Mat3::IDENTITY;
+    };
+    let m = glam::Mat3::from_mat4(m);
+    let fitted = m * (1.0 / m.x_axis.length().max(f32::MIN_POSITIVE));
+    let axes = [glam::Vec3::X, glam::Vec3::Y, glam::Vec3::Z];
+    let mut best = (f32::MIN, glam::Mat3::IDENTITY);
+    // Columns: each source axis onto a signed target axis, all three different, no mirror.
+    for (i, j, k) in [
+        (0, 1, 2),
+        (0, 2, 1),
+        (1, 0, 2),
+        (1, 2, 0),
+        (2, 0, 1),
+        (2, 1, 0),
+    ] {
+        for signs in 0..8 {
+            let sign = |b: usize| if signs & (1 << b) == 0 { 1.0 } else { -1.0 };
+            let r = glam::Mat3::from_cols(sign(0) * axes[i], sign(1) * axes[j], sign(2) * axes[k]);
+            // tr(rᵀ R) = 1 + 2 cos θ, θ the angle between the two turns.
+            let score = r.x_axis.dot(fitted.x_axis)
+                + r.y_axis.dot(fitted.y_axis)
+                + r.z_axis.dot(fitted.z_axis);
+            if r.determinant() > 0.0 && score > best.0 {
+                best = (score, r);
+            }
+        }
+    }
+    let angle = ((best.0 - 1.0) / 2.0).clamp(-1.0, 1.0).acos().to_degrees();
+    if angle <= SNAP_DEGREES || !fitted.is_finite() {
+        best.1
+    } else {
+        fitted
+    }
+}
+
+/// Fitted turns this close to an axis-to-axis turn are taken to be it.
+// NOTE: between two people in one head frame the fit itself turns by 2–3° (the ICT
+// identities), which turned their cloned motion by as much and doubled its error (1.2–2.7 %
+// against 0.8–1.9 % snapped); a head modelled tilted, or in another axis convention (z up,
+// facing −y), is turned by more.
+const SNAP_DEGREES: f32 = 10.0;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::{Mat3, Vec3};
+
+    fn points() -> Vec<Vec3> {
+        (0..12)
+            .map(|i| {
+                let t = i as f32;
+                Vec3::new((1.3 * t).sin(), (0.7 * t).cos() * 1.5, 0.2 * t - 1.0)
+            })
+            .collect()
+    }
+
+    fn turned(r: Mat3, scale: f32) -> Vec<Vec3> {
+        points()
+            .iter()
+            .map(|&p| scale * (r * p) + Vec3::new(3.0, -1.0, 0.5))
+            .collect()
+    }
+
+    fn close(a: Mat3, b: Mat3) -> bool {
+        (a - b).to_cols_array().iter().all(|x| x.abs() < 1e-4)
+    }
+
+    #[test]
+    fn the_turn_between_two_heads_snaps_to_axis_conventions_and_keeps_a_real_tilt() {
+        let s = points();
+        // Same frame, another scale: no turn.
+        assert!(close(
+            rotation_between(&s, &turned(Mat3::IDENTITY, 2.0)),
+            Mat3::IDENTITY
+        ));
+        // A few degrees, as between two people: taken as no turn.
+        let few = Mat3::from_rotation_x(4f32.to_radians());
+        assert!(close(
+            rotation_between(&s, &turned(few, 1.0)),
+            Mat3::IDENTITY
+        ));
+        // Z up against y up: exactly the quarter turn, however the points scatter about it.
+        let z_up = Mat3::from_rotation_x(90f32.to_radians());
+        let near_z_up = z_up * Mat3::from_rotation_y(3f32.to_radians());
+        assert!(close(rotation_between(&s, &turned(near_z_up, 0.5)), z_up));
+        // A head modelled tilted by 25°: its tilt.
+        let tilt = Mat3::from_rotation_y(25f32.to_radians());
+        assert!(close(rotation_between(&s, &turned(tilt, 1.0)), tilt));
+    }
 }

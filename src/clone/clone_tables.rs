@@ -9,7 +9,7 @@ use crate::fat::{FaceDefMesh, Fat, interval_weight};
 use crate::geometry::par_map;
 use crate::head::Head;
 use crate::mpeg4::Fapu;
-use glam::Vec3;
+use glam::{Mat3, Vec3};
 use std::collections::BTreeMap;
 
 /// The FAP-value spans a table's intervals are sampled over: its borders, the outer intervals
@@ -38,6 +38,9 @@ struct TableInputs<'a> {
     motion: Motion,
     /// The target mesh's rest positions (head frame), for [`Motion::Literal`].
     target_rest: &'a [Vec3],
+    /// The rotation from the source's head frame to the target's, for
+    /// [`Motion::Transported`].
+    target_from_source: Mat3,
     /// Per source mesh, per vertex: the (table, row) pairs that move it.
     rows_of: &'a [Vec<Vec<(u32, u32)>>],
     /// Per source table, [`interval_spans`].
@@ -100,11 +103,23 @@ fn vertex_rows(v: usize, a: &Anchor, inputs: &TableInputs<'_>) -> Vec<(u32, Vec<
                 .map(|(k, dk)| interval_weight(&def.interval_borders, k, value) * su * *dk)
                 .sum()
         };
+        let mut row = Vec::with_capacity(d.len());
         let rest = match inputs.motion {
+            // The source's motion per its own FAPU, turned into the target's frame, is the
+            // target's per its FAPU (`Motion::Transported`): no G, so no rest point either.
+            Motion::Transported => {
+                for &(lo, hi) in &inputs.spans[t as usize] {
+                    let motion = motion_at(hi) - motion_at(lo);
+                    row.push(inputs.target_from_source * motion / ((hi - lo) * su));
+                }
+                if row.iter().all(|r| r.is_finite()) {
+                    out.push((t, row));
+                }
+                continue;
+            }
             Motion::Difference => *g_rest.get_or_insert_with(|| g_at(Vec3::ZERO)),
             Motion::Literal => inputs.target_rest[v],
         };
-        let mut row = Vec::with_capacity(d.len());
         for &(lo, hi) in &inputs.spans[t as usize] {
             let pa = if lo == 0.0 { rest } else { g_at(motion_at(lo)) };
             let pb = g_at(motion_at(hi));
@@ -127,6 +142,7 @@ pub(super) fn clone_tables(
     source: &CloneSource<'_>,
     target: &Head,
     g: &Mapping,
+    target_from_source: Mat3,
     fapu_t: Fapu,
     options: &CloneOptions,
     rows_of: &[Vec<Vec<(u32, u32)>>],
@@ -139,6 +155,7 @@ pub(super) fn clone_tables(
         fapu_t,
         motion: options.motion,
         target_rest: &target_rest,
+        target_from_source,
         rows_of,
         spans: source.fat.meshes.iter().map(interval_spans).collect(),
     };

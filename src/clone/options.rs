@@ -20,10 +20,20 @@ pub enum Interpolator {
     Bspline,
 }
 
-/// How the target's motion is read off G.
+/// How the source's motion at a corresponding point becomes the target's.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Motion {
-    /// G(displaced) − G(undisplaced): unbiased.
+    /// The source's motion per source FAPU is the target's per target FAPU, turned from the
+    /// source's head frame to the target's (`clone_fat.rs`, `rotation_between`): the FAPU
+    /// scale it, as MPEG-4 means them to, and G's local stretch does not. On other people
+    /// (the ten Surrey and six ICT identities of `faplay bench clone`, whose truth is the same
+    /// expression delta on another face) G's Jacobian, bent between feature points that differ
+    /// by identity, was most of the error: median 9.0–13.9 % → 3.0–4.9 % on Surrey, 2.1–3.8 %
+    /// → 0.8–1.9 % on ICT's identities (issue 15; docs/cloning.md). G at the least-squares
+    /// affine limit (a ridge of 10⁴) still left Surrey at 3.7–13.3 %.
+    Transported,
+    /// G(displaced) − G(undisplaced): unbiased; follows G's local stretch, which is the truth
+    /// of a warped head.
     Difference,
     /// G(displaced) − target vertex: the paper's literal formula.
     Literal,
@@ -63,14 +73,17 @@ pub struct CloneOptions {
 /// 19 from 0.087 to 0.071) and makes cloning far less sensitive to where the points are: on the
 /// six ICT identities, points moved 1 % of ES0 cost 3.9-5.5 % instead of 11-16 %, and lid
 /// points from landmark midpoints stay within 1.2× of vertex-exact ones (docs/cloning.md,
-/// "Smoothing the mappings").
+/// "Smoothing the mappings"). [`Motion::Transported`] (2026-12-23) takes the mean of the 19
+/// case medians from 7.1 to 4.1 % and Song → ICT-FaceKit's flipped triangles over the tear
+/// poses from 1568 to 908, though the three warped heads, whose truth is G's stretch by
+/// construction, rise from 1.3–2.5 % to 9.5–14.0 % ([`Motion::Difference`] keeps them).
 impl Default for CloneOptions {
     fn default() -> Self {
         CloneOptions {
             interpolator: Interpolator::Wendland,
             distance: Distance::Euclidean,
             support: 1.0,
-            motion: Motion::Difference,
+            motion: Motion::Transported,
             smooth_jumps: true,
             fit_surface: false,
             smoothing: 0.03,
