@@ -357,6 +357,23 @@ fn a_user_head_without_fats_is_cloned_from_the_bundled_head() {
     ]);
     assert_eq!(code, 0, "{err}");
     assert_eq!(faplay::player::existing_frames(&frames), 7);
+    // The motion through the back-mapping G, for a head that is a warp of the source: every
+    // command that clones takes it; an unknown way is refused by name.
+    let through_g = dir.join("face-g.fat.json");
+    for (motion, expect) in [("difference", 0), ("sideways", 2)] {
+        let (code, _, err) = common::faplay_output(&[
+            "clone",
+            "--head",
+            head_path.to_str().unwrap(),
+            "--motion",
+            motion,
+            "-o",
+            through_g.to_str().unwrap(),
+        ]);
+        assert_eq!(code, expect, "--motion {motion}: {err}");
+        assert!(expect == 0 || err.contains("sideways"), "{err}");
+    }
+    assert!(through_g.exists());
 }
 
 /// `--force` replaces an output by renaming a finished temporary file over it (a new inode),

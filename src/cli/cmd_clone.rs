@@ -14,9 +14,6 @@ use std::path::{Path, PathBuf};
 pub struct CloneArgs {
     #[command(flatten)]
     pub head: HeadArgs,
-    /// How the source's motion becomes the target's.
-    #[arg(long, value_enum, default_value_t = MotionArg::Transported)]
-    pub motion: MotionArg,
     /// Output: OUT.json (faplay FAT JSON; load it back with --head TARGET --fat OUT.json),
     /// OUT.gltf or OUT.glb (morph targets).
     #[arg(short, long, value_name = "OUT.json")]
@@ -71,17 +68,6 @@ impl Unit {
     }
 }
 
-#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
-pub enum MotionArg {
-    /// The source's motion per FAPU, per the target's FAPU: best on other people.
-    Transported,
-    /// G(displaced) − G(undisplaced): follows the back-mapping's stretch; best on a head that
-    /// is a warp of the source.
-    Difference,
-    /// G(displaced) − target vertex: the paper's formula.
-    Literal,
-}
-
 pub fn run_clone(args: CloneArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
     check_fat_output(&args.output, args.force, &args.head)?;
     if args.head.head.is_none() {
@@ -92,13 +78,7 @@ pub fn run_clone(args: CloneArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliE
             "clone makes FATs; --fat does not apply".into(),
         ));
     }
-    let mut request = args.head.rig_request();
-    request.clone.motion = match args.motion {
-        MotionArg::Transported => faplay::clone::Motion::Transported,
-        MotionArg::Difference => faplay::clone::Motion::Difference,
-        MotionArg::Literal => faplay::clone::Motion::Literal,
-    };
-    let rig = load_rig(&request)?;
+    let rig = load_rig(&args.head.rig_request())?;
     if !matches!(rig.fat_origin, FatOrigin::Cloned(_)) {
         return Err(CliError::Usage(format!(
             "--head {}: the head already has FATs (from its FDP); nothing to clone",

@@ -2,7 +2,7 @@
 
 use super::parse_value::{self, Size};
 use clap::{Args, ValueEnum};
-use faplay::clone::{CloneOptions, Distance, Interpolator};
+use faplay::clone::{CloneOptions, Distance, Interpolator, Motion};
 use faplay::fap::MaskedPolicy;
 use faplay::fat::{FdpInfluence, FdpTables, XfaceVariant};
 use faplay::gpu::{Camera, View};
@@ -44,6 +44,9 @@ pub struct HeadArgs {
     /// Support radius of Wu/Wendland, as a fraction of the feature points' extent.
     #[arg(long, value_name = "R", default_value_t = 1.0, value_parser = parse_value::positive)]
     pub support: f32,
+    /// How the source's motion becomes the target's when cloning.
+    #[arg(long, value_enum, default_value_t = MotionArg::Transported)]
+    pub motion: MotionArg,
     #[command(flatten)]
     pub assets: AssetsArgs,
 }
@@ -72,6 +75,11 @@ impl HeadArgs {
                 DistanceArg::Surface => Distance::Surface,
             },
             support: self.support,
+            motion: match self.motion {
+                MotionArg::Transported => Motion::Transported,
+                MotionArg::Difference => Motion::Difference,
+                MotionArg::Literal => Motion::Literal,
+            },
             smoothing: match self.distance {
                 DistanceArg::Euclidean => CloneOptions::default().smoothing,
                 // NOTE: smoothing was measured with Euclidean distance only; with surface
@@ -149,6 +157,17 @@ pub enum Interp {
     Cubic,
     /// Weighted cubic B-spline free-form deformation (Euclidean only).
     Bspline,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum MotionArg {
+    /// The source's motion per its FAPU is the target's per its FAPU: best on other people.
+    Transported,
+    /// G(displaced) − G(undisplaced): follows the back-mapping's stretch; best on a head that
+    /// is a warp of the source.
+    Difference,
+    /// G(displaced) − target vertex: the paper's formula.
+    Literal,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
