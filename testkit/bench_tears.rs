@@ -85,10 +85,14 @@ pub struct TearRow {
 }
 
 impl TearRow {
-    /// The reference of the worst p99.9 ratio: the authored shape where there is one, else
-    /// the source.
-    pub fn reference(&self) -> &TearMetrics {
-        self.authored.as_ref().unwrap_or(&self.source)
+    /// Strain p99.9 over the reference's, against the nearer of the two references (as the
+    /// goal takes either).
+    pub fn p999_ratio(&self) -> f32 {
+        let over = |r: &TearMetrics| self.target.strain_p999 / r.strain_p999.max(1e-6);
+        let source = over(&self.source);
+        self.authored
+            .as_ref()
+            .map_or(source, |a| source.min(over(a)))
     }
     /// Flips ≤ `r`'s and strain p99.9 ≤ 1.5× `r`'s.
     fn within(&self, r: &TearMetrics) -> bool {
@@ -164,6 +168,19 @@ impl Authored {
     }
 }
 
+/// Target FAPU over source FAPU for the first FAP `values` sets (1 for an angle or weight).
+fn fapu_ratio(target: &Fat, source: &Fat, values: &FapValues) -> f32 {
+    values
+        .iter()
+        .position(|&v| v != 0.0)
+        .map(|k| {
+            let fap = k as u8 + 1;
+            let (t, s) = (target.fapu.for_fap(fap), source.fapu.for_fap(fap));
+            if s > 0.0 { t / s } else { 1.0 }
+        })
+        .unwrap_or(1.0)
+}
+
 /// The largest displacement of a field.
 fn largest(field: &[Vec3]) -> f32 {
     field.iter().map(|d| d.length()).fold(0.0, f32::max)
@@ -208,7 +225,10 @@ pub fn tear_case(
             let source_field = skin_field(&source.head, &source.fat, source.skin, &pose.values);
             let authored = authored.filter(|a| a.fits(target, skin)).and_then(|a| {
                 let mut f = a.field(&pose.values)?;
-                let (want, have) = (largest(&field), largest(&f));
+                // Scaled to the source's largest motion in the target's FAPU, not to the
+                // clone's: a clone that moves too far must not widen its own reference.
+                let want = largest(&source_field) * fapu_ratio(&fat, &source.fat, &pose.values);
+                let have = largest(&f);
                 if have > 0.0 {
                     f.iter_mut().for_each(|d| *d *= want / have);
                 }
@@ -275,10 +295,7 @@ impl fmt::Display for TearCase {
         let worst = self
             .rows
             .iter()
-            .map(|r| {
-                let p = r.reference().strain_p999.max(1e-6);
-                (r.target.strain_p999 / p, r.pose.as_str())
-            })
+            .map(|r| (r.p999_ratio(), r.pose.as_str()))
             .max_by(|a, b| a.0.total_cmp(&b.0));
         let flips: usize = self.rows.iter().map(|r| r.target.flipped).sum();
         let source_flips: usize = self.rows.iter().map(|r| r.source.flipped).sum();
@@ -507,7 +524,7 @@ impl fmt::Display for SourceComparison {
         writeln!(f, "### Sources compared: Song and ICT-FaceKit")?;
         table_head(
             f,
-            "| target | source | poses | goal met (against the source alone) | flipped: target / source (sum) | worst p99.9 ratio (to the authored shape where there is one) | smile: flips, p99.9 | joy 35: flips, p99.9 |",
+            "| target | source | poses | goal met (against the source alone) | flipped: target / source (sum) | worst p99.9 ratio (to the nearer reference) | smile: flips, p99.9 | joy 35: flips, p99.9 |",
             "|---|---|---:|---:|---:|---:|---:|---:|",
         )?;
         for r in &self.rows {
@@ -527,12 +544,7 @@ impl fmt::Display for SourceComparison {
             let worst = c
                 .rows
                 .iter()
-                .map(|r| {
-                    (
-                        r.target.strain_p999 / r.reference().strain_p999.max(1e-6),
-                        &r.pose,
-                    )
-                })
+                .map(|r| (r.p999_ratio(), &r.pose))
                 .max_by(|a, b| a.0.total_cmp(&b.0));
             let pose = |p: &str| {
                 c.rows

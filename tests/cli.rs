@@ -373,7 +373,10 @@ fn a_user_head_without_fats_is_cloned_from_the_bundled_head() {
         assert_eq!(code, expect, "--motion {motion}: {err}");
         assert!(expect == 0 || err.contains("sideways"), "{err}");
     }
-    assert!(through_g.exists());
+    // Through G (fitted with smoothing, so not the identity even here) the tables differ from
+    // the default's, per FAPU: the flag reached the clone.
+    let read = |p: &std::path::Path| std::fs::read_to_string(p).unwrap();
+    assert_ne!(read(&through_g), read(&fat_path));
 }
 
 /// `--force` replaces an output by renaming a finished temporary file over it (a new inode),

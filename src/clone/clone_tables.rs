@@ -2,6 +2,7 @@
 //! with G, and read the target's motion per target FAPU; then join the tables per mesh.
 
 use super::CloneSource;
+use super::clone_fat::Frames;
 use super::correspond::{Anchor, Correspondence};
 use super::fit_mapping::Mapping;
 use super::options::{CloneOptions, Motion};
@@ -9,7 +10,7 @@ use crate::fat::{FaceDefMesh, Fat, interval_weight};
 use crate::geometry::par_map;
 use crate::head::Head;
 use crate::mpeg4::Fapu;
-use glam::{Mat3, Vec3};
+use glam::Vec3;
 use std::collections::BTreeMap;
 
 /// The FAP-value spans a table's intervals are sampled over: its borders, the outer intervals
@@ -33,14 +34,14 @@ fn interval_spans(def: &FaceDefMesh) -> Vec<(f32, f32)> {
 /// What the source tables are cloned with.
 struct TableInputs<'a> {
     source: &'a CloneSource<'a>,
-    g: &'a Mapping,
+    /// `None` for [`Motion::Transported`], which does not use it.
+    g: Option<&'a Mapping>,
     fapu_t: Fapu,
     motion: Motion,
     /// The target mesh's rest positions (head frame), for [`Motion::Literal`].
     target_rest: &'a [Vec3],
-    /// The rotation from the source's head frame to the target's, for
-    /// [`Motion::Transported`].
-    target_from_source: Mat3,
+    /// The source's head frame in the target's, for [`Motion::Transported`].
+    frames: Frames,
     /// Per source mesh, per vertex: the (table, row) pairs that move it.
     rows_of: &'a [Vec<Vec<(u32, u32)>>],
     /// Per source table, [`interval_spans`].
@@ -65,6 +66,15 @@ pub(super) fn rows_of_vertices(head: &Head, fat: &Fat) -> Vec<Vec<Vec<(u32, u32)
     rows
 }
 
+/// Whether FAP `fap`'s unit is a length of the face (ES, ENS, MNS, MW, IRISD), not an angle
+/// (AU) nor a head's own weight channel.
+fn is_length(fap: u8) -> bool {
+    crate::mpeg4::Channel::of(fap).is_none_or(|c| !c.is_weight())
+        && crate::mpeg4::fap(fap)
+            .and_then(|f| f.fapu)
+            .is_some_and(|k| k != crate::mpeg4::FapuKind::Au)
+}
+
 /// Steps 4-6 for one target vertex `v` and its anchor `a`: for every source table moving a
 /// corner of the anchor's triangle (in table order), the motion per target FAPU on each
 /// interval; tables that leave the anchor still, or give a non-finite row, give none.
@@ -84,7 +94,7 @@ fn vertex_rows(v: usize, a: &Anchor, inputs: &TableInputs<'_>) -> Vec<(u32, Vec<
             }
         }
     }
-    let g_at = |motion: Vec3| inputs.g.eval(source.head, &a.on_skin, a.offset + motion);
+    let g_at = |g: &Mapping, motion: Vec3| g.eval(source.head, &a.on_skin, a.offset + motion);
     // G(undisplaced), once per vertex across its tables.
     let mut g_rest: Option<Vec3> = None;
     let mut out = Vec::new();
@@ -104,25 +114,37 @@ fn vertex_rows(v: usize, a: &Anchor, inputs: &TableInputs<'_>) -> Vec<(u32, Vec<
                 .sum()
         };
         let mut row = Vec::with_capacity(d.len());
-        let rest = match inputs.motion {
+        let g = match (inputs.motion, inputs.g) {
             // The source's motion per its own FAPU, turned into the target's frame, is the
-            // target's per its FAPU (`Motion::Transported`): no G, so no rest point either.
-            Motion::Transported => {
-                for &(lo, hi) in &inputs.spans[t as usize] {
-                    let motion = motion_at(hi) - motion_at(lo);
-                    row.push(inputs.target_from_source * motion / ((hi - lo) * su));
-                }
+            // target's per its FAPU (`Motion::Transported`): no G.
+            (Motion::Transported, _) | (_, None) => {
+                let turn = inputs.frames.target_from_source;
+                // A channel whose unit is no length (an angle in AU, a viseme's weight) has the
+                // same unit on both heads, so its motion scales with the heads' sizes.
+                let k = if is_length(def.fap) {
+                    1.0
+                } else {
+                    inputs.frames.scale
+                };
+                row.extend(d.iter().map(|dk| k * (turn * *dk)));
                 if row.iter().all(|r| r.is_finite()) {
                     out.push((t, row));
                 }
                 continue;
             }
-            Motion::Difference => *g_rest.get_or_insert_with(|| g_at(Vec3::ZERO)),
+            (_, Some(g)) => g,
+        };
+        let rest = match inputs.motion {
             Motion::Literal => inputs.target_rest[v],
+            _ => *g_rest.get_or_insert_with(|| g_at(g, Vec3::ZERO)),
         };
         for &(lo, hi) in &inputs.spans[t as usize] {
-            let pa = if lo == 0.0 { rest } else { g_at(motion_at(lo)) };
-            let pb = g_at(motion_at(hi));
+            let pa = if lo == 0.0 {
+                rest
+            } else {
+                g_at(g, motion_at(lo))
+            };
+            let pb = g_at(g, motion_at(hi));
             row.push((pb - pa) / ((hi - lo) * tu));
         }
         // A non-finite row (a degenerate fit far from every feature point) is no motion.
@@ -141,8 +163,8 @@ pub(super) fn clone_tables(
     part: &Correspondence,
     source: &CloneSource<'_>,
     target: &Head,
-    g: &Mapping,
-    target_from_source: Mat3,
+    g: Option<&Mapping>,
+    frames: Frames,
     fapu_t: Fapu,
     options: &CloneOptions,
     rows_of: &[Vec<Vec<(u32, u32)>>],
@@ -155,7 +177,7 @@ pub(super) fn clone_tables(
         fapu_t,
         motion: options.motion,
         target_rest: &target_rest,
-        target_from_source,
+        frames,
         rows_of,
         spans: source.fat.meshes.iter().map(interval_spans).collect(),
     };
@@ -224,6 +246,15 @@ pub(super) fn merge_tables(tables: Vec<FaceDefMesh>) -> Vec<FaceDefMesh> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn lengths_are_told_from_angles_and_weights() {
+        // MPEG-4 table: open_jaw in MNS, raise_l_cornerlip in MNS, eyeball yaw and head pitch in AU.
+        assert!(is_length(3) && is_length(12) && is_length(31));
+        assert!(!is_length(23) && !is_length(48));
+        // Visemes and expressions (FAPs 1 and 2) are no lengths either.
+        assert!(!is_length(1) && !is_length(2));
+    }
 
     fn table(fap: u8, mesh: usize, borders: &[f32], rows: &[(u32, f32)]) -> FaceDefMesh {
         let n = borders.len() + 1;

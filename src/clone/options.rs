@@ -24,7 +24,7 @@ pub enum Interpolator {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Motion {
     /// The source's motion per source FAPU is the target's per target FAPU, turned from the
-    /// source's head frame to the target's (`clone_fat.rs`, `rotation_between`): the FAPU
+    /// source's head frame to the target's (`clone_fat.rs`, `frames_between`): the FAPU
     /// scale it, as MPEG-4 means them to, and G's local stretch does not. On other people
     /// (the ten Surrey and six ICT identities of `faplay bench clone`, whose truth is the same
     /// expression delta on another face) G's Jacobian, bent between feature points that differ
@@ -53,7 +53,8 @@ pub struct CloneOptions {
     /// Fit the source face onto the target's by non-rigid ICP and take each target vertex's
     /// source point from the fit (`correspond_by_fit.rs`), instead of F then closest point.
     pub fit_surface: bool,
-    /// Ridge on the diagonal of the RBF systems of F and G, in units of the kernel matrix's
+    /// Ridge on the diagonal of the RBF systems of F and G (G only where the motion goes
+    /// through it, [`Motion::Difference`] and [`Motion::Literal`]), in units of the kernel matrix's
     /// mean entry (default 0.03): 0 interpolates the feature points exactly, as the paper does;
     /// above 0 the mappings fit them in the least-squares sense of a smoothing spline (Wahba
     /// 1990, ch. 1), so points a little off (landmarks) or a few misplaced ones (placed
@@ -69,8 +70,8 @@ pub struct CloneOptions {
 /// mean of the medians (8.7 %; `fit_surface` 11.2 %; later, with the mappings smoothed, 7.1 %
 /// against the B-spline's 8.4 % once it became a smoothing spline too, `bspline.rs`), so the
 /// fitted correspondence stays off
-/// (docs/cloning.md, "Other people"). Smoothing 0.03 lowers every case's median (mean of the
-/// 19 from 0.087 to 0.071) and makes cloning far less sensitive to where the points are: on the
+/// (docs/cloning.md, "Other people"). Through G, smoothing 0.03 lowered every case's median
+/// (mean of the 19 from 0.087 to 0.071) and makes cloning far less sensitive to where the points are: on the
 /// six ICT identities, points moved 1 % of ES0 cost 3.9-5.5 % instead of 11-16 %, and lid
 /// points from landmark midpoints stay within 1.2× of vertex-exact ones (docs/cloning.md,
 /// "Smoothing the mappings"). [`Motion::Transported`] (2026-12-23) takes the mean of the 19
