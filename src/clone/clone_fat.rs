@@ -18,9 +18,10 @@
 
 use super::clone_error::CloneError;
 use super::clone_memo::CloneMemo;
-use super::clone_tables::{clone_tables, merge_tables, rows_of_vertices};
+use super::clone_tables::{Carry, clone_tables, merge_tables, rows_of_vertices};
 use super::correspond::correspond;
 use super::feature_pairs::{feature_pairs, target_fapu};
+use super::fit_head_frames::fit_head_frames;
 use super::fit_mapping::fit_mapping;
 use super::options::{CloneOptions, Motion};
 use super::smooth_jumps::smooth_jumps;
@@ -159,21 +160,14 @@ pub(super) fn clone_fat_with(
     let rows_of = memo
         .source_rows
         .get((), || rows_of_vertices(source.head, source.fat));
-    let frames = frames_between(&s_pts, &t_pts);
+    let carry = match (&g, options.motion) {
+        (Some(g), Motion::Literal) => Carry::ThroughG { g, literal: true },
+        (Some(g), _) => Carry::ThroughG { g, literal: false },
+        (None, _) => Carry::PerFapu(fit_head_frames(&s_pts, &t_pts)),
+    };
     let meshes = parts
         .iter()
-        .flat_map(|part| {
-            clone_tables(
-                part,
-                source,
-                target,
-                g.as_ref(),
-                frames,
-                fapu_t,
-                options,
-                &rows_of,
-            )
-        })
+        .flat_map(|part| clone_tables(part, source, target, &carry, fapu_t, &rows_of))
         .collect();
     let mut out = Fat {
         fapu: fapu_t,
@@ -200,142 +194,4 @@ pub(super) fn clone_fat_with(
     report.warnings.extend(w);
     lap(&mut report);
     Ok((out, report))
-}
-
-/// How the source's head frame sits in the target's, for [`Motion::Transported`]: the turn,
-/// and the scale of lengths (target over source).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) struct Frames {
-    pub target_from_source: glam::Mat3,
-    pub scale: f32,
-}
-
-/// The similarity that best maps the source's feature points `s` onto the target's `t`
-/// (Umeyama 1991; `geometry::fit_similarity`): its scale, and its rotation taken to the
-/// nearest of the 24 turns that map axes onto axes when within [`SNAP_FROM`] of it, kept as
-/// fitted from [`SNAP_UNTIL`] on, and turned smoothly between the two in between (so moving a
-/// point never makes the tables jump). The identity at scale 1 when no similarity fits.
-pub(super) fn frames_between(s: &[glam::Vec3], t: &[glam::Vec3]) -> Frames {
-    let none = Frames {
-        target_from_source: glam::Mat3::IDENTITY,
-        scale: 1.0,
-    };
-    let Some(m) = crate::geometry::fit_similarity(s, t) else {
-        return none;
-    };
-    let m = glam::Mat3::from_mat4(m);
-    let scale = m.x_axis.length();
-    let fitted = m * (1.0 / scale.max(f32::MIN_POSITIVE));
-    if !fitted.is_finite() || !scale.is_finite() || scale <= 0.0 {
-        return none;
-    }
-    let axes = [glam::Vec3::X, glam::Vec3::Y, glam::Vec3::Z];
-    let mut best = (f32::MIN, glam::Mat3::IDENTITY);
-    // Columns: each source axis onto a signed target axis, all three different, no mirror.
-    for (i, j, k) in [
-        (0, 1, 2),
-        (0, 2, 1),
-        (1, 0, 2),
-        (1, 2, 0),
-        (2, 0, 1),
-        (2, 1, 0),
-    ] {
-        for signs in 0..8 {
-            let sign = |b: usize| if signs & (1 << b) == 0 { 1.0 } else { -1.0 };
-            let r = glam::Mat3::from_cols(sign(0) * axes[i], sign(1) * axes[j], sign(2) * axes[k]);
-            // tr(rᵀ R) = 1 + 2 cos θ, θ the angle between the two turns.
-            let score = r.x_axis.dot(fitted.x_axis)
-                + r.y_axis.dot(fitted.y_axis)
-                + r.z_axis.dot(fitted.z_axis);
-            if r.determinant() > 0.0 && score > best.0 {
-                best = (score, r);
-            }
-        }
-    }
-    let angle = ((best.0 - 1.0) / 2.0).clamp(-1.0, 1.0).acos().to_degrees();
-    let w = ((angle - SNAP_FROM) / (SNAP_UNTIL - SNAP_FROM)).clamp(0.0, 1.0);
-    let w = w * w * (3.0 - 2.0 * w);
-    let (a, b) = (
-        glam::Quat::from_mat3(&best.1),
-        glam::Quat::from_mat3(&fitted),
-    );
-    Frames {
-        target_from_source: glam::Mat3::from_quat(a.slerp(b, w).normalize()),
-        scale,
-    }
-}
-
-/// Fitted turns within this many degrees of an axis-to-axis turn are taken to be it.
-// NOTE: between two people in one head frame the fit itself turns by 2–3° (the ICT
-// identities), which turned their cloned motion by as much and doubled its error (1.2–2.7 %
-// against 0.8–1.9 % snapped); a head modelled tilted, or in another axis convention (z up,
-// facing −y), is turned by more.
-const SNAP_FROM: f32 = 10.0;
-/// From this many degrees on the fitted turn is kept as it is.
-const SNAP_UNTIL: f32 = 20.0;
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use glam::{Mat3, Vec3};
-
-    fn points() -> Vec<Vec3> {
-        (0..12)
-            .map(|i| {
-                let t = i as f32;
-                Vec3::new((1.3 * t).sin(), (0.7 * t).cos() * 1.5, 0.2 * t - 1.0)
-            })
-            .collect()
-    }
-
-    fn turned(r: Mat3, scale: f32) -> Vec<Vec3> {
-        points()
-            .iter()
-            .map(|&p| scale * (r * p) + Vec3::new(3.0, -1.0, 0.5))
-            .collect()
-    }
-
-    fn close(a: Mat3, b: Mat3) -> bool {
-        (a - b).to_cols_array().iter().all(|x| x.abs() < 1e-4)
-    }
-
-    #[test]
-    fn the_turn_between_two_heads_snaps_to_axis_conventions_and_keeps_a_real_tilt() {
-        let s = points();
-        let turn = |r: Mat3, scale: f32| frames_between(&s, &turned(r, scale));
-        // Same frame, another scale: no turn, and the scale.
-        let same = turn(Mat3::IDENTITY, 2.0);
-        assert!(close(same.target_from_source, Mat3::IDENTITY));
-        assert!((same.scale - 2.0).abs() < 1e-4);
-        // A few degrees, as between two people: taken as no turn.
-        let few = Mat3::from_rotation_x(4f32.to_radians());
-        assert!(close(turn(few, 1.0).target_from_source, Mat3::IDENTITY));
-        // Z up against y up: exactly the quarter turn, however the points scatter about it.
-        let z_up = Mat3::from_rotation_x(90f32.to_radians());
-        let near_z_up = z_up * Mat3::from_rotation_y(3f32.to_radians());
-        assert!(close(turn(near_z_up, 0.5).target_from_source, z_up));
-        // A head modelled tilted by 25°: its tilt.
-        let tilt = Mat3::from_rotation_y(25f32.to_radians());
-        assert!(close(turn(tilt, 1.0).target_from_source, tilt));
-        // Between the two, the turn grows with the tilt without a jump.
-        let angle_of = |deg: f32| {
-            let r = turn(Mat3::from_rotation_y(deg.to_radians()), 1.0).target_from_source;
-            glam::Quat::from_mat3(&r)
-                .angle_between(glam::Quat::IDENTITY)
-                .to_degrees()
-        };
-        let mut last = 0.0;
-        for tenth in 40..=250 {
-            let a = angle_of(tenth as f32 / 10.0);
-            assert!(
-                a >= last - 1e-3 && a - last < 0.6,
-                "{} degrees: {a} after {last}",
-                tenth as f32 / 10.0
-            );
-            last = a;
-        }
-        // No fit (too few points): no turn, scale 1.
-        let none = frames_between(&s[..2], &s[..2]);
-        assert_eq!((none.target_from_source, none.scale), (Mat3::IDENTITY, 1.0));
-    }
 }

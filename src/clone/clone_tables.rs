@@ -2,10 +2,9 @@
 //! with G, and read the target's motion per target FAPU; then join the tables per mesh.
 
 use super::CloneSource;
-use super::clone_fat::Frames;
 use super::correspond::{Anchor, Correspondence};
+use super::fit_head_frames::HeadFrames;
 use super::fit_mapping::Mapping;
-use super::options::{CloneOptions, Motion};
 use crate::fat::{FaceDefMesh, Fat, interval_weight};
 use crate::geometry::par_map;
 use crate::head::Head;
@@ -31,17 +30,24 @@ fn interval_spans(def: &FaceDefMesh) -> Vec<(f32, f32)> {
         .collect()
 }
 
+/// How the source's motion at a corresponding point becomes the target's (`Motion`).
+pub(super) enum Carry<'a> {
+    /// Per FAPU, turned from the source's head frame to the target's
+    /// ([`Motion::Transported`](super::Motion::Transported)).
+    PerFapu(HeadFrames),
+    /// Through G: G(displaced) − G(undisplaced), or with `literal` G(displaced) − the target
+    /// vertex ([`Motion::Difference`](super::Motion::Difference),
+    /// [`Motion::Literal`](super::Motion::Literal)).
+    ThroughG { g: &'a Mapping, literal: bool },
+}
+
 /// What the source tables are cloned with.
 struct TableInputs<'a> {
     source: &'a CloneSource<'a>,
-    /// `None` for [`Motion::Transported`], which does not use it.
-    g: Option<&'a Mapping>,
+    carry: &'a Carry<'a>,
     fapu_t: Fapu,
-    motion: Motion,
-    /// The target mesh's rest positions (head frame), for [`Motion::Literal`].
+    /// The target mesh's rest positions (head frame), for a literal [`Carry::ThroughG`].
     target_rest: &'a [Vec3],
-    /// The source's head frame in the target's, for [`Motion::Transported`].
-    frames: Frames,
     /// Per source mesh, per vertex: the (table, row) pairs that move it.
     rows_of: &'a [Vec<Vec<(u32, u32)>>],
     /// Per source table, [`interval_spans`].
@@ -69,10 +75,11 @@ pub(super) fn rows_of_vertices(head: &Head, fat: &Fat) -> Vec<Vec<Vec<(u32, u32)
 /// Whether FAP `fap`'s unit is a length of the face (ES, ENS, MNS, MW, IRISD), not an angle
 /// (AU) nor a head's own weight channel.
 fn is_length(fap: u8) -> bool {
+    // A length unit is the distance between two feature points; AU and weights have none.
     crate::mpeg4::Channel::of(fap).is_none_or(|c| !c.is_weight())
         && crate::mpeg4::fap(fap)
             .and_then(|f| f.fapu)
-            .is_some_and(|k| k != crate::mpeg4::FapuKind::Au)
+            .is_some_and(|k| k.defining_points().is_some())
 }
 
 /// Steps 4-6 for one target vertex `v` and its anchor `a`: for every source table moving a
@@ -114,29 +121,29 @@ fn vertex_rows(v: usize, a: &Anchor, inputs: &TableInputs<'_>) -> Vec<(u32, Vec<
                 .sum()
         };
         let mut row = Vec::with_capacity(d.len());
-        let g = match (inputs.motion, inputs.g) {
+        let (g, literal) = match *inputs.carry {
             // The source's motion per its own FAPU, turned into the target's frame, is the
-            // target's per its FAPU (`Motion::Transported`): no G.
-            (Motion::Transported, _) | (_, None) => {
-                let turn = inputs.frames.target_from_source;
+            // target's per its FAPU: no G.
+            Carry::PerFapu(frames) => {
                 // A channel whose unit is no length (an angle in AU, a viseme's weight) has the
                 // same unit on both heads, so its motion scales with the heads' sizes.
                 let k = if is_length(def.fap) {
                     1.0
                 } else {
-                    inputs.frames.scale
+                    frames.scale
                 };
-                row.extend(d.iter().map(|dk| k * (turn * *dk)));
+                row.extend(d.iter().map(|dk| k * (frames.target_from_source * *dk)));
                 if row.iter().all(|r| r.is_finite()) {
                     out.push((t, row));
                 }
                 continue;
             }
-            (_, Some(g)) => g,
+            Carry::ThroughG { g, literal } => (g, literal),
         };
-        let rest = match inputs.motion {
-            Motion::Literal => inputs.target_rest[v],
-            _ => *g_rest.get_or_insert_with(|| g_at(g, Vec3::ZERO)),
+        let rest = if literal {
+            inputs.target_rest[v]
+        } else {
+            *g_rest.get_or_insert_with(|| g_at(g, Vec3::ZERO))
         };
         for &(lo, hi) in &inputs.spans[t as usize] {
             let pa = if lo == 0.0 {
@@ -163,21 +170,17 @@ pub(super) fn clone_tables(
     part: &Correspondence,
     source: &CloneSource<'_>,
     target: &Head,
-    g: Option<&Mapping>,
-    frames: Frames,
+    carry: &Carry<'_>,
     fapu_t: Fapu,
-    options: &CloneOptions,
     rows_of: &[Vec<Vec<(u32, u32)>>],
 ) -> Vec<FaceDefMesh> {
     let tmesh = &target.meshes[part.target_mesh];
     let target_rest = tmesh.head_positions();
     let inputs = TableInputs {
         source,
-        g,
+        carry,
         fapu_t,
-        motion: options.motion,
         target_rest: &target_rest,
-        frames,
         rows_of,
         spans: source.fat.meshes.iter().map(interval_spans).collect(),
     };

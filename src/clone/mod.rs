@@ -7,6 +7,7 @@ mod clone_tables;
 mod correspond;
 mod correspond_by_fit;
 mod feature_pairs;
+mod fit_head_frames;
 mod fit_mapping;
 mod fit_template_points;
 mod match_pieces;

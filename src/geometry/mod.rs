@@ -1,4 +1,5 @@
-//! General mesh geometry: fitting (spheres, similarities, non-rigid ICP), connectivity, closed surfaces, hidden backs (from anywhere or from known eyes), curvature, normals, surface distances, parallel maps.
+//! General mesh geometry: axis-to-axis turns, fitting (spheres, similarities, non-rigid ICP), connectivity, closed surfaces, hidden backs (from anywhere or from known eyes), curvature, normals, surface distances, parallel maps.
+mod axis_turns;
 mod closed_surface;
 mod connected_components;
 mod edge_paths;
@@ -13,6 +14,7 @@ mod tear_metrics;
 mod umbrella_curvature;
 mod vertex_normals;
 
+pub use axis_turns::{axis_turns, nearest_axis_turn};
 pub use closed_surface::is_closed_outward;
 pub use connected_components::connected_components;
 pub use edge_paths::EdgeGraph;

@@ -204,16 +204,10 @@ fn eye_separation(candidates: &[(Label, Vec<(usize, Hit, bool)>)]) -> Option<f32
 
 /// The 24 axis-aligned (facing, up) pairs, the head frame's (+z, +y) first.
 fn orientations() -> Vec<(Vec3, Vec3)> {
-    let axes = [Vec3::Z, Vec3::Y, Vec3::X, -Vec3::Z, -Vec3::Y, -Vec3::X];
-    let mut out = vec![(Vec3::Z, Vec3::Y)];
-    for f in axes {
-        for u in [Vec3::Y, Vec3::Z, Vec3::X, -Vec3::Y, -Vec3::Z, -Vec3::X] {
-            if f.dot(u) == 0.0 && !out.contains(&(f, u)) {
-                out.push((f, u));
-            }
-        }
-    }
-    out
+    crate::geometry::axis_turns()
+        .iter()
+        .map(|r| (r.z_axis, r.y_axis))
+        .collect()
 }
 
 /// Probes orientations until the detector sees a face; returns the face's direction and up,
