@@ -218,12 +218,13 @@ pub fn tear_case(
         }
     };
     let skin = points.skin_mesh(target);
+    let authored = authored.filter(|a| a.fits(target, skin));
     case.rows = poses
         .iter()
         .map(|pose| {
             let field = skin_field(target, &fat, skin, &pose.values);
             let source_field = skin_field(&source.head, &source.fat, source.skin, &pose.values);
-            let authored = authored.filter(|a| a.fits(target, skin)).and_then(|a| {
+            let authored = authored.and_then(|a| {
                 let mut f = a.field(&pose.values)?;
                 // Scaled to the source's largest motion in the target's FAPU, not to the
                 // clone's: a clone that moves too far must not widen its own reference.
@@ -447,12 +448,10 @@ pub fn compare_sources(
     truths: Vec<super::FidelityCase>,
     clone: &CloneOptions,
 ) -> Result<SourceComparison, super::BenchError> {
-    let (ict, amplitudes) = faplay::rig::ict()?;
-    let authored = Authored {
-        rig: ict.clone(),
-        amplitudes: amplitudes.clone(),
-    };
-    let sources = [("Song", song), ("ICT", &ict)];
+    // The ICT source is the authored reference too.
+    let authored = Authored::bundled_ict()?;
+    let ict = &authored.rig;
+    let sources = [("Song", song), ("ICT", ict)];
     let mut rows = Vec::new();
     for (name, head, points) in heads {
         for (label, source) in sources {
@@ -474,7 +473,7 @@ pub fn compare_sources(
     }
     let mut fidelity = Vec::new();
     // Both are scored on the FAPs both have, so the medians compare.
-    let (song_faps, ict_faps) = (super::skin_faps(song), super::skin_faps(&ict));
+    let (song_faps, ict_faps) = (super::skin_faps(song), super::skin_faps(ict));
     let has: Vec<u8> = song_faps
         .into_iter()
         .filter(|f| ict_faps.contains(f))
@@ -515,7 +514,7 @@ pub fn compare_sources(
     Ok(SourceComparison {
         rows,
         fidelity,
-        amplitudes,
+        amplitudes: authored.amplitudes.clone(),
     })
 }
 
