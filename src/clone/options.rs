@@ -24,7 +24,7 @@ pub enum Interpolator {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Motion {
     /// The source's motion per source FAPU is the target's per target FAPU, turned from the
-    /// source's head frame to the target's (`clone_fat.rs`, `frames_between`): the FAPU
+    /// source's head frame to the target's (`fit_head_frames.rs`): the FAPU
     /// scale it, as MPEG-4 means them to, and G's local stretch does not. On other people
     /// (the ten Surrey and six ICT identities of `faplay bench clone`, whose truth is the same
     /// expression delta on another face) G's Jacobian, bent between feature points that differ
