@@ -1155,13 +1155,12 @@ fn run_tear_cases(
         ],
         cases: Vec::new(),
     };
-    for smooth_jumps in [false, true] {
+    for (smooth_jumps, unfold, steps) in [
+        (false, false, "the paper's steps only"),
+        (true, false, "smoothed where rougher than the source"),
+        (true, true, "smoothed and unfolded (the default)"),
+    ] {
         for (label, source) in [("exact", &exact), ("feathered", &feathered)] {
-            let steps = if smooth_jumps {
-                "smoothed where rougher than the source"
-            } else {
-                "the paper's steps only"
-            };
             report.cases.push(tear_case(
                 &format!("Song ({label}) → ICT-FaceKit neutral, {steps}"),
                 source,
@@ -1171,9 +1170,10 @@ fn run_tear_cases(
                 Some(&authored),
                 &CloneOptions {
                     smooth_jumps,
+                    unfold,
                     ..clone
                 },
-                smooth_jumps && label == "feathered",
+                unfold && label == "feathered",
             ));
         }
     }

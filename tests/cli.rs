@@ -377,6 +377,19 @@ fn a_user_head_without_fats_is_cloned_from_the_bundled_head() {
     // the default's, per FAPU: the flag reached the clone.
     let read = |p: &std::path::Path| std::fs::read_to_string(p).unwrap();
     assert_ne!(read(&through_g), read(&fat_path));
+    // Every fold kept, for the same kind of head: a head option too.
+    let folded = dir.join("face-folds.fat.json");
+    let (code, _, err) = common::faplay_output(&[
+        "clone",
+        "--head",
+        head_path.to_str().unwrap(),
+        "--motion",
+        "difference",
+        "--keep-folds",
+        "-o",
+        folded.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "--keep-folds: {err}");
 }
 
 /// `--force` replaces an output by renaming a finished temporary file over it (a new inode),

@@ -47,6 +47,11 @@ pub struct HeadArgs {
     /// How the source's motion becomes the target's when cloning.
     #[arg(long, value_enum, default_value_t = MotionArg::Transported)]
     pub motion: MotionArg,
+    /// Keep every fold the cloned tables make (triangles turned over at a strong expression)
+    /// instead of smoothing out those the source does not have; for a head whose truth is the
+    /// source's own motion, folds and all (a warp of it).
+    #[arg(long)]
+    pub keep_folds: bool,
     #[command(flatten)]
     pub assets: AssetsArgs,
 }
@@ -87,6 +92,7 @@ impl HeadArgs {
                 // (tests/clone_sfm.rs), so surface distance interpolates exactly.
                 DistanceArg::Surface => 0.0,
             },
+            unfold: !self.keep_folds,
             ..CloneOptions::default()
         };
         let (source, bundled) = match &self.source {

@@ -174,10 +174,11 @@ pub(super) fn clone_fat_with(
         meshes: merge_tables(meshes),
         transforms: Vec::new(),
     };
-    if options.smooth_jumps {
+    if options.smooth_jumps || options.unfold {
         if let Some(part) = parts.iter().find(|p| p.target_mesh == target_skin) {
             smooth_jumps(
                 &mut out.meshes,
+                options,
                 source,
                 source_skin,
                 target,

@@ -50,6 +50,10 @@ pub struct CloneOptions {
     /// Smooth the cloned skin tables where they are rougher than the source's at the
     /// corresponding places (`smooth_jumps.rs`); off reproduces the paper's steps alone.
     pub smooth_jumps: bool,
+    /// Take out the folds cloning adds: where the cloned skin table turns triangles over at
+    /// the bench's amplitude and the source does not fold there, smooth it locally until none
+    /// does (`smooth_jumps.rs`, `geometry::unfold_displacement`); off keeps every fold.
+    pub unfold: bool,
     /// Fit the source face onto the target's by non-rigid ICP and take each target vertex's
     /// source point from the fit (`correspond_by_fit.rs`), instead of F then closest point.
     pub fit_surface: bool,
@@ -78,6 +82,9 @@ pub struct CloneOptions {
 /// case medians from 7.1 to 4.1 % and Song → ICT-FaceKit's flipped triangles over the tear
 /// poses from 1568 to 908, though the three warped heads, whose truth is G's stretch by
 /// construction, rise from 1.3–2.5 % to 9.5–14.0 % ([`Motion::Difference`] keeps them).
+/// `unfold` (2026-12-23) meets issue 16's per-FAP tear goal on all 52 poses of ICT's seven
+/// heads (32–34 before) and 50–51 of Surrey's (28–36), 908 → 26 flipped triangles on
+/// ICT-FaceKit, at the fidelity cost docs/cloning.md "Folds taken out" measures.
 impl Default for CloneOptions {
     fn default() -> Self {
         CloneOptions {
@@ -86,6 +93,7 @@ impl Default for CloneOptions {
             support: 1.0,
             motion: Motion::Transported,
             smooth_jumps: true,
+            unfold: true,
             fit_surface: false,
             smoothing: 0.03,
         }

@@ -4,14 +4,22 @@
 //! at the corresponding places. Such vertices — edge strain (`geometry::tear_metrics`) more than
 //! [`ROUGHER`] × the source's at their corresponding point, both at the same FAP value — take
 //! the mean of their neighbours for a few rounds, never across a slit (lips, eyelids: their two
-//! sides move apart by design).
+//! sides move apart by design) — with `CloneOptions::smooth_jumps`. Then, with
+//! `CloneOptions::unfold`, the folds: at the bench's amplitude (positive values), triangles
+//! the clone turns over where the source does not fold are smoothed out
+//! (`geometry::unfold_displacement`); where a source's own fold lands on more target triangles
+//! than it flips on the source, those too. Song → ICT-FaceKit went from 908 flipped triangles
+//! over the 52 tear poses to 26 (source: 142), Song → Surrey from 196–320 to 10–51
+//! (docs/cloning.md, "Folds taken out").
 
-use super::CloneSource;
 use super::clone_memo::CloneMemo;
 use super::correspond::Anchor;
 use super::slit_side::{Slit, SlitSide, still_side};
+use super::{CloneOptions, CloneSource};
 use crate::fat::FaceDefMesh;
-use crate::geometry::{edge_strains, mesh_edges, vertex_strain};
+use crate::geometry::{
+    edge_strains, flipped_triangles, mesh_edges, turns_over, unfold_displacement, vertex_strain,
+};
 use crate::head::{FeaturePoints, Head, Label};
 use crate::mpeg4::Fapu;
 use glam::Vec3;
@@ -59,11 +67,124 @@ fn dense(def: &FaceDefMesh, n: usize, k: usize, unit: f32) -> Vec<Vec3> {
     d
 }
 
-/// Smooths the target-skin tables of `tables` where they are rougher than the source's
-/// (module docs); `anchors` are the target skin's correspondences. Returns how many
-/// (vertex, FAP) entries were smoothed.
+/// Whether interval `k` of a table with interior `borders` holds positive FAP values
+/// (`fat::interval_weight`).
+fn covers_positive(borders: &[f32], k: usize) -> bool {
+    borders.get(k).is_none_or(|&hi| hi > 0.0)
+}
+
+/// What step 7's unfolding reads of the two skins.
+struct Unfolding<'a> {
+    t_rest: &'a [Vec3],
+    t_triangles: &'a [[u32; 3]],
+    /// Target neighbours, never across a slit.
+    neighbours: &'a [Vec<u32>],
+    /// The lip a FAP holds still: it takes motion from itself alone.
+    held: &'a [bool],
+    anchors: &'a [Option<Anchor>],
+    source_skin: usize,
+    s_rest: &'a [Vec3],
+    s_triangles: &'a [[u32; 3]],
+    s_edges: &'a [(u32, u32)],
+}
+
+impl Unfolding<'_> {
+    /// Takes out of the target's `field` (#V, per unit of `t_scale`) the triangles it folds
+    /// at `t_scale` that the source's `s_field` (per unit of `s_scale`, the same FAP value)
+    /// does not fold at their corresponding places: cloning adds no fold. Where the source's
+    /// own folds land on more target triangles than the source flips (a denser target),
+    /// those are taken out too, so the clone has no more flipped triangles than its source.
+    fn unfold(&self, field: &mut [Vec3], s_field: &[Vec3], s_scale: f32, t_scale: f32) {
+        let scaled = |f: &[Vec3], s: f32| f.iter().map(|d| s * *d).collect::<Vec<Vec3>>();
+        let s_scaled = scaled(s_field, s_scale);
+        let s_flipped = flipped_triangles(self.s_rest, self.s_triangles, &s_scaled);
+        if flipped_triangles(self.t_rest, self.t_triangles, &scaled(field, t_scale)) == 0 {
+            return;
+        }
+        let s_folding = folding_vertices(self.s_rest, self.s_triangles, self.s_edges, &s_scaled);
+        // A target triangle whose corners all read source triangles at a fold: the source's
+        // crease (an artist's, or the extrapolation of one), kept where it can be.
+        let kept: Vec<bool> = self
+            .t_triangles
+            .iter()
+            .map(|t| {
+                t.iter().all(|&v| {
+                    self.anchors
+                        .get(v as usize)
+                        .copied()
+                        .flatten()
+                        .is_some_and(|a| {
+                            a.point.mesh == self.source_skin
+                                && self.s_triangles[a.point.triangle as usize]
+                                    .iter()
+                                    .any(|&c| s_folding[c as usize])
+                        })
+                })
+            })
+            .collect();
+        let unfold = |field: &mut [Vec3], kept: &[bool]| {
+            unfold_displacement(
+                self.t_rest,
+                self.t_triangles,
+                self.neighbours,
+                self.held,
+                kept,
+                t_scale,
+                field,
+            )
+        };
+        unfold(field, &kept);
+        if flipped_triangles(self.t_rest, self.t_triangles, &scaled(field, t_scale)) > s_flipped {
+            unfold(field, &vec![false; kept.len()]);
+        }
+    }
+}
+
+/// Vertices of the triangles `scaled` (#V, displacements) flips on `rest`, and their neighbours.
+fn folding_vertices(
+    rest: &[Vec3],
+    triangles: &[[u32; 3]],
+    edges: &[(u32, u32)],
+    scaled: &[Vec3],
+) -> Vec<bool> {
+    let mut on = vec![false; rest.len()];
+    for t in triangles.iter().filter(|t| {
+        turns_over(
+            t.map(|i| rest[i as usize]),
+            t.map(|i| rest[i as usize] + scaled[i as usize]),
+        )
+    }) {
+        for &v in t {
+            on[v as usize] = true;
+        }
+    }
+    let mut out = on.clone();
+    for &(a, b) in edges {
+        out[a as usize] |= on[b as usize];
+        out[b as usize] |= on[a as usize];
+    }
+    out
+}
+
+/// The FAP value at which a clone's folds are taken out: where the source's most-moved skin
+/// vertex moves [`crate::fat::TEAR_FRACTION`] of its head's diagonal (the bench's amplitude, a
+/// strong but plausible expression), in FAPU and so the same value on the target. `None` for a
+/// table that moves nothing.
+fn unfold_value(sdef: &FaceDefMesh, source: &CloneSource<'_>, su: f32) -> Option<f32> {
+    let most = sdef
+        .displacements
+        .iter()
+        .map(|d| d.length() * su)
+        .fold(0.0f32, f32::max);
+    (most > 0.0).then(|| crate::fat::TEAR_FRACTION * source.head.diagonal() / most)
+}
+
+/// Smooths the target-skin tables of `tables` where they are rougher than the source's and
+/// unfolds them, as `options` ask (module docs); `anchors` are the target skin's
+/// correspondences. Returns how many (vertex, FAP) entries changed.
 pub(super) fn smooth_jumps(
     tables: &mut [FaceDefMesh],
+    options: &CloneOptions,
     source: &CloneSource<'_>,
     source_skin: usize,
     target: &Head,
@@ -156,10 +277,11 @@ pub(super) fn smooth_jumps(
             .and_then(|s| still_side(s, &td))
             .map(|(side, _)| side);
         let mut moving: Vec<usize> = Vec::new();
-        let mut mark: Vec<bool> = (0..n)
+        let held: Vec<bool> = (0..n)
             .map(|v| still.is_some_and(|side| lips.as_ref().is_some_and(|s| s[v] == side)))
             .collect();
-        for v in (0..n).filter(|&v| rough[v]) {
+        let mut mark = held.clone();
+        for v in (0..n).filter(|&v| rough[v] && options.smooth_jumps) {
             for w in std::iter::once(v as u32).chain(neighbours[v].iter().copied()) {
                 if !mark[w as usize] {
                     mark[w as usize] = true;
@@ -167,13 +289,14 @@ pub(super) fn smooth_jumps(
                 }
             }
         }
-        if moving.is_empty() {
+        let unfold_at = unfold_value(sdef, source, su).filter(|_| options.unfold);
+        if moving.is_empty() && unfold_at.is_none() {
             continue;
         }
-        smoothed += moving.len();
         let k_count = def.interval_count();
         let mut fields: Vec<Vec<Vec3>> = (0..k_count).map(|k| dense(def, n, k, 1.0)).collect();
-        for field in &mut fields {
+        let before = fields.clone();
+        for field in fields.iter_mut().filter(|_| !moving.is_empty()) {
             for _ in 0..ROUNDS {
                 let next: Vec<Vec3> = moving
                     .iter()
@@ -192,6 +315,39 @@ pub(super) fn smooth_jumps(
                 }
             }
         }
+        if let Some(value) = unfold_at {
+            let unfolding = Unfolding {
+                t_rest: &t_rest,
+                t_triangles: &tmesh.triangles,
+                neighbours: &neighbours,
+                held: &held,
+                anchors,
+                source_skin,
+                s_rest: &s_rest,
+                s_triangles: &smesh.triangles,
+                s_edges: &s_edges,
+            };
+            for (k, field) in fields.iter_mut().enumerate() {
+                let s_field = dense(sdef, s_rest.len(), k.min(sdef.interval_count() - 1), 1.0);
+                // Positive values only, in the intervals that cover them
+                // (`fat::interval_weight`). Unfolding the negative side too (bidirectional FAPs,
+                // ISO/IEC 14496-2 Annex C) cost more than it took out where a truth measures
+                // it (measured before the still lip was held): Song's warped heads' median
+                // 17.9/17.3 % → 24.9/18.0 % and lip bleed 2.9 → 5.5 %; taking out the source's
+                // own folds there as well (a brow lowered into the eye) moved ICT's identities'
+                // FAP 31 from 1.1 % to 5.8 %.
+                if covers_positive(&def.interval_borders, k) {
+                    unfolding.unfold(field, &s_field, value * su, value * tu);
+                }
+            }
+        }
+        let changed = (0..n)
+            .filter(|&v| fields.iter().zip(&before).any(|(f, b)| f[v] != b[v]))
+            .count();
+        if changed == 0 {
+            continue;
+        }
+        smoothed += changed;
         let (mut vertices, mut displacements) = (Vec::new(), Vec::new());
         for v in 0..n {
             if fields.iter().any(|f| f[v] != Vec3::ZERO) {

@@ -1,4 +1,4 @@
-//! General mesh geometry: axis-to-axis turns, fitting (spheres, similarities, non-rigid ICP), connectivity, closed surfaces, hidden backs (from anywhere or from known eyes), curvature, normals, surface distances, parallel maps.
+//! General mesh geometry: axis-to-axis turns, fitting (spheres, similarities, non-rigid ICP), connectivity, closed surfaces, hidden backs (from anywhere or from known eyes), curvature, normals, unfolding displacement fields, surface distances, parallel maps.
 mod axis_turns;
 mod closed_surface;
 mod connected_components;
@@ -12,6 +12,7 @@ mod hidden_backs_from_eyes;
 mod par_map;
 mod tear_metrics;
 mod umbrella_curvature;
+mod unfold_displacement;
 mod vertex_normals;
 
 pub use axis_turns::{axis_turns, nearest_axis_turn};
@@ -29,7 +30,8 @@ pub use hidden_backs_from_eyes::{hidden_backs_from_eyes, hidden_fronts_from_eyes
 pub use par_map::par_map;
 pub use tear_metrics::{
     TearMetrics, edge_strains, flipped_triangles, mesh_edges, nearest_rank, tear_metrics,
-    vertex_strain,
+    turns_over, vertex_strain,
 };
 pub use umbrella_curvature::umbrella_curvature;
+pub use unfold_displacement::{Unfolded, unfold_displacement};
 pub use vertex_normals::vertex_normals;

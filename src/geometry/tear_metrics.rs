@@ -68,18 +68,23 @@ pub fn vertex_strain(
     out
 }
 
+/// Whether a triangle's normal turns by more than 90° from corners `before` to `after`
+/// (a degenerate `before` never does).
+pub fn turns_over(before: [Vec3; 3], after: [Vec3; 3]) -> bool {
+    let normal = |[a, b, c]: [Vec3; 3]| (b - a).cross(c - a);
+    let (n0, n1) = (normal(before), normal(after));
+    n0.length_squared() > 0.0 && n0.dot(n1) < 0.0
+}
+
 /// Triangles whose normal turns by more than 90° when `displacement` is added to `rest`.
 pub fn flipped_triangles(rest: &[Vec3], triangles: &[[u32; 3]], displacement: &[Vec3]) -> usize {
-    let normal = |p: &dyn Fn(usize) -> Vec3, t: &[u32; 3]| {
-        let (a, b, c) = (p(t[0] as usize), p(t[1] as usize), p(t[2] as usize));
-        (b - a).cross(c - a)
-    };
     triangles
         .iter()
         .filter(|t| {
-            let before = normal(&|i| rest[i], t);
-            let after = normal(&|i| rest[i] + displacement[i], t);
-            before.length_squared() > 0.0 && before.dot(after) < 0.0
+            turns_over(
+                t.map(|i| rest[i as usize]),
+                t.map(|i| rest[i as usize] + displacement[i as usize]),
+            )
         })
         .count()
 }
