@@ -377,7 +377,8 @@ fn a_user_head_without_fats_is_cloned_from_the_bundled_head() {
     // the default's, per FAPU: the flag reached the clone.
     let read = |p: &std::path::Path| std::fs::read_to_string(p).unwrap();
     assert_ne!(read(&through_g), read(&fat_path));
-    // Every fold kept, for the same kind of head: a head option too.
+    // Every fold kept, for the same kind of head: accepted by `clone` (that it reaches the
+    // clone is the unit test `keep_folds_turns_the_unfolding_off`).
     let folded = dir.join("face-folds.fat.json");
     let (code, _, err) = common::faplay_output(&[
         "clone",

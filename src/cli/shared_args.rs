@@ -314,6 +314,20 @@ pub fn hidden_backs_cache() -> Option<PathBuf> {
 mod tests {
     use super::*;
 
+    #[derive(clap::Parser)]
+    struct Wrap {
+        #[command(flatten)]
+        head: HeadArgs,
+    }
+
+    #[test]
+    fn keep_folds_turns_the_unfolding_off() {
+        use clap::Parser;
+        let request = |args: &[&str]| Wrap::parse_from(args).head.rig_request();
+        assert!(request(&["t"]).clone.unfold);
+        assert!(!request(&["t", "--keep-folds"]).clone.unfold);
+    }
+
     #[test]
     fn source_names_a_bundled_source_or_a_head_file() {
         let bundled = |b| Ok(SourceArg::Bundled(b));

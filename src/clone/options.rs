@@ -48,11 +48,13 @@ pub struct CloneOptions {
     pub support: f32,
     pub motion: Motion,
     /// Smooth the cloned skin tables where they are rougher than the source's at the
-    /// corresponding places (`smooth_jumps.rs`); off reproduces the paper's steps alone.
+    /// corresponding places (`smooth_jumps.rs`); off, with `unfold` off too, reproduces the
+    /// paper's steps alone.
     pub smooth_jumps: bool,
     /// Take out the folds cloning adds: where the cloned skin table turns triangles over at
-    /// the bench's amplitude and the source does not fold there, smooth it locally until none
-    /// does (`smooth_jumps.rs`, `geometry::unfold_displacement`); off keeps every fold.
+    /// about the bench's amplitude and the source does not fold there, smooth it locally as far
+    /// as that takes folds out (`smooth_jumps.rs`, `geometry::unfold_displacement`); off keeps
+    /// every fold.
     pub unfold: bool,
     /// Fit the source face onto the target's by non-rigid ICP and take each target vertex's
     /// source point from the fit (`correspond_by_fit.rs`), instead of F then closest point.

@@ -2,9 +2,10 @@
 //! than 90°, as `tear_metrics::flipped_triangles` counts them), the field takes the mean of its
 //! neighbours there, weighted by inverse edge length (linear interpolation along a line, so a
 //! vertex close to one neighbour follows it), over a neighbourhood that widens while a fold
-//! persists, until no triangle flips. A turned-over triangle is skin pushed through itself:
-//! on screen a dark crease or a hole (issue 16's smile under ICT's nose). A field with no fold
-//! is left exactly as it was, and so is one whose folds smoothing cannot take out.
+//! persists, until no triangle flips or the rounds run out. A turned-over triangle is skin
+//! pushed through itself: on screen a dark crease or a hole (issue 16's smile under ICT's
+//! nose). A field with no fold is left exactly as it was, and so is one whose folds smoothing
+//! does not reduce.
 
 use super::tear_metrics::turns_over;
 use glam::Vec3;
