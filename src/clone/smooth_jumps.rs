@@ -96,11 +96,11 @@ impl Unfolding<'_> {
     /// those are taken out too, so the clone has no more flipped triangles than its source.
     fn unfold(&self, field: &mut [Vec3], s_field: &[Vec3], s_scale: f32, t_scale: f32) {
         let scaled = |f: &[Vec3], s: f32| f.iter().map(|d| s * *d).collect::<Vec<Vec3>>();
-        let s_scaled = scaled(s_field, s_scale);
-        let s_flipped = flipped_triangles(self.s_rest, self.s_triangles, &s_scaled);
         if flipped_triangles(self.t_rest, self.t_triangles, &scaled(field, t_scale)) == 0 {
             return;
         }
+        let s_scaled = scaled(s_field, s_scale);
+        let s_flipped = flipped_triangles(self.s_rest, self.s_triangles, &s_scaled);
         let s_folding = folding_vertices(self.s_rest, self.s_triangles, self.s_edges, &s_scaled);
         // A target triangle whose corners all read source triangles at a fold: the source's
         // crease (an artist's, or the extrapolation of one), kept where it can be.
@@ -240,7 +240,13 @@ pub(super) fn smooth_jumps(
         // Interval by interval: cloning keeps the source's borders, and a two-sided table (the
         // ICT source's smile and frown) may be smooth on one side and rough on the other.
         let mut rough = vec![false; n];
-        for k in 0..def.interval_count().min(sdef.interval_count()) {
+        // Roughness only matters to the smoothing it selects for.
+        let rough_intervals = if options.smooth_jumps {
+            def.interval_count().min(sdef.interval_count())
+        } else {
+            0
+        };
+        for k in 0..rough_intervals {
             // The source's side depends on the source alone: the same for every clone.
             let source_strain = memo.source_strain.get((s_index, k), || {
                 let sd = dense(sdef, s_rest.len(), k, su);
@@ -281,7 +287,7 @@ pub(super) fn smooth_jumps(
             .map(|v| still.is_some_and(|side| lips.as_ref().is_some_and(|s| s[v] == side)))
             .collect();
         let mut mark = held.clone();
-        for v in (0..n).filter(|&v| rough[v] && options.smooth_jumps) {
+        for v in (0..n).filter(|&v| rough[v]) {
             for w in std::iter::once(v as u32).chain(neighbours[v].iter().copied()) {
                 if !mark[w as usize] {
                     mark[w as usize] = true;
@@ -328,7 +334,6 @@ pub(super) fn smooth_jumps(
                 s_edges: &s_edges,
             };
             for (k, field) in fields.iter_mut().enumerate() {
-                let s_field = dense(sdef, s_rest.len(), k.min(sdef.interval_count() - 1), 1.0);
                 // Positive values only, in the intervals that cover them
                 // (`fat::interval_weight`). Unfolding the negative side too (bidirectional FAPs,
                 // ISO/IEC 14496-2 Annex C) cost more than it took out where a truth measures
@@ -337,6 +342,7 @@ pub(super) fn smooth_jumps(
                 // own folds there as well (a brow lowered into the eye) moved ICT's identities'
                 // FAP 31 from 1.1 % to 5.8 %.
                 if covers_positive(&def.interval_borders, k) {
+                    let s_field = dense(sdef, s_rest.len(), k.min(sdef.interval_count() - 1), 1.0);
                     unfolding.unfold(field, &s_field, value * su, value * tu);
                 }
             }

@@ -24,8 +24,6 @@ pub struct Unfolded {
     /// Triangles flipped before and after.
     pub before: usize,
     pub after: usize,
-    /// Vertices whose displacement changed.
-    pub moved: usize,
 }
 
 fn is_flipped(rest: &[Vec3], t: &[u32; 3], field: &[Vec3], scale: f32) -> bool {
@@ -171,13 +169,11 @@ pub fn unfold_displacement(
         return Unfolded {
             before,
             after: before,
-            moved: 0,
         };
     }
     Unfolded {
         before,
         after: flipped.len(),
-        moved: field.iter().zip(&original).filter(|(a, b)| a != b).count(),
     }
 }
 
