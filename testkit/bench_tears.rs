@@ -3,9 +3,9 @@
 //! against the source's own field for the same pose and, on ICT-FaceKit, against its authored
 //! shapes scaled to the same largest displacement.
 
-use faplay::clone::{CloneOptions, clone_fat};
+use faplay::clone::{CloneOptions, SlitSides, clone_fat};
 use faplay::fat::{FapValues, Fat, displacement, one_fap, value_moving};
-use faplay::geometry::{TearMetrics, tear_metrics};
+use faplay::geometry::{TearMetrics, tear_metrics_except};
 use faplay::head::{FeaturePoints, Head};
 use faplay::mpeg4::NUM_FAPS;
 use faplay::rig::Rig;
@@ -67,9 +67,15 @@ fn skin_field(head: &Head, fat: &Fat, skin: usize, values: &FapValues) -> Vec<Ve
     displacement(head, fat, values).swap_remove(skin)
 }
 
-fn metrics_of(head: &Head, skin: usize, field: &[Vec3]) -> TearMetrics {
+/// Tear metrics of `field` on `head`'s mesh `skin`, the edges across its slits (`slits`, the
+/// lid and lip lines of that mesh) left out of the strain: their two sides move apart by design
+/// (issue 16, item 3), and a mesh closed over its eyes and mouth (Surrey) has edges there
+/// where Song's and ICT's, open, have none.
+fn metrics_of(head: &Head, skin: usize, slits: &SlitSides, field: &[Vec3]) -> TearMetrics {
     let mesh = &head.meshes[skin];
-    tear_metrics(&mesh.head_positions(), &mesh.triangles, field)
+    tear_metrics_except(&mesh.head_positions(), &mesh.triangles, field, &|a, b| {
+        slits.apart(a as usize, b as usize)
+    })
 }
 
 /// One pose on one target.
@@ -116,6 +122,8 @@ pub struct TearCase {
     pub rows: Vec<TearRow>,
     /// Cloning failed: why.
     pub failed: Option<String>,
+    /// Poses meeting the goal with the edges across the slits counted in the strain.
+    pub met_every_edge: usize,
     /// Print every row (else the summary and the issue's two poses).
     pub detail: bool,
 }
@@ -202,6 +210,7 @@ pub fn tear_case(
         vertices: target.vertex_count(),
         rows: Vec::new(),
         failed: None,
+        met_every_edge: 0,
         detail,
     };
     let fat = match clone_fat(
@@ -219,7 +228,10 @@ pub fn tear_case(
     };
     let skin = points.skin_mesh(target);
     let authored = authored.filter(|a| a.fits(target, skin));
-    case.rows = poses
+    let t_slits = SlitSides::of(points, target, skin);
+    let s_slits = SlitSides::of(&source.feature_points, &source.head, source.skin);
+    let every_edge = SlitSides::default();
+    let rows: Vec<(TearRow, TearRow)> = poses
         .iter()
         .map(|pose| {
             let field = skin_field(target, &fat, skin, &pose.values);
@@ -233,16 +245,19 @@ pub fn tear_case(
                 if have > 0.0 {
                     f.iter_mut().for_each(|d| *d *= want / have);
                 }
-                Some(metrics_of(target, skin, &f))
+                Some(f)
             });
-            TearRow {
+            let row = |t: &SlitSides, s: &SlitSides| TearRow {
                 pose: pose.name.clone(),
-                target: metrics_of(target, skin, &field),
-                source: metrics_of(&source.head, source.skin, &source_field),
-                authored,
-            }
+                target: metrics_of(target, skin, t, &field),
+                source: metrics_of(&source.head, source.skin, s, &source_field),
+                authored: authored.as_ref().map(|f| metrics_of(target, skin, t, f)),
+            };
+            (row(&t_slits, &s_slits), row(&every_edge, &every_edge))
         })
         .collect();
+    case.met_every_edge = rows.iter().filter(|(_, r)| r.meets_goal()).count();
+    case.rows = rows.into_iter().map(|(r, _)| r).collect();
     case
 }
 
@@ -302,8 +317,10 @@ impl fmt::Display for TearCase {
         let source_flips: usize = self.rows.iter().map(|r| r.source.flipped).sum();
         writeln!(
             f,
-            "goal (flips ≤ reference, p99.9 ≤ 1.5× reference; the reference the source's field or, on {authored} poses ICT's shapes play, its authored shapes) met on {met} of {} poses ({met_source} against the source alone); worst p99.9 ratio {:.2} ({}); flipped triangles over all poses {flips} (source {source_flips})",
+            "goal (flips ≤ reference, p99.9 ≤ 1.5× reference; the reference the source's field or, on {authored} poses ICT's shapes play, its authored shapes) met on {met} of {} poses ({met_source} against the source alone; {} with the {} edges across lid and lip lines counted in the strain); worst p99.9 ratio {:.2} ({}); flipped triangles over all poses {flips} (source {source_flips})",
             self.rows.len(),
+            self.met_every_edge,
+            self.rows.first().map_or(0, |r| r.target.left_out),
             worst.map_or(0.0, |w| w.0),
             worst.map_or("", |w| w.1)
         )?;
@@ -354,7 +371,7 @@ impl fmt::Display for TearReport {
         writeln!(f)?;
         writeln!(
             f,
-            "Edge strain = |d_i − d_j| / |x_i − x_j| over every skin edge, d the displacement; a triangle is flipped when its normal turns by more than 90°. Each pose on the target, on the source's own skin (same FAP values), and on ICT's authored shapes scaled to the same largest displacement. Wendland + Euclidean (the defaults)."
+            "Edge strain = |d_i − d_j| / |x_i − x_j| over every skin edge but those across a lid or lip line (their sides move apart by design; a mesh closed over its eyes and mouth, as Surrey's, has them where Song's and ICT's open ones have none), d the displacement; a triangle is flipped when its normal turns by more than 90°. Each pose on the target, on the source's own skin (same FAP values), and on ICT's authored shapes scaled to the same largest displacement. Wendland + Euclidean (the defaults)."
         )?;
         writeln!(f)?;
         for (label, median, max, at) in &self.fidelity {
@@ -394,13 +411,14 @@ impl fmt::Display for TearReport {
 
 /// A source's own figures over the poses.
 pub fn source_tears(source: &Rig, poses: &[TearPose]) -> Vec<(String, TearMetrics)> {
+    let slits = SlitSides::of(&source.feature_points, &source.head, source.skin);
     poses
         .iter()
         .map(|p| {
             let field = skin_field(&source.head, &source.fat, source.skin, &p.values);
             (
                 p.name.clone(),
-                metrics_of(&source.head, source.skin, &field),
+                metrics_of(&source.head, source.skin, &slits, &field),
             )
         })
         .collect()
@@ -523,7 +541,7 @@ impl fmt::Display for SourceComparison {
         writeln!(f, "### Sources compared: Song and ICT-FaceKit")?;
         table_head(
             f,
-            "| target | source | poses | goal met (against the source alone) | flipped: target / source (sum) | worst p99.9 ratio (to the nearer reference) | smile: flips, p99.9 | joy 35: flips, p99.9 |",
+            "| target | source | poses | goal met (against the source alone; every edge) | flipped: target / source (sum) | worst p99.9 ratio (to the nearer reference) | smile: flips, p99.9 | joy 35: flips, p99.9 |",
             "|---|---|---:|---:|---:|---:|---:|---:|",
         )?;
         for r in &self.rows {
@@ -555,10 +573,11 @@ impl fmt::Display for SourceComparison {
             };
             writeln!(
                 f,
-                "| {} | {} | {} | {met} ({met_source}) | {flips} / {source_flips} | {:.2} ({}) | {} | {} |",
+                "| {} | {} | {} | {met} ({met_source}; {}) | {flips} / {source_flips} | {:.2} ({}) | {} | {} |",
                 c.name,
                 r.source,
                 c.rows.len(),
+                c.met_every_edge,
                 worst.map_or(0.0, |w| w.0),
                 worst.map_or("", |w| w.1.as_str()),
                 pose("smile"),
@@ -607,6 +626,7 @@ fn clone_case(c: &TearCase) -> TearCase {
         vertices: c.vertices,
         rows: c.rows.clone(),
         failed: c.failed.clone(),
+        met_every_edge: c.met_every_edge,
         detail: c.detail,
     }
 }

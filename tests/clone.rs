@@ -315,13 +315,26 @@ fn ict_cloned(options: CloneOptions) -> (Rig, Fat, Rig) {
     (ict, fat, source)
 }
 
+/// Tear metrics of `values` on `rig`'s skin posed by `fat`, edges across its lid and lip
+/// lines left out of the strain (as `bench clone` and `faplay info` measure).
+fn skin_tears(
+    rig: &Rig,
+    fat: &Fat,
+    values: &faplay::fat::FapValues,
+) -> faplay::geometry::TearMetrics {
+    let slits = faplay::clone::SlitSides::of(&rig.feature_points, &rig.head, rig.skin);
+    faplay::fat::skin_tears(&rig.head, fat, rig.skin, values, &|a, b| {
+        slits.apart(a as usize, b as usize)
+    })
+}
+
 /// The smile (FAPs 12 + 13 = 300) on ICT-FaceKit cloned from the default Song.
 fn ict_smile_tears(options: CloneOptions) -> faplay::geometry::TearMetrics {
     let (ict, fat, _) = ict_cloned(options);
     let mut smile = [0.0; faplay::mpeg4::NUM_CHANNELS];
     smile[11] = 300.0;
     smile[12] = 300.0;
-    faplay::fat::skin_tears(&ict.head, &fat, ict.skin, &smile)
+    skin_tears(&ict, &fat, &smile)
 }
 
 #[test]
@@ -361,8 +374,8 @@ fn regression_cloned_mouth_corner_folded_98_triangles_where_song_folds_12() {
         let value =
             faplay::fat::value_moving(&source.head, &source.fat, fap, faplay::fat::TEAR_FRACTION);
         let values = faplay::fat::one_fap(fap, value);
-        let own = faplay::fat::skin_tears(&source.head, &source.fat, source.skin, &values);
-        let cloned = faplay::fat::skin_tears(&ict.head, &fat, ict.skin, &values);
+        let own = skin_tears(&source, &source.fat, &values);
+        let cloned = skin_tears(&ict, &fat, &values);
         assert!(
             cloned.flipped <= own.flipped,
             "FAP {fap} = {value:.0}: {} flipped on the clone, {} on Song",
@@ -378,7 +391,7 @@ fn regression_cloned_mouth_corner_folded_98_triangles_where_song_folds_12() {
     let value =
         faplay::fat::value_moving(&source.head, &source.fat, 12, faplay::fat::TEAR_FRACTION);
     let values = faplay::fat::one_fap(12, value);
-    assert!(faplay::fat::skin_tears(&ict.head, &folded, ict.skin, &values).flipped > 24);
+    assert!(skin_tears(&ict, &folded, &values).flipped > 24);
 }
 
 #[test]

@@ -134,3 +134,64 @@ fn regression_cloned_motion_followed_gs_stretch_between_two_people() {
         "per FAPU {transported:.3} against {through_g:.3} through G"
     );
 }
+
+#[test]
+fn regression_surrey_tear_misses_lay_across_its_closed_lids_and_lips() {
+    // Song → the ten Surrey identities met the tear goal on 50–51 of 52 poses (bench clone,
+    // 2026-12-23): strain p99.9 1.5–2.0× Song's at the middle brows (FAPs 33/34) and shift_jaw
+    // (15). The edges past it lay across Surrey's closed lid and lip lines, where the upper lid
+    // rises off the lower and the jaw slides the lower lip along the upper, by design; Song's
+    // eyes and mouth are open, with no edges there. Left out of the strain, as `bench clone`
+    // and `faplay info` measure, every one of those poses is within the goal.
+    use faplay::clone::SlitSides;
+    use faplay::fat::{TEAR_FRACTION, one_fap, skin_tears, value_moving};
+    let source = faplay::rig::song(Default::default()).unwrap();
+    let m = model();
+    let drawn = [1.2, -0.8, 0.5, 1.5, -1.1, 0.3, -0.6, 0.9, -1.4, 0.7];
+    let head = m.head(&m.identity(&drawn)).unwrap();
+    let fp = sfm_feature_points(&head).unwrap();
+    let (fat, _) = clone_fat(
+        &source.clone_source(),
+        &head,
+        &fp,
+        &CloneOptions::default(),
+        &faplay::progress::no_progress,
+    )
+    .unwrap();
+    let skin = fp.skin_mesh(&head);
+    let slits = SlitSides::of(&fp, &head, skin);
+    let source_slits = SlitSides::of(&source.feature_points, &source.head, source.skin);
+    let mut counted_past = Vec::new();
+    for fap in [33u8, 34, 15] {
+        let values = one_fap(
+            fap,
+            value_moving(&source.head, &source.fat, fap, TEAR_FRACTION),
+        );
+        let own = skin_tears(&source.head, &source.fat, source.skin, &values, &|a, b| {
+            source_slits.apart(a as usize, b as usize)
+        });
+        let every = skin_tears(&head, &fat, skin, &values, &|_, _| false);
+        let off = skin_tears(&head, &fat, skin, &values, &|a, b| {
+            slits.apart(a as usize, b as usize)
+        });
+        eprintln!(
+            "FAP {fap}: p99.9 {:.3} every edge, {:.3} with the {} across the slits left out; Song {:.3}",
+            every.strain_p999, off.strain_p999, off.left_out, own.strain_p999
+        );
+        assert!(
+            off.left_out > 0 && off.left_out < every.edges / 20,
+            "{off:?}"
+        );
+        assert!(
+            off.strain_p999 <= 1.5 * own.strain_p999,
+            "FAP {fap}: {off:?} against Song's {own:?}"
+        );
+        if every.strain_p999 > 1.5 * own.strain_p999 {
+            counted_past.push(fap);
+        }
+    }
+    assert!(
+        !counted_past.is_empty(),
+        "with the slits' edges counted, some pose must still miss: else the test shows nothing"
+    );
+}

@@ -247,13 +247,17 @@ pub fn describe_head(
         "  FAP 1, 2    {rest} as low-level FAPs: {}",
         high_level.source
     );
-    let tears = faplay::fat::fap_tears(head, &rig.fat, rig.skin);
+    let slits = faplay::clone::SlitSides::of(&rig.feature_points, head, rig.skin);
+    let tears = faplay::fat::fap_tears(head, &rig.fat, rig.skin, &|a, b| {
+        slits.apart(a as usize, b as usize)
+    });
     if !tears.is_empty() {
         let _ = writeln!(
             o,
-            "  tears       on {}, each FAP alone at the value moving a vertex {:.0} % of the diagonal (as bench clone):",
+            "  tears       on {}, each FAP alone at the value moving a vertex {:.0} % of the diagonal (as bench clone); strain leaves out the {} edges across a lid or lip line:",
             head.meshes[rig.skin].name,
-            100.0 * faplay::fat::TEAR_FRACTION
+            100.0 * faplay::fat::TEAR_FRACTION,
+            tears[0].metrics.left_out
         );
         let _ = writeln!(
             o,

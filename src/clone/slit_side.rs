@@ -4,6 +4,7 @@
 use crate::geometry::FastMarching;
 use crate::head::{FeaturePoints, Head, Label};
 use glam::Vec3;
+use std::sync::Arc;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SlitSide {
@@ -50,6 +51,18 @@ impl Slit {
     /// The line where the lips meet: inner corners 2.5 and 2.4, inner lip midpoints 2.2/2.3.
     pub fn lips(points: &FeaturePoints, head: &Head) -> Option<Slit> {
         Slit::through(points, head, ["2.5", "2.4"], ["2.2", "2.3"])
+    }
+
+    /// The lines where each eye's lids meet, those the head has: corners 3.11/3.7 and
+    /// 3.12/3.8, lid midpoints 3.1/3.3 and 3.2/3.4.
+    pub fn eyes(points: &FeaturePoints, head: &Head) -> Vec<Slit> {
+        [
+            (["3.11", "3.7"], ["3.1", "3.3"]),
+            (["3.12", "3.8"], ["3.2", "3.4"]),
+        ]
+        .into_iter()
+        .filter_map(|(corners, centres)| Slit::through(points, head, corners, centres))
+        .collect()
     }
 
     /// Height of `p` above the polyline.
@@ -116,6 +129,49 @@ impl Slit {
                 _ => g,
             })
             .collect()
+    }
+}
+
+/// Per vertex of one mesh (#V each), its side of the lips (by [`Slit::vertex_sides`]) and of
+/// each eye's line (by [`Slit::side`]), those the head has: the slits whose two sides move
+/// apart by design.
+#[derive(Debug, Clone, Default)]
+pub struct SlitSides {
+    pub lips: Option<Arc<Vec<SlitSide>>>,
+    pub eyes: Vec<Vec<SlitSide>>,
+}
+
+impl SlitSides {
+    /// The slits of mesh `mesh` of `head`.
+    pub fn of(points: &FeaturePoints, head: &Head, mesh: usize) -> SlitSides {
+        let lips = Slit::lips(points, head).map(|l| Arc::new(l.vertex_sides(points, head, mesh)));
+        SlitSides::with_lips(points, head, mesh, lips)
+    }
+
+    /// The eyes' sides of mesh `mesh`, and `lips` as given (cloning caches them).
+    pub(super) fn with_lips(
+        points: &FeaturePoints,
+        head: &Head,
+        mesh: usize,
+        lips: Option<Arc<Vec<SlitSide>>>,
+    ) -> SlitSides {
+        let rest = head.meshes[mesh].head_positions();
+        let eyes = Slit::eyes(points, head)
+            .iter()
+            .map(|s| rest.iter().map(|&p| s.side(p)).collect())
+            .collect();
+        SlitSides { lips, eyes }
+    }
+
+    /// Whether vertices `a` and `b` lie on the two sides of one slit (upper and lower).
+    pub fn apart(&self, a: usize, b: usize) -> bool {
+        let cut = |s: &[SlitSide]| {
+            matches!(
+                (s[a], s[b]),
+                (SlitSide::Upper, SlitSide::Lower) | (SlitSide::Lower, SlitSide::Upper)
+            )
+        };
+        self.lips.as_deref().is_some_and(|s| cut(s)) || self.eyes.iter().any(|s| cut(s))
     }
 }
 

@@ -14,7 +14,7 @@
 
 use super::clone_memo::CloneMemo;
 use super::correspond::Anchor;
-use super::slit_side::{Slit, SlitSide, still_side};
+use super::slit_side::{Slit, SlitSides, still_side};
 use super::{CloneOptions, CloneSource};
 use crate::fat::FaceDefMesh;
 use crate::geometry::{
@@ -23,23 +23,16 @@ use crate::geometry::{
 use crate::head::{FeaturePoints, Head, Label};
 use crate::mpeg4::Fapu;
 use glam::Vec3;
-use std::sync::Arc;
 
 /// How much rougher than the source a cloned vertex may be before it is smoothed.
 pub const ROUGHER: f32 = 1.5;
 /// Rounds of neighbour means.
 const ROUNDS: usize = 12;
 
-/// Per vertex, its side of the lips (by surface distance near their contact, as
-/// correspondence decides them: a closed mouth's contact vertices lie on the line itself) and
-/// of each eye's line, those the target has.
-fn slit_sides(
-    points: &FeaturePoints,
-    head: &Head,
-    mesh: usize,
-    memo: &CloneMemo,
-) -> (Option<Arc<Vec<SlitSide>>>, Vec<Vec<SlitSide>>) {
-    let rest = head.meshes[mesh].head_positions();
+/// The target skin's slits ([`SlitSides`]), its lips' sides cached in `memo`: by surface
+/// distance near their contact, as correspondence decides them (a closed mouth's contact
+/// vertices lie on the line itself).
+fn slit_sides(points: &FeaturePoints, head: &Head, mesh: usize, memo: &CloneMemo) -> SlitSides {
     let at = |l: &str| Label::parse(l).and_then(|l| points.points.get(&l).copied());
     let lips = Slit::lips(points, head).map(|lips| {
         memo.target_lip_sides
@@ -47,15 +40,7 @@ fn slit_sides(
                 lips.vertex_sides(points, head, mesh)
             })
     });
-    let eyes = [
-        (["3.11", "3.7"], ["3.1", "3.3"]),
-        (["3.12", "3.8"], ["3.2", "3.4"]),
-    ]
-    .into_iter()
-    .filter_map(|(corners, centres)| Slit::through(points, head, corners, centres))
-    .map(|s| rest.iter().map(|&p| s.side(p)).collect())
-    .collect();
-    (lips, eyes)
+    SlitSides::with_lips(points, head, mesh, lips)
 }
 
 /// Dense per-vertex displacements of interval `k` of `def`, times `unit`.
@@ -65,12 +50,6 @@ fn dense(def: &FaceDefMesh, n: usize, k: usize, unit: f32) -> Vec<Vec3> {
         d[v as usize] = def.displacements_of(j)[k] * unit;
     }
     d
-}
-
-/// Whether interval `k` of a table with interior `borders` holds positive FAP values
-/// (`fat::interval_weight`).
-fn covers_positive(borders: &[f32], k: usize) -> bool {
-    borders.get(k).is_none_or(|&hi| hi > 0.0)
 }
 
 /// What step 7's unfolding reads of the two skins.
@@ -166,17 +145,12 @@ fn folding_vertices(
     out
 }
 
-/// The FAP value at which a clone's folds are taken out: where the source's most-moved skin
-/// vertex moves [`crate::fat::TEAR_FRACTION`] of its head's diagonal (the bench's amplitude, a
-/// strong but plausible expression), in FAPU and so the same value on the target. `None` for a
-/// table that moves nothing.
-fn unfold_value(sdef: &FaceDefMesh, source: &CloneSource<'_>, su: f32) -> Option<f32> {
-    let most = sdef
-        .displacements
-        .iter()
-        .map(|d| d.length() * su)
-        .fold(0.0f32, f32::max);
-    (most > 0.0).then(|| crate::fat::TEAR_FRACTION * source.head.diagonal() / most)
+/// The FAP value at which a clone's folds are taken out: where the source's most-moved vertex
+/// moves [`crate::fat::TEAR_FRACTION`] of its head's diagonal (`fat::value_moving`, the tear
+/// bench's amplitude: a strong but plausible expression), in FAPU and so the same value on the
+/// target.
+fn unfold_value(source: &CloneSource<'_>, fap: u8) -> f32 {
+    crate::fat::value_moving(source.head, source.fat, fap, crate::fat::TEAR_FRACTION)
 }
 
 /// Smooths the target-skin tables of `tables` where they are rougher than the source's and
@@ -206,24 +180,21 @@ pub(super) fn smooth_jumps(
         .get((true, target_skin), || mesh_edges(&tmesh.triangles));
     let n = t_rest.len();
     let mut neighbours: Vec<Vec<u32>> = vec![Vec::new(); n];
-    let (lips, eyes) = slit_sides(target_points, target, target_skin, memo);
-    // Edges from lip to lip or lid to lid are cut. Around the corners a lip still reaches the
-    // other through vertices off the lips, so a FAP that moves one lip (4:1, as the bench's
-    // bleed) holds the other still: that moved a closed Surrey lower lip by 3 % of FAP 9.
-    let cut = |s: &[SlitSide], a: usize, b: usize| {
-        matches!(
-            (s[a], s[b]),
-            (SlitSide::Upper, SlitSide::Lower) | (SlitSide::Lower, SlitSide::Upper)
-        )
-    };
-    let across = |a: usize, b: usize| {
-        lips.as_ref().is_some_and(|s| cut(s, a, b)) || eyes.iter().any(|s| cut(s, a, b))
-    };
-    for &(a, b) in t_edges.iter() {
-        if !across(a as usize, b as usize) {
-            neighbours[a as usize].push(b);
-            neighbours[b as usize].push(a);
-        }
+    let slits = slit_sides(target_points, target, target_skin, memo);
+    let lips = slits.lips.as_ref();
+    // Edges from lip to lip or lid to lid are cut: neither neighbours nor a measure of
+    // roughness, as a jump across a slit is by design. Around the corners a lip still reaches
+    // the other through vertices off the lips, so a FAP that moves one lip (4:1, as the
+    // bench's bleed) holds the other still: that moved a closed Surrey lower lip by 3 % of
+    // FAP 9.
+    let t_joined: Vec<(u32, u32)> = t_edges
+        .iter()
+        .copied()
+        .filter(|&(a, b)| !slits.apart(a as usize, b as usize))
+        .collect();
+    for &(a, b) in &t_joined {
+        neighbours[a as usize].push(b);
+        neighbours[b as usize].push(a);
     }
     let mut smoothed = 0;
     for def in tables.iter_mut().filter(|d| d.mesh == target_skin) {
@@ -260,7 +231,7 @@ pub(super) fn smooth_jumps(
             });
             let (s_strain, floor) = (&source_strain.0, source_strain.1);
             let td = dense(def, n, k, tu);
-            let t_strain = vertex_strain(n, &t_edges, &edge_strains(&t_rest, &t_edges, &td));
+            let t_strain = vertex_strain(n, &t_joined, &edge_strains(&t_rest, &t_joined, &td));
             for (v, r) in rough.iter_mut().enumerate() {
                 let Some(a) = anchors.get(v).copied().flatten() else {
                     continue;
@@ -295,7 +266,7 @@ pub(super) fn smooth_jumps(
                 }
             }
         }
-        let unfold_at = unfold_value(sdef, source, su).filter(|_| options.unfold);
+        let unfold_at = options.unfold.then(|| unfold_value(source, def.fap));
         if moving.is_empty() && unfold_at.is_none() {
             continue;
         }
@@ -334,16 +305,19 @@ pub(super) fn smooth_jumps(
                 s_edges: &s_edges,
             };
             for (k, field) in fields.iter_mut().enumerate() {
-                // Positive values only, in the intervals that cover them
-                // (`fat::interval_weight`). Unfolding the negative side too (bidirectional FAPs,
-                // ISO/IEC 14496-2 Annex C) cost more than it took out where a truth measures
-                // it (measured before the still lip was held): Song's warped heads' median
-                // 17.9/17.3 % → 24.9/18.0 % and lip bleed 2.9 → 5.5 %; taking out the source's
-                // own folds there as well (a brow lowered into the eye) moved ICT's identities'
-                // FAP 31 from 1.1 % to 5.8 %.
-                if covers_positive(&def.interval_borders, k) {
-                    let s_field = dense(sdef, s_rest.len(), k.min(sdef.interval_count() - 1), 1.0);
-                    unfolding.unfold(field, &s_field, value * su, value * tu);
+                // Positive values only, each interval at the share of the value it plays
+                // (`fat::interval_weight`). Unfolding the negative side too (bidirectional
+                // FAPs, ISO/IEC 14496-2 Annex C) cost more than it took out where a truth
+                // measures it (measured before the still lip was held): Song's warped heads'
+                // median 17.9/17.3 % → 24.9/18.0 % and lip bleed 2.9 → 5.5 %; taking out the
+                // source's own folds there as well (a brow lowered into the eye) moved ICT's
+                // identities' FAP 31 from 1.1 % to 5.8 %.
+                let share = crate::fat::interval_weight(&def.interval_borders, k, value);
+                if share > 0.0 {
+                    let sk = k.min(sdef.interval_count() - 1);
+                    let s_share = crate::fat::interval_weight(&sdef.interval_borders, sk, value);
+                    let s_field = dense(sdef, s_rest.len(), sk, 1.0);
+                    unfolding.unfold(field, &s_field, s_share * su, share * tu);
                 }
             }
         }

@@ -1,10 +1,10 @@
 //! Tear figures of a head's tables: each FAP posed alone at a strong, comparable value, then
-//! [`crate::geometry::tear_metrics`] over the skin mesh. `faplay info` and `faplay bench clone`
-//! report these.
+//! [`crate::geometry::tear_metrics_except`] over the skin mesh, edges across a slit left out
+//! of the strain. `faplay info` and `faplay bench clone` report these.
 
 use super::evaluate::{FapValues, pose_once};
 use super::table::Fat;
-use crate::geometry::{TearMetrics, tear_metrics};
+use crate::geometry::{TearMetrics, tear_metrics_except};
 use crate::head::Head;
 use crate::mpeg4::NUM_FAPS;
 use glam::Vec3;
@@ -51,11 +51,18 @@ pub fn value_moving(head: &Head, fat: &Fat, fap: u8, fraction: f32) -> f32 {
     probe * fraction * head.diagonal() / m
 }
 
-/// Tear metrics of `values` on mesh `skin`.
-pub fn skin_tears(head: &Head, fat: &Fat, skin: usize, values: &FapValues) -> TearMetrics {
+/// Tear metrics of `values` on mesh `skin`, the edges `left_out` names (vertex indices of
+/// `skin`; `clone::SlitSides::apart`, across a slit) left out of the strain.
+pub fn skin_tears(
+    head: &Head,
+    fat: &Fat,
+    skin: usize,
+    values: &FapValues,
+    left_out: &dyn Fn(u32, u32) -> bool,
+) -> TearMetrics {
     let d = displacement(head, fat, values);
     let mesh = &head.meshes[skin];
-    tear_metrics(&mesh.head_positions(), &mesh.triangles, &d[skin])
+    tear_metrics_except(&mesh.head_positions(), &mesh.triangles, &d[skin], left_out)
 }
 
 /// One FAP's tears at its measuring value.
@@ -66,8 +73,14 @@ pub struct FapTears {
     pub metrics: TearMetrics,
 }
 
-/// Every FAP with a table on `skin`, at the value moving [`TEAR_FRACTION`] of the diagonal.
-pub fn fap_tears(head: &Head, fat: &Fat, skin: usize) -> Vec<FapTears> {
+/// Every FAP with a table on `skin`, at the value moving [`TEAR_FRACTION`] of the diagonal;
+/// `left_out` as [`skin_tears`].
+pub fn fap_tears(
+    head: &Head,
+    fat: &Fat,
+    skin: usize,
+    left_out: &dyn Fn(u32, u32) -> bool,
+) -> Vec<FapTears> {
     let mut faps: Vec<u8> = fat
         .meshes
         .iter()
@@ -83,7 +96,7 @@ pub fn fap_tears(head: &Head, fat: &Fat, skin: usize) -> Vec<FapTears> {
             FapTears {
                 fap,
                 value,
-                metrics: skin_tears(head, fat, skin, &one_fap(fap, value)),
+                metrics: skin_tears(head, fat, skin, &one_fap(fap, value), left_out),
             }
         })
         .collect()
@@ -121,7 +134,7 @@ mod tests {
             }],
             transforms: Vec::new(),
         };
-        let t = fap_tears(&head, &fat, 0);
+        let t = fap_tears(&head, &fat, 0, &|_, _| false);
         assert_eq!(t.len(), 1);
         let moved = TEAR_FRACTION * 2f32.sqrt();
         assert!((t[0].metrics.largest - moved).abs() < 1e-5, "{t:?}");

@@ -19,6 +19,8 @@ pub struct TearMetrics {
     pub strain_max: f32,
     /// Edges measured (zero-length ones are left out).
     pub edges: usize,
+    /// Edges the caller left out of the strain ([`tear_metrics_except`]: across a slit).
+    pub left_out: usize,
     /// Largest displacement of any vertex.
     pub largest: f32,
 }
@@ -100,13 +102,31 @@ pub fn nearest_rank(sorted: &[f32], q: f64) -> f32 {
 
 /// Flipped triangles and strain percentiles of `displacement` (#V, same frame as `rest`).
 pub fn tear_metrics(rest: &[Vec3], triangles: &[[u32; 3]], displacement: &[Vec3]) -> TearMetrics {
-    let edges = mesh_edges(triangles);
+    tear_metrics_except(rest, triangles, displacement, &|_, _| false)
+}
+
+/// [`tear_metrics`] with the edges (a, b) that `left_out` names left out of the strain, as
+/// edges across a slit whose two sides move apart by design (a closed mesh's lid or lip line);
+/// flipped triangles still count everywhere.
+pub fn tear_metrics_except(
+    rest: &[Vec3],
+    triangles: &[[u32; 3]],
+    displacement: &[Vec3],
+    left_out: &dyn Fn(u32, u32) -> bool,
+) -> TearMetrics {
+    let all = mesh_edges(triangles);
+    let edges: Vec<(u32, u32)> = all
+        .iter()
+        .copied()
+        .filter(|&(a, b)| !left_out(a, b))
+        .collect();
     let mut strains: Vec<f32> = edge_strains(rest, &edges, displacement)
         .into_iter()
         .flatten()
         .collect();
     strains.sort_by(f32::total_cmp);
     TearMetrics {
+        left_out: all.len() - edges.len(),
         flipped: flipped_triangles(rest, triangles, displacement),
         strain_p99: nearest_rank(&strains, 0.99),
         strain_p999: nearest_rank(&strains, 0.999),
@@ -188,6 +208,23 @@ mod tests {
         let v = vertex_strain(p.len(), &mesh_edges(&t), &strains);
         assert!((v[centre] - 3.0).abs() < 1e-6);
         assert_eq!(v[0], 0.0, "a corner far from the jump");
+    }
+
+    #[test]
+    fn edges_left_out_carry_no_strain_and_their_triangles_still_flip() {
+        // The centre vertex jumps by 3 along +x: left out, its edges show nothing, while the
+        // triangles it turns over still count.
+        let (p, t) = grid(4);
+        let mut d = vec![Vec3::ZERO; p.len()];
+        let centre = 2 * 5 + 2u32;
+        d[centre as usize] = Vec3::new(3.0, 0.0, 0.0);
+        let all = tear_metrics(&p, &t, &d);
+        let m = tear_metrics_except(&p, &t, &d, &|a, b| a == centre || b == centre);
+        assert_eq!(m.strain_max, 0.0, "{m:?}");
+        assert_eq!(m.left_out, 6, "a grid vertex has six edges");
+        assert_eq!(m.edges + m.left_out, all.edges);
+        assert_eq!(m.flipped, all.flipped);
+        assert!(all.flipped >= 2);
     }
 
     #[test]

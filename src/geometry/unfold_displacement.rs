@@ -39,7 +39,9 @@ fn is_flipped(rest: &[Vec3], t: &[u32; 3], field: &[Vec3], scale: f32) -> bool {
 /// `neighbours`: per vertex, the vertices it averages over (a slit's two sides left out of each
 /// other's lists so they mix only inside a folded triangle); `held`: per vertex, whether it
 /// takes motion from held vertices alone (the lip a FAP holds still); `kept`: per triangle,
-/// whether a flip of it is meant (a source that folds there) and left alone.
+/// whether a flip of it is meant (a source that folds there) and left alone if it is flipped
+/// at the start; one that is not is watched as every other, so smoothing cannot turn it over
+/// unseen.
 pub fn unfold_displacement(
     rest: &[Vec3],
     triangles: &[[u32; 3]],
@@ -50,8 +52,13 @@ pub fn unfold_displacement(
     field: &mut [Vec3],
 ) -> Unfolded {
     let n = rest.len();
+    let meant: Vec<bool> = kept
+        .iter()
+        .zip(triangles)
+        .map(|(&k, t)| k && is_flipped(rest, t, field, scale))
+        .collect();
     let folds = |t: u32, field: &[Vec3]| {
-        !kept[t as usize] && is_flipped(rest, &triangles[t as usize], field, scale)
+        !meant[t as usize] && is_flipped(rest, &triangles[t as usize], field, scale)
     };
     let mut flipped: Vec<u32> = (0..triangles.len() as u32)
         .filter(|&t| folds(t, field))
@@ -107,7 +114,11 @@ pub fn unfold_displacement(
             for k in (0..3).filter(|&k| !held[tri[k] as usize]) {
                 for w in [tri[(k + 1) % 3], tri[(k + 2) % 3]] {
                     if !neighbours[tri[k] as usize].contains(&w) {
-                        across.entry(tri[k] as usize).or_default().push(w);
+                        let extra = across.entry(tri[k] as usize).or_default();
+                        // Once each, however many folded triangles the two share.
+                        if !extra.contains(&w) {
+                            extra.push(w);
+                        }
                     }
                 }
             }
