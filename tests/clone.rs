@@ -355,10 +355,12 @@ fn cloning_adds_no_tear_to_a_smile_on_ictfacekit() {
         smoothed.strain_p999 < 0.85 * raw.strain_p999 && smoothed.flipped <= raw.flipped,
         "smoothing must lower the tears: {raw:?} → {smoothed:?}"
     );
-    // NOTE: the largest strain, one edge, rose from 0.73 to 1.37 once the folds at the
-    // bench's amplitude were unfolded (ICT's authored smile: 1.22); p99.9 fell to 0.29.
+    // NOTE: counting the edges across the lip line, as the issue measured, the largest strain
+    // (one edge) rose from 0.73 to 1.37 once the folds at the bench's amplitude were unfolded
+    // (ICT's authored smile: 1.22), and p99.9 fell to 0.29; with them left out, as measured
+    // here, 0.49 and 0.20.
     assert!(
-        smoothed.flipped <= 4 && smoothed.strain_p999 <= 2.0 * 0.29 && smoothed.strain_max < 1.5,
+        smoothed.flipped <= 4 && smoothed.strain_p999 <= 2.0 * 0.29 && smoothed.strain_max < 0.75,
         "{smoothed:?}"
     );
 }

@@ -65,15 +65,35 @@ impl Slit {
         .collect()
     }
 
-    /// Height of `p` above the polyline.
-    pub fn offset(&self, p: Vec3) -> f32 {
+    /// The polyline's point at `p`'s x (its end beyond a corner).
+    fn at_x(&self, p: Vec3) -> Vec3 {
         let (a, b) = if p.x < self.middle.x {
             (self.right, self.middle)
         } else {
             (self.middle, self.left)
         };
         let t = ((p.x - a.x) / (b.x - a.x).max(f32::MIN_POSITIVE)).clamp(0.0, 1.0);
-        p.y - (a.y + (b.y - a.y) * t)
+        a.lerp(b, t)
+    }
+
+    /// Height of `p` above the polyline.
+    pub fn offset(&self, p: Vec3) -> f32 {
+        p.y - self.at_x(p).y
+    }
+
+    /// Depth of `p` in front of the polyline (+z towards the viewer).
+    pub fn depth(&self, p: Vec3) -> f32 {
+        p.z - self.at_x(p).z
+    }
+
+    /// [`Slit::side`] within 2 bands of the line's depth, else neither.
+    pub fn side_near(&self, p: Vec3) -> SlitSide {
+        // NOTE: 2 bands (an eye's width at an eye) reach round the eyeball as far as the lids
+        // curve, and not to the back of a head (ICT's skin has one) at the same x and y.
+        match self.depth(p).abs() > 2.0 * self.band {
+            true => SlitSide::Neither,
+            false => self.side(p),
+        }
     }
 
     /// Upper or lower inside the band between the corners, else neither.
@@ -158,7 +178,7 @@ impl SlitSides {
         let rest = head.meshes[mesh].head_positions();
         let eyes = Slit::eyes(points, head)
             .iter()
-            .map(|s| rest.iter().map(|&p| s.side(p)).collect())
+            .map(|s| rest.iter().map(|&p| s.side_near(p)).collect())
             .collect();
         SlitSides { lips, eyes }
     }
@@ -190,6 +210,24 @@ mod tests {
         assert_eq!(at(0, 0), SlitSide::Upper, "on the line counts as upper");
         assert_eq!(at(0, 1), SlitSide::Neither, "beyond the band");
         assert_eq!(at(3, 0), SlitSide::Neither, "beyond the corners");
+    }
+
+    #[test]
+    fn the_near_side_stops_behind_the_line() {
+        let (head, fp) = face(&[]);
+        let line = Slit::lips(&fp, &head).unwrap();
+        let front = Vec3::new(0.0, 0.5, 0.0);
+        assert_eq!(line.side_near(front), SlitSide::Upper);
+        assert_eq!(line.side_near(front - Vec3::Z * line.band), SlitSide::Upper);
+        assert_eq!(
+            line.side_near(front - Vec3::Z * 3.0 * line.band),
+            SlitSide::Neither,
+            "a head's back behind the line"
+        );
+        assert_eq!(
+            line.side(front - Vec3::Z * 3.0 * line.band),
+            SlitSide::Upper
+        );
     }
 
     #[test]

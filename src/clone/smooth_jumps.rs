@@ -18,7 +18,8 @@ use super::slit_side::{Slit, SlitSides, still_side};
 use super::{CloneOptions, CloneSource};
 use crate::fat::FaceDefMesh;
 use crate::geometry::{
-    edge_strains, flipped_triangles, mesh_edges, turns_over, unfold_displacement, vertex_strain,
+    edge_strains, flipped_triangles, mesh_edges, par_map_tasks, turns_over, unfold_displacement,
+    vertex_strain,
 };
 use crate::head::{FeaturePoints, Head, Label};
 use crate::mpeg4::Fapu;
@@ -196,17 +197,15 @@ pub(super) fn smooth_jumps(
         neighbours[a as usize].push(b);
         neighbours[b as usize].push(a);
     }
-    let mut smoothed = 0;
-    for def in tables.iter_mut().filter(|d| d.mesh == target_skin) {
-        let Some((s_index, sdef)) = source
+    // One table: its new (vertices, displacements) and how many vertices changed, `None` when
+    // none did. Tables are independent, so they spread over the cores (`par_map_tasks`).
+    let smooth_one = |def: &FaceDefMesh| -> Option<(usize, Vec<u32>, Vec<Vec3>)> {
+        let (s_index, sdef) = source
             .fat
             .meshes
             .iter()
             .enumerate()
-            .find(|(_, s)| s.mesh == source_skin && s.fap == def.fap)
-        else {
-            continue;
-        };
+            .find(|(_, s)| s.mesh == source_skin && s.fap == def.fap)?;
         let (su, tu) = (source.fat.fapu.for_fap(def.fap), fapu_t.for_fap(def.fap));
         // Interval by interval: cloning keeps the source's borders, and a two-sided table (the
         // ICT source's smile and frown) may be smooth on one side and rough on the other.
@@ -268,7 +267,7 @@ pub(super) fn smooth_jumps(
         }
         let unfold_at = options.unfold.then(|| unfold_value(source, def.fap));
         if moving.is_empty() && unfold_at.is_none() {
-            continue;
+            return None;
         }
         let k_count = def.interval_count();
         let mut fields: Vec<Vec<Vec3>> = (0..k_count).map(|k| dense(def, n, k, 1.0)).collect();
@@ -325,9 +324,8 @@ pub(super) fn smooth_jumps(
             .filter(|&v| fields.iter().zip(&before).any(|(f, b)| f[v] != b[v]))
             .count();
         if changed == 0 {
-            continue;
+            return None;
         }
-        smoothed += changed;
         let (mut vertices, mut displacements) = (Vec::new(), Vec::new());
         for v in 0..n {
             if fields.iter().any(|f| f[v] != Vec3::ZERO) {
@@ -335,8 +333,19 @@ pub(super) fn smooth_jumps(
                 displacements.extend(fields.iter().map(|f| f[v]));
             }
         }
-        def.vertices = vertices;
-        def.displacements = displacements;
+        Some((changed, vertices, displacements))
+    };
+    let on_skin: Vec<usize> = (0..tables.len())
+        .filter(|&i| tables[i].mesh == target_skin)
+        .collect();
+    let smoothed = par_map_tasks(on_skin.len(), |k| smooth_one(&tables[on_skin[k]]));
+    let mut changed = 0;
+    for (&i, result) in on_skin.iter().zip(smoothed) {
+        if let Some((count, vertices, displacements)) = result {
+            changed += count;
+            tables[i].vertices = vertices;
+            tables[i].displacements = displacements;
+        }
     }
-    smoothed
+    changed
 }

@@ -30,9 +30,58 @@ pub fn par_map<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync) -> Vec<T> {
     })
 }
 
+/// `(0..n).map(f).collect()` with every item a task of its own, handed to the next free core:
+/// for a few dozen costly, uneven items (cloning's unfolding, one FAP's table each), where
+/// [`par_map`]'s even chunks would leave cores idle.
+pub fn par_map_tasks<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync) -> Vec<T> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |t| t.get())
+        .min(16)
+        .min(n);
+    if threads < 2 {
+        return (0..n).map(f).collect();
+    }
+    let next = AtomicUsize::new(0);
+    let mut out: Vec<Option<T>> = (0..n).map(|_| None).collect();
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads)
+            .map(|_| {
+                let (f, next) = (&f, &next);
+                scope.spawn(move || {
+                    let mut done = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        if i >= n {
+                            break done;
+                        }
+                        done.push((i, f(i)));
+                    }
+                })
+            })
+            .collect();
+        for h in handles {
+            for (i, v) in h.join().expect("a par_map_tasks worker panicked") {
+                out[i] = Some(v);
+            }
+        }
+    });
+    out.into_iter()
+        .map(|v| v.expect("every index is taken once"))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tasks_keep_the_order_of_a_sequential_map() {
+        for n in [0, 1, 2, 37] {
+            let got = par_map_tasks(n, |i| (i * 7) % 5 + i);
+            assert_eq!(got, (0..n).map(|i| (i * 7) % 5 + i).collect::<Vec<_>>());
+        }
+    }
 
     #[test]
     fn keeps_the_order_of_a_sequential_map() {
