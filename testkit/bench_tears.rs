@@ -317,10 +317,11 @@ impl fmt::Display for TearCase {
         let source_flips: usize = self.rows.iter().map(|r| r.source.flipped).sum();
         writeln!(
             f,
-            "goal (flips ≤ reference, p99.9 ≤ 1.5× reference; the reference the source's field or, on {authored} poses ICT's shapes play, its authored shapes) met on {met} of {} poses ({met_source} against the source alone; {} with the {} edges across lid and lip lines counted in the strain); worst p99.9 ratio {:.2} ({}); flipped triangles over all poses {flips} (source {source_flips})",
+            "goal (flips ≤ reference, p99.9 ≤ 1.5× reference; the reference the source's field or, on {authored} poses ICT's shapes play, its authored shapes) met on {met} of {} poses ({met_source} against the source alone; {} with the {} edges across lid and lip lines, the source's {}, counted in the strain); worst p99.9 ratio {:.2} ({}); flipped triangles over all poses {flips} (source {source_flips})",
             self.rows.len(),
             self.met_every_edge,
             self.rows.first().map_or(0, |r| r.target.left_out),
+            self.rows.first().map_or(0, |r| r.source.left_out),
             worst.map_or(0.0, |w| w.0),
             worst.map_or("", |w| w.1)
         )?;
@@ -371,7 +372,7 @@ impl fmt::Display for TearReport {
         writeln!(f)?;
         writeln!(
             f,
-            "Edge strain = |d_i − d_j| / |x_i − x_j| over every skin edge but those across a lid or lip line (their sides move apart by design; a mesh closed over its eyes and mouth, as Surrey's, has them where Song's and ICT's open ones have none), d the displacement; a triangle is flipped when its normal turns by more than 90°. Each pose on the target, on the source's own skin (same FAP values), and on ICT's authored shapes scaled to the same largest displacement. Wendland + Euclidean (the defaults)."
+            "Edge strain = |d_i − d_j| / |x_i − x_j| over every skin edge but those across a lid or lip line at the face's surface (`clone::SlitSides::of`: their sides move apart by design; a mesh closed over its eyes and mouth, as Surrey's, has them where Song's and ICT's, open, have few), d the displacement; a triangle is flipped when its normal turns by more than 90°. Each pose on the target, on the source's own skin (same FAP values), and on ICT's authored shapes scaled to the same largest displacement. Wendland + Euclidean (the defaults)."
         )?;
         writeln!(f)?;
         for (label, median, max, at) in &self.fidelity {

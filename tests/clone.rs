@@ -328,13 +328,18 @@ fn skin_tears(
     })
 }
 
-/// The issue's smile (FAPs 12 + 13 = 300) on ICT-FaceKit cloned from the default Song.
-fn ict_smile_tears(options: CloneOptions) -> faplay::geometry::TearMetrics {
+/// The issue's smile (FAPs 12 + 13 = 300) on ICT-FaceKit cloned from the default Song: its
+/// tears with the edges across the lip and lid lines left out, and over every edge (as the
+/// issue measured).
+fn ict_smile_tears(
+    options: CloneOptions,
+) -> (faplay::geometry::TearMetrics, faplay::geometry::TearMetrics) {
     let (ict, fat, _) = ict_cloned(options);
     let mut smile = [0.0; faplay::mpeg4::NUM_CHANNELS];
     smile[11] = 300.0;
     smile[12] = 300.0;
-    skin_tears(&ict, &fat, &smile)
+    let every = faplay::fat::skin_tears(&ict.head, &fat, ict.skin, &smile, &|_, _| false);
+    (skin_tears(&ict, &fat, &smile), every)
 }
 
 #[test]
@@ -350,17 +355,22 @@ fn cloning_adds_no_tear_to_a_smile_on_ictfacekit() {
         unfold: false,
         ..Default::default()
     };
-    let (raw, smoothed) = (ict_smile_tears(paper), ict_smile_tears(Default::default()));
+    let ((raw, _), (smoothed, every)) =
+        (ict_smile_tears(paper), ict_smile_tears(Default::default()));
     assert!(
         smoothed.strain_p999 < 0.85 * raw.strain_p999 && smoothed.flipped <= raw.flipped,
         "smoothing must lower the tears: {raw:?} → {smoothed:?}"
     );
-    // NOTE: counting the edges across the lip line, as the issue measured, the largest strain
-    // (one edge) rose from 0.73 to 1.37 once the folds at the bench's amplitude were unfolded
-    // (ICT's authored smile: 1.22), and p99.9 fell to 0.29; with them left out, as measured
-    // here, 0.49 and 0.20.
+    // The goal as the issue measured it, over every edge.
     assert!(
-        smoothed.flipped <= 4 && smoothed.strain_p999 <= 2.0 * 0.29 && smoothed.strain_max < 0.75,
+        every.flipped <= 4 && every.strain_p999 <= 2.0 * 0.29,
+        "{every:?}"
+    );
+    // NOTE: over every edge the largest strain (one edge, across the lip line) rose from 0.73
+    // to 1.37 once the folds at the bench's amplitude were unfolded (ICT's authored smile:
+    // 1.22), and p99.9 fell to 0.29; off the lip line, 0.49 and 0.20.
+    assert!(
+        smoothed.strain_p999 <= 2.0 * 0.20 && smoothed.strain_max < 0.75,
         "{smoothed:?}"
     );
 }

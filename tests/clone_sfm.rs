@@ -142,7 +142,8 @@ fn regression_surrey_tear_misses_lay_across_its_closed_lids_and_lips() {
     // (15). The edges past it lay across Surrey's closed lid and lip lines, where the upper lid
     // rises off the lower and the jaw slides the lower lip along the upper, by design; Song's
     // eyes and mouth are open, with no edges there. Left out of the strain, as `bench clone`
-    // and `faplay info` measure, every one of those poses is within the goal.
+    // and `faplay info` measure, every one of those poses is within the goal; here on one
+    // drawn identity (the bench draws its ten from all 63 modes).
     use faplay::clone::SlitSides;
     use faplay::fat::{TEAR_FRACTION, one_fap, skin_tears, value_moving};
     let source = faplay::rig::song(Default::default()).unwrap();
@@ -171,6 +172,9 @@ fn regression_surrey_tear_misses_lay_across_its_closed_lids_and_lips() {
             source_slits.apart(a as usize, b as usize)
         });
         let every = skin_tears(&head, &fat, skin, &values, &|_, _| false);
+        let own_every = skin_tears(&source.head, &source.fat, source.skin, &values, &|_, _| {
+            false
+        });
         let off = skin_tears(&head, &fat, skin, &values, &|a, b| {
             slits.apart(a as usize, b as usize)
         });
@@ -183,10 +187,10 @@ fn regression_surrey_tear_misses_lay_across_its_closed_lids_and_lips() {
             "{off:?}"
         );
         assert!(
-            off.strain_p999 <= 1.5 * own.strain_p999,
+            off.strain_p999 <= 1.5 * own.strain_p999 && off.flipped <= own.flipped,
             "FAP {fap}: {off:?} against Song's {own:?}"
         );
-        if every.strain_p999 > 1.5 * own.strain_p999 {
+        if every.strain_p999 > 1.5 * own_every.strain_p999 {
             counted_past.push(fap);
         }
     }

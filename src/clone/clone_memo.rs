@@ -85,6 +85,8 @@ pub(super) struct CloneMemo {
     pub source_rows: Keyed<(), Vec<Vec<Vec<(u32, u32)>>>>,
     /// A mesh's edges, by (source or target, mesh).
     pub edges: KeyedMany<(bool, usize), Vec<(u32, u32)>>,
+    /// The source skin's edges that cross none of its slits (`smooth_jumps`), by source skin.
+    pub source_joined: Keyed<usize, Vec<(u32, u32)>>,
     /// Per source table and interval: the source's vertex strain and the floor below which
     /// roughness does not count (`smooth_jumps`).
     pub source_strain: KeyedMany<(usize, usize), (Vec<f32>, f32)>,

@@ -27,5 +27,5 @@ pub use fit_template_points::{TemplatePoint, fit_template_points};
 pub use options::{CloneOptions, Distance, Interpolator, Motion};
 pub use rbf::{Kernel, Rbf, RbfError};
 pub use reclone_incremental::{RecloneReport, Recloner};
-pub use slit_side::{Slit, SlitSide, SlitSides, still_side};
+pub use slit_side::{SURFACE_BANDS, Slit, SlitSide, SlitSides, still_side};
 pub use smooth_jumps::ROUGHER;

@@ -86,11 +86,10 @@ impl Slit {
         p.z - self.at_x(p).z
     }
 
-    /// [`Slit::side`] within 2 bands of the line's depth, else neither.
-    pub fn side_near(&self, p: Vec3) -> SlitSide {
-        // NOTE: 2 bands (an eye's width at an eye) reach round the eyeball as far as the lids
-        // curve, and not to the back of a head (ICT's skin has one) at the same x and y.
-        match self.depth(p).abs() > 2.0 * self.band {
+    /// [`Slit::side`] within `bands` bands (of [`Slit::band`]) in front of or behind the line,
+    /// else neither.
+    pub fn side_near(&self, p: Vec3, bands: f32) -> SlitSide {
+        match self.depth(p).abs() > bands * self.band {
             true => SlitSide::Neither,
             false => self.side(p),
         }
@@ -152,9 +151,15 @@ impl Slit {
     }
 }
 
+/// How deep in front of or behind its line a slit's sides reach where a tear is measured, in
+/// bands: a closed mesh's edges across its lid and lip lines lie at the line (Surrey's within
+/// 0.14), while a mouth socket (ICT's, down to 10 bands behind its lips) or the back of a head at
+/// the same x and y is one surface, not a slit.
+pub const SURFACE_BANDS: f32 = 0.5;
+
 /// Per vertex of one mesh (#V each), its side of the lips (by [`Slit::vertex_sides`]) and of
-/// each eye's line (by [`Slit::side`]), those the head has: the slits whose two sides move
-/// apart by design.
+/// each eye's line (by [`Slit::side_near`]), those the head has: the slits whose two sides
+/// move apart by design.
 #[derive(Debug, Clone, Default)]
 pub struct SlitSides {
     pub lips: Option<Arc<Vec<SlitSide>>>,
@@ -162,23 +167,49 @@ pub struct SlitSides {
 }
 
 impl SlitSides {
-    /// The slits of mesh `mesh` of `head`.
+    /// The slits of mesh `mesh` of `head` where its surface meets them, for measuring tears:
+    /// each side within [`SURFACE_BANDS`] of its line's depth.
     pub fn of(points: &FeaturePoints, head: &Head, mesh: usize) -> SlitSides {
-        let lips = Slit::lips(points, head).map(|l| Arc::new(l.vertex_sides(points, head, mesh)));
-        SlitSides::with_lips(points, head, mesh, lips)
+        let rest = head.meshes[mesh].head_positions();
+        let lips = Slit::lips(points, head).map(|l| {
+            let sides = l.vertex_sides(points, head, mesh);
+            Arc::new(
+                sides
+                    .into_iter()
+                    .zip(&rest)
+                    .map(|(side, &p)| match l.side_near(p, SURFACE_BANDS) {
+                        SlitSide::Neither => SlitSide::Neither,
+                        _ => side,
+                    })
+                    .collect(),
+            )
+        });
+        let eyes = Slit::eyes(points, head)
+            .iter()
+            .map(|s| {
+                rest.iter()
+                    .map(|&p| s.side_near(p, SURFACE_BANDS))
+                    .collect()
+            })
+            .collect();
+        SlitSides { lips, eyes }
     }
 
-    /// The eyes' sides of mesh `mesh`, and `lips` as given (cloning caches them).
-    pub(super) fn with_lips(
+    /// The slits cloning keeps apart on mesh `mesh`: `lips` as correspondence decides them
+    /// (whole lips, a mouth socket's halves with them; cloning caches them), each eye's sides
+    /// within 2 bands of its line.
+    pub(super) fn for_cloning(
         points: &FeaturePoints,
         head: &Head,
         mesh: usize,
         lips: Option<Arc<Vec<SlitSide>>>,
     ) -> SlitSides {
         let rest = head.meshes[mesh].head_positions();
+        // NOTE: 2 bands (0.8 of an eye's width) reach round the eyeball as far as the lids
+        // curve, and not to the back of a head (ICT's skin has one) at the same x and y.
         let eyes = Slit::eyes(points, head)
             .iter()
-            .map(|s| rest.iter().map(|&p| s.side_near(p)).collect())
+            .map(|s| rest.iter().map(|&p| s.side_near(p, 2.0)).collect())
             .collect();
         SlitSides { lips, eyes }
     }
@@ -217,10 +248,13 @@ mod tests {
         let (head, fp) = face(&[]);
         let line = Slit::lips(&fp, &head).unwrap();
         let front = Vec3::new(0.0, 0.5, 0.0);
-        assert_eq!(line.side_near(front), SlitSide::Upper);
-        assert_eq!(line.side_near(front - Vec3::Z * line.band), SlitSide::Upper);
+        assert_eq!(line.side_near(front, 2.0), SlitSide::Upper);
         assert_eq!(
-            line.side_near(front - Vec3::Z * 3.0 * line.band),
+            line.side_near(front - Vec3::Z * line.band, 2.0),
+            SlitSide::Upper
+        );
+        assert_eq!(
+            line.side_near(front - Vec3::Z * 3.0 * line.band, 2.0),
             SlitSide::Neither,
             "a head's back behind the line"
         );
@@ -228,6 +262,21 @@ mod tests {
             line.side(front - Vec3::Z * 3.0 * line.band),
             SlitSide::Upper
         );
+    }
+
+    #[test]
+    fn measured_slits_are_apart_only_at_the_surface() {
+        // A wide mouth (corners at x = ±3, band 2.4): grid row y = 0 lies on the line (upper),
+        // y = −1 below it (lower, at 2.3).
+        let (mut head, fp) = face(&[("2.4", 3, 0), ("2.5", -3, 0)]);
+        let at = |x: i32, y: i32| ((y + 4) * 9 + x + 4) as usize;
+        assert!(SlitSides::of(&fp, &head, 0).apart(at(0, 0), at(0, -1)));
+        // The same two vertices pushed 2 bands behind the line: a socket's inside, one surface.
+        let band = Slit::lips(&fp, &head).unwrap().band;
+        for v in [at(0, 0), at(0, -1)] {
+            head.meshes[0].positions[v].z -= 2.0 * band;
+        }
+        assert!(!SlitSides::of(&fp, &head, 0).apart(at(0, 0), at(0, -1)));
     }
 
     #[test]

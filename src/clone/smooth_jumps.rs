@@ -24,6 +24,7 @@ use crate::geometry::{
 use crate::head::{FeaturePoints, Head, Label};
 use crate::mpeg4::Fapu;
 use glam::Vec3;
+use std::sync::Arc;
 
 /// How much rougher than the source a cloned vertex may be before it is smoothed.
 pub const ROUGHER: f32 = 1.5;
@@ -41,7 +42,7 @@ fn slit_sides(points: &FeaturePoints, head: &Head, mesh: usize, memo: &CloneMemo
                 lips.vertex_sides(points, head, mesh)
             })
     });
-    SlitSides::with_lips(points, head, mesh, lips)
+    SlitSides::for_cloning(points, head, mesh, lips)
 }
 
 /// Dense per-vertex displacements of interval `k` of `def`, times `unit`.
@@ -174,6 +175,17 @@ pub(super) fn smooth_jumps(
     let s_edges = memo
         .edges
         .get((false, source_skin), || mesh_edges(&smesh.triangles));
+    // The source's roughness over the same kind of edges as the target's: none across a slit.
+    let s_joined = memo.source_joined.get(source_skin, || {
+        let lips = Slit::lips(source.feature_points, source.head)
+            .map(|l| Arc::new(l.vertex_sides(source.feature_points, source.head, source_skin)));
+        let slits = SlitSides::for_cloning(source.feature_points, source.head, source_skin, lips);
+        s_edges
+            .iter()
+            .copied()
+            .filter(|&(a, b)| !slits.apart(a as usize, b as usize))
+            .collect()
+    });
     let tmesh = &target.meshes[target_skin];
     let t_rest = tmesh.head_positions();
     let t_edges = memo
@@ -222,8 +234,8 @@ pub(super) fn smooth_jumps(
                 let sd = dense(sdef, s_rest.len(), k, su);
                 let s_strain = vertex_strain(
                     s_rest.len(),
-                    &s_edges,
-                    &edge_strains(&s_rest, &s_edges, &sd),
+                    &s_joined,
+                    &edge_strains(&s_rest, &s_joined, &sd),
                 );
                 let floor = 0.01 * s_strain.iter().fold(0.0f32, |a, &b| a.max(b));
                 (s_strain, floor)
@@ -248,10 +260,7 @@ pub(super) fn smooth_jumps(
         // Which lip a FAP holds still is read off its last (positive) interval.
         let td = dense(def, n, def.interval_count() - 1, tu);
         // The rough vertices and their neighbours move; the rest, and a still lip, hold.
-        let still = lips
-            .as_ref()
-            .and_then(|s| still_side(s, &td))
-            .map(|(side, _)| side);
+        let still = lips.and_then(|s| still_side(s, &td)).map(|(side, _)| side);
         let mut moving: Vec<usize> = Vec::new();
         let held: Vec<bool> = (0..n)
             .map(|v| still.is_some_and(|side| lips.as_ref().is_some_and(|s| s[v] == side)))

@@ -51,18 +51,18 @@ pub fn value_moving(head: &Head, fat: &Fat, fap: u8, fraction: f32) -> f32 {
     probe * fraction * head.diagonal() / m
 }
 
-/// Tear metrics of `values` on mesh `skin`, the edges `left_out` names (vertex indices of
+/// Tear metrics of `values` on mesh `skin`, the edges `skip` names (vertex indices of
 /// `skin`; `clone::SlitSides::apart`, across a slit) left out of the strain.
 pub fn skin_tears(
     head: &Head,
     fat: &Fat,
     skin: usize,
     values: &FapValues,
-    left_out: &dyn Fn(u32, u32) -> bool,
+    skip: &dyn Fn(u32, u32) -> bool,
 ) -> TearMetrics {
     let d = displacement(head, fat, values);
     let mesh = &head.meshes[skin];
-    tear_metrics_except(&mesh.head_positions(), &mesh.triangles, &d[skin], left_out)
+    tear_metrics_except(&mesh.head_positions(), &mesh.triangles, &d[skin], skip)
 }
 
 /// One FAP's tears at its measuring value.
@@ -74,12 +74,12 @@ pub struct FapTears {
 }
 
 /// Every FAP with a table on `skin`, at the value moving [`TEAR_FRACTION`] of the diagonal;
-/// `left_out` as [`skin_tears`].
+/// `skip` as [`skin_tears`].
 pub fn fap_tears(
     head: &Head,
     fat: &Fat,
     skin: usize,
-    left_out: &dyn Fn(u32, u32) -> bool,
+    skip: &dyn Fn(u32, u32) -> bool,
 ) -> Vec<FapTears> {
     let mut faps: Vec<u8> = fat
         .meshes
@@ -96,7 +96,7 @@ pub fn fap_tears(
             FapTears {
                 fap,
                 value,
-                metrics: skin_tears(head, fat, skin, &one_fap(fap, value), left_out),
+                metrics: skin_tears(head, fat, skin, &one_fap(fap, value), skip),
             }
         })
         .collect()

@@ -61,7 +61,9 @@ pub fn par_map_tasks<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync) -> Vec<T>
             })
             .collect();
         for h in handles {
-            for (i, v) in h.join().expect("a par_map_tasks worker panicked") {
+            // A worker's panic goes on as the caller's, with its own message.
+            let done = h.join().unwrap_or_else(|e| std::panic::resume_unwind(e));
+            for (i, v) in done {
                 out[i] = Some(v);
             }
         }

@@ -13,7 +13,8 @@ use glam::Vec3;
 pub struct TearMetrics {
     /// Triangles whose normal turns by more than 90° (degenerate ones are not counted).
     pub flipped: usize,
-    /// Edge strain percentiles over every edge of the mesh (nearest rank).
+    /// Edge strain percentiles over the mesh's edges (every one, or those
+    /// [`tear_metrics_except`] keeps; nearest rank).
     pub strain_p99: f32,
     pub strain_p999: f32,
     pub strain_max: f32,
@@ -105,21 +106,17 @@ pub fn tear_metrics(rest: &[Vec3], triangles: &[[u32; 3]], displacement: &[Vec3]
     tear_metrics_except(rest, triangles, displacement, &|_, _| false)
 }
 
-/// [`tear_metrics`] with the edges (a, b) that `left_out` names left out of the strain, as
+/// [`tear_metrics`] with the edges (a, b) that `skip` names left out of the strain, as
 /// edges across a slit whose two sides move apart by design (a closed mesh's lid or lip line);
 /// flipped triangles still count everywhere.
 pub fn tear_metrics_except(
     rest: &[Vec3],
     triangles: &[[u32; 3]],
     displacement: &[Vec3],
-    left_out: &dyn Fn(u32, u32) -> bool,
+    skip: &dyn Fn(u32, u32) -> bool,
 ) -> TearMetrics {
     let all = mesh_edges(triangles);
-    let edges: Vec<(u32, u32)> = all
-        .iter()
-        .copied()
-        .filter(|&(a, b)| !left_out(a, b))
-        .collect();
+    let edges: Vec<(u32, u32)> = all.iter().copied().filter(|&(a, b)| !skip(a, b)).collect();
     let mut strains: Vec<f32> = edge_strains(rest, &edges, displacement)
         .into_iter()
         .flatten()
