@@ -74,7 +74,7 @@ fn skin_field(head: &Head, fat: &Fat, skin: usize, values: &FapValues) -> Vec<Ve
 fn metrics_of(head: &Head, skin: usize, slits: &SlitSides, field: &[Vec3]) -> TearMetrics {
     let mesh = &head.meshes[skin];
     tear_metrics_except(&mesh.head_positions(), &mesh.triangles, field, &|a, b| {
-        slits.apart(a as usize, b as usize)
+        slits.apart(a, b)
     })
 }
 

@@ -323,9 +323,7 @@ fn skin_tears(
     values: &faplay::fat::FapValues,
 ) -> faplay::geometry::TearMetrics {
     let slits = faplay::clone::SlitSides::of(&rig.feature_points, &rig.head, rig.skin);
-    faplay::fat::skin_tears(&rig.head, fat, rig.skin, values, &|a, b| {
-        slits.apart(a as usize, b as usize)
-    })
+    faplay::fat::skin_tears(&rig.head, fat, rig.skin, values, &|a, b| slits.apart(a, b))
 }
 
 /// The smile (FAPs 12 + 13 = 300) on ICT-FaceKit cloned from the default Song: its

@@ -169,15 +169,13 @@ fn regression_surrey_tear_misses_lay_across_its_closed_lids_and_lips() {
             value_moving(&source.head, &source.fat, fap, TEAR_FRACTION),
         );
         let own = skin_tears(&source.head, &source.fat, source.skin, &values, &|a, b| {
-            source_slits.apart(a as usize, b as usize)
+            source_slits.apart(a, b)
         });
         let every = skin_tears(&head, &fat, skin, &values, &|_, _| false);
         let own_every = skin_tears(&source.head, &source.fat, source.skin, &values, &|_, _| {
             false
         });
-        let off = skin_tears(&head, &fat, skin, &values, &|a, b| {
-            slits.apart(a as usize, b as usize)
-        });
+        let off = skin_tears(&head, &fat, skin, &values, &|a, b| slits.apart(a, b));
         eprintln!(
             "FAP {fap}: p99.9 {:.3} every edge, {:.3} with the {} across the slits left out; Song {:.3}",
             every.strain_p999, off.strain_p999, off.left_out, own.strain_p999

@@ -248,9 +248,7 @@ pub fn describe_head(
         high_level.source
     );
     let slits = faplay::clone::SlitSides::of(&rig.feature_points, head, rig.skin);
-    let tears = faplay::fat::fap_tears(head, &rig.fat, rig.skin, &|a, b| {
-        slits.apart(a as usize, b as usize)
-    });
+    let tears = faplay::fat::fap_tears(head, &rig.fat, rig.skin, &|a, b| slits.apart(a, b));
     if !tears.is_empty() {
         let _ = writeln!(
             o,

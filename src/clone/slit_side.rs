@@ -151,6 +151,14 @@ impl Slit {
     }
 }
 
+/// Each eye's side of every vertex of `rest` (#V), within `bands` of the eye's line's depth.
+fn eye_sides(points: &FeaturePoints, head: &Head, rest: &[Vec3], bands: f32) -> Vec<Vec<SlitSide>> {
+    Slit::eyes(points, head)
+        .iter()
+        .map(|s| rest.iter().map(|&p| s.side_near(p, bands)).collect())
+        .collect()
+}
+
 /// How deep in front of or behind its line a slit's sides reach where a tear is measured, in
 /// bands: a closed mesh's edges across its lid and lip lines lie at the line (Surrey's within
 /// 0.14), while a mouth socket (ICT's, down to 10 bands behind its lips) or the back of a head at
@@ -184,15 +192,10 @@ impl SlitSides {
                     .collect(),
             )
         });
-        let eyes = Slit::eyes(points, head)
-            .iter()
-            .map(|s| {
-                rest.iter()
-                    .map(|&p| s.side_near(p, SURFACE_BANDS))
-                    .collect()
-            })
-            .collect();
-        SlitSides { lips, eyes }
+        SlitSides {
+            lips,
+            eyes: eye_sides(points, head, &rest, SURFACE_BANDS),
+        }
     }
 
     /// The slits cloning keeps apart on mesh `mesh`: `lips` as correspondence decides them
@@ -207,15 +210,15 @@ impl SlitSides {
         let rest = head.meshes[mesh].head_positions();
         // NOTE: 2 bands (0.8 of an eye's width) reach round the eyeball as far as the lids
         // curve, and not to the back of a head (ICT's skin has one) at the same x and y.
-        let eyes = Slit::eyes(points, head)
-            .iter()
-            .map(|s| rest.iter().map(|&p| s.side_near(p, 2.0)).collect())
-            .collect();
-        SlitSides { lips, eyes }
+        SlitSides {
+            lips,
+            eyes: eye_sides(points, head, &rest, 2.0),
+        }
     }
 
     /// Whether vertices `a` and `b` lie on the two sides of one slit (upper and lower).
-    pub fn apart(&self, a: usize, b: usize) -> bool {
+    pub fn apart(&self, a: u32, b: u32) -> bool {
+        let (a, b) = (a as usize, b as usize);
         let cut = |s: &[SlitSide]| {
             matches!(
                 (s[a], s[b]),
@@ -269,12 +272,12 @@ mod tests {
         // A wide mouth (corners at x = ±3, band 2.4): grid row y = 0 lies on the line (upper),
         // y = −1 below it (lower, at 2.3).
         let (mut head, fp) = face(&[("2.4", 3, 0), ("2.5", -3, 0)]);
-        let at = |x: i32, y: i32| ((y + 4) * 9 + x + 4) as usize;
+        let at = |x: i32, y: i32| ((y + 4) * 9 + x + 4) as u32;
         assert!(SlitSides::of(&fp, &head, 0).apart(at(0, 0), at(0, -1)));
         // The same two vertices pushed 2 bands behind the line: a socket's inside, one surface.
         let band = Slit::lips(&fp, &head).unwrap().band;
         for v in [at(0, 0), at(0, -1)] {
-            head.meshes[0].positions[v].z -= 2.0 * band;
+            head.meshes[0].positions[v as usize].z -= 2.0 * band;
         }
         assert!(!SlitSides::of(&fp, &head, 0).apart(at(0, 0), at(0, -1)));
     }

@@ -80,9 +80,12 @@ impl Unfolding<'_> {
         if flipped_triangles(self.t_rest, self.t_triangles, &scaled(field, t_scale)) == 0 {
             return;
         }
-        let s_scaled = scaled(s_field, s_scale);
-        let s_flipped = flipped_triangles(self.s_rest, self.s_triangles, &s_scaled);
-        let s_folding = folding_vertices(self.s_rest, self.s_triangles, self.s_edges, &s_scaled);
+        let (s_flipped, s_folding) = folding_vertices(
+            self.s_rest,
+            self.s_triangles,
+            self.s_edges,
+            &scaled(s_field, s_scale),
+        );
         // A target triangle whose corners all read source triangles at a fold: the source's
         // crease (an artist's, or the extrapolation of one), kept where it can be.
         let kept: Vec<bool> = self
@@ -121,20 +124,23 @@ impl Unfolding<'_> {
     }
 }
 
-/// Vertices of the triangles `scaled` (#V, displacements) flips on `rest`, and their neighbours.
+/// How many triangles `scaled` (#V, displacements) flips on `rest`, and per vertex whether it
+/// is a corner of one or a neighbour of such a corner.
 fn folding_vertices(
     rest: &[Vec3],
     triangles: &[[u32; 3]],
     edges: &[(u32, u32)],
     scaled: &[Vec3],
-) -> Vec<bool> {
+) -> (usize, Vec<bool>) {
     let mut on = vec![false; rest.len()];
+    let mut flipped = 0;
     for t in triangles.iter().filter(|t| {
         turns_over(
             t.map(|i| rest[i as usize]),
             t.map(|i| rest[i as usize] + scaled[i as usize]),
         )
     }) {
+        flipped += 1;
         for &v in t {
             on[v as usize] = true;
         }
@@ -144,7 +150,7 @@ fn folding_vertices(
         out[a as usize] |= on[b as usize];
         out[b as usize] |= on[a as usize];
     }
-    out
+    (flipped, out)
 }
 
 /// The FAP value at which a clone's folds are taken out: where the source's most-moved vertex
@@ -183,7 +189,7 @@ pub(super) fn smooth_jumps(
         s_edges
             .iter()
             .copied()
-            .filter(|&(a, b)| !slits.apart(a as usize, b as usize))
+            .filter(|&(a, b)| !slits.apart(a, b))
             .collect()
     });
     let tmesh = &target.meshes[target_skin];
@@ -203,7 +209,7 @@ pub(super) fn smooth_jumps(
     let t_joined: Vec<(u32, u32)> = t_edges
         .iter()
         .copied()
-        .filter(|&(a, b)| !slits.apart(a as usize, b as usize))
+        .filter(|&(a, b)| !slits.apart(a, b))
         .collect();
     for &(a, b) in &t_joined {
         neighbours[a as usize].push(b);
