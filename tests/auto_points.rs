@@ -234,15 +234,9 @@ fn no_face_found_exits_3_and_render_of_a_faceless_head_stays_neutral() {
     assert!(err.contains("no face found"), "{err}");
 }
 
-/// The "done when": a head file that comes with nothing else renders a stream, the
-/// points are placed once, said so on stderr, cached by content, and read back next time;
-/// nothing is written beside the head.
-#[test]
-fn render_places_points_on_a_bare_head_once_and_reads_them_back() {
-    let dir = scratch("render-auto");
+/// Song widened 1.1× and written as OBJ: no sidecar, no FDP.
+fn write_widened_song(path: &Path) {
     let song = faplay::rig::song(Default::default()).unwrap().head;
-    // Song widened 1.1× and written as OBJ: no sidecar, no FDP.
-    let head = dir.join("song-warped.obj");
     let warped: Vec<Vec<Vec3>> = song
         .meshes
         .iter()
@@ -253,9 +247,18 @@ fn render_places_points_on_a_bare_head_once_and_reads_them_back() {
                 .collect()
         })
         .collect();
-    let mut f = std::fs::File::create(&head).unwrap();
+    let mut f = std::fs::File::create(path).unwrap();
     faplay::head::write_obj(&mut f, &song, &warped).unwrap();
-    drop(f);
+}
+
+/// The "done when": a head file that comes with nothing else renders a stream, the
+/// points are placed once, said so on stderr, cached by content, and read back next time;
+/// nothing is written beside the head.
+#[test]
+fn render_places_points_on_a_bare_head_once_and_reads_them_back() {
+    let dir = scratch("render-auto");
+    let head = dir.join("song-warped.obj");
+    write_widened_song(&head);
     let frames = dir.join("frames");
     let cache = dir.join("cache");
     let args = [
@@ -289,4 +292,66 @@ fn render_places_points_on_a_bare_head_once_and_reads_them_back() {
     let (code, _, err) = faplay_with_cache(&cache, &args);
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("placed automatically before"), "{err}");
+}
+
+/// Regression: the sidecar `fp --auto` writes was read as hand-placed points, so the same
+/// points cloned without the smoothing placed points get (`rig::PLACED_POINTS_SMOOTHING`),
+/// unlike when they were placed at load. A point whose method is gone (the editor drops it
+/// when the point is moved) makes the file the user's again.
+#[test]
+fn regression_points_fp_auto_wrote_cloned_unlike_the_same_points_placed_at_load() {
+    let dir = scratch("fp-auto-clone");
+    let head = dir.join("song-warped.obj");
+    write_widened_song(&head);
+    let h = head.to_str().unwrap();
+    let cache = dir.join("cache");
+    let clone = |name: &str| {
+        let out = dir.join(name);
+        let (code, _, err) =
+            faplay_with_cache(&cache, &["clone", "--head", h, "-o", out.to_str().unwrap()]);
+        assert_eq!(code, 0, "{err}");
+        out
+    };
+    let at_load = clone("at-load.fat.json");
+    let (code, _, err) = faplay_with_cache(&cache, &["fp", h, "--auto"]);
+    assert_eq!(code, 0, "{err}");
+    let from_sidecar = clone("sidecar.fat.json");
+    // The same points with one said to be placed by hand.
+    let sidecar = dir.join("song-warped.obj.fp.json");
+    let mut json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&sidecar).unwrap()).unwrap();
+    let points = json["feature_points"].as_object_mut().unwrap();
+    let first = points.values_mut().next().unwrap();
+    first.as_object_mut().unwrap().remove("method").unwrap();
+    std::fs::write(&sidecar, serde_json::to_string_pretty(&json).unwrap()).unwrap();
+    let by_hand = clone("by-hand.fat.json");
+
+    let loaded = load_head(&head).unwrap().head;
+    let values = common::fap_values(&[("open_jaw", 600.0), ("stretch_l_cornerlip", 300.0)]);
+    let posed = |path: &Path| {
+        let fat = faplay::fat::read_fat_json(path, &loaded).unwrap();
+        faplay::fat::pose_once(&loaded, &fat, &values)
+    };
+    let (a, b, c) = (posed(&at_load), posed(&from_sidecar), posed(&by_hand));
+    let apart = |x: &[Vec<Vec3>], y: &[Vec<Vec3>]| {
+        x.iter()
+            .flatten()
+            .zip(y.iter().flatten())
+            .map(|(p, q)| p.distance(*q))
+            .fold(0.0f32, f32::max)
+    };
+    let diagonal = loaded.diagonal();
+    // NOTE: the sidecar rounds positions to 7 digits and finds their triangles again, so the
+    // two placements differ by a hair, not by a smoothing.
+    assert!(
+        apart(&a, &b) < 1e-3 * diagonal,
+        "placed at load and read from fp --auto's sidecar: {} apart (diagonal {diagonal})",
+        apart(&a, &b)
+    );
+    assert!(
+        apart(&a, &c) > 10.0 * apart(&a, &b).max(1e-5 * diagonal),
+        "a point placed by hand clones as given: {} against {}",
+        apart(&a, &c),
+        apart(&a, &b)
+    );
 }

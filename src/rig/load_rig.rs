@@ -9,7 +9,8 @@ use crate::xface::{self, Fdp};
 use std::path::{Path, PathBuf};
 
 /// The RBF smoothing (`CloneOptions::smoothing`) cloning takes at least when the target's
-/// points were placed automatically.
+/// points were placed automatically: at load, or read from a sidecar whose every point says how
+/// it was placed (`fp --auto`'s, untouched).
 /// NOTE: measured on the cloning benchmark's warped Song with its points placed automatically
 /// (examples/auto_points_clone.rs): median relative error 0.84 interpolating them exactly,
 /// 0.45 / 0.42 / 0.41 at 0.1 / 0.3 / 1; above 0.3 the authored points' error grows faster.
@@ -187,6 +188,24 @@ impl crate::exit::ExitCode for RigError {
     }
 }
 
+/// Does the JSON sidecar at `path` say of each of its points how it was placed, as the
+/// points `fp --auto` writes do? A hand-placed point says nothing.
+fn every_point_says_how_placed(path: &Path) -> bool {
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return false;
+    };
+    let Ok(root) = serde_json::from_str::<serde_json::Value>(&text) else {
+        return false;
+    };
+    root.get("feature_points")
+        .and_then(|m| m.as_object())
+        .is_some_and(|m| {
+            !m.is_empty()
+                && m.values()
+                    .all(|p| p.get("method").is_some_and(|x| x.is_string()))
+        })
+}
+
 /// Loads the rig `request` describes; cloning, if the head needs it, reports to `progress`.
 pub fn load_rig(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig, RigError> {
     let Some(head_path) = &request.head else {
@@ -287,6 +306,10 @@ pub fn load_rig(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig
     if points.declared_fapu.is_none() {
         points.declared_fapu = loaded.declared_fapu;
     }
+    // Points `fp --auto` wrote and nobody has moved since are as far off as points placed
+    // here, so they clone the same way (the editor drops the method of a point it moves).
+    let placed_automatically = placed_automatically
+        || (fdp.is_none() && fp_path.as_deref().is_some_and(every_point_says_how_placed));
     warnings.extend(w);
     warnings.extend(super::snap_to_parts(&head, &mut points, &given));
     // Checked against Song's points: FDP heads once turned as their author saw them
