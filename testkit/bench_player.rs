@@ -369,38 +369,25 @@ fn measure_head(
         BACKGROUND,
         RENDER_BUDGET,
     )?;
-    let in_flight_fps = sink_fps(gpu, rig, rig.culling(), again, options, false)?;
-    let png_sink_fps = sink_fps(gpu, rig, rig.culling(), again, options, true)?;
+    let in_flight = sink_run(gpu, rig, rig.culling(), again, options, false)?;
+    let png_sink = sink_run(gpu, rig, rig.culling(), again, options, true)?;
+    let (in_flight_fps, png_sink_fps) = (in_flight.fps, png_sink.fps);
     // Back to back with the same frames: every open mesh two-sided, as before the test.
     let two_sided_fps = match backs {
-        Some(_) => Some(sink_fps(
-            gpu,
-            rig,
-            Culling::default(),
-            again,
-            options,
-            false,
-        )?),
+        Some(_) => Some(sink_run(gpu, rig, Culling::default(), again, options, false)?.fps),
         None => None,
     };
     // And with what every viewer misses only, where the view's culling replaced it.
     let any_view_fps = match &view {
         Some(v) => {
             let culling = Culling::backs(Some(&v.any_view));
-            Some(sink_fps(gpu, rig, culling, again, options, false)?)
+            Some(sink_run(gpu, rig, culling, again, options, false)?.fps)
         }
         None => None,
     };
     // And drawing every triangle, the backs still culled for this camera.
     let all_drawn_fps = match &rig.unseen {
-        Some(_) => Some(sink_fps(
-            gpu,
-            rig,
-            Culling::backs(backs),
-            again,
-            options,
-            false,
-        )?),
+        Some(_) => Some(sink_run(gpu, rig, Culling::backs(backs), again, options, false)?.fps),
         None => None,
     };
     let unseen_share = rig.unseen.as_ref().map(|u| {
@@ -443,7 +430,9 @@ fn measure_head(
         cpu_deform_threads_ms,
         passes,
         in_flight_fps,
+        in_flight_cpu_ms: in_flight.cpu_ms,
         png_sink_fps,
+        png_sink_cpu_ms: png_sink.cpu_ms,
         two_sided_fps,
         culled_share,
         hidden_backs_s,
@@ -456,18 +445,40 @@ fn measure_head(
     })
 }
 
-/// Frames per second of `render`'s own path drawing what `culling` says: the offscreen
+/// What [`sink_run`] measured.
+struct SinkRun {
+    fps: f64,
+    /// The whole process's CPU time per frame (every thread: llvmpipe's, the PNG writers'),
+    /// ms; `None` where the system does not say.
+    cpu_ms: Option<f64>,
+}
+
+/// The process's CPU time so far, user + system, every thread (those that ended too), in
+/// seconds: `/proc/self/stat`'s utime and stime (proc(5)); `None` off Linux.
+fn process_cpu_s() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // The command name, in parentheses, may hold spaces: count fields after its end.
+    let rest = &stat[stat.rfind(')')? + 1..];
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let utime: f64 = fields.get(11)?.parse().ok()?;
+    let stime: f64 = fields.get(12)?.parse().ok()?;
+    // NOTE: in clock ticks of sysconf(_SC_CLK_TCK), which is 100 on every Linux we run
+    // (USER_HZ); std has no sysconf. At 10 ms a tick, 20 frames on two cores read to 1–2 %.
+    Some((utime + stime) / 100.0)
+}
+
+/// Frames per second, and the process's CPU time per frame over the same span, of `render`'s own path drawing what `culling` says: the offscreen
 /// renderer with frames in flight as the player loop keeps them (frame k + 1 submitted before frame k is taken), into a
 /// [`PngSink`] writing a scratch folder (removed after) when `pngs`, else into none; from the
 /// first frame until every file is written, the first [`EXTRA_WARMUP`] rendered untimed.
-fn sink_fps(
+fn sink_run(
     gpu: &Gpu,
     rig: &Rig,
     culling: Culling<'_>,
     values: &[FapValues],
     options: &BenchOptions,
     pngs: bool,
-) -> Result<f64, BenchError> {
+) -> Result<SinkRun, BenchError> {
     use faplay::player::{FrameRenderer, FrameSink, OffscreenRenderer, PngSink, RenderSettings};
     let settings = RenderSettings {
         width: options.size.0,
@@ -491,6 +502,7 @@ fn sink_fps(
         in_flight.take()?;
     }
     let start = Instant::now();
+    let cpu_start = process_cpu_s();
     let mut push = |k: usize, image: image::RgbaImage| match sink.as_mut() {
         Some(sink) => sink.push(k, &std::sync::Arc::new(image)).map_err(png),
         None => Ok(()),
@@ -509,9 +521,14 @@ fn sink_fps(
         None => Ok(()),
     };
     let elapsed = start.elapsed().as_secs_f64();
+    let cpu = process_cpu_s().zip(cpu_start).map(|(b, a)| b - a);
     let _ = std::fs::remove_dir_all(&dir);
     finished?;
-    Ok(timed.len() as f64 / elapsed)
+    let frames = timed.len().max(1) as f64;
+    Ok(SinkRun {
+        fps: timed.len() as f64 / elapsed,
+        cpu_ms: cpu.map(|c| 1e3 * c / frames),
+    })
 }
 
 /// Mean GPU time of (deformation + normals, deformation pass alone) over the timed frames:
@@ -615,6 +632,25 @@ mod tests {
         let changed = v.windows(2).filter(|w| w[0] != w[1]).count();
         assert!(changed > 150, "{changed} of 199 frames change");
         assert!(v.iter().any(|f| f.iter().any(|&x| x != 0.0)));
+    }
+
+    #[test]
+    fn the_process_cpu_time_grows_with_work_on_linux() {
+        let Some(before) = process_cpu_s() else {
+            assert!(
+                !cfg!(target_os = "linux"),
+                "/proc/self/stat unread on Linux"
+            );
+            return;
+        };
+        // About 50 ms of work on this thread, well over a 10 ms tick.
+        let start = Instant::now();
+        let mut x = 0u64;
+        while start.elapsed() < Duration::from_millis(50) {
+            x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
+        }
+        let spent = process_cpu_s().unwrap() - before;
+        assert!((0.02..5.0).contains(&spent), "{spent} s");
     }
 }
 

@@ -46,6 +46,13 @@ pub struct HeadResult {
     pub in_flight_fps: f64,
     /// `render`'s path with its PNG sink: frames written per second into a scratch folder.
     pub png_sink_fps: f64,
+    /// The process's CPU time per frame (every thread), ms, of [`in_flight_fps`] and of
+    /// [`png_sink_fps`]; `None` off Linux.
+    ///
+    /// [`in_flight_fps`]: Self::in_flight_fps
+    /// [`png_sink_fps`]: Self::png_sink_fps
+    pub in_flight_cpu_ms: Option<f64>,
+    pub png_sink_cpu_ms: Option<f64>,
     /// [`in_flight_fps`](Self::in_flight_fps) with every open mesh two-sided (no hidden-back
     /// test), back to back; `None` where the head's backs were not tested.
     pub two_sided_fps: Option<f64>,
@@ -287,6 +294,34 @@ impl fmt::Display for BenchReport {
             row(&self.heads, "  … over render + readback in flight", |h| {
                 format!("{:.0} %", 100.0 * h.png_sink_fps / h.in_flight_fps)
             }),
+            row(
+                &self.heads,
+                "  CPU per frame, ms, every thread: in flight / with PNGs",
+                |h| match (h.in_flight_cpu_ms, h.png_sink_cpu_ms) {
+                    (Some(a), Some(b)) => format!("{a:.1} / {b:.1}"),
+                    _ => "n/a".into(),
+                },
+            ),
+            row(
+                &self.heads,
+                "  cores busy (CPU time over wall time): in flight / with PNGs",
+                |h| match (h.in_flight_cpu_ms, h.png_sink_cpu_ms) {
+                    (Some(a), Some(b)) => format!(
+                        "{:.2} / {:.2}",
+                        a * h.in_flight_fps / 1e3,
+                        b * h.png_sink_fps / 1e3
+                    ),
+                    _ => "n/a".into(),
+                },
+            ),
+            row(
+                &self.heads,
+                "  CPU per frame in flight over with PNGs (the frames/s ratio if CPU-bound)",
+                |h| match (h.in_flight_cpu_ms, h.png_sink_cpu_ms) {
+                    (Some(a), Some(b)) if b > 0.0 => format!("{:.0} %", 100.0 * a / b),
+                    _ => "n/a".into(),
+                },
+            ),
             ("per pass, each submitted alone, ms".into(), vec![]),
             row(&self.heads, "  frames timed", |h| {
                 h.passes.frames.to_string()
@@ -391,6 +426,8 @@ mod tests {
             passes: Default::default(),
             in_flight_fps: 50.0,
             png_sink_fps: 40.0,
+            in_flight_cpu_ms: Some(30.0),
+            png_sink_cpu_ms: Some(36.0),
             two_sided_fps: Some(40.0),
             culled_share: Some(0.5),
             hidden_backs_s: Some(1.0),
@@ -427,6 +464,10 @@ mod tests {
             "4.00×",
             "50.0",
             "1.25×",
+            // CPU per frame, cores busy (30 ms × 50 frames/s, 36 × 40), their ratio.
+            "30.0 / 36.0",
+            "1.50 / 1.44",
+            "83 %",
         ] {
             assert!(text.contains(s), "{s:?} missing from\n{text}");
         }
