@@ -391,6 +391,18 @@ fn a_user_head_without_fats_is_cloned_from_the_bundled_head() {
         folded.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "--keep-folds: {err}");
+    // The correspondence from the surface fit: other tables than the mapping's.
+    let fitted = dir.join("face-fit.fat.json");
+    let (code, _, err) = common::faplay_output(&[
+        "clone",
+        "--head",
+        head_path.to_str().unwrap(),
+        "--fit-surface",
+        "-o",
+        fitted.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "--fit-surface: {err}");
+    assert_ne!(read(&fitted), read(&fat_path));
 }
 
 /// `--force` replaces an output by renaming a finished temporary file over it (a new inode),

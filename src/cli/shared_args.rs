@@ -52,6 +52,12 @@ pub struct HeadArgs {
     /// source's own motion, folds and all (a warp of it).
     #[arg(long)]
     pub keep_folds: bool,
+    /// Take each target vertex's source point from the source face fitted onto the target's
+    /// by non-rigid ICP (Amberg et al. 2007) instead of from the interpolated mapping: about
+    /// a fifth less error with points placed automatically, more with authored ones, and more
+    /// tears (README "Feature points placed automatically").
+    #[arg(long)]
+    pub fit_surface: bool,
     #[command(flatten)]
     pub assets: AssetsArgs,
 }
@@ -93,6 +99,7 @@ impl HeadArgs {
                 DistanceArg::Surface => 0.0,
             },
             unfold: !self.keep_folds,
+            fit_surface: self.fit_surface,
             ..CloneOptions::default()
         };
         let (source, bundled) = match &self.source {
@@ -326,6 +333,14 @@ mod tests {
         let request = |args: &[&str]| Wrap::parse_from(args).head.rig_request();
         assert!(request(&["t"]).clone.unfold);
         assert!(!request(&["t", "--keep-folds"]).clone.unfold);
+    }
+
+    #[test]
+    fn fit_surface_takes_the_correspondence_from_the_fit() {
+        use clap::Parser;
+        let request = |args: &[&str]| Wrap::parse_from(args).head.rig_request();
+        assert!(!request(&["t"]).clone.fit_surface);
+        assert!(request(&["t", "--fit-surface"]).clone.fit_surface);
     }
 
     #[test]
