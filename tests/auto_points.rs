@@ -297,7 +297,7 @@ fn render_places_points_on_a_bare_head_once_and_reads_them_back() {
 /// Regression: the sidecar `fp --auto` writes was read as hand-placed points, so the same
 /// points cloned without the smoothing placed points get (`rig::PLACED_POINTS_SMOOTHING`),
 /// unlike when they were placed at load. A point whose method is gone (the editor drops it
-/// when the point is moved) makes the file the user's again.
+/// when the point is moved) is the user's; once most are, so is the file.
 #[test]
 fn regression_points_fp_auto_wrote_cloned_unlike_the_same_points_placed_at_load() {
     let dir = scratch("fp-auto-clone");
@@ -316,15 +316,22 @@ fn regression_points_fp_auto_wrote_cloned_unlike_the_same_points_placed_at_load(
     let (code, _, err) = faplay_with_cache(&cache, &["fp", h, "--auto"]);
     assert_eq!(code, 0, "{err}");
     let from_sidecar = clone("sidecar.fat.json");
-    // The same points with one said to be placed by hand.
+    // The same points, the first `n` said to be placed by hand.
     let sidecar = dir.join("song-warped.obj.fp.json");
-    let mut json: serde_json::Value =
+    let placed: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&sidecar).unwrap()).unwrap();
-    let points = json["feature_points"].as_object_mut().unwrap();
-    let first = points.values_mut().next().unwrap();
-    first.as_object_mut().unwrap().remove("method").unwrap();
-    std::fs::write(&sidecar, serde_json::to_string_pretty(&json).unwrap()).unwrap();
-    let by_hand = clone("by-hand.fat.json");
+    let count = placed["feature_points"].as_object().unwrap().len();
+    let by_hand = |n: usize, name: &str| {
+        let mut json = placed.clone();
+        let points = json["feature_points"].as_object_mut().unwrap();
+        for p in points.values_mut().take(n) {
+            p.as_object_mut().unwrap().remove("method").unwrap();
+        }
+        std::fs::write(&sidecar, serde_json::to_string_pretty(&json).unwrap()).unwrap();
+        clone(name)
+    };
+    let one_by_hand = by_hand(1, "one-by-hand.fat.json");
+    let most_by_hand = by_hand(count / 2 + 1, "most-by-hand.fat.json");
 
     let loaded = load_head(&head).unwrap().head;
     let values = common::fap_values(&[("open_jaw", 600.0), ("stretch_l_cornerlip", 300.0)]);
@@ -332,7 +339,8 @@ fn regression_points_fp_auto_wrote_cloned_unlike_the_same_points_placed_at_load(
         let fat = faplay::fat::read_fat_json(path, &loaded).unwrap();
         faplay::fat::pose_once(&loaded, &fat, &values)
     };
-    let (a, b, c) = (posed(&at_load), posed(&from_sidecar), posed(&by_hand));
+    let (a, b) = (posed(&at_load), posed(&from_sidecar));
+    let (one, most) = (posed(&one_by_hand), posed(&most_by_hand));
     let apart = |x: &[Vec<Vec3>], y: &[Vec<Vec3>]| {
         x.iter()
             .flatten()
@@ -349,9 +357,14 @@ fn regression_points_fp_auto_wrote_cloned_unlike_the_same_points_placed_at_load(
         apart(&a, &b)
     );
     assert!(
-        apart(&a, &c) > 10.0 * apart(&a, &b).max(1e-5 * diagonal),
-        "a point placed by hand clones as given: {} against {}",
-        apart(&a, &c),
+        apart(&a, &one) < 1e-3 * diagonal,
+        "one point put right by hand, the rest placed: {} apart",
+        apart(&a, &one)
+    );
+    assert!(
+        apart(&a, &most) > 10.0 * apart(&a, &b).max(1e-5 * diagonal),
+        "points placed mostly by hand clone as given: {} against {}",
+        apart(&a, &most),
         apart(&a, &b)
     );
 }

@@ -168,6 +168,7 @@ fn run_edit(args: FpArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
         .clone()
         .or_else(|| Some(faplay::head::sidecar_path(&args.head)).filter(|p| p.exists()));
     let notes = loaded_from
+        .clone()
         .filter(|p| {
             p.extension()
                 .is_some_and(|e| e.eq_ignore_ascii_case("json"))
@@ -175,6 +176,19 @@ fn run_edit(args: FpArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
         .and_then(|p| std::fs::read_to_string(p).ok())
         .map(|text| SidecarNotes::of_json(&text))
         .unwrap_or_default();
+    // Re-clones as the load cloned: points placed automatically with their smoothing.
+    let placed = loaded_from
+        .as_deref()
+        .is_some_and(rig::sidecar_placed_automatically);
+    let clone = CloneOptions {
+        smoothing: match placed {
+            true => CloneOptions::default()
+                .smoothing
+                .max(rig::PLACED_POINTS_SMOOTHING),
+            false => CloneOptions::default().smoothing,
+        },
+        ..CloneOptions::default()
+    };
     let job = EditJob {
         camera: args.view.camera(&rig),
         head: rig.head,
@@ -185,7 +199,7 @@ fn run_edit(args: FpArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
             fat: source.fat,
             feature_points: source.feature_points,
         },
-        clone: CloneOptions::default(),
+        clone,
         stream,
         output,
         replace: args.force,
