@@ -454,23 +454,27 @@ struct SinkRun {
 }
 
 /// The process's CPU time so far, user + system, every thread (those that ended too), in
-/// seconds: `/proc/self/stat`'s utime and stime (proc(5)); `None` off Linux.
+/// seconds: POSIX's `CLOCK_PROCESS_CPUTIME_ID`; `None` where there is none.
 fn process_cpu_s() -> Option<f64> {
-    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
-    // The command name, in parentheses, may hold spaces: count fields after its end.
-    let rest = &stat[stat.rfind(')')? + 1..];
-    let fields: Vec<&str> = rest.split_whitespace().collect();
-    let utime: f64 = fields.get(11)?.parse().ok()?;
-    let stime: f64 = fields.get(12)?.parse().ok()?;
-    // NOTE: in clock ticks of sysconf(_SC_CLK_TCK), which is 100 on every Linux we run
-    // (USER_HZ); std has no sysconf. At 10 ms a tick, 20 frames on two cores read to 1–2 %.
-    Some((utime + stime) / 100.0)
+    #[cfg(unix)]
+    {
+        let mut t = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: `t` is a valid, writable timespec for the call's duration.
+        let ok = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut t) } == 0;
+        ok.then(|| t.tv_sec as f64 + 1e-9 * t.tv_nsec as f64)
+    }
+    #[cfg(not(unix))]
+    None
 }
 
-/// Frames per second, and the process's CPU time per frame over the same span, of `render`'s own path drawing what `culling` says: the offscreen
-/// renderer with frames in flight as the player loop keeps them (frame k + 1 submitted before frame k is taken), into a
-/// [`PngSink`] writing a scratch folder (removed after) when `pngs`, else into none; from the
-/// first frame until every file is written, the first [`EXTRA_WARMUP`] rendered untimed.
+/// Frames per second, and the process's CPU time per frame over the same span, of `render`'s
+/// own path drawing what `culling` says: the offscreen renderer with frames in flight as the
+/// player loop keeps them (frame k + 1 submitted before frame k is taken), into a [`PngSink`]
+/// writing a scratch folder (removed after) when `pngs`, else into none; from the first frame
+/// until every file is written, the first [`EXTRA_WARMUP`] rendered untimed.
 fn sink_run(
     gpu: &Gpu,
     rig: &Rig,
@@ -635,22 +639,21 @@ mod tests {
     }
 
     #[test]
-    fn the_process_cpu_time_grows_with_work_on_linux() {
+    fn the_process_cpu_time_grows_with_work() {
         let Some(before) = process_cpu_s() else {
-            assert!(
-                !cfg!(target_os = "linux"),
-                "/proc/self/stat unread on Linux"
-            );
+            assert!(!cfg!(unix), "no process CPU clock on a unix");
             return;
         };
-        // About 50 ms of work on this thread, well over a 10 ms tick.
+        // 20 ms of this thread's work, however long a loaded machine takes to give it.
         let start = Instant::now();
         let mut x = 0u64;
-        while start.elapsed() < Duration::from_millis(50) {
+        while process_cpu_s().unwrap() - before < 0.02 {
+            assert!(
+                start.elapsed() < Duration::from_secs(20),
+                "the clock did not move"
+            );
             x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
         }
-        let spent = process_cpu_s().unwrap() - before;
-        assert!((0.02..5.0).contains(&spent), "{spent} s");
     }
 }
 

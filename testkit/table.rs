@@ -46,12 +46,10 @@ pub struct HeadResult {
     pub in_flight_fps: f64,
     /// `render`'s path with its PNG sink: frames written per second into a scratch folder.
     pub png_sink_fps: f64,
-    /// The process's CPU time per frame (every thread), ms, of [`in_flight_fps`] and of
-    /// [`png_sink_fps`]; `None` off Linux.
-    ///
-    /// [`in_flight_fps`]: Self::in_flight_fps
-    /// [`png_sink_fps`]: Self::png_sink_fps
+    /// The process's CPU time per frame (every thread), ms, over
+    /// [`in_flight_fps`](Self::in_flight_fps)'s run; `None` without a process CPU clock.
     pub in_flight_cpu_ms: Option<f64>,
+    /// The same over [`png_sink_fps`](Self::png_sink_fps)'s run.
     pub png_sink_cpu_ms: Option<f64>,
     /// [`in_flight_fps`](Self::in_flight_fps) with every open mesh two-sided (no hidden-back
     /// test), back to back; `None` where the head's backs were not tested.
