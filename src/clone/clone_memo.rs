@@ -7,7 +7,7 @@
 use super::correspond::SourceFinders;
 use super::match_pieces::SourcePiece;
 use super::slit_side::{Slit, SlitSide};
-use crate::head::{ClosestPoint, Label, SurfacePoint};
+use crate::head::{ClosestPoint, FeaturePoints, Head, Label, SurfacePoint};
 use std::sync::{Arc, Mutex};
 
 /// One value and the key it was computed for; another key computes it again.
@@ -81,6 +81,8 @@ pub(super) struct CloneMemo {
     pub piece_finders: KeyedMany<(usize, Option<Vec<u32>>), Option<ClosestPoint>>,
     /// The target's vertex sides of its lips.
     pub target_lip_sides: Keyed<SidesKey, Vec<SlitSide>>,
+    /// The same for the source skin (correspondence's finders and step 7's roughness).
+    pub source_lip_sides: Keyed<SidesKey, Vec<SlitSide>>,
     /// Per source mesh, per vertex: the (table, row) pairs that move it.
     pub source_rows: Keyed<(), Vec<Vec<Vec<(u32, u32)>>>>,
     /// A mesh's edges, by (source or target, mesh).
@@ -114,5 +116,27 @@ mod tests {
         assert!(failed.is_err());
         assert_eq!(*memo.get(4, || square(4)), 16, "a failure keeps nothing");
         assert_eq!(runs.get(), 2);
+    }
+}
+
+impl CloneMemo {
+    /// Each vertex's side of the lips of mesh `mesh` of `head` ([`Slit::vertex_sides`]), kept
+    /// for the target or the source as `of_target` says; `None` without a lip line.
+    pub fn lip_sides(
+        &self,
+        of_target: bool,
+        points: &FeaturePoints,
+        head: &Head,
+        mesh: usize,
+    ) -> Option<Arc<Vec<SlitSide>>> {
+        let lips = Slit::lips(points, head)?;
+        let at = |l: &str| Label::parse(l).and_then(|l| points.points.get(&l).copied());
+        let slot = match of_target {
+            true => &self.target_lip_sides,
+            false => &self.source_lip_sides,
+        };
+        Some(slot.get((lips, mesh, at("2.2"), at("2.3")), || {
+            lips.vertex_sides(points, head, mesh)
+        }))
     }
 }

@@ -11,7 +11,7 @@ use super::fit_mapping::Mapping;
 use super::match_pieces::{PieceMatch, match_pieces};
 use super::slit_side::{Slit, SlitSide};
 use crate::geometry::{connected_components, par_map};
-use crate::head::{ClosestPoint, FeaturePoints, Head, Label, Mesh, SurfacePoint};
+use crate::head::{ClosestPoint, FeaturePoints, Head, Mesh, SurfacePoint};
 use glam::Vec3;
 use std::sync::Arc;
 
@@ -89,13 +89,14 @@ pub(super) fn face_triangles(
 }
 
 /// The finders over `shape`, the source head or its copy fitted onto the target (same
-/// topology, so what they find are source surface points); lip sides from the source itself.
+/// topology, so what they find are source surface points); `sides`, the source's own lip
+/// sides (#V of its skin), split the face between the lips.
 fn source_finders(
     source: &CloneSource<'_>,
     shape: &Head,
     source_skin: usize,
     pairs: &[Pair],
-    lips: Option<Slit>,
+    sides: Option<&[SlitSide]>,
 ) -> Result<SourceFinders, CloneError> {
     let no_skin = CloneError::NoSkin { which: "source" };
     let skin = ClosestPoint::new(source_skin, &source.head.meshes[source_skin]).ok_or(no_skin)?;
@@ -103,7 +104,7 @@ fn source_finders(
     let face = face_triangles(mesh, pairs, |p| p.source);
     let face_finder = ClosestPoint::over(source_skin, mesh, face.clone())
         .ok_or(CloneError::NoSkin { which: "source" })?;
-    let Some(lips) = lips else {
+    let Some(sides) = sides else {
         return Ok(SourceFinders {
             skin,
             face: face_finder,
@@ -111,7 +112,6 @@ fn source_finders(
             lower: None,
         });
     };
-    let sides = lips.vertex_sides(source.feature_points, source.head, source_skin);
     // A triangle belongs to a lip when a corner does and no corner is on the other: triangles
     // across the line serve both, so every vertex keeps its own triangles.
     let keep = |not: SlitSide| -> Vec<u32> {
@@ -239,14 +239,7 @@ pub(super) fn correspond(
         Slit::lips(tfp, target),
     );
     let (lips, sides) = match (s_lips, t_lips) {
-        (Some(s), Some(t)) => {
-            let at = |l: &str| Label::parse(l).and_then(|l| tfp.points.get(&l).copied());
-            let key = (t, target_skin, at("2.2"), at("2.3"));
-            let sides = memo
-                .target_lip_sides
-                .get(key, || t.vertex_sides(tfp, target, target_skin));
-            (Some(s), Some(sides))
-        }
+        (Some(s), Some(_)) => (Some(s), memo.lip_sides(true, tfp, target, target_skin)),
         _ => {
             warnings.push(
                 "feature points 2.2-2.5 missing on one head: the lips are not kept apart".into(),
@@ -268,8 +261,11 @@ pub(super) fn correspond(
         )?),
         false => None,
     };
+    let s_sides =
+        lips.and_then(|_| memo.lip_sides(false, source.feature_points, source.head, source_skin));
+    let s_sides = s_sides.as_deref().map(|s| s.as_slice());
     let finders = match &fitted {
-        Some(shape) => Arc::new(source_finders(source, shape, source_skin, pairs, lips)?),
+        Some(shape) => Arc::new(source_finders(source, shape, source_skin, pairs, s_sides)?),
         None => {
             let key = (
                 source_skin,
@@ -277,7 +273,7 @@ pub(super) fn correspond(
                 lips,
             );
             memo.source_finders.try_get(key, || {
-                source_finders(source, source.head, source_skin, pairs, lips)
+                source_finders(source, source.head, source_skin, pairs, s_sides)
             })?
         }
     };

@@ -14,34 +14,34 @@
 
 use super::clone_memo::CloneMemo;
 use super::correspond::Anchor;
-use super::slit_side::{Slit, SlitSides, still_side};
+use super::slit_side::{SlitSides, still_side};
 use super::{CloneOptions, CloneSource};
 use crate::fat::FaceDefMesh;
 use crate::geometry::{
     edge_strains, flipped_triangles, mesh_edges, par_map_tasks, turns_over, unfold_displacement,
     vertex_strain,
 };
-use crate::head::{FeaturePoints, Head, Label};
+use crate::head::{FeaturePoints, Head};
 use crate::mpeg4::Fapu;
 use glam::Vec3;
-use std::sync::Arc;
 
 /// How much rougher than the source a cloned vertex may be before it is smoothed.
 pub const ROUGHER: f32 = 1.5;
 /// Rounds of neighbour means.
 const ROUNDS: usize = 12;
 
-/// The target skin's slits ([`SlitSides`]), its lips' sides cached in `memo`: by surface
-/// distance near their contact, as correspondence decides them (a closed mouth's contact
-/// vertices lie on the line itself).
-fn slit_sides(points: &FeaturePoints, head: &Head, mesh: usize, memo: &CloneMemo) -> SlitSides {
-    let at = |l: &str| Label::parse(l).and_then(|l| points.points.get(&l).copied());
-    let lips = Slit::lips(points, head).map(|lips| {
-        memo.target_lip_sides
-            .get((lips, mesh, at("2.2"), at("2.3")), || {
-                lips.vertex_sides(points, head, mesh)
-            })
-    });
+/// The slits of mesh `mesh` of `head` ([`SlitSides::for_cloning`]), its lips' sides as
+/// correspondence decided them (kept in `memo`, for the target or the source as `of_target`
+/// says): by surface distance near their contact (a closed mouth's contact vertices lie on the
+/// line itself).
+fn slit_sides(
+    of_target: bool,
+    points: &FeaturePoints,
+    head: &Head,
+    mesh: usize,
+    memo: &CloneMemo,
+) -> SlitSides {
+    let lips = memo.lip_sides(of_target, points, head, mesh);
     SlitSides::for_cloning(points, head, mesh, lips)
 }
 
@@ -183,9 +183,7 @@ pub(super) fn smooth_jumps(
         .get((false, source_skin), || mesh_edges(&smesh.triangles));
     // The source's roughness over the same kind of edges as the target's: none across a slit.
     let s_joined = memo.source_joined.get(source_skin, || {
-        let lips = Slit::lips(source.feature_points, source.head)
-            .map(|l| Arc::new(l.vertex_sides(source.feature_points, source.head, source_skin)));
-        let slits = SlitSides::for_cloning(source.feature_points, source.head, source_skin, lips);
+        let slits = slit_sides(false, source.feature_points, source.head, source_skin, memo);
         s_edges
             .iter()
             .copied()
@@ -199,7 +197,7 @@ pub(super) fn smooth_jumps(
         .get((true, target_skin), || mesh_edges(&tmesh.triangles));
     let n = t_rest.len();
     let mut neighbours: Vec<Vec<u32>> = vec![Vec::new(); n];
-    let slits = slit_sides(target_points, target, target_skin, memo);
+    let slits = slit_sides(true, target_points, target, target_skin, memo);
     let lips = slits.lips.as_ref();
     // Edges from lip to lip or lid to lid are cut: neither neighbours nor a measure of
     // roughness, as a jump across a slit is by design. Around the corners a lip still reaches
