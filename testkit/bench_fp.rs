@@ -284,10 +284,7 @@ pub fn clone_with_auto_points(quick: bool) -> Result<Vec<CloneFpRow>, String> {
         let authored = score_case(case, &options).median_relative();
         let auto = auto_feature_points(&case.target, &models).map_err(|e| e.to_string())?;
         // As loading a head does with points it placed; scored in the authored points' frame.
-        let smoothed = CloneOptions {
-            smoothing: options.smoothing.max(faplay::rig::PLACED_POINTS_SMOOTHING),
-            ..options
-        };
+        let smoothed = faplay::rig::placed_points_options(options);
         let auto = score_clone_with(case, &auto.loaded.points, &smoothed).median_relative();
         rows.push(CloneFpRow {
             case: case.name.clone(),

@@ -168,7 +168,6 @@ fn run_edit(args: FpArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
         .clone()
         .or_else(|| Some(faplay::head::sidecar_path(&args.head)).filter(|p| p.exists()));
     let notes = loaded_from
-        .clone()
         .filter(|p| {
             p.extension()
                 .is_some_and(|e| e.eq_ignore_ascii_case("json"))
@@ -177,17 +176,9 @@ fn run_edit(args: FpArgs, warn: &mut dyn FnMut(&str)) -> Result<(), CliError> {
         .map(|text| SidecarNotes::of_json(&text))
         .unwrap_or_default();
     // Re-clones as the load cloned: points placed automatically with their smoothing.
-    let placed = loaded_from
-        .as_deref()
-        .is_some_and(rig::sidecar_placed_automatically);
-    let clone = CloneOptions {
-        smoothing: match placed {
-            true => CloneOptions::default()
-                .smoothing
-                .max(rig::PLACED_POINTS_SMOOTHING),
-            false => CloneOptions::default().smoothing,
-        },
-        ..CloneOptions::default()
+    let clone = match notes.placed_automatically(&rig.feature_points) {
+        true => rig::placed_points_options(CloneOptions::default()),
+        false => CloneOptions::default(),
     };
     let job = EditJob {
         camera: args.view.camera(&rig),

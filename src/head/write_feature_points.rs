@@ -63,6 +63,20 @@ pub struct SidecarNotes {
 }
 
 impl SidecarNotes {
+    /// Were most of `points` (those the sidecar held) placed automatically: does more than
+    /// half of them say how, as every point `fp --auto` writes does? A point placed or moved
+    /// in the editor says nothing (its method is dropped), so a placement with a few points put
+    /// right by hand is still a placement, and one made mostly by hand is the user's. A file
+    /// edited as text keeps its methods: it counts by what its points say.
+    pub fn placed_automatically(&self, points: &FeaturePoints) -> bool {
+        let placed = points
+            .points
+            .keys()
+            .filter(|l| self.method.contains_key(l))
+            .count();
+        2 * placed > points.points.len()
+    }
+
     /// The notes of a sidecar's text; nothing for what it does not hold or cannot be read
     /// (the points themselves are read, and checked, by `feature_points_from_json`).
     pub fn of_json(text: &str) -> SidecarNotes {
@@ -157,6 +171,39 @@ mod tests {
     use super::*;
     use crate::head::{Mesh, SurfacePoint, feature_points_from_json};
     use std::collections::BTreeMap;
+
+    #[test]
+    fn a_sidecar_is_a_placement_while_most_of_its_points_say_how() {
+        let labels = ["2.1", "2.2", "2.3"].map(|l| Label::parse(l).unwrap());
+        let at = SurfacePoint {
+            mesh: 0,
+            triangle: 0,
+            barycentric: [1.0, 0.0, 0.0],
+        };
+        let points = |n: usize| FeaturePoints {
+            source: "t".into(),
+            points: labels.iter().take(n).map(|&l| (l, at)).collect(),
+            anchors: Vec::new(),
+            declared_fapu: None,
+            snapped: BTreeMap::new(),
+        };
+        let said = |n: usize| SidecarNotes {
+            method: labels
+                .iter()
+                .take(n)
+                .map(|&l| (l, "landmarks:front".to_string()))
+                .collect(),
+            ..SidecarNotes::default()
+        };
+        assert!(said(3).placed_automatically(&points(3)));
+        assert!(said(2).placed_automatically(&points(3)));
+        assert!(!said(1).placed_automatically(&points(3)));
+        assert!(!said(1).placed_automatically(&points(2)));
+        assert!(!said(0).placed_automatically(&points(3)));
+        assert!(!said(0).placed_automatically(&points(0)));
+        // What a file that is not JSON says: nothing.
+        assert!(!SidecarNotes::of_json("not json").placed_automatically(&points(3)));
+    }
 
     #[test]
     fn a_written_sidecar_reads_back_to_the_same_points() {

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 /// The RBF smoothing (`CloneOptions::smoothing`) cloning takes at least when the target's
 /// points were placed automatically: at load, or read from a sidecar most of whose points say
-/// how they were placed ([`sidecar_placed_automatically`]: `fp --auto`'s).
+/// how they were placed (`head::SidecarNotes::placed_automatically`: `fp --auto`'s).
 /// NOTE: measured on the cloning benchmark's warped Song with its points placed automatically
 /// (examples/auto_points_clone.rs): median relative error 0.84 interpolating them exactly,
 /// 0.45 / 0.42 / 0.41 at 0.1 / 0.3 / 1; above 0.3 the authored points' error grows faster.
@@ -188,26 +188,13 @@ impl crate::exit::ExitCode for RigError {
     }
 }
 
-/// Were most points of the JSON sidecar at `path` placed automatically: does more than half
-/// of them say how it was placed, as every point `fp --auto` writes does? A point placed or
-/// moved in the editor says nothing (its method is dropped), so a placement with a few points
-/// put right by hand still clones as placed points, and one placed mostly by hand as given.
-/// A file edited as text keeps its methods: it counts by what its points say.
-pub fn sidecar_placed_automatically(path: &Path) -> bool {
-    let Ok(text) = std::fs::read_to_string(path) else {
-        return false;
-    };
-    let Ok(root) = serde_json::from_str::<serde_json::Value>(&text) else {
-        return false;
-    };
-    let Some(points) = root.get("feature_points").and_then(|m| m.as_object()) else {
-        return false;
-    };
-    let placed = points
-        .values()
-        .filter(|p| p.get("method").is_some_and(|x| x.is_string()))
-        .count();
-    2 * placed > points.len()
+/// `options` as cloning takes them onto points placed automatically: the mappings smoothed
+/// at least [`PLACED_POINTS_SMOOTHING`].
+pub fn placed_points_options(options: CloneOptions) -> CloneOptions {
+    CloneOptions {
+        smoothing: options.smoothing.max(PLACED_POINTS_SMOOTHING),
+        ..options
+    }
 }
 
 /// Loads the rig `request` describes; cloning, if the head needs it, reports to `progress`.
@@ -313,7 +300,13 @@ pub fn load_rig(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig
     // Points `fp --auto` wrote are as far off as points placed here, so they clone the same
     // way, until most of them have been placed by hand.
     let placed_automatically = placed_automatically
-        || (fdp.is_none() && fp_path.as_deref().is_some_and(sidecar_placed_automatically));
+        || (fdp.is_none()
+            && fp_path
+                .as_deref()
+                .and_then(|p| std::fs::read_to_string(p).ok())
+                .is_some_and(|text| {
+                    head::SidecarNotes::of_json(&text).placed_automatically(&points)
+                }));
     warnings.extend(w);
     warnings.extend(super::snap_to_parts(&head, &mut points, &given));
     // Checked against Song's points: FDP heads once turned as their author saw them
@@ -371,10 +364,7 @@ pub fn load_rig(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig
         (None, None) => {
             let source = load_source(request, progress)?;
             let options = match placed_automatically {
-                true => CloneOptions {
-                    smoothing: request.clone.smoothing.max(PLACED_POINTS_SMOOTHING),
-                    ..request.clone
-                },
+                true => placed_points_options(request.clone),
                 false => request.clone,
             };
             let cloned =
@@ -538,37 +528,6 @@ pub fn is_head_file(path: &Path) -> bool {
 mod tests {
     use super::*;
 
-    #[test]
-    fn a_sidecar_counts_as_placed_while_most_of_its_points_say_how() {
-        let dir = std::env::temp_dir().join(format!("faplay-placed-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("h.fp.json");
-        let with = |methods: &[bool]| {
-            let points: serde_json::Map<String, serde_json::Value> = methods
-                .iter()
-                .enumerate()
-                .map(|(k, &m)| {
-                    let mut p = serde_json::json!({"mesh": "skin", "position": [0.0, 0.0, k]});
-                    if m {
-                        p["method"] = "landmarks:front".into();
-                    }
-                    (format!("2.{}", k + 1), p)
-                })
-                .collect();
-            let text = serde_json::json!({ "feature_points": points }).to_string();
-            std::fs::write(&path, text).unwrap();
-            sidecar_placed_automatically(&path)
-        };
-        assert!(with(&[true, true, true]));
-        assert!(with(&[true, true, false]));
-        assert!(!with(&[true, false]));
-        assert!(!with(&[false, false, false]));
-        assert!(!with(&[]));
-        std::fs::write(&path, "not json").unwrap();
-        assert!(!sidecar_placed_automatically(&path));
-        assert!(!sidecar_placed_automatically(&dir.join("none.json")));
-        std::fs::remove_dir_all(&dir).unwrap();
-    }
     use crate::exit::{self, ExitCode};
 
     #[test]

@@ -24,7 +24,7 @@ pub use find_hidden_backs::{
 };
 pub use load_rig::{
     BundledSource, FatOrigin, PLACED_POINTS_SMOOTHING, Rig, RigError, RigRequest, is_head_file,
-    load_rig, load_source, rig_from_fdp, sidecar_placed_automatically,
+    load_rig, load_source, placed_points_options, rig_from_fdp,
 };
 pub use paint_eyes::paint_missing_eye_textures;
 pub use snap_to_parts::{Part, snap_to_parts};
