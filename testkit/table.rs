@@ -295,30 +295,26 @@ impl fmt::Display for BenchReport {
             row(
                 &self.heads,
                 "  CPU per frame, ms, every thread: in flight / with PNGs",
-                |h| match (h.in_flight_cpu_ms, h.png_sink_cpu_ms) {
-                    (Some(a), Some(b)) => format!("{a:.1} / {b:.1}"),
-                    _ => "n/a".into(),
-                },
+                |h| cpu_cell(h, |a, b| format!("{a:.1} / {b:.1}")),
             ),
             row(
                 &self.heads,
                 "  cores busy (CPU time over wall time): in flight / with PNGs",
-                |h| match (h.in_flight_cpu_ms, h.png_sink_cpu_ms) {
-                    (Some(a), Some(b)) => format!(
-                        "{:.2} / {:.2}",
-                        a * h.in_flight_fps / 1e3,
-                        b * h.png_sink_fps / 1e3
-                    ),
-                    _ => "n/a".into(),
+                |h| {
+                    let busy = |ms: f64, fps: f64| ms * fps / 1e3;
+                    cpu_cell(h, |a, b| {
+                        format!(
+                            "{:.2} / {:.2}",
+                            busy(a, h.in_flight_fps),
+                            busy(b, h.png_sink_fps)
+                        )
+                    })
                 },
             ),
             row(
                 &self.heads,
                 "  CPU per frame in flight over with PNGs (the frames/s ratio if CPU-bound)",
-                |h| match (h.in_flight_cpu_ms, h.png_sink_cpu_ms) {
-                    (Some(a), Some(b)) if b > 0.0 => format!("{:.0} %", 100.0 * a / b),
-                    _ => "n/a".into(),
-                },
+                |h| cpu_cell(h, |a, b| format!("{:.0} %", 100.0 * a / b)),
             ),
             ("per pass, each submitted alone, ms".into(), vec![]),
             row(&self.heads, "  frames timed", |h| {
@@ -401,6 +397,14 @@ fn row(
     cell: impl Fn(&HeadResult) -> String,
 ) -> (String, Vec<String>) {
     (label.to_string(), heads.iter().map(cell).collect())
+}
+
+/// A cell of the CPU rows: `f` of (in flight, with PNGs) CPU ms per frame, "n/a" without them.
+fn cpu_cell(h: &HeadResult, f: impl Fn(f64, f64) -> String) -> String {
+    match (h.in_flight_cpu_ms, h.png_sink_cpu_ms) {
+        (Some(a), Some(b)) if b > 0.0 => f(a, b),
+        _ => "n/a".into(),
+    }
 }
 
 #[cfg(test)]

@@ -359,17 +359,16 @@ fn a_user_head_without_fats_is_cloned_from_the_bundled_head() {
     assert_eq!(faplay::player::existing_frames(&frames), 7);
     // The motion through the back-mapping G, for a head that is a warp of the source: every
     // command that clones takes it; an unknown way is refused by name.
+    let clone_with = |flags: &[&str], out: &std::path::Path| {
+        let head = head_path.to_str().unwrap();
+        let mut args = vec!["clone", "--head", head];
+        args.extend_from_slice(flags);
+        args.extend(["-o", out.to_str().unwrap()]);
+        common::faplay_output(&args)
+    };
     let through_g = dir.join("face-g.fat.json");
     for (motion, expect) in [("difference", 0), ("sideways", 2)] {
-        let (code, _, err) = common::faplay_output(&[
-            "clone",
-            "--head",
-            head_path.to_str().unwrap(),
-            "--motion",
-            motion,
-            "-o",
-            through_g.to_str().unwrap(),
-        ]);
+        let (code, _, err) = clone_with(&["--motion", motion], &through_g);
         assert_eq!(code, expect, "--motion {motion}: {err}");
         assert!(expect == 0 || err.contains("sideways"), "{err}");
     }
@@ -380,27 +379,11 @@ fn a_user_head_without_fats_is_cloned_from_the_bundled_head() {
     // Every fold kept, for the same kind of head: accepted by `clone` (that it reaches the
     // clone is the unit test `keep_folds_turns_the_unfolding_off`).
     let folded = dir.join("face-folds.fat.json");
-    let (code, _, err) = common::faplay_output(&[
-        "clone",
-        "--head",
-        head_path.to_str().unwrap(),
-        "--motion",
-        "difference",
-        "--keep-folds",
-        "-o",
-        folded.to_str().unwrap(),
-    ]);
+    let (code, _, err) = clone_with(&["--motion", "difference", "--keep-folds"], &folded);
     assert_eq!(code, 0, "--keep-folds: {err}");
     // The correspondence from the surface fit: other tables than the mapping's.
     let fitted = dir.join("face-fit.fat.json");
-    let (code, _, err) = common::faplay_output(&[
-        "clone",
-        "--head",
-        head_path.to_str().unwrap(),
-        "--fit-surface",
-        "-o",
-        fitted.to_str().unwrap(),
-    ]);
+    let (code, _, err) = clone_with(&["--fit-surface"], &fitted);
     assert_eq!(code, 0, "--fit-surface: {err}");
     assert_ne!(read(&fitted), read(&fat_path));
 }
