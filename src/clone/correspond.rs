@@ -10,7 +10,7 @@ use super::feature_pairs::Pair;
 use super::fit_mapping::Mapping;
 use super::match_pieces::{PieceMatch, match_pieces};
 use super::slit_side::{Slit, SlitSide};
-use crate::geometry::{connected_components, par_map};
+use crate::geometry::{connected_components, par_map, vertex_normals};
 use crate::head::{ClosestPoint, FeaturePoints, Head, Mesh, SurfacePoint};
 use glam::Vec3;
 use std::sync::Arc;
@@ -74,7 +74,17 @@ pub(super) struct SourceFinders {
     /// upper lip, for its lower-lip ones; `None` without lips on both heads.
     upper: Option<ClosestPoint>,
     lower: Option<ClosestPoint>,
+    /// The source head's diagonal: the scale of [`FACING_REACH`] on the source itself.
+    diagonal: f32,
 }
+
+/// How much farther than the nearest source point a target skin vertex may look for one that
+/// faces its way, in diagonals of the head searched (the source's, or the target's for the
+/// source fitted onto it). NOTE: 1 % spans where a closed mouth's lips touch, and an upper lid
+/// its lower one, while the face's other surfaces facing that way lie farther (measured, this
+/// change alone: on ICT identity005 the worst vertex, by the inner lip corner 2.5, from 4.10
+/// to 2.07 % of the diagonal; Song → ICT-FaceKit neutral's flips over the tear poses 27 → 18).
+const FACING_REACH: f32 = 0.01;
 
 /// The source skin's triangles on pieces that carry feature points: the face.
 pub(super) fn face_triangles(
@@ -110,6 +120,7 @@ fn source_finders(
             face: face_finder,
             upper: None,
             lower: None,
+            diagonal: source.head.diagonal(),
         });
     };
     // A triangle belongs to a lip when a corner does and no corner is on the other: triangles
@@ -133,6 +144,7 @@ fn source_finders(
         lower: ClosestPoint::over(source_skin, mesh, keep(SlitSide::Upper)),
         skin,
         face: face_finder,
+        diagonal: source.head.diagonal(),
     })
 }
 
@@ -149,23 +161,45 @@ fn correspond_skin(
 ) -> Correspondence {
     let tmesh = &target.meshes[target_skin];
     let at_vertex = SurfacePoint::at_vertices(target_skin, tmesh);
+    let normals = vertex_normals(&tmesh.head_positions(), &tmesh.triangles);
+    // NOTE: a step of 1e-4 of the diagonal resolves F's Jacobian (smooth over the spacing of
+    // the feature points) well inside f32's precision.
+    let step = 1e-4 * target.diagonal();
+    // The fitted copy lies in the target's frame, the source in its own.
+    let reach = FACING_REACH
+        * match fitted {
+            true => target.diagonal(),
+            false => finders.diagonal,
+        };
     let skin_points: Vec<Option<SurfacePoint>> = par_map(tmesh.positions.len(), |v| {
         let sp = at_vertex[v]?;
         if !carries[component[v] as usize] {
             return None;
         }
         // With the source fitted onto the target, the finders search the fitted copy: the
-        // vertex itself is the query.
-        let x = match fitted {
-            true => sp.position(target),
-            false => f.eval(target, &sp, Vec3::ZERO),
+        // vertex itself is the query, its normal the one to face.
+        let (x, normal) = match fitted {
+            true => (sp.position(target), normals[v]),
+            false => {
+                let x = f.eval(target, &sp, Vec3::ZERO);
+                // The target's tangent plane carried through F: its normal in the source
+                // (a × b = n, so the carried normal keeps its side).
+                let a = normals[v].any_orthogonal_vector().normalize();
+                let b = normals[v].cross(a);
+                let fa = f.eval(target, &sp, step * a) - x;
+                let fb = f.eval(target, &sp, step * b) - x;
+                (x, fa.cross(fb))
+            }
         };
         let by_side = match sides.map_or(SlitSide::Neither, |s| s[v]) {
             SlitSide::Upper => finders.upper.as_ref(),
             SlitSide::Lower => finders.lower.as_ref(),
             SlitSide::Neither => None,
         };
-        by_side.unwrap_or(&finders.face).query(x).map(|(c, _)| c)
+        by_side
+            .unwrap_or(&finders.face)
+            .query_facing(x, normal, reach)
+            .map(|(c, _)| c)
     });
     Correspondence {
         target_mesh: target_skin,

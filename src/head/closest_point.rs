@@ -3,7 +3,8 @@
 use super::surface_point::{SurfacePoint, barycentric};
 use super::{Head, Mesh};
 use glam::Vec3;
-use parry3d::query::PointQueryWithLocation;
+use parry3d::bounding_volume::Aabb;
+use parry3d::query::{PointQuery, PointQueryWithLocation};
 use parry3d::shape::TriMesh;
 
 /// A mesh's triangles in the head frame, with the BVH built once for many queries.
@@ -47,22 +48,66 @@ impl ClosestPoint {
 
     /// The surface point nearest to `p` (head frame) and its distance; `None` for non-finite `p`.
     pub fn query(&self, p: Vec3) -> Option<(SurfacePoint, f32)> {
+        let (t, q) = self.nearest(p)?;
+        Some((self.located(t, q), q.distance(p)))
+    }
+
+    /// The BVH triangle nearest to `p` and the projection on it.
+    fn nearest(&self, p: Vec3) -> Option<(u32, Vec3)> {
         if !p.is_finite() {
             return None;
         }
-        let (proj, (triangle, _)) = self.trimesh.project_local_point_and_get_location(p, false);
-        let tri = self.trimesh.triangle(triangle);
-        let bary = barycentric(proj.point, tri.a, tri.b, tri.c);
-        let triangle = self
-            .subset
-            .as_ref()
-            .map_or(triangle, |s| s[triangle as usize]);
-        let sp = SurfacePoint {
+        let (proj, (t, _)) = self.trimesh.project_local_point_and_get_location(p, false);
+        Some((t, proj.point))
+    }
+
+    /// Point `q` on BVH triangle `t` as a location on the mesh.
+    fn located(&self, t: u32, q: Vec3) -> SurfacePoint {
+        let tri = self.trimesh.triangle(t);
+        SurfacePoint {
             mesh: self.mesh_index,
-            triangle,
-            barycentric: bary,
-        };
-        Some((sp, proj.point.distance(p)))
+            triangle: self.subset.as_ref().map_or(t, |s| s[t as usize]),
+            barycentric: barycentric(q, tri.a, tri.b, tri.c),
+        }
+    }
+
+    /// Twice the area times the unit normal of BVH triangle `t`.
+    fn area_normal(&self, t: u32) -> Vec3 {
+        let tri = self.trimesh.triangle(t);
+        (tri.b - tri.a).cross(tri.c - tri.a)
+    }
+
+    /// [`ClosestPoint::query`], but on a triangle facing the same way as `normal` (head frame;
+    /// zero: any) where the nearest one faces away from it and a facing one lies no farther
+    /// than the nearest distance plus `reach`: the two lips of a closed mouth are the same place on opposite
+    /// sides of one slit, and only their orientation tells them apart. Falls back to the
+    /// nearest triangle where none faces `normal` within `reach`.
+    pub fn query_facing(&self, p: Vec3, normal: Vec3, reach: f32) -> Option<(SurfacePoint, f32)> {
+        let (t, q) = self.nearest(p)?;
+        let d = q.distance(p);
+        let n = normal.normalize_or_zero();
+        // NOTE: a clearly opposite face only (cosine below -0.5): a triangle seen edge-on, or a
+        // normal bent by a coarse mesh, keeps the nearest point.
+        if n == Vec3::ZERO || self.area_normal(t).normalize_or_zero().dot(n) >= -0.5 {
+            return Some((self.located(t, q), d));
+        }
+        let r = d + reach;
+        let aabb = Aabb::from_half_extents(p, Vec3::splat(r));
+        let facing = self
+            .trimesh
+            .bvh()
+            .intersect_aabb(&aabb)
+            .filter(|&c| self.area_normal(c).dot(n) > 0.0)
+            .map(|c| {
+                let q = self.trimesh.triangle(c).project_local_point(p, false).point;
+                (c, q, q.distance(p))
+            })
+            .filter(|&(_, _, e)| e <= r)
+            .min_by(|a, b| a.2.total_cmp(&b.2));
+        Some(match facing {
+            Some((c, q, e)) => (self.located(c, q), e),
+            None => (self.located(t, q), d),
+        })
     }
 }
 
@@ -102,5 +147,40 @@ mod tests {
         assert_eq!(sp.triangle, 1);
         let p = sp.locate(&mesh.positions, &mesh.triangles);
         assert!(p.distance(Vec3::new(0.25, 0.75, 0.0)) < 1e-5, "{p}");
+    }
+
+    #[test]
+    fn a_facing_query_takes_the_sheet_that_faces_its_way() {
+        // Two lips closed in space: the upper sheet at z = 0.01 faces −z, the lower at z = 0
+        // faces +z. A point just above both is nearest the upper sheet.
+        let (a, b, c, d) = (Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y);
+        let up = Vec3::Z * 0.01;
+        let mesh = Mesh::new(
+            "lips",
+            vec![a, b, c, d, a + up, b + up, c + up, d + up],
+            vec![[0, 1, 2], [0, 2, 3], [4, 6, 5], [4, 7, 6]],
+        );
+        let cp = ClosestPoint::new(0, &mesh).unwrap();
+        let p = Vec3::new(0.3, 0.6, 0.02);
+        let (nearest, _) = cp.query(p).unwrap();
+        assert!(nearest.triangle >= 2, "the upper sheet is nearer");
+        let (facing, d) = cp.query_facing(p, Vec3::Z, 0.1).unwrap();
+        assert!(facing.triangle < 2, "the lower sheet faces +z: {facing:?}");
+        assert!((d - 0.02).abs() < 1e-5);
+        // Facing the nearest sheet's way, without a normal, or with nothing facing in reach:
+        // the nearest point.
+        for (normal, reach) in [(-Vec3::Z, 0.1), (Vec3::ZERO, 0.1), (Vec3::Z, 0.001)] {
+            let (sp, _) = cp.query_facing(p, normal, reach).unwrap();
+            assert_eq!(sp, nearest, "{normal} within {reach}");
+        }
+        // Seen edge-on (cosine −0.5 or more), the nearest sheet is kept.
+        let edge_on = Vec3::new(1.0, 0.0, 0.5).normalize();
+        assert_eq!(cp.query_facing(p, edge_on, 0.1).unwrap().0, nearest);
+        // Over a subset in another order, results still index the mesh's triangles.
+        let subset = ClosestPoint::over(0, &mesh, vec![3, 1, 2, 0]).unwrap();
+        let (facing_sub, _) = subset.query_facing(p, Vec3::Z, 0.1).unwrap();
+        assert_eq!(facing_sub.triangle, facing.triangle);
+        let (nearest_sub, _) = subset.query(p).unwrap();
+        assert_eq!(nearest_sub.triangle, nearest.triangle);
     }
 }
