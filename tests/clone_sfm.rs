@@ -90,6 +90,40 @@ fn surrey_identity_1_median(options: CloneOptions) -> (String, f32) {
 }
 
 #[test]
+fn regression_surrey_mouth_corners_took_the_other_lips_motion() {
+    // Surrey's mouth is open in the mesh and closed in space: by its corners a lower-lip vertex
+    // behind the lip line lies above it, 1.8× as far from 2.2 as from 2.3 (short of the 2:1
+    // that decides a side), so it took the side of the line, the upper lip, while its twin on
+    // the upper lip lies 0.02 % of the diagonal away. Cloned, each took the other's motion:
+    // FAP 3 (surprise, the jaw) 2.79 % of the diagonal off on identity 1, 6.25 % on identity 2.
+    // Undecided band vertices now take the side of the nearest decided one along the surface.
+    use testkit::{CloneBenchOptions, fidelity_cases, score_case};
+    let cases = fidelity_cases(&CloneBenchOptions {
+        quick: true,
+        parts: "b".into(),
+        ..Default::default()
+    })
+    .unwrap();
+    let score = score_case(&cases[0], &CloneOptions::default());
+    assert!(score.failed.is_none(), "{:?}", score.failed);
+    let jaw = score
+        .faps
+        .iter()
+        .find(|f| f.fap == 3)
+        .expect("FAP 3 is a case");
+    eprintln!(
+        "{}: FAP 3 worst vertex {:.2} % of the diagonal, near {}",
+        cases[0].name, jaw.max_pct, jaw.worst_at
+    );
+    assert!(
+        jaw.max_pct <= 2.0,
+        "FAP 3's worst vertex is {:.2} % of the diagonal off, near {}",
+        jaw.max_pct,
+        jaw.worst_at
+    );
+}
+
+#[test]
 fn regression_the_bspline_cloned_other_people_three_times_worse_than_an_rbf() {
     // Near-interpolating (smoothness 1e-3), the B-spline's G bent its Jacobian between points
     // that differ by identity and carried each FAP's motion askew: Surrey identity 1 at 30 %
@@ -143,7 +177,8 @@ fn regression_surrey_tear_misses_lay_across_its_closed_lids_and_lips() {
     // rises off the lower and the jaw slides the lower lip along the upper, by design; Song's
     // eyes and mouth are open, with no edges there. Left out of the strain, as `bench clone`
     // and `faplay info` measure, every one of those poses is within the goal; here on one
-    // drawn identity (the bench draws its ten from all 63 modes).
+    // drawn identity (the bench draws its ten from all 63 modes), where the slits' edges must
+    // still carry the top of the strain.
     use faplay::clone::SlitSides;
     use faplay::fat::{TEAR_FRACTION, one_fap, skin_tears, value_moving};
     let source = faplay::rig::song(Default::default()).unwrap();
@@ -162,7 +197,7 @@ fn regression_surrey_tear_misses_lay_across_its_closed_lids_and_lips() {
     let skin = fp.skin_mesh(&head);
     let slits = SlitSides::of(&fp, &head, skin);
     let source_slits = SlitSides::of(&source.feature_points, &source.head, source.skin);
-    let mut counted_past = Vec::new();
+    let mut strained = Vec::new();
     for fap in [33u8, 34, 15] {
         let values = one_fap(
             fap,
@@ -172,9 +207,6 @@ fn regression_surrey_tear_misses_lay_across_its_closed_lids_and_lips() {
             source_slits.apart(a, b)
         });
         let every = skin_tears(&head, &fat, skin, &values, &|_, _| false);
-        let own_every = skin_tears(&source.head, &source.fat, source.skin, &values, &|_, _| {
-            false
-        });
         let off = skin_tears(&head, &fat, skin, &values, &|a, b| slits.apart(a, b));
         eprintln!(
             "FAP {fap}: p99.9 {:.3} every edge, {:.3} with the {} across the slits left out; Song {:.3}",
@@ -188,12 +220,16 @@ fn regression_surrey_tear_misses_lay_across_its_closed_lids_and_lips() {
             off.strain_p999 <= 1.5 * own.strain_p999 && off.flipped <= own.flipped,
             "FAP {fap}: {off:?} against Song's {own:?}"
         );
-        if every.strain_p999 > 1.5 * own_every.strain_p999 {
-            counted_past.push(fap);
+        // NOTE: since the lip sides follow an open mouth's edges (2026-12-24) this identity
+        // meets the goal with every edge counted on both heads too (p99.9 0.98 / 1.01 / 0.89);
+        // the slits' edges still carry the top of the strain (0.76 / 0.74 / 0.89 without
+        // them), which is what leaving them out is for.
+        if every.strain_p999 > 1.2 * off.strain_p999 {
+            strained.push(fap);
         }
     }
     assert!(
-        !counted_past.is_empty(),
-        "with the slits' edges counted, some pose must still miss: else the test shows nothing"
+        !strained.is_empty(),
+        "the slits' edges must carry the strain's top on some pose: else the test shows nothing"
     );
 }

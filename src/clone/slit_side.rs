@@ -1,7 +1,7 @@
 //! Which side of a slit of the face — the lips, an eyelid — a point lies on, in the face frame
 //! (+x the face's left, +y up).
 
-use crate::geometry::FastMarching;
+use crate::geometry::{EdgeGraph, FastMarching};
 use crate::head::{FeaturePoints, Head, Label};
 use glam::Vec3;
 use std::sync::Arc;
@@ -115,8 +115,10 @@ impl Slit {
     /// The side of every vertex of mesh `m` (#V). Inside the band, the lip whose inner
     /// midpoint (2.2 upper, 2.3 lower) is clearly nearer along the surface: Vila Mani & Ostermann's
     /// reason for surface distance — paths do not cross the mouth's slit, while a straight
-    /// line through the lips misjudges vertices at the contact. Where neither point is
-    /// reachable (a closed mesh piece without them), the side of the line.
+    /// line through the lips misjudges vertices at the contact. Where neither is clearly nearer,
+    /// on a mouth open in the mesh, the side of the nearest clear vertex along the surface (if
+    /// the distances lean that way); else, and where neither point is reachable (a closed mesh
+    /// piece without them), the side of the line.
     pub fn vertex_sides(&self, points: &FeaturePoints, head: &Head, m: usize) -> Vec<SlitSide> {
         let mesh = &head.meshes[m];
         let positions = mesh.head_positions();
@@ -135,20 +137,87 @@ impl Slit {
         let cutoff = 4.0 * self.band;
         let du = graph.distances_from(mesh, &positions, upper, cutoff);
         let dl = graph.distances_from(mesh, &positions, lower, cutoff);
-        geometric
+        // NOTE: only a 2:1 decision counts. Where a mouth socket joins the lips' inner sides
+        // (ICT-FaceKit) paths from 2.2 reach the lower lip nearly as fast as from 2.3.
+        let decided: Vec<SlitSide> = geometric
             .iter()
             .enumerate()
             .map(|(v, &g)| match g {
                 SlitSide::Neither => SlitSide::Neither,
-                // NOTE: only a 2:1 decision counts. Where a mouth socket joins the lips'
-                // inner sides (ICT-FaceKit) paths from 2.2 reach the lower lip nearly as fast
-                // as from 2.3.
                 _ if du[v] * 2.0 < dl[v] => SlitSide::Upper,
                 _ if dl[v] * 2.0 < du[v] => SlitSide::Lower,
+                _ => SlitSide::Neither,
+            })
+            .collect();
+        // The rest of the band at the face's surface takes the side of the nearest decided
+        // vertex along that surface where its surface distances lean that way too ([`LEAN`]),
+        // not of the line, and only where the mouth is open in the mesh (a rim of boundary
+        // edges at the line): by the corners of a mouth open in the mesh but
+        // closed in space (Surrey's), a lower-lip vertex at the line lies above it and 1.8× as
+        // far from 2.2 as from 2.3, and its edges lead to the lower lip alone. Where the lips
+        // are one surface with a socket behind them (ICT-FaceKit's) edges cross the line
+        // everywhere and the line decides, as before (measured: flooding there adds a flipped
+        // sliver at the inner corners cloning Song's lower-lip raises).
+        let surface: Vec<bool> = positions
+            .iter()
+            .map(|&p| self.side_near(p, SURFACE_BANDS) != SlitSide::Neither)
+            .collect();
+        // NOTE: a quarter band of the line: the lips' rims (Surrey's within 0.15), not a
+        // nostril's or a mask's edge inside the band.
+        let at_line: Vec<bool> = positions
+            .iter()
+            .zip(&surface)
+            .map(|(&p, &near)| near && self.offset(p).abs() <= 0.25 * self.band)
+            .collect();
+        let in_band: Vec<[u32; 3]> = match open_rim(&mesh.triangles, &at_line) {
+            true => mesh
+                .triangles
+                .iter()
+                .copied()
+                .filter(|t| t.iter().all(|&v| surface[v as usize]))
+                .collect(),
+            false => Vec::new(),
+        };
+        let band_graph = EdgeGraph::new(&positions, &in_band);
+        let seeds = |side: SlitSide| -> Vec<(u32, f32)> {
+            (0..positions.len() as u32)
+                .filter(|&v| decided[v as usize] == side)
+                .map(|v| (v, 0.0))
+                .collect()
+        };
+        let to_upper = band_graph.distances(&seeds(SlitSide::Upper), cutoff);
+        let to_lower = band_graph.distances(&seeds(SlitSide::Lower), cutoff);
+        geometric
+            .iter()
+            .enumerate()
+            .map(|(v, &g)| match (g, decided[v]) {
+                (SlitSide::Neither, _) => SlitSide::Neither,
+                (_, SlitSide::Upper | SlitSide::Lower) => decided[v],
+                _ if to_upper[v] < to_lower[v] && du[v] * LEAN < dl[v] => SlitSide::Upper,
+                _ if to_lower[v] < to_upper[v] && dl[v] * LEAN < du[v] => SlitSide::Lower,
                 _ => g,
             })
             .collect()
     }
+}
+
+/// How far an undecided vertex's surface distances must lean towards the side of the nearest
+/// decided vertex along the band's edges, for that side to count. NOTE: 1.1, measured: the Surrey mean's
+/// lower-lip vertices by the corners lean 1.12–1.82 to 2.3; Song's corner vertices that lean
+/// 1.07 to 2.3 move with the upper lip, and flooding them added flips at FAPs 53/54 on an ICT
+/// identity.
+const LEAN: f32 = 1.1;
+
+/// Whether a boundary edge (on one triangle of `triangles`) joins two vertices `near` the
+/// slit's line: the slit is open in the mesh.
+fn open_rim(triangles: &[[u32; 3]], near: &[bool]) -> bool {
+    let mut edges: Vec<(u32, u32)> = triangles
+        .iter()
+        .flat_map(|t| (0..3).map(move |k| (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]))))
+        .filter(|&(a, b)| near[a as usize] && near[b as usize])
+        .collect();
+    edges.sort_unstable();
+    edges.chunk_by(|a, b| a == b).any(|run| run.len() == 1)
 }
 
 /// Each eye's side of every vertex of `rest` (#V), within `bands` of the eye's line's depth.
@@ -280,6 +349,85 @@ mod tests {
             head.meshes[0].positions[v as usize].z -= 2.0 * band;
         }
         assert!(!SlitSides::of(&fp, &head, 0).apart(at(0, 0), at(0, -1)));
+    }
+
+    #[test]
+    fn regression_a_lower_lip_vertex_above_the_line_by_a_corner_took_the_upper_side() {
+        // A mouth open in the mesh and closed in space (Surrey's): a slit on y = 0 between the
+        // corners (±3, 0), the lower lip's row a copy of the upper's. The lower copy at x = 2
+        // lies just above the line, 1.8× as far from 2.2 (round the corner) as from 2.3: no
+        // 2:1 decision, and the line alone called it upper.
+        let (mut head, fp) = face(&[("2.4", 3, 0), ("2.5", -3, 0)]);
+        let mesh = &mut head.meshes[0];
+        let at = |x: i32, y: i32| ((y + 4) * 9 + x + 4) as u32;
+        let mut copy = std::collections::HashMap::new();
+        for x in -2..=2 {
+            copy.insert(at(x, 0), mesh.positions.len() as u32);
+            let p = mesh.positions[at(x, 0) as usize];
+            mesh.positions.push(p);
+        }
+        for t in mesh.triangles.iter_mut() {
+            // Triangles between rows y = −1 and y = 0 are the lower lip's.
+            if t.iter().any(|&v| v < at(-4, 0)) {
+                for v in t.iter_mut() {
+                    *v = *copy.get(v).unwrap_or(v);
+                }
+            }
+        }
+        let lower = copy[&at(2, 0)];
+        mesh.positions[lower as usize].y += 0.1;
+        let p = mesh.head_positions()[lower as usize];
+        let lips = Slit::lips(&fp, &head).unwrap();
+        assert_eq!(lips.side(p), SlitSide::Upper, "above the line");
+        let sides = lips.vertex_sides(&fp, &head, 0);
+        assert_eq!(
+            sides[lower as usize],
+            SlitSide::Lower,
+            "its edges lead to the lower lip"
+        );
+        assert_eq!(
+            sides[at(2, 0) as usize],
+            SlitSide::Upper,
+            "its twin on the upper lip"
+        );
+        assert_eq!(sides[at(0, -1) as usize], SlitSide::Lower);
+    }
+
+    #[test]
+    fn only_a_boundary_edge_at_the_line_opens_the_rim() {
+        // A closed grid's only boundary is its outer edge; cut along the line it has a rim.
+        let (head, _) = face(&[]);
+        let tris = &head.meshes[0].triangles;
+        let n = head.meshes[0].positions.len();
+        let at = |x: i32, y: i32| ((y + 4) * 9 + x + 4) as usize;
+        let mut near = vec![false; n];
+        for x in -2..=2 {
+            near[at(x, 0)] = true;
+        }
+        assert!(!open_rim(tris, &near), "inner vertices only");
+        let mut cut = tris.clone();
+        for t in cut.iter_mut() {
+            if t.iter().any(|&v| (v as usize) < at(-4, 0)) {
+                for v in t.iter_mut() {
+                    if (at(-2, 0)..=at(2, 0)).contains(&(*v as usize)) {
+                        *v += n as u32;
+                    }
+                }
+            }
+        }
+        let mut near_cut = near.clone();
+        near_cut.extend(near.iter().copied());
+        assert!(
+            open_rim(&cut, &near_cut),
+            "the cut's edges lie on one triangle each"
+        );
+        near.iter_mut().for_each(|b| *b = false);
+        near[at(-4, 0)] = true;
+        near[at(-4, 1)] = true;
+        assert!(
+            open_rim(tris, &near),
+            "the outer edge counts where it is near"
+        );
     }
 
     #[test]
