@@ -1,7 +1,7 @@
 //! Which side of a slit of the face — the lips, an eyelid — a point lies on, in the face frame
 //! (+x the face's left, +y up).
 
-use crate::geometry::{EdgeGraph, FastMarching};
+use crate::geometry::{EdgeGraph, FastMarching, border_edges};
 use crate::head::{FeaturePoints, Head, Label};
 use glam::Vec3;
 use std::sync::Arc;
@@ -211,13 +211,9 @@ const LEAN: f32 = 1.1;
 /// Whether a boundary edge (on one triangle of `triangles`) joins two vertices `near` the
 /// slit's line: the slit is open in the mesh.
 fn open_rim(triangles: &[[u32; 3]], near: &[bool]) -> bool {
-    let mut edges: Vec<(u32, u32)> = triangles
+    border_edges(triangles)
         .iter()
-        .flat_map(|t| (0..3).map(move |k| (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]))))
-        .filter(|&(a, b)| near[a as usize] && near[b as usize])
-        .collect();
-    edges.sort_unstable();
-    edges.chunk_by(|a, b| a == b).any(|run| run.len() == 1)
+        .any(|&(a, b)| near[a as usize] && near[b as usize])
 }
 
 /// Each eye's side of every vertex of `rest` (#V), within `bands` of the eye's line's depth.

@@ -439,17 +439,7 @@ struct Target {
 impl Target {
     fn new(positions: Vec<Vec3>, triangles: &[[u32; 3]]) -> Target {
         let normals = vertex_normals(&positions, triangles);
-        let mut count: HashMap<(u32, u32), u32> = HashMap::new();
-        for t in triangles {
-            for k in 0..3 {
-                *count.entry(sorted(t[k], t[(k + 1) % 3])).or_default() += 1;
-            }
-        }
-        let border = count
-            .into_iter()
-            .filter(|&(_, c)| c == 1)
-            .map(|(e, _)| e)
-            .collect();
+        let border = super::border_edges(triangles).into_iter().collect();
         let trimesh = TriMesh::new(positions, triangles.to_vec())
             .expect("triangles were checked against the positions");
         Target {

@@ -29,8 +29,8 @@ pub use hidden_backs::hidden_backs;
 pub use hidden_backs_from_eyes::{hidden_backs_from_eyes, hidden_fronts_from_eyes};
 pub use par_map::{par_map, par_map_tasks};
 pub use tear_metrics::{
-    TearMetrics, edge_strains, flipped_triangles, mesh_edges, nearest_rank, tear_metrics,
-    tear_metrics_except, turns_over, vertex_strain,
+    TearMetrics, border_edges, edge_strains, flipped_triangles, mesh_edges, nearest_rank,
+    tear_metrics, tear_metrics_except, turns_over, vertex_strain,
 };
 pub use umbrella_curvature::umbrella_curvature;
 pub use unfold_displacement::{Unfolded, unfold_displacement};

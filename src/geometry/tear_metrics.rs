@@ -39,6 +39,23 @@ pub fn mesh_edges(triangles: &[[u32; 3]]) -> Vec<(u32, u32)> {
     edges
 }
 
+/// The edges of `triangles` on one triangle only, the mesh's borders (holes and open rims), as
+/// (low, high) vertex pairs, sorted.
+pub fn border_edges(triangles: &[[u32; 3]]) -> Vec<(u32, u32)> {
+    let mut edges: Vec<(u32, u32)> = triangles
+        .iter()
+        .flat_map(|t| (0..3).map(move |k| (t[k], t[(k + 1) % 3])))
+        .filter(|(a, b)| a != b)
+        .map(|(a, b)| (a.min(b), a.max(b)))
+        .collect();
+    edges.sort_unstable();
+    edges
+        .chunk_by(|a, b| a == b)
+        .filter(|run| run.len() == 1)
+        .map(|run| run[0])
+        .collect()
+}
+
 /// Strain of every edge of `edges` (see the module), `None` for a zero-length edge.
 pub fn edge_strains(
     rest: &[Vec3],
@@ -154,6 +171,18 @@ mod tests {
             })
             .collect();
         (p, t)
+    }
+
+    #[test]
+    fn a_grids_border_is_its_outline() {
+        // 3 × 3 squares: 12 outline edges, the 21 inner ones shared by two triangles.
+        let (_, t) = grid(3);
+        let border = border_edges(&t);
+        assert_eq!(border.len(), 12);
+        assert_eq!(mesh_edges(&t).len(), 33);
+        let on_outline = |v: u32| v % 4 == 0 || v % 4 == 3 || v < 4 || v >= 12;
+        assert!(border.iter().all(|&(a, b)| on_outline(a) && on_outline(b)));
+        assert!(border.windows(2).all(|w| w[0] < w[1]), "sorted, once each");
     }
 
     #[test]
