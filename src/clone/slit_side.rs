@@ -169,32 +169,36 @@ impl Slit {
             .zip(&surface)
             .map(|(&p, &near)| near && self.offset(p).abs() <= 0.25 * self.band)
             .collect();
-        let in_band: Vec<[u32; 3]> = match open_rim(&mesh.triangles, &at_line) {
-            true => mesh
+        // Edge-path distances to the nearest decided upper and lower vertex, inside the band.
+        let to_decided = open_rim(&mesh.triangles, &at_line).then(|| {
+            let in_band: Vec<[u32; 3]> = mesh
                 .triangles
                 .iter()
                 .copied()
                 .filter(|t| t.iter().all(|&v| surface[v as usize]))
-                .collect(),
-            false => Vec::new(),
-        };
-        let band_graph = EdgeGraph::new(&positions, &in_band);
-        let seeds = |side: SlitSide| -> Vec<(u32, f32)> {
-            (0..positions.len() as u32)
-                .filter(|&v| decided[v as usize] == side)
-                .map(|v| (v, 0.0))
-                .collect()
-        };
-        let to_upper = band_graph.distances(&seeds(SlitSide::Upper), cutoff);
-        let to_lower = band_graph.distances(&seeds(SlitSide::Lower), cutoff);
+                .collect();
+            let graph = EdgeGraph::new(&positions, &in_band);
+            let from = |side: SlitSide| {
+                let seeds: Vec<(u32, f32)> = (0..positions.len() as u32)
+                    .filter(|&v| decided[v as usize] == side)
+                    .map(|v| (v, 0.0))
+                    .collect();
+                graph.distances(&seeds, cutoff)
+            };
+            (from(SlitSide::Upper), from(SlitSide::Lower))
+        });
         geometric
             .iter()
             .enumerate()
-            .map(|(v, &g)| match (g, decided[v]) {
-                (SlitSide::Neither, _) => SlitSide::Neither,
-                (_, SlitSide::Upper | SlitSide::Lower) => decided[v],
-                _ if to_upper[v] < to_lower[v] && du[v] * LEAN < dl[v] => SlitSide::Upper,
-                _ if to_lower[v] < to_upper[v] && dl[v] * LEAN < du[v] => SlitSide::Lower,
+            .map(|(v, &g)| match (g, decided[v], &to_decided) {
+                (SlitSide::Neither, _, _) => SlitSide::Neither,
+                (_, SlitSide::Upper | SlitSide::Lower, _) => decided[v],
+                (_, _, Some((up, low))) if up[v] < low[v] && du[v] * LEAN < dl[v] => {
+                    SlitSide::Upper
+                }
+                (_, _, Some((up, low))) if low[v] < up[v] && dl[v] * LEAN < du[v] => {
+                    SlitSide::Lower
+                }
                 _ => g,
             })
             .collect()
