@@ -74,16 +74,14 @@ pub(super) struct SourceFinders {
     /// upper lip, for its lower-lip ones; `None` without lips on both heads.
     upper: Option<ClosestPoint>,
     lower: Option<ClosestPoint>,
-    /// The source head's diagonal: the scale of [`FACING_REACH`] on the source itself.
-    diagonal: f32,
 }
 
 /// How much farther than the nearest source point a target skin vertex may look for one that
 /// faces its way, in diagonals of the head searched (the source's, or the target's for the
-/// source fitted onto it). NOTE: 1 % spans where a closed mouth's lips touch, and an upper lid
-/// its lower one, while the face's other surfaces facing that way lie farther (measured, this
-/// change alone: on ICT identity005 the worst vertex, by the inner lip corner 2.5, from 4.10
-/// to 2.07 % of the diagonal; Song → ICT-FaceKit neutral's flips over the tear poses 27 → 18).
+/// source fitted onto it). NOTE: 1 %, the one value measured (`bench clone`, this change
+/// alone): ICT identity005's worst vertex, where its lips touch by the inner corner 2.5, from
+/// 4.10 to 2.07 % of the diagonal; Song → ICT-FaceKit neutral's flips over the tear poses 27 →
+/// 18. It bounds how far off its nearest point a vertex can be moved.
 const FACING_REACH: f32 = 0.01;
 
 /// The source skin's triangles on pieces that carry feature points: the face.
@@ -120,7 +118,6 @@ fn source_finders(
             face: face_finder,
             upper: None,
             lower: None,
-            diagonal: source.head.diagonal(),
         });
     };
     // A triangle belongs to a lip when a corner does and no corner is on the other: triangles
@@ -144,18 +141,19 @@ fn source_finders(
         lower: ClosestPoint::over(source_skin, mesh, keep(SlitSide::Upper)),
         skin,
         face: face_finder,
-        diagonal: source.head.diagonal(),
     })
 }
 
 /// Steps 2-3 for the target skin's face pieces (`carries` per piece of `component`): each
-/// vertex through F onto the source face, around the mouth onto its own lip (`sides`).
+/// vertex through F onto the source face, around the mouth onto its own lip (`sides`), onto a
+/// surface facing its way within `reach` of the nearest ([`ClosestPoint::query_facing`]);
+/// `fitted`, the finders search the source fitted onto the target.
 fn correspond_skin(
     target: &Head,
     target_skin: usize,
     (component, carries): (&[u32], &[bool]),
     f: &Mapping,
-    fitted: bool,
+    (fitted, reach): (bool, f32),
     finders: &SourceFinders,
     sides: Option<&[SlitSide]>,
 ) -> Correspondence {
@@ -165,12 +163,6 @@ fn correspond_skin(
     // NOTE: a step of 1e-4 of the diagonal resolves F's Jacobian (smooth over the spacing of
     // the feature points) well inside f32's precision.
     let step = 1e-4 * target.diagonal();
-    // The fitted copy lies in the target's frame, the source in its own.
-    let reach = FACING_REACH
-        * match fitted {
-            true => target.diagonal(),
-            false => finders.diagonal,
-        };
     let skin_points: Vec<Option<SurfacePoint>> = par_map(tmesh.positions.len(), |v| {
         let sp = at_vertex[v]?;
         if !carries[component[v] as usize] {
@@ -323,7 +315,11 @@ pub(super) fn correspond(
         target_skin,
         (&component, &carries),
         f,
-        fitted.is_some(),
+        // The fitted copy lies in the target's frame, the source in its own.
+        match fitted {
+            Some(_) => (true, FACING_REACH * target.diagonal()),
+            None => (false, FACING_REACH * source.head.diagonal()),
+        },
         &finders,
         sides.as_ref().map(|s| s.as_slice()),
     );
