@@ -12,7 +12,7 @@
 //! (the Surrey Face Model's identities).
 
 use super::closest_point::closest_point_on_head;
-use super::{Head, SurfacePoint};
+use super::{Head, SidecarNotes, SurfacePoint};
 use crate::mpeg4::{self, Fapu, FapuError};
 use crate::xface::{Fdp, FdpError};
 use glam::Vec3;
@@ -110,6 +110,8 @@ pub struct LoadedFeaturePoints {
     /// Points given as bare positions (no `"mesh"`), as given: snapped to the nearest surface
     /// of the whole head here; load time snaps them again onto their own part of the head.
     pub given: BTreeMap<Label, Vec3>,
+    /// What a JSON sidecar says beside its points (how each was placed); empty otherwise.
+    pub notes: SidecarNotes,
 }
 
 /// Reads `.json` (the sidecar form) or `.fdp` / `.xml` (Xface FDP) for `head`.
@@ -195,6 +197,7 @@ pub fn feature_points_from_json(
         points: fps,
         warnings: Vec::new(),
         given,
+        notes: SidecarNotes::of_value(&root),
     })
 }
 
@@ -414,6 +417,7 @@ pub fn feature_points_from_fdp(fdp: &Fdp, head: &Head) -> LoadedFeaturePoints {
         points: fps,
         warnings,
         given: BTreeMap::new(),
+        notes: SidecarNotes::default(),
     }
 }
 

@@ -80,10 +80,14 @@ impl SidecarNotes {
     /// The notes of a sidecar's text; nothing for what it does not hold or cannot be read
     /// (the points themselves are read, and checked, by `feature_points_from_json`).
     pub fn of_json(text: &str) -> SidecarNotes {
+        serde_json::from_str::<serde_json::Value>(text)
+            .map(|root| SidecarNotes::of_value(&root))
+            .unwrap_or_default()
+    }
+
+    /// [`SidecarNotes::of_json`] of the parsed sidecar.
+    pub fn of_value(root: &serde_json::Value) -> SidecarNotes {
         let mut notes = SidecarNotes::default();
-        let Ok(root) = serde_json::from_str::<serde_json::Value>(text) else {
-            return notes;
-        };
         if let Some(map) = root.get("feature_points").and_then(|m| m.as_object()) {
             for (l, v) in map {
                 let Some(label) = Label::parse(l) else {

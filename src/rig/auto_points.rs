@@ -266,6 +266,7 @@ fn assemble(
             points,
             warnings: notes,
             given: BTreeMap::new(),
+            notes: Default::default(),
         },
         weak: placed.weak(),
         not_placed: placed.not_placed.clone(),

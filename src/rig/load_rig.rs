@@ -249,6 +249,7 @@ pub fn load_rig(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig
         mut points,
         warnings: w,
         given,
+        notes,
     } = match (&fdp, &fp_path, &loaded.feature_points) {
         (Some(f), _, _) => head::feature_points_from_fdp(f, &head),
         (None, Some(p), _) => head::read_feature_points(p, &head)?,
@@ -298,15 +299,8 @@ pub fn load_rig(request: &RigRequest, progress: &dyn Fn(Progress)) -> Result<Rig
         points.declared_fapu = loaded.declared_fapu;
     }
     // Points `fp --auto` wrote are as far off as points placed here, so they clone the same
-    // way, until most of them have been placed by hand.
-    let placed_automatically = placed_automatically
-        || (fdp.is_none()
-            && fp_path
-                .as_deref()
-                .and_then(|p| std::fs::read_to_string(p).ok())
-                .is_some_and(|text| {
-                    head::SidecarNotes::of_json(&text).placed_automatically(&points)
-                }));
+    // way, until most of them have been placed by hand (their notes, read with them, say so).
+    let placed_automatically = placed_automatically || notes.placed_automatically(&points);
     warnings.extend(w);
     warnings.extend(super::snap_to_parts(&head, &mut points, &given));
     // Checked against Song's points: FDP heads once turned as their author saw them
