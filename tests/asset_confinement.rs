@@ -2,7 +2,7 @@
 //! reference a head file makes, every kind of escape. The escape targets exist and hold what
 //! would load fine (a PNG, a buffer, an MTL), so a refusal is the rule at work, not a missing
 //! file.
-mod common;
+use crate::common;
 
 use faplay::head::{AssetRefusal, HeadError, LoadedHead, load_head, load_head_in};
 use std::path::{Path, PathBuf};

@@ -3,10 +3,8 @@
 //! cache, and a head with no face.
 #![cfg(feature = "auto-points")]
 
-mod common;
-#[path = "../testkit/mod.rs"]
-#[allow(dead_code)]
-mod testkit;
+use crate::common;
+use crate::testkit;
 
 use common::{repo, scratch};
 use faplay::head::{FeaturePoints, Head, Mesh, feature_points_from_json, load_head};

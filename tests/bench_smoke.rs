@@ -2,9 +2,8 @@
 //! heads (Song, Song subdivided, ICT-FaceKit cloned with every FAP active and playing joy.fap)
 //! with positive numbers. No timing thresholds: CI machines vary. The full benchmark is
 //! `cargo bench --bench full_bench`.
-mod common;
-#[path = "../testkit/mod.rs"]
-mod testkit;
+use crate::common;
+use crate::testkit;
 
 use testkit::{BenchOptions, run_bench};
 

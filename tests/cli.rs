@@ -1,5 +1,5 @@
 //! The `faplay` binary end to end: info, pose, and clear one-line errors.
-mod common;
+use crate::common;
 
 use common::{repo, scratch};
 

@@ -1,7 +1,6 @@
 //! Cloning FATs (Vila Mani & Ostermann): identity and similarity invariance on Song.
-mod common;
-#[path = "../testkit/mod.rs"]
-mod testkit;
+use crate::common;
+use crate::testkit;
 
 use faplay::clone::{CloneOptions, Distance, Interpolator, clone_fat};
 use faplay::fat::Fat;

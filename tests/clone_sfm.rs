@@ -1,8 +1,7 @@
 //! Cloning the bundled head (Song) onto Surrey Face Model identities: upper-lip FAPs must not
 //! drag the lower lip along.
-mod common;
-#[path = "../testkit/mod.rs"]
-mod testkit;
+use crate::common;
+use crate::testkit;
 
 use faplay::clone::{CloneOptions, Distance, Interpolator, Motion, clone_fat};
 use testkit::{SfmModel, sfm_feature_points};

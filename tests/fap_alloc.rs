@@ -1,8 +1,7 @@
 //! A header's frame count must not size any allocation: a 4-billion-frame claim would
-//! otherwise abort the process. Own test binary, because it installs a counting allocator.
+//! otherwise abort the process. Measured with the counting allocator's peak on this thread.
 
-#[path = "common/counting_alloc.rs"]
-mod counting_alloc;
+use crate::counting_alloc;
 
 use faplay::fap::decode_all;
 

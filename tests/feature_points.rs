@@ -1,6 +1,6 @@
 //! Feature points you can trust: snapped onto their own part, checked, read from Xface FDPs
 //! made for any head file.
-mod common;
+use crate::common;
 
 use common::{repo, scratch};
 use faplay::geometry::connected_components;

@@ -2,7 +2,7 @@
 //! events (xdotool): a click lands the selected point on the triangle the library's own ray
 //! cast finds under that pixel, a drag moves a point, and saving asks before it replaces a
 //! file, then writes.
-mod common;
+use crate::common;
 
 use faplay::editor::{head_to_pixel, pixel_ray};
 use faplay::gpu::Camera;

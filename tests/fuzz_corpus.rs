@@ -1,8 +1,8 @@
 //! Replays every saved fuzz corpus (`fuzz/corpus/<target>/`) through the same entry points
 //! the `cargo fuzz` targets call, plus a fixed set of mutations of each file (byte changes,
 //! truncations, duplicated and dropped lines, numbers swapped for hostile ones), on stable
-//! Rust. Each run must not panic and must stay under an allocation bound. Own test binary,
-//! because it installs a counting allocator.
+//! Rust. Each run must not panic and must stay under an allocation bound (the counting
+//! allocator's peak on this thread).
 
 use std::{
     panic::{AssertUnwindSafe, catch_unwind},
@@ -11,9 +11,8 @@ use std::{
 
 use faplay::fuzz_entry::TARGETS;
 
-mod common;
-#[path = "common/counting_alloc.rs"]
-mod counting_alloc;
+use crate::common;
+use crate::counting_alloc;
 
 /// The bound the README states: 32 MiB plus 64 bytes per input byte (a parsed mesh or token
 /// list is a small multiple of its text). A header or index claiming billions must not size

@@ -1,6 +1,6 @@
 //! glTF interchange: a head's FATs exported as FAP-named morph targets import back as a head
 //! with the same animation.
-mod common;
+use crate::common;
 
 use faplay::fat::{FapValues, pose_once, write_gltf};
 use faplay::rig::{FatOrigin, RigRequest, load_rig, song};

@@ -1,7 +1,7 @@
 //! Goldens of what a user sees first with their own head: ICT-FaceKit cloned from the default
 //! source (no tables of its own), smiling and at joy.fap frame 35. 256² so CI's lavapipe is
 //! quick. Regression guard for issue 16's "drawer" chin and the holes under the nose.
-mod common;
+use crate::common;
 
 use faplay::fat::FapValues;
 use faplay::gpu::{Camera, HeadPipeline, OffscreenTarget};

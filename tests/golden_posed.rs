@@ -1,6 +1,6 @@
 //! Posed heads at 512² MSAA 4×, the size `faplay bench` measures: the goldens a faster frame
 //! must still match (issue 14). Taken before any speed work, on lavapipe.
-mod common;
+use crate::common;
 
 use faplay::fat::FapValues;
 use faplay::gpu::{Camera, DeformOn, Gpu, HeadPipeline, OFFSCREEN_FORMAT, OffscreenTarget};

@@ -1,6 +1,6 @@
 //! The GPU path on lavapipe (CI has no GPU): deformation equals the CPU reference, frames
 //! look right, `faplay render` writes what it promises.
-mod common;
+use crate::common;
 
 use faplay::fat::{FapValues, FatCsr, mesh_transforms, pose};
 use faplay::gpu::{

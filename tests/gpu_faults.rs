@@ -1,7 +1,7 @@
 //! GPU faults end a run with a clear message and an exit code, never a panic or a hang: no
 //! adapter at all, a head too large for the device's limits, an error outside any scope, a
 //! lost device.
-mod common;
+use crate::common;
 
 use faplay::gpu::{Camera, GpuError, HeadPipeline, OffscreenTarget};
 use faplay::rig::song;

@@ -1,6 +1,6 @@
 //! Head loaders against the shipped Song head, small fixtures, and hostile input.
 
-mod common;
+use crate::common;
 
 use faplay::head::{
     HeadError, LoadedHead, load_gltf_slice, load_head, load_head_bytes, load_obj_str, load_vrml_str,

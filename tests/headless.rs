@@ -2,7 +2,7 @@
 //! display printed libwayland's `error: XDG_RUNTIME_DIR is invalid or not set in the
 //! environment.` twice, because wgpu's Vulkan instance enabled the surface extensions and
 //! Mesa's device-select layer then went looking for a Wayland display.
-mod common;
+use crate::common;
 
 #[test]
 fn render_with_no_display_and_no_runtime_dir_prints_no_errors() {

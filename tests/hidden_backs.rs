@@ -3,7 +3,7 @@
 //! included) and poses from rest to a wide-open mouth, on Song (textured, hair cards and brows
 //! seen from behind) and ICT-FaceKit cloned from Song (one open skin with mouth socket and
 //! eye holes).
-mod common;
+use crate::common;
 
 use faplay::fat::FapValues;
 use faplay::gpu::{Camera, Culling, HeadPipeline, OffscreenTarget};

@@ -1,6 +1,6 @@
 //! FAP 1 (viseme) and FAP 2 (expression) animate the bundled head, from files, live input and
 //! `pose`, added to the low-level FAPs of the same frame.
-mod common;
+use crate::common;
 
 use faplay::fap::{FapStream, MaskedPolicy, Timeline, decode_all};
 use faplay::mpeg4::fap_slot;

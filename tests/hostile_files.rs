@@ -2,11 +2,10 @@
 //! or enormous coordinates, broken triangles, empty heads, textures that are not images.
 //! Each must give a clear error naming file, line or field, or a documented repair with a
 //! warning (README "Hostile files"), never a panic, and the CLI must exit non-zero on errors.
-//! Own test binary: it bounds allocations with a counting allocator.
+//! Allocations are bounded with the counting allocator's peak on this thread.
 
-mod common;
-#[path = "common/counting_alloc.rs"]
-mod counting_alloc;
+use crate::common;
+use crate::counting_alloc;
 
 use common::{faplay_output, repo, scratch};
 use counting_alloc::peak_during;

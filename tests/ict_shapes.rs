@@ -1,6 +1,6 @@
 //! ICT-FaceKit's authored shapes as a FAT (`assets/ict-facekit/ict_shapes.fat.json`): the file
 //! loads onto the shipped neutral head and each FAP at its amplitude reproduces its shape.
-mod common;
+use crate::common;
 
 use faplay::rig::{FatOrigin, Rig, RigRequest, load_rig};
 use glam::Vec3;

@@ -1,6 +1,6 @@
 //! The bundled ICT-FaceKit source (`--source ict`): its FAPs keep MPEG-4's meaning of a value,
 //! play ICT's authored shapes, and clone onto another head.
-mod common;
+use crate::common;
 
 use faplay::head::Label;
 use glam::Vec3;

@@ -1,5 +1,5 @@
 //! The MPEG-4 tables in code agree with the source CSVs row by row.
-mod common;
+use crate::common;
 
 use faplay::mpeg4::{FAPS, FEATURE_POINTS, FapuKind, fap_by_name};
 

@@ -1,7 +1,7 @@
 //! The real-time window on a real X display: Xvfb when there is no DISPLAY. Each test that
 //! needs a fresh process (winit allows one event loop per process, and DISPLAY must be set or
 //! removed before anything starts) runs itself again as a child.
-mod common;
+use crate::common;
 
 use faplay::fap::{FapFrame, FapHeader, FapStream, MaskedPolicy, Timeline};
 use faplay::gpu::Camera;
@@ -25,7 +25,10 @@ fn run_child(test: &str, xvfb: bool, remove_display: bool) {
     } else {
         Command::new(&exe)
     };
-    cmd.args(["--exact", test, "--nocapture", "--test-threads=1"])
+    // The test's name in its binary is its module path past the crate's name.
+    let module = module_path!().split_once("::").map_or("", |(_, m)| m);
+    let name = format!("{module}::{test}");
+    cmd.args(["--exact", &name, "--nocapture", "--test-threads=1"])
         .env(INNER, "1");
     // wgpu's Vulkan loader complains on stderr without a runtime dir; give it a private one.
     if std::env::var_os("XDG_RUNTIME_DIR").is_none() {

@@ -1,6 +1,6 @@
 //! The one player loop in combinations no command had before the loop was shared: live
 //! input recorded to a video, and a window that records what it shows to a video.
-mod common;
+use crate::common;
 
 use std::io::Write;
 use std::net::TcpStream;

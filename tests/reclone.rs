@@ -1,7 +1,7 @@
 //! The editor's re-clone (`faplay::clone::Recloner`) on a real head: after each edit its
 //! tables are those of a full `clone_fat` of the same points. Regression: the first
 //! incremental re-clone kept correspondences F had moved "little" and differed by 12 %.
-mod common;
+use crate::common;
 
 use faplay::clone::{CloneOptions, Recloner, clone_fat};
 use faplay::fat::Fat;

@@ -1,7 +1,7 @@
 //! A talking head: festival's phones become coarticulated visemes that close the lips at
 //! every p b m and open them at open vowels; the video carries the sound, in sync; bad phone
 //! files and bad WAVs are clear errors.
-mod common;
+use crate::common;
 
 use faplay::fap::{HighLevel, MaskedPolicy, Timeline};
 use faplay::rig::song;

@@ -1,6 +1,6 @@
 //! Speech in languages festival lacks: espeak-ng speaks, its untimed phonemes are spread over
 //! the sound's voiced stretches, and the lips still close at p b m and open at open vowels.
-mod common;
+use crate::common;
 
 use faplay::fap::{HighLevel, MaskedPolicy, Timeline};
 use faplay::rig::song;

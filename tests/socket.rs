@@ -1,6 +1,6 @@
 //! Live input over loopback: the same images as from the file, many clients at once, every
 //! kind of bad input answered while the server keeps serving, clean shutdown.
-mod common;
+use crate::common;
 
 use common::socket_client::{loopback_server, read_until_closed};
 use faplay::player::{Event, ServerOptions, SocketServer};

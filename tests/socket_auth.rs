@@ -1,7 +1,7 @@
 //! Authenticated live input (issue 18): with a token, a client whose first line does not carry
 //! it gets one `error:` line and is closed, and nothing it sent reaches the face; one that
 //! shows it is recorded exactly. Listening beyond loopback needs a token or `--insecure`.
-mod common;
+use crate::common;
 
 use faplay::fap::{FapFrame, FapHeader, write_frame, write_header};
 use faplay::player::{AuthToken, Event, ServerOptions, SocketServer};

@@ -1,6 +1,5 @@
 //! The bundled Song rig against an independent evaluation of its FDP (Xface raised cosine,
 //! Crystal variant), plus the rigid parts faplay adds.
-mod common;
 
 use faplay::fat::{FapValues, XfaceVariant, pose_once};
 use faplay::mpeg4::{FAPS, Fapu};

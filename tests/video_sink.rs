@@ -1,7 +1,7 @@
 //! The ffmpeg video sink leaves no trace of a video abandoned midway (moved here from a unit
 //! test in src/player/sink_video.rs so it shares `common::require_tool`: it fails under CI
 //! when ffmpeg is missing instead of passing silently).
-mod common;
+use crate::common;
 
 use faplay::player::{FrameSink, VideoSink};
 

@@ -1,6 +1,6 @@
 //! A global allocator that tracks the peak of live heap bytes per thread, for tests that bound
-//! what a hostile input may allocate. Include with `#[path = "common/counting_alloc.rs"] mod ...;`
-//! in test binaries that want it (it replaces the allocator of the whole binary).
+//! what a hostile input may allocate. `tests/integration.rs` includes it, so it is the
+//! allocator of that whole binary; the per-thread peaks keep its other tests out of the count.
 
 use std::{
     alloc::{GlobalAlloc, Layout, System},
