@@ -150,6 +150,8 @@ pub struct FapScore {
     /// Where the largest error is: the nearest feature point and the vertex's depth from it
     /// (% of the diagonal, + in front).
     pub worst_at: String,
+    /// That vertex's index in the target's skin mesh, if it is on the skin.
+    pub worst_skin_vertex: Option<usize>,
 }
 
 /// One interpolator × distance on one case.
@@ -321,6 +323,10 @@ fn score_fat(case: &FidelityCase, fat: &Fat) -> Vec<FapScore> {
                     (max, worst) = (e, i);
                 }
             }
+            let skin_start: usize = rest[..skin].iter().map(Vec::len).sum();
+            let worst_skin_vertex = (skin_start..skin_start + rest[skin].len())
+                .contains(&worst)
+                .then(|| worst - skin_start);
             let worst_at = rest
                 .iter()
                 .flatten()
@@ -344,6 +350,7 @@ fn score_fat(case: &FidelityCase, fat: &Fat) -> Vec<FapScore> {
                 bleed,
                 scale,
                 worst_at,
+                worst_skin_vertex,
             }
         })
         .collect()
@@ -413,6 +420,77 @@ pub struct CaseReport {
     pub combos: Vec<ComboScore>,
     /// Per-FAP rows of this combination are printed.
     pub detail: (Interpolator, Distance, bool, Motion),
+    /// Where that combination's correspondence lands, on a case whose source and target
+    /// share a topology; the error when it could not be computed.
+    pub landing: Option<Result<Landing, String>>,
+}
+
+/// How far the correspondence lands from the truth, on a source and target of one topology:
+/// per target skin vertex, the distance from the source point it reads
+/// ([`faplay::clone::skin_correspondence`]) to the source's vertex of the same index, % of
+/// the source's diagonal. It measures F and the closest-point step alone, before any table is
+/// read: what of a case's error the correspondence explains.
+#[derive(Debug, Clone)]
+pub struct Landing {
+    /// Per target skin vertex; `None` where it reads no motion or reads another source mesh.
+    pub per_vertex: Vec<Option<f32>>,
+}
+
+impl Landing {
+    /// The measured distances, ascending.
+    fn sorted(&self) -> Vec<f32> {
+        let mut d: Vec<f32> = self.per_vertex.iter().flatten().copied().collect();
+        d.sort_by(f32::total_cmp);
+        d
+    }
+
+    /// The `q` quantile (0 ≤ q ≤ 1) of the distances, % of the source's diagonal.
+    pub fn quantile(&self, q: f32) -> f32 {
+        let d = self.sorted();
+        d.get(((d.len().max(1) - 1) as f32 * q).round() as usize)
+            .copied()
+            .unwrap_or(0.0)
+    }
+
+    /// The share of measured vertices that land more than `pct` % of the diagonal off.
+    pub fn share_beyond(&self, pct: f32) -> f32 {
+        let d = self.sorted();
+        d.iter().filter(|&&x| x > pct).count() as f32 / d.len().max(1) as f32
+    }
+}
+
+/// [`Landing`] for `case` cloned with `options`; `None` when its source and target skins do
+/// not share their triangles (no vertex-to-vertex truth).
+pub fn landing(case: &FidelityCase, options: &CloneOptions) -> Option<Result<Landing, String>> {
+    let source = &case.source;
+    let (s_skin, t_skin) = (
+        source.feature_points.skin_mesh(&source.head),
+        case.target_points.skin_mesh(&case.target),
+    );
+    let (s_mesh, t_mesh) = (&source.head.meshes[s_skin], &case.target.meshes[t_skin]);
+    if s_mesh.triangles != t_mesh.triangles || s_mesh.positions.len() != t_mesh.positions.len() {
+        return None;
+    }
+    let points = match faplay::clone::skin_correspondence(
+        &source.clone_source(),
+        &case.target,
+        &case.target_points,
+        options,
+    ) {
+        Ok(p) => p,
+        Err(e) => return Some(Err(e.to_string())),
+    };
+    let truth = s_mesh.head_positions();
+    let diagonal = source.head.diagonal().max(f32::MIN_POSITIVE);
+    let per_vertex = points
+        .iter()
+        .zip(&truth)
+        .map(|(p, t)| {
+            p.filter(|p| p.mesh == s_skin)
+                .map(|p| 100.0 * p.position(&source.head).distance(*t) / diagonal)
+        })
+        .collect();
+    Some(Ok(Landing { per_vertex }))
 }
 
 /// Runs every combination on a case.
@@ -433,7 +511,9 @@ pub fn run_case(case: &FidelityCase, support: f32, detail: CloneOptions) -> Case
             )
         })
         .collect();
+    let landing = landing(case, &CloneOptions { support, ..detail });
     CaseReport {
+        landing,
         name: case.name.clone(),
         source_name: case.source_name.clone(),
         target_name: case.target_name.clone(),
@@ -481,6 +561,19 @@ fn distance_name(d: Distance) -> &'static str {
     }
 }
 
+impl CaseReport {
+    /// The detailed combination's name, less its motion (which the landing does not use).
+    fn detail_name(&self) -> String {
+        let (interpolator, distance, fit_surface, _) = self.detail;
+        format!(
+            "{} + {} + {}",
+            interp_name(interpolator),
+            distance_name(distance),
+            correspondence_name(fit_surface)
+        )
+    }
+}
+
 impl fmt::Display for CaseReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "### {}", self.name)?;
@@ -491,6 +584,20 @@ impl fmt::Display for CaseReport {
             self.target_name, self.target_vertices
         )?;
         writeln!(f, "truth:  {}", self.truth_name)?;
+        match &self.landing {
+            Some(Ok(l)) => writeln!(
+                f,
+                "landing (one topology: where F and the closest point put each target skin vertex on the source, from the source's own vertex, % of its diagonal; {}): median {:.2}, p90 {:.2}, p99 {:.2}, max {:.2}; {:.1} % of vertices beyond 1",
+                self.detail_name(),
+                l.quantile(0.5),
+                l.quantile(0.9),
+                l.quantile(0.99),
+                l.quantile(1.0),
+                100.0 * l.share_beyond(1.0)
+            )?,
+            Some(Err(e)) => writeln!(f, "landing: failed: {e}")?,
+            None => {}
+        }
         super::bench_tears::table_head(
             f,
             "| interpolator | distance | correspondence | motion | median rel. error | mean error (% diag) | max error (% diag) | worst bleed | clone time | goal |",
@@ -542,14 +649,24 @@ impl fmt::Display for CaseReport {
             writeln!(f)?;
             writeln!(
                 f,
-                "| FAP | name | rel. error | mean (% diag) | max (% diag) | worst vertex near (% diag) | bleed | scale |"
+                "| FAP | name | rel. error | mean (% diag) | max (% diag) | worst vertex: nearest point (% diag){} | bleed | scale |",
+                if matches!(self.landing, Some(Ok(_))) {
+                    ", lands off"
+                } else {
+                    ""
+                }
             )?;
             writeln!(f, "|---:|---|---:|---:|---:|---|---:|---:|")?;
             for s in &c.faps {
                 let name = faplay::mpeg4::fap(s.fap).map_or("?", |i| i.name);
+                let lands = match (&self.landing, s.worst_skin_vertex) {
+                    (Some(Ok(l)), Some(v)) => l.per_vertex[v]
+                        .map_or(", reads no skin".into(), |d| format!(", lands {d:.2} off")),
+                    _ => String::new(),
+                };
                 writeln!(
                     f,
-                    "| {} | {name} | {:.1} % | {:.3} | {:.2} | {} | {} | {} |",
+                    "| {} | {name} | {:.1} % | {:.3} | {:.2} | {}{lands} | {} | {} |",
                     s.fap,
                     100.0 * s.relative,
                     s.mean_pct,

@@ -27,9 +27,9 @@ mod warp_head;
 
 pub use bench_clone::{
     ALL_PARTS, CaseReport, CloneBenchOptions, CloneBenchReport, ComboScore, FapScore, FidelityCase,
-    SpeedRow, Truth, combinations, fidelity_cases, ict_identity_cases, run_case, run_clone_bench,
-    run_source_comparison, score_case, score_clone_with, skin_faps, song_with_nose_bottom,
-    source_motion, time_clone, value_moving, warped_case,
+    Landing, SpeedRow, Truth, combinations, fidelity_cases, ict_identity_cases, landing, run_case,
+    run_clone_bench, run_source_comparison, score_case, score_clone_with, skin_faps,
+    song_with_nose_bottom, source_motion, time_clone, value_moving, warped_case,
 };
 #[cfg(feature = "auto-points")]
 pub use bench_fp::{

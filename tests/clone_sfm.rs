@@ -123,6 +123,43 @@ fn regression_surrey_mouth_corners_took_the_other_lips_motion() {
 }
 
 #[test]
+fn the_correspondence_onto_a_surrey_identity_lands_near_each_vertexs_own_place() {
+    // Source and target share the model's topology, so where F and the closest point put each
+    // target vertex on the source has a truth: the source's vertex of the same index. Measured
+    // 2026-12-24 on identity 1: median 0.30 %, p99 2.8 % of the diagonal (README, "Other people").
+    use testkit::{CloneBenchOptions, fidelity_cases, landing};
+    let cases = fidelity_cases(&CloneBenchOptions {
+        quick: true,
+        parts: "b".into(),
+        ..Default::default()
+    })
+    .unwrap();
+    let case = cases.into_iter().next().expect("a Surrey case");
+    let l = landing(&case, &CloneOptions::default())
+        .expect("the Surrey mean and its identities share a topology")
+        .unwrap();
+    let skin = case.target_points.skin_mesh(&case.target);
+    assert_eq!(l.per_vertex.len(), case.target.meshes[skin].positions.len());
+    assert!(
+        l.per_vertex.iter().all(Option::is_some),
+        "a vertex reads no skin"
+    );
+    let (median, p99) = (l.quantile(0.5), l.quantile(0.99));
+    eprintln!(
+        "{}: landing median {median:.3}, p99 {p99:.3} % of the diagonal",
+        case.name
+    );
+    assert!(median < 0.5 && p99 < 5.0, "median {median}, p99 {p99}");
+    // A head of another topology has no such truth.
+    let song = testkit::song_with_nose_bottom().unwrap();
+    let other = testkit::FidelityCase {
+        source: song,
+        ..case
+    };
+    assert!(landing(&other, &CloneOptions::default()).is_none());
+}
+
+#[test]
 fn regression_the_bspline_cloned_other_people_three_times_worse_than_an_rbf() {
     // Near-interpolating (smoothness 1e-3), the B-spline's G bent its Jacobian between points
     // that differ by identity and carried each FAP's motion askew: Surrey identity 1 at 30 %

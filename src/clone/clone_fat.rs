@@ -20,13 +20,13 @@ use super::clone_error::CloneError;
 use super::clone_memo::CloneMemo;
 use super::clone_tables::{Carry, clone_tables, merge_tables, rows_of_vertices};
 use super::correspond::correspond;
-use super::feature_pairs::{feature_pairs, target_fapu};
+use super::feature_pairs::{FeaturePairs, Pair, feature_pairs, target_fapu};
 use super::fit_head_frames::fit_head_frames;
-use super::fit_mapping::fit_mapping;
+use super::fit_mapping::{Mapping, fit_mapping};
 use super::options::{CloneOptions, Motion};
 use super::smooth_jumps::smooth_jumps;
 use crate::fat::{self, Fat};
-use crate::head::{FeaturePoints, Head, Label};
+use crate::head::{FeaturePoints, Head, Label, SurfacePoint};
 use crate::progress::Progress;
 use std::time::{Duration, Instant};
 
@@ -74,6 +74,74 @@ pub fn clone_fat(
     clone_fat_with(source, target, target_points, options, progress, &memo)
 }
 
+/// Where each target skin vertex reads the source's motion: steps (1)–(3) of [`clone_fat`]
+/// with the same `options` (F, its smoothing, the lip sides, the surface fit), stopping before
+/// any table is read. One entry per vertex of the target's skin mesh
+/// (`target_points.skin_mesh(target)`); `None` for a vertex that takes no motion. The points
+/// may lie on other source meshes than its skin (ICT's one mesh holds face, teeth and gums).
+/// With a source and target of one topology, each point against the source's own vertex of
+/// the same index is how far the correspondence lands from the truth (`faplay bench clone`).
+pub fn skin_correspondence(
+    source: &CloneSource<'_>,
+    target: &Head,
+    target_points: &FeaturePoints,
+    options: &CloneOptions,
+) -> Result<Vec<Option<SurfacePoint>>, CloneError> {
+    let (source_skin, target_skin, found) = skins_and_pairs(source, target, target_points)?;
+    let (f, _) = fit_f(options, target, target_skin, &found.pairs)?;
+    let (parts, _) = correspond(
+        source,
+        source_skin,
+        target,
+        &found.target_points,
+        target_skin,
+        &found.pairs,
+        &f,
+        options.fit_surface,
+        &CloneMemo::default(),
+    )?;
+    let vertices = target.meshes[target_skin].positions.len();
+    Ok(parts
+        .into_iter()
+        .find(|p| p.target_mesh == target_skin)
+        .map_or(vec![None; vertices], |part| {
+            part.anchors.iter().map(|a| a.map(|a| a.point)).collect()
+        }))
+}
+
+/// The source's and the target's skin meshes, and the feature points both heads have.
+fn skins_and_pairs(
+    source: &CloneSource<'_>,
+    target: &Head,
+    target_points: &FeaturePoints,
+) -> Result<(usize, usize, FeaturePairs), CloneError> {
+    let target_skin = target_points.skin_mesh(target);
+    if target.meshes[target_skin].triangles.is_empty() {
+        return Err(CloneError::NoSkin { which: "target" });
+    }
+    let source_skin = source.feature_points.skin_mesh(source.head);
+    let found = feature_pairs(source, source_skin, target, target_points)?;
+    Ok((source_skin, target_skin, found))
+}
+
+/// Step (1)'s F: target → source, through the pairs' points.
+fn fit_f(
+    options: &CloneOptions,
+    target: &Head,
+    target_skin: usize,
+    pairs: &[Pair],
+) -> Result<(Mapping, Option<String>), CloneError> {
+    let (t_sp, s_pts): (Vec<_>, Vec<_>) = pairs.iter().map(|p| (p.target, p.s)).unzip();
+    fit_mapping(
+        "F (target → source)",
+        options,
+        target,
+        target_skin,
+        &t_sp,
+        &s_pts,
+    )
+}
+
 /// [`clone_fat`] with what earlier clones of the same source onto the same target left in
 /// `memo` (the result is the same; see `clone_memo.rs`).
 pub(super) fn clone_fat_with(
@@ -103,12 +171,7 @@ pub(super) fn clone_fat_with(
         stage = Instant::now();
         report_progress(report.stages.len());
     };
-    let target_skin = target_points.skin_mesh(target);
-    if target.meshes[target_skin].triangles.is_empty() {
-        return Err(CloneError::NoSkin { which: "target" });
-    }
-    let source_skin = source.feature_points.skin_mesh(source.head);
-    let found = feature_pairs(source, source_skin, target, target_points)?;
+    let (source_skin, target_skin, found) = skins_and_pairs(source, target, target_points)?;
     let (fapu_t, note) = target_fapu(target, &found)?;
     // The target's points less the implausible ones, from here on.
     let tfp = &found.target_points;
@@ -117,16 +180,9 @@ pub(super) fn clone_fat_with(
     report.warnings.extend(note);
     report.pairs = pairs.iter().map(|p| p.label).collect();
     lap(&mut report);
-    let (s_sp, t_sp): (Vec<_>, Vec<_>) = pairs.iter().map(|p| (p.source, p.target)).unzip();
-    let (s_pts, t_pts): (Vec<_>, Vec<_>) = pairs.iter().map(|p| (p.s, p.t)).unzip();
-    let (f, w_f) = fit_mapping(
-        "F (target → source)",
-        options,
-        target,
-        target_skin,
-        &t_sp,
-        &s_pts,
-    )?;
+    let (s_sp, t_pts): (Vec<_>, Vec<_>) = pairs.iter().map(|p| (p.source, p.t)).unzip();
+    let s_pts: Vec<_> = pairs.iter().map(|p| p.s).collect();
+    let (f, w_f) = fit_f(options, target, target_skin, &pairs)?;
     // G carries the motion only through it (`Motion::Difference`, `Motion::Literal`).
     let (g, w_g) = match options.motion {
         Motion::Transported => (None, None),
@@ -195,4 +251,39 @@ pub(super) fn clone_fat_with(
     report.warnings.extend(w);
     lap(&mut report);
     Ok((out, report))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_face::{face, unit_fat};
+    use super::*;
+    use glam::{Quat, Vec3};
+
+    #[test]
+    fn a_turned_scaled_and_moved_copy_reads_each_vertex_at_its_own_place() {
+        let (head, fp) = face(&[]);
+        let fat = unit_fat(Vec::new());
+        // F's affine part reproduces a similarity exactly, so every vertex of the copy lands on
+        // its own vertex; a bent F or a wrong closest point would move it.
+        let target_from_source =
+            |p: Vec3| Quat::from_rotation_y(0.3) * (1.7 * p) + Vec3::new(3.0, -2.0, 0.5);
+        let mut target = head.clone();
+        for p in &mut target.meshes[0].positions {
+            *p = target_from_source(*p);
+        }
+        let source = CloneSource {
+            head: &head,
+            fat: &fat,
+            feature_points: &fp,
+        };
+        let points = skin_correspondence(&source, &target, &fp, &CloneOptions::default()).unwrap();
+        let positions = head.meshes[0].head_positions();
+        assert_eq!(points.len(), positions.len());
+        let tolerance = 1e-4 * head.diagonal();
+        for (v, p) in points.iter().enumerate() {
+            let p = p.unwrap_or_else(|| panic!("vertex {v} takes no motion"));
+            let off = p.position(&head).distance(positions[v]);
+            assert!(off < tolerance, "vertex {v} lands {off} off");
+        }
+    }
 }

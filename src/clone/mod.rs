@@ -21,7 +21,7 @@ mod test_face;
 
 pub use bspline::BsplineFfd;
 pub use clone_error::CloneError;
-pub use clone_fat::{CLONE_STAGES, CloneReport, CloneSource, clone_fat};
+pub use clone_fat::{CLONE_STAGES, CloneReport, CloneSource, clone_fat, skin_correspondence};
 pub use feature_pairs::MIN_PAIRS;
 pub use fit_template_points::{TemplatePoint, fit_template_points};
 pub use options::{CloneOptions, Distance, Interpolator, Motion};
