@@ -661,7 +661,9 @@ impl fmt::Display for CaseReport {
                 let name = faplay::mpeg4::fap(s.fap).map_or("?", |i| i.name);
                 let lands = match (&self.landing, s.worst_skin_vertex) {
                     (Some(Ok(l)), Some(v)) => l.per_vertex[v]
-                        .map_or(", reads no skin".into(), |d| format!(", lands {d:.2} off")),
+                        .map_or(", reads no source skin".into(), |d| {
+                            format!(", lands {d:.2} off")
+                        }),
                     _ => String::new(),
                 };
                 writeln!(

@@ -4,7 +4,7 @@
 //! what it holds must be flat once warmed up.
 //!
 //! The child takes a token (`--token-file`), so every connection goes through the auth line
-//! and the vanishers are refused at it. `tests/bench_smoke.rs` runs 60 s in CI; the one-hour
+//! and the vanishers are refused at it. `tests/soak.rs` runs 60 s in CI; the one-hour
 //! curve is in the README ("Trust boundaries").
 
 use super::socket_load::{

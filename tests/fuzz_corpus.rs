@@ -5,8 +5,10 @@
 //! allocator's peak on this thread).
 
 use std::{
+    cell::Cell,
     panic::{AssertUnwindSafe, catch_unwind},
     path::Path,
+    sync::Once,
 };
 
 use faplay::fuzz_entry::TARGETS;
@@ -97,10 +99,40 @@ fn number_spans(data: &[u8]) -> Vec<(usize, usize)> {
     spans
 }
 
+thread_local! {
+    static QUIET: Cell<bool> = const { Cell::new(false) };
+}
+
+/// While alive, a panic on this thread prints nothing. The hook is the whole process's, and
+/// other tests of this binary run beside this one: their panics print as before.
+struct QuietPanics;
+
+impl QuietPanics {
+    fn on_this_thread() -> QuietPanics {
+        static HOOK: Once = Once::new();
+        HOOK.call_once(|| {
+            let previous = std::panic::take_hook();
+            std::panic::set_hook(Box::new(move |info| {
+                if !QUIET.try_with(Cell::get).unwrap_or(false) {
+                    previous(info)
+                }
+            }));
+        });
+        QUIET.with(|q| q.set(true));
+        QuietPanics
+    }
+}
+
+impl Drop for QuietPanics {
+    fn drop(&mut self) {
+        let _ = QUIET.try_with(|q| q.set(false));
+    }
+}
+
 #[test]
 fn every_corpus_file_and_its_mutations_load_without_panic_or_huge_allocation() {
     // A panic inside a target is caught and reported with its input; keep stderr readable.
-    std::panic::set_hook(Box::new(|_| {}));
+    let _quiet = QuietPanics::on_this_thread();
     let mut failures = Vec::new();
     let mut runs = 0;
     for (name, run) in TARGETS {
@@ -144,7 +176,6 @@ fn every_corpus_file_and_its_mutations_load_without_panic_or_huge_allocation() {
             }
         }
     }
-    let _ = std::panic::take_hook();
     assert!(
         failures.is_empty(),
         "{} of {runs} runs failed:\n{}",

@@ -1,17 +1,17 @@
 //! The integration tests, one module per file of `tests/`, linked into one binary: each test
-//! binary links the whole player (~60 MB stripped), and one per file (37) filled CI's disk.
+//! binary links the whole player (~70 MB stripped), and one per file (37) filled CI's disk.
 //! Run one file's tests with `cargo test --all-features --test integration clone_sfm::`.
 //! Tests that read their own process's resident memory, or load the machine for a minute,
 //! keep their own binaries (`render_memory`, `socket_load`, `soak`: see Cargo.toml).
-mod common;
-// Per-thread peaks, so the allocator it installs for the whole binary lets the bounded tests
-// run beside the others.
 mod asset_confinement;
 mod auto_points;
 mod bench_smoke;
 mod cli;
 mod clone;
 mod clone_sfm;
+mod common;
+// The allocator of the whole binary; its peaks are per thread, so the tests that bound what a
+// hostile input allocates run beside the others.
 #[path = "common/counting_alloc.rs"]
 mod counting_alloc;
 mod fap_alloc;

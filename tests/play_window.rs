@@ -26,8 +26,9 @@ fn run_child(test: &str, xvfb: bool, remove_display: bool) {
         Command::new(&exe)
     };
     // The test's name in its binary is its module path past the crate's name.
-    let module = module_path!().split_once("::").map_or("", |(_, m)| m);
-    let name = format!("{module}::{test}");
+    let name = module_path!()
+        .split_once("::")
+        .map_or(test.to_string(), |(_, module)| format!("{module}::{test}"));
     cmd.args(["--exact", &name, "--nocapture", "--test-threads=1"])
         .env(INNER, "1");
     // wgpu's Vulkan loader complains on stderr without a runtime dir; give it a private one.
