@@ -26,8 +26,9 @@ pub struct TearMetrics {
     pub largest: f32,
 }
 
-/// Every undirected edge of `triangles` once, as (low, high) vertex pairs, sorted.
-pub fn mesh_edges(triangles: &[[u32; 3]]) -> Vec<(u32, u32)> {
+/// Every triangle's edges, one entry per triangle that has it, as (low, high) vertex pairs,
+/// sorted (degenerate edges left out).
+fn triangle_edges(triangles: &[[u32; 3]]) -> Vec<(u32, u32)> {
     let mut edges: Vec<(u32, u32)> = triangles
         .iter()
         .flat_map(|t| (0..3).map(move |k| (t[k], t[(k + 1) % 3])))
@@ -35,6 +36,12 @@ pub fn mesh_edges(triangles: &[[u32; 3]]) -> Vec<(u32, u32)> {
         .map(|(a, b)| (a.min(b), a.max(b)))
         .collect();
     edges.sort_unstable();
+    edges
+}
+
+/// Every undirected edge of `triangles` once, as (low, high) vertex pairs, sorted.
+pub fn mesh_edges(triangles: &[[u32; 3]]) -> Vec<(u32, u32)> {
+    let mut edges = triangle_edges(triangles);
     edges.dedup();
     edges
 }
@@ -42,14 +49,7 @@ pub fn mesh_edges(triangles: &[[u32; 3]]) -> Vec<(u32, u32)> {
 /// The edges of `triangles` on one triangle only, the mesh's borders (holes and open rims), as
 /// (low, high) vertex pairs, sorted.
 pub fn border_edges(triangles: &[[u32; 3]]) -> Vec<(u32, u32)> {
-    let mut edges: Vec<(u32, u32)> = triangles
-        .iter()
-        .flat_map(|t| (0..3).map(move |k| (t[k], t[(k + 1) % 3])))
-        .filter(|(a, b)| a != b)
-        .map(|(a, b)| (a.min(b), a.max(b)))
-        .collect();
-    edges.sort_unstable();
-    edges
+    triangle_edges(triangles)
         .chunk_by(|a, b| a == b)
         .filter(|run| run.len() == 1)
         .map(|run| run[0])
