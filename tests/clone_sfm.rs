@@ -73,19 +73,26 @@ fn upper_lip_faps_barely_move_an_sfm_lower_lip() {
     );
 }
 
-/// The benchmark's Surrey identity 1 (case b1, the quick run's), cloned from the Surrey mean
-/// with `options`: its name and median relative error.
-fn surrey_identity_1_median(options: CloneOptions) -> (String, f32) {
-    use testkit::{CloneBenchOptions, fidelity_cases, score_case};
-    let cases = fidelity_cases(&CloneBenchOptions {
+/// The benchmark's Surrey identity 1 (case b1, the quick run's): the Surrey mean as source.
+fn surrey_identity_1() -> testkit::FidelityCase {
+    use testkit::{CloneBenchOptions, fidelity_cases};
+    fidelity_cases(&CloneBenchOptions {
         quick: true,
         parts: "b".into(),
         ..Default::default()
     })
-    .unwrap();
-    let score = score_case(&cases[0], &options);
+    .unwrap()
+    .into_iter()
+    .next()
+    .expect("a Surrey case")
+}
+
+/// [`surrey_identity_1`] cloned with `options`: its name and median relative error.
+fn surrey_identity_1_median(options: CloneOptions) -> (String, f32) {
+    let case = surrey_identity_1();
+    let score = testkit::score_case(&case, &options);
     assert!(score.failed.is_none(), "{:?}", score.failed);
-    (cases[0].name.clone(), score.median_relative())
+    (case.name.clone(), score.median_relative())
 }
 
 #[test]
@@ -96,14 +103,8 @@ fn regression_surrey_mouth_corners_took_the_other_lips_motion() {
     // the upper lip lies 0.02 % of the diagonal away. Cloned, each took the other's motion:
     // FAP 3 (surprise, the jaw) 2.79 % of the diagonal off on identity 1, 6.25 % on identity 2.
     // Undecided band vertices now take the side of the nearest decided one along the surface.
-    use testkit::{CloneBenchOptions, fidelity_cases, score_case};
-    let cases = fidelity_cases(&CloneBenchOptions {
-        quick: true,
-        parts: "b".into(),
-        ..Default::default()
-    })
-    .unwrap();
-    let score = score_case(&cases[0], &CloneOptions::default());
+    let case = surrey_identity_1();
+    let score = testkit::score_case(&case, &CloneOptions::default());
     assert!(score.failed.is_none(), "{:?}", score.failed);
     let jaw = score
         .faps
@@ -112,7 +113,7 @@ fn regression_surrey_mouth_corners_took_the_other_lips_motion() {
         .expect("FAP 3 is a case");
     eprintln!(
         "{}: FAP 3 worst vertex {:.2} % of the diagonal, near {}",
-        cases[0].name, jaw.max_pct, jaw.worst_at
+        case.name, jaw.max_pct, jaw.worst_at
     );
     assert!(
         jaw.max_pct <= 2.0,
@@ -127,14 +128,8 @@ fn the_correspondence_onto_a_surrey_identity_lands_near_each_vertexs_own_place()
     // Source and target share the model's topology, so where F and the closest point put each
     // target vertex on the source has a truth: the source's vertex of the same index. Measured
     // 2026-12-24 on identity 1: median 0.30 %, p99 2.8 % of the diagonal (README, "Other people").
-    use testkit::{CloneBenchOptions, fidelity_cases, landing};
-    let cases = fidelity_cases(&CloneBenchOptions {
-        quick: true,
-        parts: "b".into(),
-        ..Default::default()
-    })
-    .unwrap();
-    let case = cases.into_iter().next().expect("a Surrey case");
+    use testkit::landing;
+    let case = surrey_identity_1();
     let l = landing(&case, &CloneOptions::default())
         .expect("the Surrey mean and its identities share a topology")
         .unwrap();
